@@ -1,0 +1,32 @@
+# The pip route: everything lives in .venv, created from the pinned requirements.
+# `make demo` and `make test` are the two set-up commands of the README.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: venv demo test bench lint clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt requirements-test.txt setup.py
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -r requirements-test.txt
+	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+demo: venv
+	$(BIN)/swingfree demo
+
+test: venv
+	$(BIN)/python -m pytest -q test
+
+bench: venv
+	$(BIN)/swingfree bench
+
+lint: venv
+	$(BIN)/flake8 swingfree_ros test launch
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info

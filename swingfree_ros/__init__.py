@@ -1,0 +1,12 @@
+"""swingfree_ros: swing-free transport of suspended loads with a hydraulic link.
+
+Layout (the math never imports rclpy):
+  shaping/      reference profiles and shapers (paper section 3)
+  analysis.py   residual swing, the project's single definition (DESIGN.md section 2)
+  rig/          simulated hydraulic axis, pendulum and potentiometers
+  control.py    closed-loop position controller (paper Fig. 12)
+  simulation.py offline closed loop; metrics.py move metrics from time series
+  bags/         rosbag2 recording, repair, reading, comparison
+  nodes/        thin rclpy wrappers (shaper, axis sim, controller, recorder)
+  cli/          the `swingfree` command
+"""

@@ -1,0 +1,1 @@
+"""The `swingfree` command: one module per subcommand group (cmd_*.py)."""

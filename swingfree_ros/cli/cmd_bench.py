@@ -1,0 +1,31 @@
+"""`swingfree bench`: run the benchmark modules in swingfree_ros.bench and print figures."""
+import importlib
+import pkgutil
+
+import swingfree_ros.bench as bench_package
+
+
+def _bench_modules():
+    names = sorted(i.name for i in pkgutil.iter_modules(bench_package.__path__))
+    return {name: importlib.import_module(f'{bench_package.__name__}.{name}') for name in names}
+
+
+def register(subparsers):
+    modules = _bench_modules()
+    listing = '; '.join(f'{n}: {getattr(m, "DESCRIPTION", "")}' for n, m in modules.items())
+    parser = subparsers.add_parser(
+        'bench', help='print speed/memory figures (not a test)',
+        description=f'Run benchmarks and print their figures. Areas: {listing}')
+    parser.add_argument('--only', action='append', choices=sorted(modules), metavar='AREA',
+                        help='run only this area (repeatable); default: all')
+    for module in modules.values():
+        if hasattr(module, 'add_arguments'):
+            module.add_arguments(parser)
+    parser.set_defaults(func=_run)
+
+
+def _run(args):
+    modules = _bench_modules()
+    for name in args.only or sorted(modules):
+        print(f'== bench {name}: {getattr(modules[name], "DESCRIPTION", "")}')
+        modules[name].run(args)
