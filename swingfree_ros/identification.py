@@ -1,0 +1,283 @@
+"""Identify the swing's natural frequency ωn and damping ratio ζ from a potentiometer signal.
+
+The paper (Alici et al. 2000, §3) assumes ωn is known exactly; a new load, hook or
+length changes it.  The estimator fits the free response of the linearised swing
+(paper eq. 4 with a viscous term, i.e. the impulse response of eq. 13)
+
+    θ(t) = c + exp(−σ s) (A cos ωd s + B sin ωd s),   s = t − t0,
+    ωn = sqrt(ωd² + σ²),  ζ = σ / ωn,
+
+by nonlinear least squares (scipy.optimize.least_squares).  The offset ``c`` absorbs a
+potentiometer zero error.  The start values come from the peak of a Hann-windowed,
+zero-padded spectrum refined by a small variable-projection grid (for each trial
+(ωd, σ) the linear parameters A, B, c are solved exactly), so one cycle of data is
+enough to converge.  Uncertainty: the Gauss-Newton covariance s²(JᵀJ)⁻¹, inflated by
+the residual's autocorrelation (12-bit quantisation makes the residual far from white),
+propagated to (ωn, ζ).  The amplitude-dependent period of the real pendulum
+(T ≈ T0 (1 + θ0²/16)) biases ωn by < 0.05 % below 5° of swing, which is why
+:func:`plan_identification_move` aims at a few degrees.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+G = 9.81
+#: plausible swing frequencies (rad/s): periods from about 0.3 s to 6 s.
+OMEGA_RANGE = (1.0, 20.0)
+#: plausible damping ratios of a pendulum on a pivot.
+ZETA_RANGE = (-0.01, 0.3)
+
+
+@dataclass(frozen=True)
+class TrustPolicy:
+    """Thresholds of the trust verdict (defaults match the project's accuracy targets)."""
+
+    min_cycles: float = 0.75
+    min_amplitude_counts: float = 10.0
+    min_fit_r2: float = 0.95
+    max_omega_rel_std: float = 0.0025
+    max_zeta_std: float = 0.005
+    omega_range: tuple = OMEGA_RANGE
+    zeta_range: tuple = ZETA_RANGE
+
+
+@dataclass(frozen=True)
+class SwingEstimate:
+    """Result of :func:`estimate_swing`; ``trusted`` is False with ``reasons`` saying why."""
+
+    omega_n: float
+    zeta: float
+    omega_n_std: float
+    zeta_std: float
+    amplitude: float
+    offset: float
+    cycles: float
+    r2: float
+    rms_residual: float
+    quantum: float
+    t_from: float
+    t_to: float
+    samples: int
+    reasons: tuple = field(default_factory=tuple)
+
+    @property
+    def trusted(self):
+        return not self.reasons
+
+    @property
+    def period(self):
+        return 2.0 * np.pi / self.omega_n
+
+    @property
+    def zeta_for_shaping(self):
+        """ζ clipped at 0: a slightly negative fit of an undamped swing is noise."""
+        return max(0.0, self.zeta)
+
+    def summary(self):
+        """JSON-ready dict."""
+        return {
+            'omega_n': self.omega_n, 'omega_n_std': self.omega_n_std,
+            'period': self.period, 'zeta': self.zeta, 'zeta_std': self.zeta_std,
+            'amplitude_rad': self.amplitude, 'amplitude_deg': float(np.degrees(self.amplitude)),
+            'offset_rad': self.offset, 'cycles': self.cycles, 'r2': self.r2,
+            'rms_residual_rad': self.rms_residual, 'quantum_rad': self.quantum,
+            't_from': self.t_from, 't_to': self.t_to, 'samples': self.samples,
+            'trusted': self.trusted, 'reasons': list(self.reasons),
+        }
+
+    def describe(self):
+        """One human-readable line."""
+        verdict = 'trusted' if self.trusted else 'NOT trusted: ' + '; '.join(self.reasons)
+        return (f'omega_n = {self.omega_n:.4f} ± {self.omega_n_std:.4f} rad/s '
+                f'(period {self.period:.4f} s), zeta = {self.zeta:.4f} ± {self.zeta_std:.4f}, '
+                f'amplitude {np.degrees(self.amplitude):.2f} deg, {self.cycles:.1f} cycles, '
+                f'R² {self.r2:.4f} — {verdict}')
+
+
+def _validate_signal(t, theta):
+    t = np.asarray(t, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    if t.ndim != 1 or t.shape != theta.shape:
+        raise ValueError(f'time and swing signal must be 1-D of equal length, got shapes '
+                         f'{t.shape} and {theta.shape}')
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(theta))):
+        raise ValueError('time and swing signal must be finite')
+    if t.size >= 2 and np.any(np.diff(t) <= 0):
+        raise ValueError('time stamps must be strictly increasing')
+    return t, theta
+
+
+def _quantum(theta):
+    """Smallest level spacing of the signal: the potentiometer's count size if it is gridded."""
+    levels = np.unique(theta)
+    steps = np.diff(levels)
+    steps = steps[steps > 1e-12 * max(1.0, float(np.max(np.abs(levels))))]
+    return float(np.median(steps)) if steps.size else 0.0
+
+
+def _uniform(s, x):
+    """Resample onto a uniform grid (bags have jitter) for the spectral seed."""
+    dt = float(np.median(np.diff(s)))
+    grid = np.arange(0.0, s[-1] + 0.5 * dt, dt)
+    return grid, np.interp(grid, s, x), dt
+
+
+def _spectral_peak(s, x, omega_range):
+    """Frequency (rad/s) of the windowed, zero-padded spectrum's peak inside omega_range."""
+    _, xu, dt = _uniform(s, x - np.median(x))
+    window = np.hanning(xu.size)
+    n_fft = 1 << int(np.ceil(np.log2(max(xu.size, 16) * 16)))
+    spectrum = np.abs(np.fft.rfft((xu - np.mean(xu)) * window, n_fft))
+    omega = 2.0 * np.pi * np.fft.rfftfreq(n_fft, dt)
+    inside = np.flatnonzero((omega >= omega_range[0]) & (omega <= omega_range[1]))
+    if inside.size < 3:
+        raise ValueError(f'sample rate too low for the omega range {omega_range} rad/s')
+    k = inside[np.argmax(spectrum[inside])]
+    if 0 < k < spectrum.size - 1:
+        a, b, c = spectrum[k - 1], spectrum[k], spectrum[k + 1]
+        denom = a - 2.0 * b + c
+        shift = 0.5 * (a - c) / denom if denom != 0 else 0.0
+        return float(omega[k] + shift * (omega[1] - omega[0]))
+    return float(omega[k])
+
+
+def _basis(s, omega_d, sigma):
+    decay = np.exp(-sigma * s)
+    return np.column_stack([decay * np.cos(omega_d * s), decay * np.sin(omega_d * s),
+                            np.ones_like(s)])
+
+
+def _seed(s, x, omega_peak):
+    """Variable-projection grid around the spectral peak: best (A, B, ωd, σ, c)."""
+    best = None
+    for omega_d in omega_peak * np.geomspace(0.6, 1.6, 41):
+        for zeta in (0.0, 0.02, 0.05, 0.1, 0.2):
+            sigma = zeta * omega_d
+            basis = _basis(s, omega_d, sigma)
+            coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+            cost = float(np.sum((basis @ coef - x) ** 2))
+            if best is None or cost < best[0]:
+                best = (cost, np.array([coef[0], coef[1], omega_d, sigma, coef[2]]))
+    return best[1]
+
+
+def _model(p, s):
+    a, b, omega_d, sigma, c = p
+    decay = np.exp(-sigma * s)
+    return c + decay * (a * np.cos(omega_d * s) + b * np.sin(omega_d * s))
+
+
+def _effective_samples(r):
+    """Sample count corrected for residual autocorrelation (sum of ρ_k to its first zero)."""
+    r = r - np.mean(r)
+    n = r.size
+    var = float(np.dot(r, r))
+    if var == 0.0:
+        return float(n)
+    n_fft = 1 << int(np.ceil(np.log2(2 * n)))
+    f = np.fft.rfft(r, n_fft)
+    rho = np.fft.irfft(f * np.conj(f), n_fft)[:n] / var
+    stop = np.flatnonzero(rho <= 0.0)
+    lag_end = int(stop[0]) if stop.size else n
+    tau_int = 1.0 + 2.0 * float(np.sum(rho[1:lag_end]))
+    return max(1.0, n / max(1.0, tau_int))
+
+
+def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None):
+    """Estimate ωn (rad/s) and ζ from a free swing oscillation θ(t) (rad).
+
+    ``t_from``/``t_to`` select the free-oscillation window (default: all of it); use the
+    end of the exciting move (:func:`free_swing_start`).  ``quantum`` is the
+    potentiometer's count size in rad (default: inferred from the signal's levels).
+    Raises ValueError for unusable input; a poor but computable estimate is returned
+    with ``trusted`` False and the reasons.
+    """
+    policy = policy or TrustPolicy()
+    t, theta = _validate_signal(t, theta)
+    lo = t[0] if t_from is None else float(t_from)
+    hi = t[-1] if t_to is None else float(t_to)
+    keep = (t >= lo) & (t <= hi)
+    if np.count_nonzero(keep) < 20:
+        raise ValueError(f'need at least 20 samples in the window [{lo:.3f}, {hi:.3f}] s, '
+                         f'got {np.count_nonzero(keep)}')
+    s = t[keep] - t[keep][0]
+    x = theta[keep]
+    q = _quantum(x) if quantum is None else float(quantum)
+    if q < 0:
+        raise ValueError(f'quantum must be >= 0 rad, got {q}')
+    if np.ptp(x) == 0.0:
+        raise ValueError('swing signal is constant in the window: nothing to identify')
+    omega_peak = _spectral_peak(s, x, policy.omega_range)
+    p0 = _seed(s, x, omega_peak)
+    scale = np.array([np.ptp(x), np.ptp(x), p0[2], p0[2], np.ptp(x)])
+    fit = least_squares(lambda p: _model(p, s) - x, p0, x_scale=scale, method='lm')
+    a, b, omega_d, sigma, c = fit.x
+    omega_d = abs(omega_d)
+    residual = fit.fun
+    n = s.size
+    dof = max(1, n - 5)
+    ssr = float(np.dot(residual, residual))
+    sst = float(np.sum((x - np.mean(x)) ** 2))
+    r2 = 1.0 - ssr / sst if sst > 0 else 0.0
+    jac = fit.jac
+    try:
+        cov = np.linalg.inv(jac.T @ jac) * ssr / dof * (n / _effective_samples(residual))
+    except np.linalg.LinAlgError:
+        cov = np.full((5, 5), np.inf)
+    omega_n = float(np.hypot(omega_d, sigma))
+    zeta = float(sigma / omega_n)
+    grad_w = np.array([omega_d / omega_n, sigma / omega_n])
+    grad_z = np.array([-sigma * omega_d / omega_n ** 3, omega_d ** 2 / omega_n ** 3])
+    sub = cov[2:4, 2:4]
+    omega_std = float(np.sqrt(max(0.0, grad_w @ sub @ grad_w)))
+    zeta_std = float(np.sqrt(max(0.0, grad_z @ sub @ grad_z)))
+    amplitude = float(np.hypot(a, b))
+    span = s[-1] + float(np.median(np.diff(s)))
+    cycles = float(omega_d * span / (2.0 * np.pi))
+    reasons = _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, q)
+    return SwingEstimate(
+        omega_n=omega_n, zeta=zeta, omega_n_std=omega_std, zeta_std=zeta_std,
+        amplitude=amplitude, offset=float(c), cycles=cycles, r2=float(r2),
+        rms_residual=float(np.sqrt(ssr / n)), quantum=q, t_from=float(t[keep][0]),
+        t_to=float(t[keep][-1]), samples=int(n), reasons=tuple(reasons))
+
+
+def _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, quantum):
+    reasons = []
+    if cycles < policy.min_cycles:
+        reasons.append(f'too few cycles: {cycles:.2f} < {policy.min_cycles:g} '
+                       '(record the free swing longer)')
+    if quantum > 0 and amplitude < policy.min_amplitude_counts * quantum:
+        reasons.append(f'amplitude too small vs quantisation: {amplitude / quantum:.1f} counts '
+                       f'< {policy.min_amplitude_counts:g} (excite the swing more)')
+    if r2 < policy.min_fit_r2:
+        reasons.append(f'poor fit: R² {r2:.3f} < {policy.min_fit_r2:g} '
+                       '(not a free damped oscillation?)')
+    w_lo, w_hi = policy.omega_range
+    if not w_lo <= omega_n <= w_hi:
+        reasons.append(f'omega_n {omega_n:.3f} rad/s outside the plausible range '
+                       f'[{w_lo:g}, {w_hi:g}]')
+    z_lo, z_hi = policy.zeta_range
+    if not z_lo <= zeta <= z_hi:
+        reasons.append(f'zeta {zeta:.4f} outside the plausible range [{z_lo:g}, {z_hi:g}]')
+    if not omega_std <= policy.max_omega_rel_std * omega_n:
+        reasons.append(f'omega_n too uncertain: ±{100 * omega_std / omega_n:.2f} % '
+                       f'> ±{100 * policy.max_omega_rel_std:g} %')
+    if not zeta_std <= policy.max_zeta_std:
+        reasons.append(f'zeta too uncertain: ±{zeta_std:.4f} > ±{policy.max_zeta_std:g}')
+    return reasons
+
+
+def free_swing_start(t, link, tolerance=1e-3, settle=0.05):
+    """Time after which the link stays within ``tolerance`` (m) of its final position.
+
+    The swing after that is a free oscillation; ``settle`` (s) skips the last
+    controller transient.  Used when a recording has no move metadata.
+    """
+    t, link = _validate_signal(t, link)
+    if tolerance <= 0:
+        raise ValueError(f'tolerance must be > 0 m, got {tolerance}')
+    moving = np.flatnonzero(np.abs(link - link[-1]) > tolerance)
+    start = t[0] if moving.size == 0 else t[min(moving[-1] + 1, t.size - 1)]
+    return float(start + settle)
