@@ -1,0 +1,127 @@
+"""Shared pieces of the bag code: errors, the Jazzy typestore, QoS, top-level metadata.
+
+A recording is one rosbag2 directory holding several storage files ("splits",
+``<name>_<i>.mcap`` or ``.db3``) and one ``metadata.yaml`` that lists them, the
+layout ``ros2 bag record --max-bag-duration`` produces.  The writer and the
+repair tool both write that file through :func:`write_metadata`.
+"""
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import yaml
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
+    QosReliability, QosTime
+from rosbags.rosbag2 import CompressionMode, StoragePlugin
+from rosbags.rosbag2.metadata import dump_qos_v9
+from rosbags.typesys import Stores, get_typestore
+
+METADATA_VERSION = 9
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+SUFFIXES = {'mcap': '.mcap', 'sqlite3': '.db3'}
+COMPRESSIONS = ('none', 'zstd')
+
+
+class BagError(ValueError):
+    """A bag that cannot be written, read or repaired; the message is one user-facing line."""
+
+
+@lru_cache(maxsize=1)
+def jazzy_typestore():
+    """The ROS 2 Jazzy message types (``Stores.LATEST`` is Kilted, whose hashes differ)."""
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def make_qos(reliable=True, transient_local=False, depth=10):
+    """A rosbags QoS record for the offered-QoS metadata of a topic."""
+    zero = QosTime(0, 0)
+    return Qos(
+        history=QosHistory.KEEP_LAST, depth=int(depth),
+        reliability=QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+        durability=QosDurability.TRANSIENT_LOCAL if transient_local
+        else QosDurability.VOLATILE,
+        deadline=zero, lifespan=zero, liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=zero, avoid_ros_namespace_conventions=False)
+
+
+def check_storage(storage, compression):
+    """Validate the storage/compression pair; returns the rosbags compression mode.
+
+    zstd is chunk compression inside MCAP (what any MCAP reader expects) and
+    per-message compression in sqlite3 (file compression would only happen on close,
+    which a crash never reaches).
+    """
+    if storage not in STORAGES:
+        raise BagError(f'storage must be one of {sorted(STORAGES)}, got {storage!r}')
+    if compression not in COMPRESSIONS:
+        raise BagError(f'compression must be one of {list(COMPRESSIONS)}, got {compression!r}')
+    if compression == 'none':
+        return CompressionMode.NONE
+    return CompressionMode.STORAGE if storage == 'mcap' else CompressionMode.MESSAGE
+
+
+@dataclass
+class TopicSpec:
+    """One recorded topic: name, type, offered QoS and (optionally) its definition."""
+
+    name: str
+    msgtype: str
+    qos: list = field(default_factory=list)
+    msgdef: str = None
+    digest: str = None
+
+
+@dataclass
+class FileInfo:
+    """One storage file of a recording and what it holds."""
+
+    name: str
+    start_ns: int
+    end_ns: int
+    counts: dict = field(default_factory=dict)
+
+    @property
+    def message_count(self):
+        return sum(self.counts.values())
+
+
+def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None):
+    """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename)."""
+    bag_dir = Path(bag_dir)
+    mode = check_storage(storage, compression)
+    message_mode = mode == CompressionMode.MESSAGE
+    totals = {t.name: 0 for t in topics}
+    for info in files:
+        for name, count in info.counts.items():
+            totals[name] = totals.get(name, 0) + count
+    nonempty = [f for f in files if f.message_count]
+    start = min((f.start_ns for f in nonempty), default=0)
+    end = max((f.end_ns for f in nonempty), default=0)
+    metadata = {'rosbag2_bagfile_information': {
+        'version': METADATA_VERSION,
+        'storage_identifier': storage,
+        'relative_file_paths': [f.name for f in files],
+        'duration': {'nanoseconds': max(0, end - start)},
+        'starting_time': {'nanoseconds_since_epoch': start},
+        'message_count': sum(totals.values()),
+        'topics_with_message_count': [
+            {'topic_metadata': {
+                'name': t.name, 'type': t.msgtype, 'serialization_format': 'cdr',
+                'offered_qos_profiles': dump_qos_v9(list(t.qos)),
+                'type_description_hash': t.digest or ''},
+             'message_count': totals[t.name]}
+            for t in topics],
+        'compression_format': 'zstd' if message_mode else '',
+        'compression_mode': 'message' if message_mode else '',
+        'files': [
+            {'path': f.name,
+             'starting_time': {'nanoseconds_since_epoch': f.start_ns},
+             'duration': {'nanoseconds': max(0, f.end_ns - f.start_ns)},
+             'message_count': f.message_count}
+            for f in files],
+        'custom_data': dict(custom_data) if custom_data else None,
+        'ros_distro': 'jazzy',
+    }}
+    tmp = bag_dir / 'metadata.yaml.tmp'
+    tmp.write_text(yaml.safe_dump(metadata, default_flow_style=False, sort_keys=False))
+    tmp.replace(bag_dir / 'metadata.yaml')
