@@ -18,7 +18,7 @@ def share_dir() -> Path:
         return _SOURCE_ROOT
     try:
         return Path(get_package_share_directory(PACKAGE))
-    except PackageNotFoundError:
+    except (PackageNotFoundError, OSError):  # OSError: AMENT_PREFIX_PATH unset
         return _SOURCE_ROOT
 
 

@@ -1,0 +1,44 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS profile of swingfree_ros: every DDS packet stays on this machine.
+  Only two transports exist: UDPv4 restricted to the loopback interface
+  (127.0.0.1) and shared memory.  The builtin transports (UDP on every
+  interface) are off, and discovery starts from loopback unicast peers.
+  Used with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private
+  ROS_DOMAIN_ID (see swingfree_ros/ros_env.py).  On a real rig spread over
+  several computers, do not use this profile (README, section ROS).
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>swingfree_udp_loopback</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList>
+        <address>127.0.0.1</address>
+      </interfaceWhiteList>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>swingfree_shm</transport_id>
+      <type>SHM</type>
+    </transport_descriptor>
+  </transport_descriptors>
+
+  <participant profile_name="swingfree_loopback" is_default_profile="true">
+    <rtps>
+      <useBuiltinTransports>false</useBuiltinTransports>
+      <userTransports>
+        <transport_id>swingfree_udp_loopback</transport_id>
+        <transport_id>swingfree_shm</transport_id>
+      </userTransports>
+      <builtin>
+        <initialPeersList>
+          <locator>
+            <udpv4>
+              <address>127.0.0.1</address>
+            </udpv4>
+          </locator>
+        </initialPeersList>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>

@@ -1,0 +1,170 @@
+"""What every swingfree node shares: topic names, QoS, parameter descriptors,
+the 1 Hz diagnostics and the Jazzy run/shutdown idiom.
+
+QoS follows docs/architecture.md: reliable everywhere (whatever reaches a bag
+must be reliable, and a best-effort publisher never meets a reliable
+subscriber); the plan and the move description are transient-local depth 1,
+so a recorder or tool that starts late still gets the current move.
+"""
+import sys
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from swingfree_ros.timing import LoopStats
+
+TOPIC_SETPOINT = '/shaper/setpoint'
+TOPIC_PLAN = '/shaper/plan'
+TOPIC_MOVE = '/shaper/move'
+TOPIC_JOINT_STATES = '/axis/joint_states'
+TOPIC_TRUE_STATE = '/axis/true_state'
+TOPIC_COMMANDS = '/controller/commands'
+TOPIC_DIAGNOSTICS = '/diagnostics'
+SERVICE_START_MOVE = '/shaper/start_move'
+SERVICE_STOP = '/shaper/stop'
+SERVICE_ENABLE = '/controller/enable'
+JOINT_NAMES = ['link', 'swing']
+SETPOINT_JOINT = 'link'
+
+STREAM_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DIAGNOSTICS_QOS = STREAM_QOS
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+
+
+def float_param(description: str, low: float, high: float, read_only=False):
+    """Descriptor of a float parameter limited to [low, high] (rclpy enforces it)."""
+    return ParameterDescriptor(
+        description=description, read_only=read_only,
+        floating_point_range=[FloatingPointRange(from_value=float(low), to_value=float(high),
+                                                 step=0.0)])
+
+
+def int_param(description: str, low: int, high: int, read_only=False):
+    """Descriptor of an integer parameter limited to [low, high]."""
+    return ParameterDescriptor(
+        description=description, read_only=read_only,
+        integer_range=[IntegerRange(from_value=int(low), to_value=int(high), step=1)])
+
+
+def plain_param(description: str, read_only=False, choices=None):
+    """Descriptor of a string/bool parameter; ``choices`` are listed in the description."""
+    if choices:
+        description = f'{description} One of: {", ".join(choices)}.'
+    return ParameterDescriptor(description=description, read_only=read_only,
+                               additional_constraints=', '.join(choices or ()))
+
+
+def loop_stats(rate_hz: float) -> LoopStats:
+    """LoopStats for a node's servo loop; the first 2 s (discovery, start-up) are ignored."""
+    return LoopStats(rate_hz, warmup_s=2.0)
+
+
+def monotonic() -> float:
+    """The clock loop statistics use: steady, independent of sim time."""
+    return time.monotonic()
+
+
+class Diagnostics:
+    """Publishes one DiagnosticStatus for the node on /diagnostics at 1 Hz.
+
+    ``status_fn()`` returns ``(level, message, {key: value})`` with the node's own
+    state (watchdog, limits, ...); the loop-timing figures of ``stats`` are added.
+    The timer runs on the steady clock so diagnostics keep coming under sim time.
+    """
+
+    def __init__(self, node, stats: LoopStats, status_fn, hardware_id='swingfree_sim',
+                 period_s=1.0):
+        self._node = node
+        self.stats = stats
+        self._status_fn = status_fn
+        self._hardware_id = hardware_id
+        self._publisher = node.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS,
+                                                DIAGNOSTICS_QOS)
+        self._timer = node.create_timer(period_s, self.publish,
+                                        clock=rclpy.clock.Clock(
+                                            clock_type=rclpy.clock.ClockType.STEADY_TIME))
+
+    def status(self) -> DiagnosticStatus:
+        """The current status message (also used directly by tests)."""
+        level, message, values = self._status_fn()
+        figures = self.stats.snapshot()
+        if figures['gaps'] and level == OK:
+            level, message = WARN, f'{message}; {figures["gaps"]} loop gaps'
+        values = {**{k: _format(v) for k, v in figures.items()},
+                  **{k: _format(v) for k, v in values.items()}}
+        return DiagnosticStatus(
+            level=level, name=self._node.get_fully_qualified_name(), message=message,
+            hardware_id=self._hardware_id,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+
+    def publish(self):
+        message = DiagnosticArray()
+        message.header.stamp = self._node.get_clock().now().to_msg()
+        message.status = [self.status()]
+        self._publisher.publish(message)
+
+
+def _format(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)
+
+
+def parse_diagnostic_values(status: DiagnosticStatus) -> dict:
+    """KeyValues back to Python values (float/int/bool where they parse) for tools and tests."""
+    out = {}
+    for item in status.values:
+        text = item.value
+        if text in ('true', 'false'):
+            out[item.key] = text == 'true'
+            continue
+        try:
+            out[item.key] = int(text)
+        except ValueError:
+            try:
+                out[item.key] = float(text)
+            except ValueError:
+                out[item.key] = text
+    return out
+
+
+def run_node(node_factory, args=None) -> int:
+    """Create the node, spin it, and shut down cleanly on Ctrl-C or SIGTERM.
+
+    rclpy's default signal handlers turn SIGINT and SIGTERM into a context
+    shutdown, which ends ``spin`` with ExternalShutdownException (Jazzy idiom).
+    A bad parameter at start-up is reported in one line and exits with 2.
+    """
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = node_factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParameterException, ValueError) as error:
+        print(f'{getattr(node_factory, "__name__", "node")}: error: {error}', file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status

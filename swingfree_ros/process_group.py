@@ -1,0 +1,167 @@
+"""Start the ROS graph as separate processes and stop them by PID (no rclpy import).
+
+The bring-up command, the demo, the end-to-end tests and the benchmarks all
+start nodes through this module, so they run the same way everywhere: one
+``python -m swingfree_ros.nodes.<node> --ros-args --params-file ...`` process
+per node, the loopback ROS environment of ros_env, one log file per node.
+Only processes started here are ever signalled, and only by their PID.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from swingfree_ros.paths import config_path
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node of the graph: its name (also the console script) and its module."""
+
+    name: str
+    module: str
+
+
+# The standard graph; other components append to it (e.g. recorder_node).
+GRAPH_NODES = [
+    NodeSpec('axis_sim_node', 'swingfree_ros.nodes.axis_sim_node'),
+    NodeSpec('controller_node', 'swingfree_ros.nodes.controller_node'),
+    NodeSpec('shaper_node', 'swingfree_ros.nodes.shaper_node'),
+]
+
+
+def default_params_file() -> Path:
+    return config_path('swingfree.yaml')
+
+
+def node_command(spec: NodeSpec, params_file=None, overrides=None, python=None) -> list:
+    """argv of one node process; ``overrides`` {param: value} become ``-p`` arguments."""
+    argv = [python or sys.executable, '-m', spec.module, '--ros-args']
+    if params_file is not None:
+        argv += ['--params-file', str(params_file)]
+    for name, value in (overrides or {}).items():
+        argv += ['-p', f'{name}:={_ros_value(value)}']
+    return argv
+
+
+def _ros_value(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list
+    log_path: Path
+    process: subprocess.Popen = field(repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def returncode(self):
+        return self.process.poll()
+
+
+class ProcessGroup:
+    """Children started with one environment, each logging to ``log_dir/<name>.log``.
+
+    Children get their own session, so a terminal's Ctrl-C reaches only the
+    parent, which forwards it (``stop``).  Use as a context manager so the
+    children are always stopped.
+    """
+
+    def __init__(self, env: dict, log_dir):
+        self.env = dict(env)
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.children = []
+
+    def start(self, name: str, argv: list) -> Child:
+        if any(child.name == name for child in self.children):
+            raise ValueError(f'a process named {name!r} is already in this group')
+        log_path = self.log_dir / f'{name}.log'
+        with open(log_path, 'ab') as log:
+            process = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, start_new_session=True)
+        child = Child(name, list(argv), log_path, process)
+        self.children.append(child)
+        return child
+
+    def start_node(self, spec: NodeSpec, params_file=None, overrides=None) -> Child:
+        return self.start(spec.name, node_command(spec, params_file, overrides))
+
+    def child(self, name: str) -> Child:
+        for child in self.children:
+            if child.name == name:
+                return child
+        raise KeyError(name)
+
+    def log_text(self, name: str) -> str:
+        """What a child has written so far (for error messages and tests)."""
+        return self.child(name).log_path.read_text(errors='replace')
+
+    def exited(self) -> list:
+        """Children that have already ended, as (name, return code)."""
+        return [(c.name, c.returncode()) for c in self.children if c.returncode() is not None]
+
+    def stop_child(self, child: Child, timeout_s: float = 5.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if child.process.poll() is not None:
+                break
+            try:
+                os.kill(child.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                child.process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                continue
+        return child.process.wait()
+
+    def stop(self, timeout_s: float = 5.0) -> dict:
+        """Stop every child (all signalled at once, in reverse start order); {name: exit code}."""
+        running = [c for c in reversed(self.children) if c.process.poll() is None]
+        for child in running:
+            try:
+                os.kill(child.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout_s
+        for child in running:
+            try:
+                child.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        return {c.name: self.stop_child(c, timeout_s) for c in self.children}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
+
+def describe_exit(code: int) -> str:
+    """'0', '2' or 'signal SIGKILL' for a Popen return code."""
+    if code is not None and code < 0:
+        return f'signal {signal.Signals(-code).name}'
+    return str(code)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process from /proc/<pid>/stat (Linux)."""
+    with open(f'/proc/{pid}/stat') as handle:
+        fields = handle.read().rsplit(')', 1)[1].split()
+    # Fields after the command: state is index 0, utime 11, stime 12 (proc(5) 14 and 15).
+    ticks = int(fields[11]) + int(fields[12])
+    return ticks / os.sysconf('SC_CLK_TCK')

@@ -1,0 +1,84 @@
+"""Shared fixtures: a private loopback ROS environment per test run, process groups
+that always stop their children by PID, and an in-process probe node."""
+import os
+import time
+
+import pytest
+
+from swingfree_ros import ros_env
+from swingfree_ros.process_group import ProcessGroup
+
+
+@pytest.fixture(scope='session', autouse=True)
+def ros_environment():
+    """The loopback environment with a domain id reserved for this test run.
+
+    Also applied to os.environ so in-process rclpy (probe nodes) joins the same
+    private domain; restored afterwards.
+    """
+    domain_id = ros_env.allocate_domain_id()
+    env = ros_env.ros_environment(domain_id)
+    saved = {name: os.environ.get(name) for name in env}
+    os.environ.update(env)
+    yield env
+    for name, value in saved.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
+    ros_env.release_domain_id(domain_id)
+
+
+@pytest.fixture
+def process_group(ros_environment, tmp_path):
+    """A ProcessGroup whose children are stopped (by PID) whatever the test does."""
+    group = ProcessGroup(ros_environment, tmp_path / 'logs')
+    try:
+        yield group
+    finally:
+        group.stop()
+
+
+class Probe:
+    """An rclpy node in its own context for observing the graph from the test."""
+
+    def __init__(self, name):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate, timeout_s: float) -> bool:
+        """Spin until ``predicate()`` is true; False on timeout."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return bool(predicate())
+
+    def spin_for(self, duration_s: float):
+        deadline = time.monotonic() + duration_s
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def probe(ros_environment, request):
+    """A Probe node named after the test, destroyed afterwards."""
+    name = 'probe_' + ''.join(c if c.isalnum() else '_' for c in request.node.name)[:40]
+    handle = Probe(name)
+    try:
+        yield handle
+    finally:
+        handle.close()
