@@ -1,0 +1,106 @@
+"""Residual swing of a planned reference: the project's one definition (DESIGN.md section 2).
+
+The analogous system of the paper (eq. 6) gives the swing through ``e = xe - y``:
+
+    e'' + 2 zeta w e' + w^2 e = -y''          (zeta = 0: the paper's eq. 4/6)
+
+With ``y'' = 0`` after the move ends at ``T``, ``e`` is a free (decaying) oscillation
+``C exp(-zeta w (t - T)) sin(wd (t - T) + phi)``, ``wd = w sqrt(1 - zeta^2)``.  The
+residual is the envelope ``C`` at ``T`` divided by that of an unshaped step of the same
+distance ``Y`` ending at ``T``.  Solving by convolution and integrating by parts gives
+
+    residual = exp(-zeta w T) |V(p)| / |Y|,   V(p) = int y'(t) exp(-p t) dt,
+    p = -zeta w + i wd,
+
+where ``V`` is the Laplace transform of the reference velocity, velocity steps included
+(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` of DESIGN.md
+and equals the input-shaping literature's "percentage residual vibration" (Singer &
+Seering 1990; Singhose, Seering & Singer 1994), also for zeta > 0.  Swing amplitude in
+rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
+(``Plan.velocity_transform``), so a sweep over 1000 frequency ratios is one numpy call.
+"""
+import numpy as np
+from scipy.optimize import brentq
+
+
+def complex_frequency(omega, zeta=0.0):
+    """p = -zeta w + i w sqrt(1 - zeta^2): the free-oscillation pole of the swing."""
+    omega = np.asarray(omega, dtype=float)
+    return omega * (-zeta + 1j * np.sqrt(1.0 - zeta * zeta))
+
+
+def _check_zeta(zeta):
+    if not (np.isfinite(zeta) and 0.0 <= zeta < 1.0):
+        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
+
+
+def residual_from_transform(transform, duration, distance, omega, zeta=0.0):
+    """Residual from a velocity transform ``transform(p)`` of a move ending at ``duration``."""
+    _check_zeta(zeta)
+    omega = np.asarray(omega, dtype=float)
+    p = complex_frequency(omega, zeta)
+    return np.abs(transform(p)) * np.exp(-zeta * omega * duration) / abs(distance)
+
+
+def impulse_transform(amplitudes, times, p):
+    """sum_k A_k exp(-p t_k): the transform of an impulse sequence, vectorised over p."""
+    p = np.asarray(p, dtype=complex)
+    return np.exp(-p[..., None] * np.asarray(times, dtype=float)) @ np.asarray(amplitudes)
+
+
+def impulse_residual(amplitudes, times, omega, zeta=0.0):
+    """Residual of an impulse sequence alone (a shaped unit step): Singhose's V(w, zeta)."""
+    times = np.asarray(times, dtype=float)
+    return residual_from_transform(lambda p: impulse_transform(amplitudes, times, p),
+                                   times[-1], 1.0, omega, zeta)
+
+
+def residual(plan, omega, zeta=0.0):
+    """Residual swing (fraction of an unshaped step) of ``plan`` for swing frequency omega."""
+    return residual_from_transform(plan.velocity_transform, plan.duration, plan.distance,
+                                   omega, zeta)
+
+
+def residual_vs_ratio(plan, ratios, zeta=None):
+    """Residual at w' = ratio * w_n (the plan's design frequency); the paper's Figs 6, 9, 10.
+
+    ``zeta`` defaults to the plan's design damping ratio.
+    """
+    zeta = plan.damping if zeta is None else zeta
+    return residual(plan, np.asarray(ratios, dtype=float) * plan.omega_n, zeta)
+
+
+def band_width(curve, tolerance=0.05, span=(0.2, 3.0), points=2801):
+    """Ratio interval (low, high) around 1 where ``curve(ratio) <= tolerance``.
+
+    ``curve`` maps an array of frequency ratios to residuals.  The boundaries are refined
+    with Brent's method; a tiny relative slack keeps shapers whose hump touches the
+    tolerance at the design (EI, 3-hump EI) counted as inside.  Returns ``(nan, nan)`` when
+    the residual at ratio 1 is above the tolerance.
+    """
+    limit = tolerance * (1.0 + 1e-7)
+    if curve(np.array([1.0]))[0] > limit:
+        return float('nan'), float('nan')
+    grid = np.linspace(span[0], span[1], points)
+    over = curve(grid) > limit
+    centre = int(np.searchsorted(grid, 1.0))
+    below = np.nonzero(over[:centre])[0]
+    above = np.nonzero(over[centre:])[0]
+
+    def edge(a, b):
+        return brentq(lambda r: curve(np.array([r]))[0] - limit, a, b, xtol=1e-12)
+
+    low = edge(grid[below[-1]], grid[below[-1] + 1]) if below.size else span[0]
+    high = edge(grid[centre + above[0] - 1], grid[centre + above[0]]) if above.size \
+        else span[1]
+    return float(low), float(high)
+
+
+def plan_band_width(plan, tolerance=0.05, zeta=None):
+    """band_width of a plan's residual vs frequency ratio."""
+    return band_width(lambda r: residual_vs_ratio(plan, r, zeta), tolerance)
+
+
+def swing_amplitude_deg(residual_value, distance, omega, g=9.81):
+    """Swing angle amplitude (degrees) of a residual (DESIGN.md: theta = res |Y| w^2 / g)."""
+    return np.degrees(np.asarray(residual_value) * abs(distance) * omega ** 2 / g)

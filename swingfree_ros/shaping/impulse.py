@@ -1,0 +1,196 @@
+"""Impulse shapers as small pure functions ``(omega, zeta[, tolerance]) -> (amplitudes, times)``.
+
+Amplitudes are positive and sum to 1; times start at 0 (seconds).  Sources:
+
+* ZV (the paper's two-impulse sequence, section 3.2; Singer & Seering 1990), ZVD and ZVDD
+  (Singer & Seering 1990): ``A_k ~ binomial(n, k) K^k``, ``t_k = k pi / wd``,
+  ``K = exp(-zeta pi / sqrt(1 - zeta^2))``.
+* MZV (Singhose's "modified"/specified-spacing three-impulse ZV with impulses 3/8 of a damped
+  period apart): undamped amplitudes ``[1 - 1/sqrt2, sqrt2 - 1, 1 - 1/sqrt2]``.
+  These equally spaced shapers stay exact with damping when ``t_k = phi_k / wd`` and
+  ``A_k ~ c_k exp(-zeta w t_k)``: the residual sum then reduces to the undamped one.
+* EI, 2-hump EI, 3-hump EI (Singhose, Seering & Singer 1994, "Residual vibration reduction
+  using vector diagrams to generate shaping inputs", ASME J. Mech. Des. 116; Singhose,
+  Porter, Tuttle & Singer 1997, "Vibration reduction using multi-hump input shapers",
+  ASME J. Dyn. Syst. Meas. Control 119): undamped closed forms.  With damping the
+  defining conditions of those papers (residual = tolerance with zero slope at each hump,
+  zero residual at the notches between humps, one hump or notch at the design frequency)
+  are solved numerically, starting from the undamped solution.
+"""
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import fsolve
+
+from swingfree_ros.analysis import impulse_residual, impulse_transform, complex_frequency
+
+
+def _check(omega, zeta):
+    if not (np.isfinite(omega) and omega > 0.0):
+        raise ValueError(f'natural frequency must be a positive finite number, got {omega}')
+    if not (np.isfinite(zeta) and 0.0 <= zeta < 1.0):
+        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
+
+
+def _check_tolerance(tolerance):
+    if not (np.isfinite(tolerance) and 0.0 < tolerance < 0.5):
+        raise ValueError(f'EI tolerance must be in (0, 0.5), got {tolerance}')
+
+
+def _equally_spaced(omega, zeta, weights, phase_step):
+    """Exact damped form of an undamped shaper with impulses ``phase_step`` apart."""
+    _check(omega, zeta)
+    wd = omega * np.sqrt(1.0 - zeta * zeta)
+    times = np.arange(len(weights)) * phase_step / wd
+    amplitudes = np.asarray(weights, dtype=float) * np.exp(-zeta * omega * times)
+    return amplitudes / amplitudes.sum(), times
+
+
+def zv(omega, zeta=0.0):
+    """Zero vibration: two impulses half a damped period apart (paper section 3.2)."""
+    return _equally_spaced(omega, zeta, [1.0, 1.0], np.pi)
+
+
+def zvd(omega, zeta=0.0):
+    """Zero vibration and derivative: three impulses, one damped period long."""
+    return _equally_spaced(omega, zeta, [1.0, 2.0, 1.0], np.pi)
+
+
+def zvdd(omega, zeta=0.0):
+    """ZV with zero first and second derivative: four impulses, 1.5 damped periods."""
+    return _equally_spaced(omega, zeta, [1.0, 3.0, 3.0, 1.0], np.pi)
+
+
+def mzv(omega, zeta=0.0):
+    """Three impulses 3/8 damped period apart: 0.75 periods, between ZV and ZVD."""
+    a = 1.0 - 1.0 / np.sqrt(2.0)
+    return _equally_spaced(omega, zeta, [a, np.sqrt(2.0) - 1.0, a], 0.75 * np.pi)
+
+
+def _ei_undamped(v):
+    return np.array([(1 + v) / 4, (1 - v) / 2, (1 + v) / 4]), np.array([0.0, 0.5, 1.0])
+
+
+def _ei2_undamped(v):
+    x = (v * v * (np.sqrt(1 - v * v) + 1)) ** (1.0 / 3.0)
+    a1 = (3 * x * x + 2 * x + 3 * v * v) / (16 * x)
+    return np.array([a1, 0.5 - a1, 0.5 - a1, a1]), np.array([0.0, 0.5, 1.0, 1.5])
+
+
+def _ei3_undamped(v):
+    a1 = (1 + 3 * v + 2 * np.sqrt(2 * (v * v + v))) / 16
+    a2 = (1 - v) / 4
+    return np.array([a1, a2, 1 - 2 * (a1 + a2), a2, a1]), np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+
+
+# Per EI shaper: undamped closed form (times in periods), what sits at the design
+# frequency, and how many notches and humps lie beside it.  Unknowns (n-1 amplitudes,
+# n-1 times, the side frequencies) match the equations (two per notch, two per hump).
+_EI_FAMILY = {
+    'ei': (_ei_undamped, 'hump', 2, 0),
+    'ei2': (_ei2_undamped, 'notch', 2, 2),
+    'ei3': (_ei3_undamped, 'hump', 4, 2),
+}
+
+
+def _extrema_near_one(amplitudes, times, zeta):
+    """Local minima (notches) and maxima (humps) of the residual near ratio 1, not at 1."""
+    grid = np.linspace(0.2, 1.8, 3201)
+    res = impulse_residual(amplitudes, times, grid, zeta)
+    inner = slice(1, -1)
+    minima = grid[inner][(res[inner] < res[:-2]) & (res[inner] < res[2:])]
+    maxima = grid[inner][(res[inner] > res[:-2]) & (res[inner] > res[2:])]
+    return ([w for w in minima if abs(w - 1.0) > 0.02], [w for w in maxima if abs(w - 1.0) > 0.02])
+
+
+@lru_cache(maxsize=256)
+def _ei_normalised(kind, zeta, tolerance):
+    """EI-family shaper for omega = 1 as tuples (amplitudes, times)."""
+    undamped, centre, k_notch, k_humps = _EI_FAMILY[kind]
+    amps0, periods = undamped(tolerance)
+    times0 = 2 * np.pi * periods
+    if zeta == 0.0:
+        return tuple(amps0), tuple(times0)
+    n = len(amps0)
+    # Start from the damped-spacing transform of the undamped shaper.
+    guess_t = times0 / np.sqrt(1 - zeta * zeta)
+    guess_a = amps0 * np.exp(-zeta * guess_t)
+    guess_a /= guess_a.sum()
+    notches, humps = _extrema_near_one(amps0, times0, 0.0)
+    notches = sorted(notches, key=lambda w: abs(w - 1))[:k_notch]
+    humps = sorted(humps, key=lambda w: abs(w - 1))[:k_humps]
+    x0 = np.concatenate([guess_a[:-1], guess_t[1:], notches, humps])
+
+    def unpack(x):
+        amps = np.append(x[:n - 1], 1.0 - np.sum(x[:n - 1]))
+        times = np.concatenate([[0.0], x[n - 1:2 * n - 2]])
+        return amps, times, x[2 * n - 2:2 * n - 2 + k_notch], x[2 * n - 2 + k_notch:]
+
+    def hump_equations(amps, times, w):
+        h = 1e-6
+        slope = (impulse_residual(amps, times, w + h, zeta)
+                 - impulse_residual(amps, times, w - h, zeta)) / (2 * h)
+        return [impulse_residual(amps, times, w, zeta) - tolerance, slope]
+
+    def equations(x):
+        amps, times, notch_w, hump_w = unpack(x)
+        eqs = []
+        for w in list(notch_w) + ([1.0] if centre == 'notch' else []):
+            value = impulse_transform(amps, times, complex_frequency(w, zeta))
+            eqs += [value.real, value.imag]
+        for w in list(hump_w) + ([1.0] if centre == 'hump' else []):
+            eqs += hump_equations(amps, times, w)
+        return eqs
+
+    x, info, ok, message = fsolve(equations, x0, full_output=True, xtol=1e-13)
+    amps, times, _, _ = unpack(x)
+    if ok != 1 or np.max(np.abs(equations(x))) > 1e-9 or np.any(amps <= 0) \
+            or np.any(np.diff(times) <= 0):
+        raise ValueError(f'{kind} shaper has no solution for damping ratio {zeta} and '
+                         f'tolerance {tolerance} (numerical solve: {message.strip()})')
+    return tuple(amps), tuple(times)
+
+
+def _ei_family(kind, omega, zeta, tolerance):
+    _check(omega, zeta)
+    _check_tolerance(tolerance)
+    amps, times = _ei_normalised(kind, float(zeta), float(tolerance))
+    return np.array(amps), np.array(times) / omega
+
+
+def ei(omega, zeta=0.0, tolerance=0.05):
+    """Extra-insensitive: residual = tolerance at the design, notches either side."""
+    return _ei_family('ei', omega, zeta, tolerance)
+
+
+def ei2(omega, zeta=0.0, tolerance=0.05):
+    """Two-hump EI: a notch at the design frequency between two humps at the tolerance."""
+    return _ei_family('ei2', omega, zeta, tolerance)
+
+
+def ei3(omega, zeta=0.0, tolerance=0.05):
+    """Three-hump EI: humps at the tolerance at and either side of the design frequency."""
+    return _ei_family('ei3', omega, zeta, tolerance)
+
+
+# name -> (function, one-line description, exact at the design frequency, uses tolerance)
+SHAPERS = {
+    'zv': (zv, 'ZV: two impulses, +0.5 period; the paper\'s method 2', True, False),
+    'mzv': (mzv, 'MZV: three impulses 3/8 period apart, +0.75 period', True, False),
+    'zvd': (zvd, 'ZVD: three impulses, +1 period, robust to frequency error', True, False),
+    'zvdd': (zvdd, 'ZVDD: four impulses, +1.5 periods, more robust', True, False),
+    'ei': (ei, 'EI: three impulses, +1 period, residual <= tolerance over a wide band',
+           False, True),
+    'ei2': (ei2, '2-hump EI: four impulses, +1.5 periods, wider band', True, True),
+    'ei3': (ei3, '3-hump EI: five impulses, +2 periods, widest band', False, True),
+}
+
+
+def shaper(name, omega, zeta=0.0, tolerance=0.05):
+    """(amplitudes, times) of the named shaper."""
+    if name not in SHAPERS:
+        raise ValueError(f'unknown shaper {name!r}; choose one of {", ".join(SHAPERS)}')
+    function, _, _, uses_tolerance = SHAPERS[name]
+    if uses_tolerance:
+        return function(omega, zeta, tolerance)
+    return function(omega, zeta)

@@ -1,0 +1,475 @@
+"""Moves: what a user asks for (MoveSpec), limits, the method table and the planned Plan.
+
+A plan is a sum of *pieces* (a scaled, delayed base profile each), optionally passed
+through a unit-area moving-average filter of length ``smoothing`` (corner smoothing:
+the transform is multiplied by that of the filter, so a zero residual stays zero, and the
+ramp's velocity steps become finite accelerations).  Everything downstream — sampling
+for the nodes, the residual in ``analysis``, the CLI and reports — uses the same Plan.
+
+Adding a method is one entry in ``_METHOD_TABLE`` via ``register_method(name,
+description, build)``: ``build(spec, omega)`` returns ``PlanParts``.
+"""
+from dataclasses import asdict, dataclass, field
+import math
+from typing import Callable, Optional, Tuple
+
+import numpy as np
+
+from swingfree_ros.analysis import residual
+from swingfree_ros.shaping.impulse import SHAPERS, shaper
+from swingfree_ros.shaping.profiles import PROFILES
+from swingfree_ros.shaping.ramp import ramp_split
+
+G = 9.81
+
+
+class MoveRejected(ValueError):
+    """A move that cannot be planned as asked (too short, over a limit)."""
+
+
+def natural_frequency(m, r, ig, g=G):
+    """Swing natural frequency of a compound pendulum, paper eq. 5: sqrt(m g r / I0)."""
+    for name, value in (('mass m', m), ('distance r', r), ('g', g)):
+        _positive(name, value)
+    _finite_nonnegative('inertia IG', ig)
+    return math.sqrt(m * g * r / (ig + m * r * r))
+
+
+def _finite(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a number, got {value!r}') from None
+    if not math.isfinite(value):
+        raise ValueError(f'{name} must be finite, got {value}')
+    return value
+
+
+def _positive(name, value):
+    value = _finite(name, value)
+    if value <= 0.0:
+        raise ValueError(f'{name} must be > 0, got {value}')
+    return value
+
+
+def _finite_nonnegative(name, value):
+    value = _finite(name, value)
+    if value < 0.0:
+        raise ValueError(f'{name} must be >= 0, got {value}')
+    return value
+
+
+@dataclass(frozen=True)
+class MoveSpec:
+    """A requested move; validated on construction (ValueError names the parameter).
+
+    Give ``distance`` or ``target`` (absolute, with ``start``); the swing frequency as
+    ``omega_n`` (rad/s), ``period`` (s) or ``pendulum`` = (m, r, IG) for eq. 5.
+    ``duration`` is the total move time (s), shaper and smoothing included.
+    """
+
+    method: str
+    duration: float
+    distance: Optional[float] = None
+    start: float = 0.0
+    target: Optional[float] = None
+    omega_n: Optional[float] = None
+    period: Optional[float] = None
+    pendulum: Optional[Tuple[float, float, float]] = None
+    damping: float = 0.0
+    smoothing: float = 0.0
+    base: str = 'cycloid'
+    y1: Optional[float] = None
+    tolerance: float = 0.05
+
+    def __post_init__(self):
+        if self.method not in _METHOD_TABLE:
+            raise ValueError(f'unknown method {self.method!r}; choose one of '
+                             f'{", ".join(_METHOD_TABLE)}')
+        set_ = object.__setattr__
+        set_(self, 'duration', _positive('duration', self.duration))
+        set_(self, 'start', _finite('start', self.start))
+        if (self.distance is None) == (self.target is None):
+            raise ValueError('give exactly one of distance and target')
+        if self.distance is not None:
+            set_(self, 'distance', _finite('distance', self.distance))
+            set_(self, 'target', self.start + self.distance)
+        else:
+            set_(self, 'target', _finite('target', self.target))
+            set_(self, 'distance', self.target - self.start)
+        if self.distance == 0.0:
+            raise ValueError('distance must be non-zero (target equals start)')
+        given = [n for n in ('omega_n', 'period', 'pendulum') if getattr(self, n) is not None]
+        if len(given) != 1:
+            raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
+        if self.omega_n is not None:
+            set_(self, 'omega_n', _positive('natural frequency omega_n', self.omega_n))
+        elif self.period is not None:
+            set_(self, 'omega_n', 2 * math.pi / _positive('period', self.period))
+        else:
+            if len(self.pendulum) != 3:
+                raise ValueError('pendulum must be (m, r, IG)')
+            set_(self, 'omega_n', natural_frequency(*self.pendulum))
+        damping = _finite('damping', self.damping)
+        if not 0.0 <= damping < 1.0:
+            raise ValueError(f'damping must be in [0, 1), got {damping}')
+        set_(self, 'damping', damping)
+        set_(self, 'smoothing', _finite_nonnegative('smoothing', self.smoothing))
+        if self.base not in PROFILES or PROFILES[self.base].start_jump:
+            smooth = [n for n, p in PROFILES.items() if not p.start_jump]
+            raise ValueError(f'unknown base profile {self.base!r}; choose one of '
+                             f'{", ".join(smooth)}')
+        if self.y1 is not None:
+            set_(self, 'y1', _finite('y1', self.y1))
+        tolerance = _finite('tolerance', self.tolerance)
+        if not 0.0 < tolerance < 0.5:
+            raise ValueError(f'tolerance must be in (0, 0.5), got {tolerance}')
+        set_(self, 'tolerance', tolerance)
+
+    @property
+    def period_n(self):
+        return 2 * math.pi / self.omega_n
+
+    def replace(self, **changes):
+        """A copy with some fields changed (distance/target kept consistent)."""
+        values = asdict(self)
+        values.update(changes)
+        if 'target' in changes:
+            values['distance'] = None
+        else:
+            values['target'] = None
+        values['period'] = values['pendulum'] = None
+        if 'period' in changes or 'pendulum' in changes:
+            values['omega_n'] = None
+            values.update({k: changes[k] for k in ('period', 'pendulum') if k in changes})
+        return MoveSpec(**values)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """``distance`` times a normalised profile, starting at ``t0`` and lasting ``tau``.
+
+    ``profile`` is a name in PROFILES or a ``profiles.Profile`` instance (so a new method
+    can bring its own normalised shape).
+    """
+
+    profile: object
+    distance: float
+    t0: float
+    tau: float
+
+    @property
+    def shape(self):
+        return PROFILES[self.profile] if isinstance(self.profile, str) else self.profile
+
+
+@dataclass
+class PlanParts:
+    """What a method builder returns: pieces plus the method's own numbers."""
+
+    pieces: list
+    y1: Optional[float] = None
+    y2: Optional[float] = None
+    impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
+    info: dict = field(default_factory=dict)
+
+
+class Plan:
+    """A planned move: sampling, transform of its velocity, peaks, summary."""
+
+    _PEAK_SAMPLES = 2001
+
+    def __init__(self, spec, parts):
+        self.spec = spec
+        self.pieces = list(parts.pieces)
+        self.y1, self.y2 = parts.y1, parts.y2
+        self.impulses = parts.impulses
+        self.info = dict(parts.info)
+        self.smoothing = spec.smoothing
+        self.start, self.target, self.distance = spec.start, spec.target, spec.distance
+        self.omega_n, self.damping = spec.omega_n, spec.damping
+        self.method = spec.method
+        self.duration = max(p.t0 + p.tau for p in self.pieces) + self.smoothing
+        self._peaks = None
+
+    def _relative(self, t):
+        t = np.asarray(t, dtype=float)
+        pos = np.zeros_like(t)
+        vel = np.zeros_like(t)
+        acc = np.zeros_like(t)
+        ts = self.smoothing
+        for piece in self.pieces:
+            profile = piece.shape
+            x = (t - piece.t0) / piece.tau
+            if ts > 0.0:
+                # Moving average of length ts: exact from the profile's running integral.
+                xs = x - ts / piece.tau
+                integral = profile.running_integral(x) - profile.running_integral(xs)
+                p1, v1, _ = profile.sample(x)
+                p0, v0, _ = profile.sample(xs)
+                pos += piece.distance * piece.tau * integral / ts
+                vel += piece.distance * (p1 - p0) / ts
+                acc += piece.distance * (v1 - v0) / (piece.tau * ts)
+            else:
+                p, v, a = profile.sample(x)
+                pos += piece.distance * p
+                vel += piece.distance * v / piece.tau
+                acc += piece.distance * a / piece.tau ** 2
+        return pos, vel, acc
+
+    def sample(self, t):
+        """(position, velocity, acceleration) at times t (s since the move start)."""
+        t = np.asarray(t, dtype=float)
+        pos, vel, acc = self._relative(t)
+        done = t >= self.duration
+        pos = np.where(done, self.distance, pos)
+        vel = np.where(done, 0.0, vel)
+        acc = np.where(done, 0.0, acc)
+        return self.start + pos, vel, acc
+
+    def velocity_transform(self, p):
+        """int y'(t) exp(-p t) dt of the move (velocity steps included), vectorised over p."""
+        p = np.asarray(p, dtype=complex)
+        total = np.zeros_like(p)
+        for piece in self.pieces:
+            total = total + piece.distance * np.exp(-p * piece.t0) \
+                * piece.shape.laplace(p * piece.tau)
+        if self.smoothing > 0.0:
+            total = total * PROFILES['ramp'].laplace(p * self.smoothing)
+        return total
+
+    @property
+    def velocity_steps(self):
+        """[(time, jump in m/s)] of the velocity; empty when smoothed."""
+        if self.smoothing > 0.0:
+            return []
+        steps = {}
+        for piece in self.pieces:
+            profile = piece.shape
+            for t, jump in ((piece.t0, profile.start_jump), (piece.t0 + piece.tau,
+                                                             profile.end_jump)):
+                if jump:
+                    steps[t] = steps.get(t, 0.0) + piece.distance * jump / piece.tau
+        return sorted(steps.items())
+
+    def _compute_peaks(self):
+        if self._peaks is None:
+            edges = [p.t0 for p in self.pieces] + [p.t0 + p.tau for p in self.pieces]
+            edges += [e + self.smoothing for e in edges]
+            t = np.union1d(np.linspace(0.0, self.duration, self._PEAK_SAMPLES), edges)
+            t = np.union1d(t, np.maximum(np.asarray(edges) - 1e-12, 0.0))
+            pos, vel, acc = self.sample(t)
+            peak_acc = math.inf if self.velocity_steps else float(np.max(np.abs(acc)))
+            self._peaks = (float(np.min(pos)), float(np.max(pos)),
+                           float(np.max(np.abs(vel))), peak_acc)
+        return self._peaks
+
+    @property
+    def position_range(self):
+        return self._compute_peaks()[:2]
+
+    @property
+    def peak_velocity(self):
+        return self._compute_peaks()[2]
+
+    @property
+    def peak_acceleration(self):
+        """Peak |acceleration| (m/s^2); inf when the velocity has steps (unsmoothed ramp)."""
+        return self._compute_peaks()[3]
+
+    def residual(self, ratio=1.0):
+        """Residual swing at w' = ratio * w_n with the design damping (analysis.residual)."""
+        return float(residual(self, ratio * self.omega_n, self.damping))
+
+    def summary(self):
+        """JSON-ready description of the plan."""
+        low, high = self.position_range
+        out = {
+            'method': self.method,
+            'description': METHODS[self.method],
+            'start': self.start, 'target': self.target, 'distance': self.distance,
+            'duration': self.duration,
+            'omega_n': self.omega_n, 'period': 2 * math.pi / self.omega_n,
+            'damping': self.damping, 'smoothing': self.smoothing,
+            'peak_velocity': self.peak_velocity,
+            'peak_acceleration': (None if math.isinf(self.peak_acceleration)
+                                  else self.peak_acceleration),
+            'velocity_steps': [[t, jump] for t, jump in self.velocity_steps],
+            'position_min': low, 'position_max': high,
+            'residual_at_design': self.residual(),
+        }
+        if self.y1 is not None:
+            out.update(y1=self.y1, y2=self.y2)
+        if self.impulses is not None:
+            out['impulse_times'] = [float(v) for v in self.impulses[0]]
+            out['impulse_amplitudes'] = [float(v) for v in self.impulses[1]]
+        out.update(self.info)
+        return out
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Admissible motion; any field left None is not checked."""
+
+    min_position: Optional[float] = None
+    max_position: Optional[float] = None
+    max_velocity: Optional[float] = None
+    max_acceleration: Optional[float] = None
+
+    def __post_init__(self):
+        for name in ('min_position', 'max_position'):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        for name in ('max_velocity', 'max_acceleration'):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        if None not in (self.min_position, self.max_position) \
+                and self.min_position >= self.max_position:
+            raise ValueError('min_position must be below max_position')
+
+    def violations(self, plan):
+        """[(limit name, value, limit, excess)] of the plan."""
+        out = []
+        low, high = plan.position_range
+        if self.min_position is not None and low < self.min_position:
+            out.append(('min_position', low, self.min_position, self.min_position - low))
+        if self.max_position is not None and high > self.max_position:
+            out.append(('max_position', high, self.max_position, high - self.max_position))
+        if self.max_velocity is not None and plan.peak_velocity > self.max_velocity:
+            out.append(('max_velocity', plan.peak_velocity, self.max_velocity,
+                        plan.peak_velocity - self.max_velocity))
+        if self.max_acceleration is not None and plan.peak_acceleration > \
+                self.max_acceleration:
+            out.append(('max_acceleration', plan.peak_acceleration, self.max_acceleration,
+                        plan.peak_acceleration - self.max_acceleration))
+        return out
+
+
+_UNITS = {'min_position': 'm', 'max_position': 'm', 'max_velocity': 'm/s',
+          'max_acceleration': 'm/s^2'}
+
+
+@dataclass(frozen=True)
+class Method:
+    description: str
+    build: Callable
+
+
+_METHOD_TABLE = {}
+METHODS = {}
+
+
+def register_method(name, description, build):
+    """Add a method: ``build(spec) -> PlanParts`` (raise MoveRejected if impossible)."""
+    _METHOD_TABLE[name] = Method(description, build)
+    METHODS[name] = description
+
+
+def _build_base(spec):
+    return PlanParts([Piece(spec.method, spec.distance, 0.0, _time_left(spec, 0.0))])
+
+
+def _time_left(spec, shaper_time):
+    """Time left for the base profile after the shaper and the smoothing (s)."""
+    used = shaper_time + spec.smoothing
+    left = spec.duration - used
+    if left <= 0.0:
+        raise MoveRejected(f'duration {spec.duration:.4g} s is too short for {spec.method}: '
+                           f'shaper {shaper_time:.4g} s + smoothing {spec.smoothing:.4g} s '
+                           f'leave no time for the base profile; the total must be longer '
+                           f'than {used:.4g} s')
+    return left
+
+
+def _build_ramp(base, custom=False):
+    def build(spec):
+        tau = _time_left(spec, 0.0)
+        if custom:
+            if spec.y1 is None:
+                raise ValueError('ramp_custom needs y1 (the base profile\'s share, m)')
+            y1 = spec.y1
+        else:
+            y1 = ramp_split(base, spec.distance, tau, spec.omega_n, spec.damping)
+        y2 = spec.distance - y1
+        return PlanParts([Piece(base, y1, 0.0, tau), Piece('ramp', y2, 0.0, tau)],
+                         y1=y1, y2=y2, info={'base': base, 'tau': tau})
+    return build
+
+
+def _build_shaped(name):
+    def build(spec):
+        amps, times = shaper(name, spec.omega_n, spec.damping, spec.tolerance)
+        tau = _time_left(spec, times[-1])
+        pieces = [Piece(spec.base, spec.distance * a, t, tau) for a, t in zip(amps, times)]
+        info = {'base': spec.base, 'base_duration': tau, 'shaper_duration': float(times[-1])}
+        if SHAPERS[name][3]:
+            info['tolerance'] = spec.tolerance
+        return PlanParts(pieces, impulses=(times, amps), info=info)
+    return build
+
+
+register_method('cycloid', 'unshaped full cycloid (paper eq. 7); swing-free only if the '
+                'duration is a multiple (>= 2) of the period', _build_base)
+register_method('poly345', 'unshaped 3-4-5 polynomial', _build_base)
+register_method('ramp_cycloid', 'ramp superimposed on a cycloid, Y1/Y2 from paper eq. 12 '
+                '(method 1); velocity steps unless smoothed', _build_ramp('cycloid'))
+register_method('ramp_poly345', 'ramp superimposed on a 3-4-5 polynomial, general split '
+                'Y1 g_base + Y2 g_ramp = 0', _build_ramp('poly345'))
+register_method('ramp_custom', 'ramp superimposed on a cycloid with a user-given Y1 '
+                '(e.g. the paper\'s Y1 = Y2 = 0.15 m counter-example)',
+                _build_ramp('cycloid', custom=True))
+for _name, (_f, _description, _exact, _tol) in SHAPERS.items():
+    register_method(_name, f'{_description}; convolved with the base profile (method 2)',
+                    _build_shaped(_name))
+
+
+def _plan_unchecked(spec):
+    return Plan(spec, _METHOD_TABLE[spec.method].build(spec))
+
+
+def _shortest_passing(spec, limits):
+    """Shortest total duration (s) whose plan passes ``limits``, or None if none does."""
+    def passes(duration):
+        try:
+            return not limits.violations(_plan_unchecked(spec.replace(duration=duration)))
+        except MoveRejected:
+            return False
+    high = spec.duration
+    for _ in range(40):
+        if passes(high):
+            break
+        high *= 2.0
+    else:
+        return None
+    low = 0.0
+    while high - low > 1e-4 * high:
+        mid = 0.5 * (low + high)
+        if passes(mid):
+            high = mid
+        else:
+            low = mid
+    return high
+
+
+def plan_move(spec, limits=None):
+    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them."""
+    plan = _plan_unchecked(spec)
+    if limits is None:
+        return plan
+    problems = limits.violations(plan)
+    if not problems:
+        return plan
+    parts = []
+    for name, value, limit, excess in problems:
+        unit = _UNITS[name]
+        if math.isinf(value):
+            parts.append(f'{name} {limit:.4g} {unit} exceeded: the velocity steps '
+                         f'{[round(j, 4) for _, j in plan.velocity_steps]} m/s need infinite '
+                         'acceleration (set a smoothing time)')
+        else:
+            parts.append(f'{name} {limit:.4g} {unit} exceeded by {excess:.4g} {unit} '
+                         f'(plan reaches {value:.4g} {unit})')
+    shortest = _shortest_passing(spec, limits)
+    advice = ('no duration passes' if shortest is None
+              else f'shortest duration that passes: {shortest:.4g} s')
+    raise MoveRejected(f'{spec.method} move refused: {"; ".join(parts)}; {advice}')

@@ -1,0 +1,30 @@
+"""Method 1 of the paper: a ramp superimposed on a base profile (section 3.1).
+
+The move is ``Y1 base(t/tau) + Y2 t/tau`` with ``Y1 + Y2 = Y``.  Its velocity transform is
+``Y1 L_base(p tau) + Y2 L_ramp(p tau)``; zero residual needs this to vanish at the swing
+pole p.  For a base whose velocity is symmetric about tau/2 both transforms carry the
+phase ``exp(-p tau / 2)`` and, undamped, the ratio is real, so
+
+    Y1 = -Y L_ramp / (L_base - L_ramp)
+
+is exact; for the cycloid it is the paper's eq. 12, ``Y1 = Y (1 - (tn/tau)^2)``.  With
+damping the ratio is complex and no real split cancels the swing exactly; the real Y1 of
+least residual is used instead (the residual it leaves is reported by the plan).
+"""
+import numpy as np
+
+from swingfree_ros.analysis import complex_frequency
+from swingfree_ros.shaping.profiles import PROFILES
+
+
+def ramp_split(base, distance, tau, omega, zeta=0.0):
+    """Y1 (the base profile's share of ``distance``) of a swing-free ramp + base move."""
+    s = complex_frequency(omega, zeta) * tau
+    a = complex(PROFILES[base].laplace(s))
+    b = complex(PROFILES['ramp'].laplace(s))
+    d = a - b
+    if abs(d) < 1e-14:
+        # Both transforms vanish together (e.g. cycloid with tau a multiple >= 2 of the
+        # period): the base alone is swing-free, so no ramp is needed.
+        return float(distance)
+    return float(np.real(-distance * b * np.conj(d)) / abs(d) ** 2)
