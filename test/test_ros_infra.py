@@ -1,0 +1,211 @@
+"""ros_env, timing and process_group (ROS-free parts) and the loopback-only DDS profile."""
+import math
+import re
+import shutil
+import subprocess
+import sys
+import textwrap
+import time
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from swingfree_ros import ros_env
+from swingfree_ros.paths import config_path
+from swingfree_ros.process_group import cpu_seconds, describe_exit, node_command, NodeSpec, \
+    ProcessGroup
+from swingfree_ros.timing import LoopStats
+
+
+def test_ros_variables_keep_discovery_on_loopback():
+    env = ros_env.ros_environment(7, base={'ROS_STATIC_PEERS': '10.0.0.1', 'PATH': '/bin',
+                                           'ROS_LOCALHOST_ONLY': '0'})
+    assert env['ROS_DOMAIN_ID'] == '7'
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(config_path('fastdds_loopback.xml'))
+    assert 'ROS_STATIC_PEERS' not in env and 'ROS_LOCALHOST_ONLY' not in env
+    assert env['PATH'] == '/bin'
+
+
+def test_domain_ids_are_private_and_validated():
+    first = ros_env.allocate_domain_id(seed=40)
+    second = ros_env.allocate_domain_id(seed=40)
+    try:
+        assert first != second
+        assert ros_env.DOMAIN_MIN <= first <= ros_env.DOMAIN_MAX
+    finally:
+        ros_env.release_domain_id(first)
+        ros_env.release_domain_id(second)
+    with pytest.raises(ValueError, match='0..232'):
+        ros_env.validate_domain_id(233)
+
+
+def test_domain_reserved_by_another_process_is_skipped(tmp_path):
+    holder = subprocess.Popen(
+        [sys.executable, '-c', 'from swingfree_ros import ros_env; import sys, time; '
+         'print(ros_env.allocate_domain_id(seed=60), flush=True); time.sleep(30)'],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        held = int(holder.stdout.readline())
+        mine = ros_env.allocate_domain_id(seed=60)
+        ros_env.release_domain_id(mine)
+        assert mine != held
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_profile_allows_only_loopback_udp_and_shared_memory():
+    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ET.parse(config_path('fastdds_loopback.xml')).getroot()
+    kinds = {d.find('p:transport_id', ns).text: d.find('p:type', ns).text
+             for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')}
+    assert sorted(kinds.values()) == ['SHM', 'UDPv4']
+    udp = [d for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')
+           if d.find('p:type', ns).text == 'UDPv4'][0]
+    assert [a.text for a in udp.iter(f'{{{ns["p"]}}}address')] == ['127.0.0.1']
+    participant = root.find('p:participant', ns)
+    assert participant.get('is_default_profile') == 'true'
+    assert participant.find('p:rtps/p:useBuiltinTransports', ns).text == 'false'
+    used = [t.text for t in participant.find('p:rtps/p:userTransports', ns)]
+    assert sorted(used) == sorted(kinds)
+    peers = [a.text for a in participant.iter(f'{{{ns["p"]}}}address')]
+    assert peers == ['127.0.0.1']
+
+
+def test_loop_stats_figures_for_a_known_sequence():
+    stats = LoopStats(1000.0)
+    t = 0.0
+    stats.tick(t)
+    periods = [0.001] * 98 + [0.0015, 0.004]
+    for period in periods:
+        t += period
+        stats.tick(t)
+        stats.done(t + (0.0012 if period == 0.004 else 0.0002))
+    s = stats.snapshot()
+    assert s['ticks'] == 100
+    assert s['rate_hz'] == pytest.approx(100 / sum(periods))
+    assert s['period_p50_ms'] == pytest.approx(1.0)
+    assert s['period_p99_ms'] == pytest.approx(1.5)
+    assert s['period_max_ms'] == pytest.approx(4.0)
+    assert s['jitter_p50_ms'] == pytest.approx(0.0)
+    assert s['jitter_max_ms'] == pytest.approx(3.0)
+    assert s['gaps'] == 1
+    assert s['overruns'] == 1
+    assert s['busy_p50_ms'] == pytest.approx(0.2)
+    assert s['busy_max_ms'] == pytest.approx(1.2)
+
+
+def test_loop_stats_warmup_and_errors():
+    stats = LoopStats(100.0, warmup_s=1.0)
+    for k in range(300):
+        stats.tick(k * 0.01 if k != 50 else 0.6)
+    s = stats.snapshot()
+    assert s['gaps'] == 0
+    assert s['ticks'] == 200  # ticks at t = 1.00 .. 2.99 s
+    assert s['recent_rate_hz'] == pytest.approx(100.0)
+    with pytest.raises(ValueError, match='rate_hz'):
+        LoopStats(0.0)
+    with pytest.raises(ValueError, match='rate_hz'):
+        LoopStats(math.nan)
+
+
+def test_process_group_logs_exit_codes_and_cpu(tmp_path):
+    with ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path) as group:
+        quick = group.start('quick', [sys.executable, '-c', 'print("hello"); raise SystemExit(3)'])
+        sleeper = group.start('sleeper', [sys.executable, '-c', 'import time; time.sleep(60)'])
+        assert quick.process.wait(timeout=10) == 3
+        assert cpu_seconds(sleeper.pid) >= 0.0
+        with pytest.raises(ValueError, match='already'):
+            group.start('quick', ['true'])
+        codes = group.stop(timeout_s=2.0)
+    assert codes['quick'] == 3
+    assert describe_exit(codes['sleeper']) in ('signal SIGINT', '1')
+    assert 'hello' in group.log_text('quick')
+
+
+def test_node_command_passes_params_and_overrides():
+    argv = node_command(NodeSpec('x', 'pkg.mod'), '/p.yaml', {'rate': 500.0, 'on': True},
+                        python='py')
+    assert argv == ['py', '-m', 'pkg.mod', '--ros-args', '--params-file', '/p.yaml',
+                    '-p', 'rate:=500.0', '-p', 'on:=true']
+
+
+_TALKER = textwrap.dedent('''
+    import sys, rclpy
+    from std_msgs.msg import String
+    from swingfree_ros.nodes.common import STREAM_QOS, run_node
+    def make():
+        node = rclpy.create_node(sys.argv[1])
+        if sys.argv[1] == 'talker':
+            pub = node.create_publisher(String, '/loopback_check', STREAM_QOS)
+            node.create_timer(0.05, lambda: pub.publish(String(data='x')))
+        else:
+            node.create_subscription(String, '/loopback_check',
+                                     lambda m: print('received', flush=True), STREAM_QOS)
+        return node
+    sys.exit(run_node(make))
+''')
+
+
+def _sockets_of(pids):
+    out = subprocess.run(['ss', '-uapn'], capture_output=True, text=True, check=True).stdout
+    rows = []
+    for line in out.splitlines():
+        if any(f'pid={pid},' in line for pid in pids):
+            rows.append(line.split()[3].rsplit(':', 1))
+    return rows
+
+
+@pytest.mark.skipif(shutil.which('ss') is None, reason='needs ss (iproute2)')
+def test_two_processes_discover_each_other_over_loopback_only(process_group, tmp_path):
+    script = tmp_path / 'talk.py'
+    script.write_text(_TALKER)
+    talker = process_group.start('talker', [sys.executable, str(script), 'talker'])
+    listener = process_group.start('listener', [sys.executable, str(script), 'listener'])
+    end = time.monotonic() + 20.0
+    while 'received' not in process_group.log_text('listener') and time.monotonic() < end:
+        time.sleep(0.2)
+    assert 'received' in process_group.log_text('listener'), process_group.log_text('listener')
+    domain = int(process_group.env['ROS_DOMAIN_ID'])
+    rtps_ports = range(7400 + 250 * domain, 7400 + 250 * (domain + 1))
+    sockets = _sockets_of([talker.pid, listener.pid])
+    rtps = [(addr, port) for addr, port in sockets if int(port) in rtps_ports]
+    assert rtps, sockets
+    # Every RTPS listening port (discovery and user data) is on loopback; no multicast group.
+    assert all(addr == '127.0.0.1' for addr, _ in rtps), rtps
+    assert not any(addr.startswith('239.') for addr, _ in sockets), sockets
+    codes = process_group.stop()
+    assert codes == {'talker': 0, 'listener': 0}, codes
+
+
+def _strace_works():
+    if shutil.which('strace') is None:
+        return False
+    probe = subprocess.run(['strace', '-qq', '-e', 'trace=none', 'true'], capture_output=True)
+    return probe.returncode == 0
+
+
+@pytest.mark.skipif(not _strace_works(), reason='needs a working strace (ptrace allowed)')
+def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
+    """rmw_fastrtps adds its own UDP transport under LOCALHOST; check what is really sent."""
+    script = tmp_path / 'talk.py'
+    script.write_text(_TALKER)
+    trace = tmp_path / 'trace.txt'
+    listener = subprocess.Popen([sys.executable, str(script), 'listener'], env=ros_environment,
+                                stdout=subprocess.PIPE, text=True)
+    try:
+        talker = subprocess.run(
+            ['strace', '-f', '-qq', '-e', 'trace=sendto,sendmsg,connect', '-o', str(trace),
+             'timeout', '--preserve-status', '-s', 'INT', '6',
+             sys.executable, str(script), 'talker'],
+            env=ros_environment, capture_output=True, text=True, timeout=60)
+    finally:
+        listener.send_signal(2)
+        received = listener.communicate(timeout=20)[0]
+    assert talker.returncode == 0, talker.stderr
+    assert 'received' in received
+    destinations = re.findall(r'sin_addr=inet_addr\("([0-9.]+)"\)', trace.read_text())
+    assert destinations, 'no UDP traffic traced'
+    assert set(destinations) == {'127.0.0.1'}
