@@ -103,37 +103,45 @@ def _extrema_near_one(amplitudes, times, zeta):
     return ([w for w in minima if abs(w - 1.0) > 0.02], [w for w in maxima if abs(w - 1.0) > 0.02])
 
 
+_ZETA_STEP = 0.02
+
+
+def _unpack(x, n, k_notch):
+    amps = np.append(x[:n - 1], 1.0 - np.sum(x[:n - 1]))
+    times = np.concatenate([[0.0], x[n - 1:2 * n - 2]])
+    return amps, times, x[2 * n - 2:2 * n - 2 + k_notch], x[2 * n - 2 + k_notch:]
+
+
 @lru_cache(maxsize=256)
-def _ei_normalised(kind, zeta, tolerance):
-    """EI-family shaper for omega = 1 as tuples (amplitudes, times)."""
+def _ei_solution(kind, zeta, tolerance):
+    """Unknowns (amplitudes, times, notch and hump frequencies) for omega = 1.
+
+    Undamped: the closed form.  Damped: Newton-type solve continued from the solution at
+    the next lower multiple of 0.02 in zeta, down to the undamped one.
+    """
     undamped, centre, k_notch, k_humps = _EI_FAMILY[kind]
     amps0, periods = undamped(tolerance)
-    times0 = 2 * np.pi * periods
-    if zeta == 0.0:
-        return tuple(amps0), tuple(times0)
     n = len(amps0)
-    # Start from the damped-spacing transform of the undamped shaper.
-    guess_t = times0 / np.sqrt(1 - zeta * zeta)
-    guess_a = amps0 * np.exp(-zeta * guess_t)
-    guess_a /= guess_a.sum()
-    notches, humps = _extrema_near_one(amps0, times0, 0.0)
-    notches = sorted(notches, key=lambda w: abs(w - 1))[:k_notch]
-    humps = sorted(humps, key=lambda w: abs(w - 1))[:k_humps]
-    x0 = np.concatenate([guess_a[:-1], guess_t[1:], notches, humps])
+    if zeta == 0.0:
+        times0 = 2 * np.pi * periods
+        notches, humps = _extrema_near_one(amps0, times0, 0.0)
+        notches = sorted(notches, key=lambda w: abs(w - 1))[:k_notch]
+        humps = sorted(humps, key=lambda w: abs(w - 1))[:k_humps]
+        return tuple(np.concatenate([amps0[:-1], times0[1:], sorted(notches), sorted(humps)]))
+    previous = round(_ZETA_STEP * np.floor((zeta - 1e-9) / _ZETA_STEP), 10)
+    x0 = np.array(_ei_solution(kind, previous, tolerance))
 
-    def unpack(x):
-        amps = np.append(x[:n - 1], 1.0 - np.sum(x[:n - 1]))
-        times = np.concatenate([[0.0], x[n - 1:2 * n - 2]])
-        return amps, times, x[2 * n - 2:2 * n - 2 + k_notch], x[2 * n - 2 + k_notch:]
+    c = complex_frequency(1.0, zeta)
 
     def hump_equations(amps, times, w):
-        h = 1e-6
-        slope = (impulse_residual(amps, times, w + h, zeta)
-                 - impulse_residual(amps, times, w - h, zeta)) / (2 * h)
-        return [impulse_residual(amps, times, w, zeta) - tolerance, slope]
+        # d/dw ln(residual) = Re(S'/S) - zeta T with S(w) = sum A exp(-c w t).
+        value = impulse_transform(amps, times, c * w)
+        slope = impulse_transform(-c * amps * times, times, c * w)
+        return [impulse_residual(amps, times, w, zeta) - tolerance,
+                (slope / value).real - zeta * times[-1]]
 
     def equations(x):
-        amps, times, notch_w, hump_w = unpack(x)
+        amps, times, notch_w, hump_w = _unpack(x, n, k_notch)
         eqs = []
         for w in list(notch_w) + ([1.0] if centre == 'notch' else []):
             value = impulse_transform(amps, times, complex_frequency(w, zeta))
@@ -142,20 +150,22 @@ def _ei_normalised(kind, zeta, tolerance):
             eqs += hump_equations(amps, times, w)
         return eqs
 
-    x, info, ok, message = fsolve(equations, x0, full_output=True, xtol=1e-13)
-    amps, times, _, _ = unpack(x)
+    x, _, ok, _ = fsolve(equations, x0, full_output=True, xtol=1e-13)
+    amps, times, _, _ = _unpack(x, n, k_notch)
     if ok != 1 or np.max(np.abs(equations(x))) > 1e-9 or np.any(amps <= 0) \
             or np.any(np.diff(times) <= 0):
-        raise ValueError(f'{kind} shaper has no solution for damping ratio {zeta} and '
-                         f'tolerance {tolerance} (numerical solve: {message.strip()})')
-    return tuple(amps), tuple(times)
+        raise ValueError(f'{kind} shaper (tolerance {tolerance:g}) has no solution for damping '
+                         f'ratio {zeta:g}: its defining conditions cannot be met beyond '
+                         f'{previous:g} (use zvd/zvdd or ei for heavier damping)')
+    return tuple(x)
 
 
 def _ei_family(kind, omega, zeta, tolerance):
     _check(omega, zeta)
     _check_tolerance(tolerance)
-    amps, times = _ei_normalised(kind, float(zeta), float(tolerance))
-    return np.array(amps), np.array(times) / omega
+    amps, times, _, _ = _unpack(np.array(_ei_solution(kind, float(zeta), float(tolerance))),
+                                len(_EI_FAMILY[kind][0](tolerance)[0]), _EI_FAMILY[kind][2])
+    return amps, times / omega
 
 
 def ei(omega, zeta=0.0, tolerance=0.05):
@@ -175,7 +185,7 @@ def ei3(omega, zeta=0.0, tolerance=0.05):
 
 # name -> (function, one-line description, exact at the design frequency, uses tolerance)
 SHAPERS = {
-    'zv': (zv, 'ZV: two impulses, +0.5 period; the paper\'s method 2', True, False),
+    'zv': (zv, 'ZV: two impulses, +0.5 period (the paper\'s sequence)', True, False),
     'mzv': (mzv, 'MZV: three impulses 3/8 period apart, +0.75 period', True, False),
     'zvd': (zvd, 'ZVD: three impulses, +1 period, robust to frequency error', True, False),
     'zvdd': (zvdd, 'ZVDD: four impulses, +1.5 periods, more robust', True, False),

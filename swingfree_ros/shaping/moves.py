@@ -189,7 +189,9 @@ class Plan:
         self.start, self.target, self.distance = spec.start, spec.target, spec.distance
         self.omega_n, self.damping = spec.omega_n, spec.damping
         self.method = spec.method
-        self.duration = max(p.t0 + p.tau for p in self.pieces) + self.smoothing
+        end = float(max(p.t0 + p.tau for p in self.pieces) + self.smoothing)
+        # Shaped moves end at the requested total up to rounding: report that total.
+        self.duration = spec.duration if abs(end - spec.duration) < 1e-9 else end
         self._peaks = None
 
     def _relative(self, t):
@@ -378,7 +380,7 @@ def _time_left(spec, shaper_time):
                            f'shaper {shaper_time:.4g} s + smoothing {spec.smoothing:.4g} s '
                            f'leave no time for the base profile; the total must be longer '
                            f'than {used:.4g} s')
-    return left
+    return float(left)
 
 
 def _build_ramp(base, custom=False):
@@ -419,7 +421,7 @@ register_method('ramp_custom', 'ramp superimposed on a cycloid with a user-given
                 '(e.g. the paper\'s Y1 = Y2 = 0.15 m counter-example)',
                 _build_ramp('cycloid', custom=True))
 for _name, (_f, _description, _exact, _tol) in SHAPERS.items():
-    register_method(_name, f'{_description}; convolved with the base profile (method 2)',
+    register_method(_name, f'{_description}, convolved with the base profile (method 2)',
                     _build_shaped(_name))
 
 
