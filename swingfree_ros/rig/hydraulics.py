@@ -313,6 +313,14 @@ class QuasiStaticAxis(_AxisBase):
         self._open = self.openings(self.s)
 
     @property
+    def p1(self):
+        return self._force(self.v, *self._open)[2]
+
+    @property
+    def p2(self):
+        return self._force(self.v, *self._open)[3]
+
+    @property
     def state(self):
         f, dfdv, p1, p2 = self._force(self.v, *self._open)
         return AxisState(self.t, self.x, self.v, self.th, self.w, p1, p2, self.s, self.sv)
@@ -353,9 +361,13 @@ class QuasiStaticAxis(_AxisBase):
             rest = m * r * w * w * sn
             k = h * i0 / det
             offset = v - h * a12 * f2 / det
+            # g(vn) = vn - offset - k f1(vn) has g' >= 1, so one evaluation brackets the
+            # root within |g|; Newton inside the bracket, bisection where Newton stalls
+            # (the force-velocity curve has kinks where a chamber cavitates or saturates).
             lo, hi = -math.inf, math.inf
             vn = v
-            for _ in range(40):
+            previous = math.inf
+            for _ in range(80):
                 fa, dfa, _p1, _p2 = force(vn, ap, am)
                 f1 = fa - c * vn + rest
                 df1 = dfa - c
@@ -367,19 +379,18 @@ class QuasiStaticAxis(_AxisBase):
                     f1 -= ks * (xp - stroke) + bs * vn
                     df1 -= ks * h + bs
                 res = vn - offset - k * f1
-                if res > 0.0:
-                    hi = vn
-                else:
-                    lo = vn
-                step = res / (1.0 - k * df1)
-                new = vn - step
-                if not lo < new < hi and math.isfinite(lo + hi):
-                    new = 0.5 * (lo + hi)
-                if abs(step) < 1e-10:
-                    # converged: first-order update of the force to the final velocity
-                    f1 += df1 * (new - vn)
-                    vn = new
+                if abs(res) < 1e-12:
                     break
+                if res > 0.0:
+                    hi, lo = vn, max(lo, vn - res)
+                else:
+                    lo, hi = vn, min(hi, vn - res)
+                if hi - lo < 1e-13:
+                    break
+                new = vn - res / (1.0 - k * df1)
+                if not lo < new < hi or abs(res) > 0.5 * previous:
+                    new = 0.5 * (lo + hi)
+                previous = abs(res)
                 vn = new
             xp = x + h * vn
             w += h * (mt * f2 - a12 * f1) / det
@@ -387,3 +398,20 @@ class QuasiStaticAxis(_AxisBase):
             v = vn
             x = xp
         self.x, self.v, self.th, self.w = x, v, th, w
+
+
+def full_spool_speeds(params):
+    """Steady link speeds (m/s) at spool +1 and −1, no load but friction (extend, retract).
+
+    The asymmetric cylinder makes them differ (≈ 0.60 / 0.46 m/s on the default rig);
+    the controller's direction-dependent feed-forward is their inverse.
+    """
+    axis = QuasiStaticAxis(params)
+    c = params.link.viscous_friction_n_s_per_m
+    speeds = []
+    for spool in (1.0, -1.0):
+        openings = axis.openings(spool)
+        limit = 10.0 * spool
+        speeds.append(abs(brentq(lambda v: axis._force(v, *openings)[0] - c * v, 0.0, limit,
+                                 xtol=1e-12)))
+    return tuple(speeds)

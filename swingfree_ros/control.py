@@ -1,0 +1,169 @@
+"""Closed-loop position controller of the link (paper Fig. 12; DESIGN.md §5).
+
+    u = sat( ramp · dz( Kp e + Kff± v_ref + Ki ∫e ), ±1 ),   e = x_ref − x_meas
+
+* P is the default (Kp = 40 1/m: ≈ 3.7 Hz closed-loop bandwidth on the default rig).
+* Feed-forward is direction dependent because the asymmetric cylinder runs faster
+  extending than retracting at the same spool opening; :meth:`ControllerGains.for_rig`
+  sets it to the inverse full-spool speeds of a rig.
+* The integral uses conditional integration (anti-windup): it stops integrating
+  while the output is saturated in the direction of the error, and is clamped.
+* Overlap compensation ``dz`` adds the valve's dead zone to every command outside a
+  small linear band around zero so a small error already opens the valve.
+* Enable/disable ramp the output linearly instead of stepping the valve.
+
+:func:`loop_margins` linearises rig + controller and gives the bandwidth and margins,
+which is how the README says to retune.
+"""
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+
+from swingfree_ros.rig.hydraulics import CompressibleAxis, full_spool_speeds
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    kp_per_m: float = 40.0
+    kff_extend_s_per_m: float = 0.0
+    kff_retract_s_per_m: float = 0.0
+    ki_per_m_s: float = 0.0
+    integral_limit: float = 0.2           # largest integral contribution to u
+    overlap_compensation: float = 0.0     # added to |u| outside the band (spool fraction)
+    overlap_band: float = 0.005           # |u| below this is scaled linearly (no chatter)
+    enable_ramp_s: float = 0.2
+
+    def __post_init__(self):
+        for name, low, high in (('kp_per_m', 0.0, 1e4), ('kff_extend_s_per_m', 0.0, 100.0),
+                                ('kff_retract_s_per_m', 0.0, 100.0), ('ki_per_m_s', 0.0, 1e5),
+                                ('integral_limit', 0.0, 1.0), ('overlap_compensation', 0.0, 0.5),
+                                ('overlap_band', 1e-6, 0.5), ('enable_ramp_s', 0.0, 60.0)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or not low <= value <= high:
+                raise ValueError(f'controller gain {name} = {value!r} is outside [{low}, {high}]')
+
+    @classmethod
+    def for_rig(cls, params, feedforward=True, overlap=True, **overrides):
+        """Gains with feed-forward = 1 / full-spool speed and the rig's overlap compensated."""
+        values = {}
+        if feedforward:
+            extend, retract = full_spool_speeds(params)
+            values.update(kff_extend_s_per_m=1.0 / extend, kff_retract_s_per_m=1.0 / retract)
+        if overlap:
+            values['overlap_compensation'] = params.valve.overlap
+        values.update(overrides)
+        return cls(**values)
+
+
+class PositionController:
+    """Stateful controller; call :meth:`update` once per servo tick."""
+
+    def __init__(self, gains=None, enabled=True):
+        self.gains = ControllerGains() if gains is None else gains
+        self.reset(enabled)
+
+    def reset(self, enabled=True):
+        """Clear the integral; ``enabled`` starts fully on (True) or off (False), no ramp."""
+        self.integral = 0.0
+        self.enabled = enabled
+        self.ramp = 1.0 if enabled else 0.0
+        self.saturated = False
+
+    def enable(self):
+        self.enabled = True
+
+    def disable(self):
+        self.enabled = False
+
+    def update(self, x_ref, v_ref, x_meas, dt):
+        """Spool command in [-1, 1] for this tick (held until the next)."""
+        g = self.gains
+        rate = math.inf if g.enable_ramp_s == 0.0 else dt / g.enable_ramp_s
+        target = 1.0 if self.enabled else 0.0
+        self.ramp = min(target, self.ramp + rate) if self.ramp < target else \
+            max(target, self.ramp - rate)
+        error = x_ref - x_meas
+        kff = g.kff_extend_s_per_m if v_ref >= 0.0 else g.kff_retract_s_per_m
+        raw = g.kp_per_m * error + kff * v_ref
+        if g.ki_per_m_s > 0.0 and self.ramp > 0.0:
+            pushing_out = self.saturated and (raw + self.integral) * error > 0.0
+            if not pushing_out:
+                limit = g.integral_limit
+                self.integral = min(limit, max(-limit, self.integral
+                                               + g.ki_per_m_s * error * dt))
+            raw += self.integral
+        u = self.ramp * compensate_overlap(raw, g.overlap_compensation, g.overlap_band)
+        self.saturated = abs(u) >= 1.0
+        return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+
+
+def compensate_overlap(u, overlap, band):
+    """Dead-zone inverse: ``u ± overlap`` outside ``|u| < band``, linear inside it."""
+    if overlap == 0.0:
+        return u
+    if u >= band:
+        return u + overlap
+    if u <= -band:
+        return u - overlap
+    return u * (1.0 + overlap / band)
+
+
+def loop_margins(params, gains=None, rate_hz=None):
+    """Bandwidth (Hz), gain margin (dB) and phase margin (deg) of the linearised loop.
+
+    The full model is linearised numerically about its start position at the holding
+    pressures with the valve just past its overlap (four edges active, as the overlap
+    compensation makes the controller see it); the Jacobians of the extending and the
+    retracting side are averaged because a small oscillation uses both, and the spool
+    stage is exact.  ``rate_hz`` adds the zero-order hold's half-sample delay.
+    """
+    gains = ControllerGains() if gains is None else gains
+    axis = CompressibleAxis(params)
+    x0 = params.cylinder.start_position_m
+    p1, p2 = axis.equilibrium_pressures
+    base = np.array([x0, 0.0, 0.0, 0.0, p1, p2])
+    scale = np.array([1e-6, 1e-6, 1e-6, 1e-6, 10.0, 10.0])
+    a = np.zeros((8, 8))
+    for side in (1.0, -1.0):
+        # the Jacobian just past the overlap on this side, averaged over both directions
+        s0 = side * (params.valve.overlap + 1e-9)
+        for j in range(6):
+            up, down = base.copy(), base.copy()
+            up[j] += scale[j]
+            down[j] -= scale[j]
+            a[:6, j] += 0.25 * (np.array(axis.derivatives(*up, s0))
+                                - np.array(axis.derivatives(*down, s0))) / scale[j]
+        ds = side * 1e-6
+        a[:6, 6] += 0.5 * (np.array(axis.derivatives(*base, s0 + ds))
+                           - np.array(axis.derivatives(*base, s0))) / ds
+    wn = 2.0 * math.pi * params.valve.spool_frequency_hz
+    a[6, 7] = 1.0
+    a[7, 6], a[7, 7] = -wn ** 2, -2.0 * params.valve.spool_damping * wn
+    b = np.zeros(8)
+    b[7] = wn ** 2
+    freq = np.logspace(-1.0, 3.0, 6000)
+    w = 2.0 * math.pi * freq
+    eye = np.eye(8)
+    plant = np.array([np.linalg.solve(1j * wk * eye - a, b)[0] for wk in w])
+    controller = gains.kp_per_m + gains.ki_per_m_s / (1j * w)
+    loop = controller * plant
+    if rate_hz:
+        loop = loop * np.exp(-0.5j * w / rate_hz)
+    mag = np.abs(loop)
+    phase = np.unwrap(np.angle(loop))
+    closed = np.abs(loop / (1.0 + loop))
+    crossover = int(np.argmax(mag < 1.0))
+    phase_margin = 180.0 + math.degrees(phase[crossover])
+    below = np.nonzero(phase < -math.pi)[0]
+    gain_margin = -20.0 * math.log10(mag[below[0]]) if below.size else math.inf
+    bandwidth = freq[int(np.argmax(closed < 1.0 / math.sqrt(2.0)))]
+    return {'bandwidth_hz': float(bandwidth), 'gain_margin_db': float(gain_margin),
+            'phase_margin_deg': float(phase_margin),
+            'crossover_hz': float(freq[crossover])}
+
+
+def retune(gains, **changes):
+    """A copy of ``gains`` with some fields changed (validated)."""
+    return replace(gains, **changes)

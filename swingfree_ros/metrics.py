@@ -1,0 +1,135 @@
+"""Metrics of one move from plain time series (simulation, bags, ROS tests alike).
+
+The residual swing is the project's one definition (DESIGN.md §2) applied to a
+swing *signal* instead of a planned reference: after the move ends the swing is a
+free oscillation, so its amplitude is found by a linear least-squares fit of
+
+    θ(t) ≈ c + exp(−ζ ω s) (A cos ω_d s + B sin ω_d s),   s = t − t_from,
+
+with a small search over ω around the expected frequency (the true pendulum may
+differ from the shaper's model; a held link also shifts it slightly).  Fitting the
+whole tail averages out potentiometer quantisation and noise, and ``c`` absorbs an
+offset.  The amplitude converts to the relative residual through
+θ = (ωn²/g)(xe − y) (paper eq. 6): ``residual = amplitude · g / (ωn² |Y|)``.
+"""
+import math
+
+import numpy as np
+
+G = 9.81
+#: samples of the frequency search on each side of the expected ω.
+_SEARCH_POINTS = 60
+
+
+def _fit(s, theta, omega, zeta):
+    """(amplitude at s = 0, sum of squared residuals) of the fit at one frequency."""
+    wd = omega * math.sqrt(1.0 - zeta * zeta)
+    decay = np.exp(-zeta * omega * s)
+    basis = np.column_stack((decay * np.cos(wd * s), decay * np.sin(wd * s), np.ones_like(s)))
+    coef, *_ = np.linalg.lstsq(basis, theta, rcond=None)
+    error = theta - basis @ coef
+    return math.hypot(coef[0], coef[1]), float(error @ error)
+
+
+def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
+    """Amplitude (rad) of the free swing in ``theta`` from ``t_from`` on.
+
+    ``omega`` is the expected swing frequency (rad/s); the fit searches ±``search``
+    (relative) around it and keeps the best frequency.  Needs at least one period of
+    data after ``t_from``.
+    """
+    t = np.asarray(t, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    if t.shape != theta.shape or t.ndim != 1:
+        raise ValueError('t and theta must be 1-D arrays of the same length')
+    if not omega > 0.0 or not math.isfinite(omega):
+        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
+    if not 0.0 <= zeta < 1.0:
+        raise ValueError(f'zeta must be in [0, 1), got {zeta!r}')
+    if not 0.0 <= search < 0.9:
+        raise ValueError(f'search must be in [0, 0.9), got {search!r}')
+    keep = t >= t_from
+    s = t[keep] - t_from
+    if s.size < 8 or s[-1] < 2.0 * math.pi / (omega * (1.0 + search)):
+        raise ValueError(f'need at least one swing period of data after t_from = {t_from} s '
+                         f'(have {s[-1] if s.size else 0.0:.3f} s)')
+    values = theta[keep]
+    if search == 0.0:
+        return _fit(s, values, omega, zeta)[0]
+    grid = omega * np.linspace(1.0 - search, 1.0 + search, 2 * _SEARCH_POINTS + 1)
+    errors = [_fit(s, values, w, zeta)[1] for w in grid]
+    best = int(np.argmin(errors))
+    if 0 < best < grid.size - 1:
+        # parabola through the three best grid points refines the frequency
+        e0, e1, e2 = errors[best - 1], errors[best], errors[best + 1]
+        curvature = e0 - 2.0 * e1 + e2
+        shift = 0.5 * (e0 - e2) / curvature if curvature > 0.0 else 0.0
+        w = grid[best] + shift * (grid[1] - grid[0])
+    else:
+        w = grid[best]
+    return _fit(s, values, w, zeta)[0]
+
+
+def residual_from_amplitude(amp_rad, distance, omega_n, g=G):
+    """Relative residual (1.0 = unshaped step) from a swing amplitude: θ = (ωn²/g)(xe − y)."""
+    if distance == 0.0:
+        raise ValueError('distance must be non-zero')
+    if not omega_n > 0.0:
+        raise ValueError(f'omega_n must be positive, got {omega_n!r}')
+    return float(amp_rad) * g / (omega_n ** 2 * abs(distance))
+
+
+def move_metrics(t, setpoint, position, swing, *, move_start, duration, distance, target,
+                 omega_n, command=None, swing_true=None, position_true=None, zeta=0.0,
+                 settle_s=0.3, final_window_s=0.2):
+    """Figures of one move from time series (s, m, rad, spool fraction).
+
+    ``swing``/``position`` are what the potentiometers read; the optional ``*_true``
+    series (simulation ground truth) add the same figures from the true state.  The
+    residual is fitted from ``move_start + duration + settle_s`` on (the position loop
+    lags the reference by a few tens of ms); tracking error is taken over the move
+    and the settle time.
+    """
+    t = np.asarray(t, dtype=float)
+    setpoint = np.asarray(setpoint, dtype=float)
+    position = np.asarray(position, dtype=float)
+    swing = np.asarray(swing, dtype=float)
+    if not (t.shape == setpoint.shape == position.shape == swing.shape):
+        raise ValueError('t, setpoint, position and swing must have the same length')
+    end = move_start + duration
+    t_from = end + settle_s
+    before = t < move_start
+    zero = float(np.mean(swing[before])) if np.any(before) else 0.0
+    after_start = t >= move_start
+    amp = swing_amplitude(t, swing, t_from, omega_n, zeta)
+    out = {
+        'move_time_s': float(duration),
+        'peak_swing_deg': math.degrees(float(np.max(np.abs(swing[after_start] - zero)))),
+        'residual_swing_deg': math.degrees(amp),
+        'residual_relative': residual_from_amplitude(amp, distance, omega_n),
+    }
+    if swing_true is not None:
+        swing_true = np.asarray(swing_true, dtype=float)
+        amp_true = swing_amplitude(t, swing_true, t_from, omega_n, zeta)
+        out.update({
+            'peak_swing_true_deg': math.degrees(float(np.max(np.abs(swing_true[after_start])))),
+            'residual_swing_true_deg': math.degrees(amp_true),
+            'residual_relative_true': residual_from_amplitude(amp_true, distance, omega_n),
+        })
+    window = (t >= move_start) & (t <= t_from)
+    error = (setpoint - position)[window]
+    out['max_tracking_error_m'] = float(np.max(np.abs(error)))
+    out['rms_tracking_error_m'] = float(np.sqrt(np.mean(error ** 2)))
+    final = t >= t[-1] - final_window_s
+    out['final_position_error_m'] = float(np.mean(position[final]) - target)
+    if position_true is not None:
+        position_true = np.asarray(position_true, dtype=float)
+        error_true = (setpoint - position_true)[window]
+        out['max_tracking_error_true_m'] = float(np.max(np.abs(error_true)))
+        out['final_position_error_true_m'] = float(np.mean(position_true[final]) - target)
+    if command is not None:
+        command = np.asarray(command, dtype=float)
+        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if t.size > 1 else 0.0))
+        out['peak_command'] = float(np.max(np.abs(command)))
+        out['saturation_time_s'] = float(np.sum(dt[np.abs(command) >= 1.0 - 1e-9]))
+    return out
