@@ -65,7 +65,8 @@ class MoveSpec:
 
     Give ``distance`` or ``target`` (absolute, with ``start``); the swing frequency as
     ``omega_n`` (rad/s), ``period`` (s) or ``pendulum`` = (m, r, IG) for eq. 5.
-    ``duration`` is the total move time (s), shaper and smoothing included.
+    ``duration`` is the total move time (s), shaper and smoothing included; 0 means as
+    short as the limits given to :func:`plan_move` allow.
     """
 
     method: str
@@ -87,7 +88,7 @@ class MoveSpec:
             raise ValueError(f'unknown method {self.method!r}; choose one of '
                              f'{", ".join(_METHOD_TABLE)}')
         set_ = object.__setattr__
-        set_(self, 'duration', _positive('duration', self.duration))
+        set_(self, 'duration', _finite_nonnegative('duration', self.duration))
         set_(self, 'start', _finite('start', self.start))
         if (self.distance is None) == (self.target is None):
             raise ValueError('give exactly one of distance and target')
@@ -172,6 +173,7 @@ class PlanParts:
     y2: Optional[float] = None
     impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
     info: dict = field(default_factory=dict)
+    smoothing: Optional[float] = None     # a builder's own smoothing, overrides the spec's
 
 
 class Plan:
@@ -185,7 +187,7 @@ class Plan:
         self.y1, self.y2 = parts.y1, parts.y2
         self.impulses = parts.impulses
         self.info = dict(parts.info)
-        self.smoothing = spec.smoothing
+        self.smoothing = spec.smoothing if parts.smoothing is None else parts.smoothing
         self.start, self.target, self.distance = spec.start, spec.target, spec.distance
         self.omega_n, self.damping = spec.omega_n, spec.damping
         self.method = spec.method
@@ -355,15 +357,20 @@ _UNITS = {'min_position': 'm', 'max_position': 'm', 'max_velocity': 'm/s',
 class Method:
     description: str
     build: Callable
+    limits_aware: bool = False
 
 
 _METHOD_TABLE = {}
 METHODS = {}
 
 
-def register_method(name, description, build):
-    """Add a method: ``build(spec) -> PlanParts`` (raise MoveRejected if impossible)."""
-    _METHOD_TABLE[name] = Method(description, build)
+def register_method(name, description, build, limits_aware=False):
+    """Add a method: ``build(spec) -> PlanParts`` (raise MoveRejected if impossible).
+
+    A ``limits_aware`` method is built as ``build(spec, limits)`` and picks its own
+    duration within the limits (``fastest`` in swingfree_ros.optimal).
+    """
+    _METHOD_TABLE[name] = Method(description, build, limits_aware)
     METHODS[name] = description
 
 
@@ -425,8 +432,9 @@ for _name, (_f, _description, _exact, _tol) in SHAPERS.items():
                     _build_shaped(_name))
 
 
-def _plan_unchecked(spec):
-    return Plan(spec, _METHOD_TABLE[spec.method].build(spec))
+def _plan_unchecked(spec, limits=None):
+    method = _METHOD_TABLE[spec.method]
+    return Plan(spec, method.build(spec, limits) if method.limits_aware else method.build(spec))
 
 
 def _shortest_passing(spec, limits):
@@ -454,8 +462,18 @@ def _shortest_passing(spec, limits):
 
 
 def plan_move(spec, limits=None):
-    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them."""
-    plan = _plan_unchecked(spec)
+    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them.
+
+    ``duration`` 0 asks for the shortest duration of the method that passes ``limits``.
+    """
+    if spec.duration == 0.0 and not _METHOD_TABLE[spec.method].limits_aware:
+        shortest = None if limits is None else _shortest_passing(spec.replace(duration=1.0),
+                                                                 limits)
+        if shortest is None:
+            raise MoveRejected(f'duration 0 (as short as the limits allow) needs limits that '
+                               f'some {spec.method} move passes')
+        spec = spec.replace(duration=shortest)
+    plan = _plan_unchecked(spec, limits)
     if limits is None:
         return plan
     problems = limits.violations(plan)

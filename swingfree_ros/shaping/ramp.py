@@ -17,14 +17,21 @@ from swingfree_ros.analysis import complex_frequency
 from swingfree_ros.shaping.profiles import PROFILES
 
 
-def ramp_split(base, distance, tau, omega, zeta=0.0):
-    """Y1 (the base profile's share of ``distance``) of a swing-free ramp + base move."""
-    s = complex_frequency(omega, zeta) * tau
+def _least_residual_split(distance, s, base):
     a = complex(PROFILES[base].laplace(s))
     b = complex(PROFILES['ramp'].laplace(s))
     d = a - b
-    if abs(d) < 1e-14:
-        # Both transforms vanish together (e.g. cycloid with tau a multiple >= 2 of the
-        # period): the base alone is swing-free, so no ramp is needed.
-        return float(distance)
-    return float(np.real(-distance * b * np.conj(d)) / abs(d) ** 2)
+    return np.real(-distance * b * np.conj(d)) / abs(d) ** 2, abs(d)
+
+
+def ramp_split(base, distance, tau, omega, zeta=0.0):
+    """Y1 (the base profile's share of ``distance``) of a swing-free ramp + base move."""
+    s = complex_frequency(omega, zeta) * tau
+    y1, gap = _least_residual_split(distance, s, base)
+    if gap < 1e-9:
+        # Both transforms vanish together (cycloid with tau = k periods, k >= 2): every
+        # split is swing-free; take the continuous limit (eq. 12 for the cycloid).
+        h = 1e-5
+        y1 = 0.5 * (_least_residual_split(distance, s * (1 + h), base)[0]
+                    + _least_residual_split(distance, s * (1 - h), base)[0])
+    return float(y1)
