@@ -65,8 +65,8 @@ class MoveSpec:
 
     Give ``distance`` or ``target`` (absolute, with ``start``); the swing frequency as
     ``omega_n`` (rad/s), ``period`` (s) or ``pendulum`` = (m, r, IG) for eq. 5.
-    ``duration`` is the total move time (s), shaper and smoothing included; 0 means as
-    short as the limits given to :func:`plan_move` allow.
+    ``duration`` is the total move time (s), shaper and smoothing included (ignored, and
+    may be 0, for a limits-aware method such as ``fastest``).
     """
 
     method: str
@@ -88,7 +88,9 @@ class MoveSpec:
             raise ValueError(f'unknown method {self.method!r}; choose one of '
                              f'{", ".join(_METHOD_TABLE)}')
         set_ = object.__setattr__
-        set_(self, 'duration', _finite_nonnegative('duration', self.duration))
+        # a limits-aware method (fastest) picks its own duration: 0 is allowed there
+        check = _finite_nonnegative if _METHOD_TABLE[self.method].limits_aware else _positive
+        set_(self, 'duration', check('duration', self.duration))
         set_(self, 'start', _finite('start', self.start))
         if (self.distance is None) == (self.target is None):
             raise ValueError('give exactly one of distance and target')
@@ -462,17 +464,7 @@ def _shortest_passing(spec, limits):
 
 
 def plan_move(spec, limits=None):
-    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them.
-
-    ``duration`` 0 asks for the shortest duration of the method that passes ``limits``.
-    """
-    if spec.duration == 0.0 and not _METHOD_TABLE[spec.method].limits_aware:
-        shortest = None if limits is None else _shortest_passing(spec.replace(duration=1.0),
-                                                                 limits)
-        if shortest is None:
-            raise MoveRejected(f'duration 0 (as short as the limits allow) needs limits that '
-                               f'some {spec.method} move passes')
-        spec = spec.replace(duration=shortest)
+    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them."""
     plan = _plan_unchecked(spec, limits)
     if limits is None:
         return plan
