@@ -6,6 +6,7 @@ must be reliable, and a best-effort publisher never meets a reliable
 subscriber); the plan and the move description are transient-local depth 1,
 so a recorder or tool that starts late still gets the current move.
 """
+import signal
 import sys
 import time
 
@@ -143,24 +144,43 @@ def parse_diagnostic_values(status: DiagnosticStatus) -> dict:
     return out
 
 
+class _StopRequest:
+    """Set by SIGINT/SIGTERM; the spin loop checks it between callbacks."""
+
+    def __init__(self):
+        self.signal = None
+
+    def __call__(self, signum, frame):
+        self.signal = signum
+
+
 def run_node(node_factory, args=None) -> int:
     """Create the node, spin it, and shut down cleanly on Ctrl-C or SIGTERM.
 
-    rclpy's default signal handlers turn SIGINT and SIGTERM into a context
-    shutdown, which ends ``spin`` with ExternalShutdownException (Jazzy idiom).
-    A bad parameter at start-up is reported in one line and exits with 2.
+    rclpy's own signal handlers are not installed: with them the context is shut
+    down from a signal thread while the executor builds its next wait set, which
+    here ended in RCLError tracebacks, 'Exception ignored in Future.__del__' and
+    occasionally a hang.  Instead SIGINT/SIGTERM set a flag that the spin loop
+    checks at least every 0.1 s; then the node is destroyed and rclpy shut down.
+    The Jazzy idiom still covers a shutdown from elsewhere (KeyboardInterrupt,
+    ExternalShutdownException).  A bad parameter or file at start-up is reported
+    in one line and exits with 2.
     """
-    rclpy.init(args=args)
+    stop = _StopRequest()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop)
+    rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     node = None
     status = 0
     try:
         node = node_factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while stop.signal is None and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ParameterException, ValueError) as error:
+    except (ParameterException, ValueError, OSError) as error:
         print(f'{getattr(node_factory, "__name__", "node")}: error: {error}', file=sys.stderr)
         status = 2
     finally:

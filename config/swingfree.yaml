@@ -1,0 +1,34 @@
+# Defaults of every swingfree_ros node, standard ROS 2 parameter file layout.
+# Used by launch/swingfree_launch.py (ros2 launch) and `swingfree bringup`.
+# Units are in the parameter names; each node describes its parameters
+# (`ros2 param describe <node> <name>`).
+
+/**:
+  ros__parameters:
+    servo_rate_hz: 500.0          # shared by the shaper, controller and simulated axis
+
+axis_sim_node:
+  ros__parameters:
+    rig_file: ''                  # '' = config/rig_default.yaml
+    model: full                   # full | linear | quasi_static
+    max_catch_up_s: 0.05
+    pendulum_period_s: 0.0        # 0 = the rig file's pendulum; else the true period
+    pendulum_mass_kg: 0.0
+    pendulum_cg_distance_m: 0.0
+    seed: 0
+    publish_clock: false
+
+controller_node:
+  ros__parameters:
+    watchdog_timeout_s: 0.05
+    enabled: true
+    kp_per_m: 40.0
+    # Feed-forward = 1 / full-spool speed of the default rig (0.596 / 0.457 m/s),
+    # overlap = the default valve's; see ControllerGains.for_rig.
+    kff_extend_s_per_m: 1.678166
+    kff_retract_s_per_m: 2.189389
+    ki_per_m_s: 0.0
+    integral_limit: 0.2
+    overlap_compensation: 0.01
+    overlap_band: 0.005
+    enable_ramp_s: 0.2
