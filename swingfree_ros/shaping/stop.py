@@ -1,0 +1,168 @@
+"""A swing-free stop from any setpoint state, also cancelling the swing already there.
+
+The linearised swing obeys ``e'' + 2 zeta w e' + w^2 e = -y''`` (``e = xe - y``, the
+analogous system of paper eq. 6, see ``swingfree_ros.analysis``).  Once the reference
+acceleration has ended, ``e(t) = -Im(exp(p t) S) / wd`` with ``p`` the swing pole and the
+phasor ``S = int y''(t) exp(-p t) dt`` over the whole history (velocity steps included).
+No swing remains exactly when ``S = 0``.
+
+A stop requested at ``ts`` therefore has to (a) bring the velocity ``v0`` to zero and (b)
+make its own phasor cancel the history's phasor referred to ``ts``,
+``Q = int_0^ts y''(t) exp(p (ts - t)) dt = v(ts) + p int_0^ts v(t) exp(p (ts - t)) dt``.
+The stop's velocity is ``v0 - sum_j c_j P((t - t_j) / tau)`` with ``P`` a normalised base
+profile of the shaping library (the cycloid) and ``t_j = j tn / 4`` (j = 0..3): four
+velocity drops a quarter period apart, whose phasors span the complex plane.  (a) and
+(b) are three linear equations in the four real ``c_j``; the minimum-norm solution is
+taken.  With ``Q = 0`` it is ``c_j = v0 / 4``, a four-impulse shaper of 0.75 periods
+(residual zero at the design frequency) convolved with the cycloid; a non-zero ``Q``
+tilts the drops so that the swing left by the move is removed as well.  The base
+duration ``tau`` is the shortest (from ``min_tau``, growing geometrically) whose stop
+keeps the limits.
+"""
+import math
+
+import numpy as np
+
+from swingfree_ros.analysis import complex_frequency
+from swingfree_ros.shaping.moves import MoveRejected
+from swingfree_ros.shaping.profiles import PROFILES
+
+DROPS = 4
+_SAMPLES = 1201
+_TAU_GROWTH = 1.15
+_TAU_STEPS = 40
+
+
+def history_phasor(plan, t, omega=None, zeta=None, samples=20001):
+    """Phasor ``Q`` of the swing excited by ``plan`` up to ``t`` s after its start.
+
+    ``omega``/``zeta`` default to the plan's design values.  ``Q`` relates to the
+    analogous system's state at ``t`` by ``e = -Im(Q) / wd``, ``e' = -Im(p Q) / wd``.
+    """
+    omega = plan.omega_n if omega is None else float(omega)
+    zeta = plan.damping if zeta is None else float(zeta)
+    t = float(t)
+    p = complex_frequency(omega, zeta)
+    if t <= 0.0:
+        return 0j
+    tau = np.linspace(0.0, t, samples)
+    _, vel, _ = plan.sample(tau)
+    vel_t = float(plan.sample(t)[1])
+    integral = np.trapezoid(vel * np.exp(p * (t - tau)), tau)
+    return complex(vel_t + p * integral)
+
+
+def swing_state(phasor, omega, zeta=0.0):
+    """(e, e') of the analogous system for a phasor (m, m/s), see history_phasor."""
+    p = complex_frequency(omega, zeta)
+    wd = p.imag
+    return -phasor.imag / wd, -(p * phasor).imag / wd
+
+
+class StopPlan:
+    """A planned stop: same sampling interface as ``shaping.Plan`` (t from the stop start)."""
+
+    method = 'stop'
+
+    def __init__(self, position, velocity, omega, zeta, tau, coefficients, phasor):
+        self.start = float(position)
+        self.initial_velocity = float(velocity)
+        self.omega_n, self.damping = float(omega), float(zeta)
+        self.tau = float(tau)
+        self.coefficients = np.asarray(coefficients, dtype=float)
+        self.period = 2.0 * math.pi / self.omega_n
+        self.times = np.arange(DROPS) * self.period / DROPS
+        self.phasor = complex(phasor)
+        self.duration = float(self.times[-1] + self.tau) if np.any(self.coefficients) else 0.0
+        profile = PROFILES['cycloid']
+        # Final position: p0 + sum c_j t_j + v0 tau (1 - int_0^1 P).
+        self.target = float(self.start + self.coefficients @ self.times
+                            + self.initial_velocity * self.tau * (1.0 - profile.integral(1.0)))
+        self.distance = self.target - self.start
+        t = np.linspace(0.0, self.duration, _SAMPLES)
+        pos, vel, acc = self.sample(t)
+        self.position_range = (float(pos.min()), float(pos.max()))
+        self.peak_velocity = float(np.abs(vel).max())
+        self.peak_acceleration = float(np.abs(acc).max())
+
+    def sample(self, t):
+        """(position, velocity, acceleration) at t s after the stop started; held after."""
+        t = np.minimum(np.asarray(t, dtype=float), self.duration)
+        t = np.maximum(t, 0.0)
+        profile = PROFILES['cycloid']
+        x = (t[..., None] - self.times) / self.tau
+        p, v, a = profile.sample(x)
+        drop = profile.running_integral(x) * self.tau
+        pos = self.start + self.initial_velocity * t - drop @ self.coefficients
+        vel = self.initial_velocity - p @ self.coefficients
+        acc = -(v @ self.coefficients) / self.tau
+        done = t >= self.duration
+        return (np.where(done, self.target, pos), np.where(done, 0.0, vel),
+                np.where(done, 0.0, acc))
+
+    def leftover_phasor(self):
+        """Phasor of the swing left after the stop (history + stop), ~0 by construction."""
+        p = complex_frequency(self.omega_n, self.damping)
+        own = -self.coefficients @ np.exp(-p * self.times) \
+            * complex(PROFILES['cycloid'].laplace(p * self.tau))
+        return complex(self.phasor + own)
+
+    def summary(self):
+        """JSON-ready description (the shaper node publishes it on /shaper/move)."""
+        e, e_dot = swing_state(self.phasor, self.omega_n, self.damping)
+        return {
+            'method': self.method, 'start': self.start, 'target': self.target,
+            'distance': self.distance, 'duration': self.duration,
+            'initial_velocity': self.initial_velocity,
+            'omega_n': self.omega_n, 'damping': self.damping, 'base_duration': self.tau,
+            'drop_times': self.times.tolist(), 'drop_velocities': self.coefficients.tolist(),
+            'cancelled_swing_m': [e, e_dot],
+            'peak_velocity': self.peak_velocity, 'peak_acceleration': self.peak_acceleration,
+            'position_min': self.position_range[0], 'position_max': self.position_range[1],
+        }
+
+
+def _coefficients(velocity, phasor, p, tau, times):
+    """Minimum-norm drops: sum c = v0 and sum c L(p tau) exp(-p t_j) = Q."""
+    row = np.exp(-p * times) * complex(PROFILES['cycloid'].laplace(p * tau))
+    matrix = np.vstack([np.ones(len(times)), row.real, row.imag])
+    rhs = np.array([velocity, phasor.real, phasor.imag])
+    return np.linalg.lstsq(matrix, rhs, rcond=None)[0], matrix, rhs
+
+
+def plan_stop(position, velocity, omega, zeta=0.0, phasor=0j, limits=None, min_tau=None):
+    """Plan a stop from setpoint (position, velocity) that leaves no swing.
+
+    ``phasor``: the swing already excited (``history_phasor``); 0 for a stop that only
+    has to add none.  ``limits``: a ``shaping.Limits``; the stop keeps its velocity,
+    acceleration and positions, else MoveRejected says which limit it cannot keep.
+    ``min_tau`` (s): shortest velocity drop, default a quarter period.
+    """
+    for name, value in (('position', position), ('velocity', velocity)):
+        if not math.isfinite(value):
+            raise ValueError(f'{name} must be finite, got {value}')
+    if not (math.isfinite(omega) and omega > 0.0):
+        raise ValueError(f'natural frequency must be a positive finite number, got {omega}')
+    if not (math.isfinite(zeta) and 0.0 <= zeta < 1.0):
+        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
+    p = complex_frequency(omega, zeta)
+    period = 2.0 * math.pi / omega
+    times = np.arange(DROPS) * period / DROPS
+    tau = period / 4.0 if min_tau is None else float(min_tau)
+    if not (math.isfinite(tau) and tau > 0.0):
+        raise ValueError(f'min_tau must be a positive number of seconds, got {min_tau}')
+    if velocity == 0.0 and phasor == 0j:
+        return StopPlan(position, 0.0, omega, zeta, tau, np.zeros(DROPS), 0j)
+    problems = []
+    for _ in range(_TAU_STEPS):
+        coefficients, matrix, rhs = _coefficients(velocity, phasor, p, tau, times)
+        if np.allclose(matrix @ coefficients, rhs, rtol=1e-9, atol=1e-12):
+            stop = StopPlan(position, velocity, omega, zeta, tau, coefficients, phasor)
+            problems = [] if limits is None else limits.violations(stop)
+            if not problems:
+                return stop
+        tau *= _TAU_GROWTH
+    text = '; '.join(f'{name} {limit:.4g} (stop reaches {value:.4g})'
+                     for name, value, limit, _ in problems) or 'no solution'
+    raise MoveRejected(f'no swing-free stop from position {position:.4g} m, velocity '
+                       f'{velocity:.4g} m/s within the limits: {text}')

@@ -1,0 +1,126 @@
+"""The swing-free stop: checked against an independent integration of the analogous system.
+
+The oracle integrates paper eq. 6 (with damping: xe'' = -2 zeta w (xe' - y') - w^2 (xe - y))
+driven by the sampled reference, so no formula of the stop module is reused.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from swingfree_ros.shaping import Limits, MoveRejected, MoveSpec, plan_move
+from swingfree_ros.shaping.stop import StopPlan, history_phasor, plan_stop, swing_state
+
+OMEGA = 2 * math.pi / 1.4
+
+
+def _analog(reference, t_end, omega, zeta, start):
+    """(xe, xe') of the analogous system at t_end and the dense solution, from rest at start."""
+    def rhs(t, state):
+        y, yd, _ = (float(v) for v in reference(t))
+        return [state[1], -2 * zeta * omega * (state[1] - yd) - omega ** 2 * (state[0] - y)]
+    sol = solve_ivp(rhs, (0.0, t_end), start, max_step=2e-3, rtol=1e-10, atol=1e-12,
+                    dense_output=True)
+    return sol
+
+
+def _leftover(reference, t_end, omega, zeta, start, target):
+    """Swing amplitude (m of e = xe - y) left once the reference rests at ``target``."""
+    sol = _analog(reference, t_end, omega, zeta, start)
+    xe, xe_dot = sol.y[:, -1]
+    wd = omega * math.sqrt(1 - zeta ** 2)
+    e = xe - target
+    return math.hypot(e, (xe_dot + zeta * omega * e) / wd)
+
+
+def _stopped(plan, ts, stop):
+    def reference(t):
+        return plan.sample(t) if t < ts else stop.sample(t - ts)
+    return reference
+
+
+def test_stop_from_cruise_adds_no_swing_while_a_plain_deceleration_does():
+    stop = plan_stop(0.3, 0.25, OMEGA)
+    assert stop.sample(0.0)[0] == pytest.approx(0.3)
+    assert stop.sample(0.0)[1] == pytest.approx(0.25)
+    assert stop.sample(stop.duration + 1.0)[1] == 0.0
+    amp = _leftover(stop.sample, stop.duration + 0.5, OMEGA, 0.0, [0.3, 0.25], stop.target)
+    assert amp < 1e-6
+    plain = StopPlan(0.3, 0.25, OMEGA, 0.0, stop.tau, [0.25, 0, 0, 0], 0j)
+    amp_plain = _leftover(plain.sample, plain.duration + 0.5, OMEGA, 0.0, [0.3, 0.25],
+                          plain.target)
+    assert amp_plain > 1e-2
+
+
+@pytest.mark.parametrize('method,ts', [('zv', 0.9), ('ramp_cycloid', 0.3), ('cycloid', 1.5)])
+def test_stop_mid_move_cancels_the_swing_of_the_move(method, ts):
+    plan = plan_move(MoveSpec(method=method, duration=1.8, start=0.15, target=0.45,
+                              period=1.4))
+    position, velocity, _ = (float(v) for v in plan.sample(ts))
+    phasor = history_phasor(plan, ts)
+    stop = plan_stop(position, velocity, plan.omega_n, phasor=phasor)
+    t_end = ts + stop.duration + 0.5
+    amp = _leftover(_stopped(plan, ts, stop), t_end, OMEGA, 0.0, [0.15, 0.0], stop.target)
+    assert amp < 1e-6
+    ignoring = plan_stop(position, velocity, plan.omega_n)
+    amp_ignoring = _leftover(_stopped(plan, ts, ignoring), t_end, OMEGA, 0.0, [0.15, 0.0],
+                             ignoring.target)
+    assert amp_ignoring > 1e-2
+
+
+def test_history_phasor_gives_the_analogous_state():
+    plan = plan_move(MoveSpec(method='zv', duration=1.8, start=0.15, target=0.45, period=1.4))
+    sol = _analog(plan.sample, 1.2, OMEGA, 0.0, [0.15, 0.0])
+    e, e_dot = swing_state(history_phasor(plan, 1.2), OMEGA)
+    y, yd, _ = plan.sample(1.2)
+    assert e == pytest.approx(sol.y[0, -1] - y, abs=1e-7)
+    assert e_dot == pytest.approx(sol.y[1, -1] - yd, abs=1e-6)
+
+
+def test_damped_model_stop_cancels_the_damped_swing():
+    zeta = 0.08
+    plan = plan_move(MoveSpec(method='zvd', duration=2.5, start=0.1, target=0.4,
+                              omega_n=OMEGA, damping=zeta))
+    ts = 1.0
+    position, velocity, _ = (float(v) for v in plan.sample(ts))
+    stop = plan_stop(position, velocity, OMEGA, zeta, history_phasor(plan, ts))
+    amp = _leftover(_stopped(plan, ts, stop), ts + stop.duration + 0.3, OMEGA, zeta,
+                    [0.1, 0.0], stop.target)
+    assert amp < 1e-6
+    assert abs(stop.leftover_phasor()) < 1e-12
+
+
+def test_stop_keeps_the_acceleration_limit_by_lengthening_the_drop():
+    free = plan_stop(0.3, 0.4, OMEGA)
+    limits = Limits(max_acceleration=0.5 * free.peak_acceleration)
+    stop = plan_stop(0.3, 0.4, OMEGA, limits=limits)
+    assert stop.peak_acceleration <= limits.max_acceleration
+    assert stop.duration > free.duration
+    amp = _leftover(stop.sample, stop.duration + 0.5, OMEGA, 0.0, [0.3, 0.4], stop.target)
+    assert amp < 1e-6
+
+
+def test_stop_that_cannot_stay_in_the_stroke_is_refused_naming_the_limit():
+    with pytest.raises(MoveRejected, match='max_position'):
+        plan_stop(0.58, 0.4, OMEGA, limits=Limits(min_position=0.0, max_position=0.6))
+
+
+def test_stop_at_rest_without_swing_holds():
+    stop = plan_stop(0.2, 0.0, OMEGA)
+    assert stop.duration == 0.0
+    assert stop.target == 0.2
+    pos, vel, acc = stop.sample(np.array([0.0, 1.0]))
+    assert np.all(pos == 0.2) and np.all(vel == 0.0) and np.all(acc == 0.0)
+
+
+@pytest.mark.parametrize('kwargs,match', [
+    ({'velocity': float('nan')}, 'velocity'),
+    ({'omega': 0.0}, 'natural frequency'),
+    ({'zeta': 1.0}, 'damping'),
+    ({'min_tau': -1.0}, 'min_tau'),
+])
+def test_bad_stop_input_is_refused(kwargs, match):
+    args = {'position': 0.3, 'velocity': 0.2, 'omega': OMEGA, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        plan_stop(**args)
