@@ -14,3 +14,6 @@ __all__ = [
     'PlanParts', 'Profile', 'SHAPERS', 'natural_frequency', 'plan_move', 'ramp_split',
     'register_method', 'shaper',
 ]
+
+# registers the time-optimal methods 'fastest' and 'fastest_zvd' in the method table
+from swingfree_ros import optimal as _optimal  # noqa: E402,F401

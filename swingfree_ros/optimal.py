@@ -1,0 +1,499 @@
+"""The shortest swing-free move under the axis' velocity and acceleration limits.
+
+Yardsticks (DESIGN.md §3, "the physical limit"):
+
+* the rigid optimum ``Tr`` — bang-bang (or trapezoid when the velocity limit is hit),
+  the fastest move of all, swing-free only by accident;
+* the ZV-shaped rigid optimum ``Tr + π/ωd`` (ZVD: ``Tr + 2π/ωd``): convolving the rigid
+  optimum with a positive impulse sequence keeps both limits, because the shaped
+  acceleration and velocity are convex combinations of shifted copies;
+* the numerically time-optimal swing-free profile: a linear program over a
+  piecewise-constant acceleration on a uniform grid of N intervals (scipy HiGHS),
+  bisected on the duration.
+
+The LP's constraints are linear in the accelerations u_k.  With λ = ωn(ζ + i√(1−ζ²)),
+the swing left after the move is proportional to C(λ) = ∫ y''(s) e^{λs} ds (the
+impulse response of paper eq. 13 integrated against the reference acceleration), so
+
+* zero residual:             C(λ) = 0                       (2 real equalities);
+* zero residual and slope:   C(λ) = 0 and ∂C/∂ωn = 0        (4 equalities, ZVD-like);
+* tolerance band:            e^{−σT}|C(λ_j)|/(ωd_j Y) ≤ tol at frequencies across the band,
+  each modulus bounded by a circumscribed 16-gon.
+
+The returned profile's residual is then checked with :func:`swingfree_ros.analysis.residual`,
+the project's one definition; a band that fails the check is re-solved tighter.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.optimize import linprog
+
+from swingfree_ros.analysis import impulse_residual, residual_vs_ratio
+from swingfree_ros.rig.hydraulics import full_spool_speeds
+from swingfree_ros.shaping.impulse import shaper
+from swingfree_ros.shaping.moves import (
+    Limits, MoveRejected, MoveSpec, Piece, Plan, PlanParts, plan_move, register_method)
+
+#: LP grid intervals at the ZV-shaped rigid duration (duration resolution ≈ 0.2-0.4 %).
+GRID = 256
+_POLYGON = 16
+
+
+def rigid_time(distance, vmax, amax):
+    """Rigid time-optimal duration: 2√(Y/a), or Y/v + v/a once the velocity limit is reached."""
+    distance = abs(float(distance))
+    _check_positive(vmax=vmax, amax=amax)
+    if distance <= vmax ** 2 / amax:
+        return 2.0 * np.sqrt(distance / amax)
+    return distance / vmax + vmax / amax
+
+
+def _check_positive(**values):
+    for name, value in values.items():
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f'{name} must be a finite number > 0, got {value}')
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """What "swing-free" must mean: ``zero`` residual, ``zv``-like; ``zvd``: zero residual
+    and zero slope w.r.t. ωn; ``band``: residual ≤ ``tolerance`` for ω'/ωn within ±``band``."""
+
+    kind: str = 'zv'
+    band: float = 0.0
+    tolerance: float = 0.05
+
+    def __post_init__(self):
+        if self.kind not in ('zv', 'zvd', 'band'):
+            raise ValueError(f"robustness must be 'zv', 'zvd' or 'band:<percent>', "
+                             f'got {self.kind!r}')
+        if self.kind == 'band' and not 0.0 < self.band < 0.5:
+            raise ValueError(f'robustness band must be in (0, 50) %, got {100 * self.band:g} %')
+        if not 0.0 < self.tolerance < 1.0:
+            raise ValueError(f'residual tolerance must be in (0, 1), got {self.tolerance}')
+
+    @classmethod
+    def parse(cls, text, tolerance=0.05):
+        """``zv`` | ``zvd`` | ``band:5%`` (or ``band:0.05``)."""
+        text = str(text).strip().lower()
+        if text.startswith('band:'):
+            return cls('band', band=parse_fraction(text[5:], 'robustness band'),
+                       tolerance=tolerance)
+        return cls(text, tolerance=tolerance)
+
+    def label(self):
+        return f'band ±{100 * self.band:g} % ≤ {100 * self.tolerance:g} %' \
+            if self.kind == 'band' else self.kind
+
+    def ratios(self, count=9):
+        """Frequency ratios ω'/ωn where the band constraint is imposed."""
+        return np.linspace(1.0 - self.band, 1.0 + self.band, count)
+
+
+def parse_fraction(text, name):
+    """'10%' → 0.1, '0.1' → 0.1; a clear ValueError otherwise."""
+    raw = str(text).strip()
+    try:
+        value = float(raw[:-1]) / 100.0 if raw.endswith('%') else float(raw)
+    except ValueError:
+        raise ValueError(f'{name} must be a number or a percentage like 10%, got {text!r}') \
+            from None
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f'{name} must be >= 0, got {text!r}')
+    return value
+
+
+def shaped_rigid_time(distance, vmax, amax, omega_n, zeta=0.0, robustness='zv'):
+    """Tr plus the duration of the ZV (π/ωd) or ZVD (2π/ωd) impulse sequence."""
+    kind = robustness.kind if isinstance(robustness, Robustness) else robustness
+    periods = {'zv': 0.5, 'zvd': 1.0}
+    if kind not in periods:
+        raise ValueError(f"shaped rigid optimum needs robustness 'zv' or 'zvd', got {kind!r}")
+    return rigid_time(distance, vmax, amax) + periods[kind] * 2.0 * np.pi / _omega_d(
+        omega_n, zeta)
+
+
+def _omega_d(omega_n, zeta):
+    _check_positive(omega_n=omega_n)
+    if not 0.0 <= zeta < 1.0:
+        raise ValueError(f'damping ratio zeta must be in [0, 1), got {zeta}')
+    return omega_n * np.sqrt(1.0 - zeta ** 2)
+
+
+def _residual_rows(edges, omega_n, zeta, derivative=False):
+    """Complex row r with C(λ) = r·u for a piecewise-constant u on the given edges."""
+    mu = zeta + 1j * np.sqrt(1.0 - zeta ** 2)
+    lam = omega_n * mu
+    e = np.exp(lam * edges)
+    if not derivative:
+        return (e[1:] - e[:-1]) / lam
+    # ∂/∂ωn ∫ e^{λs} ds = μ ∫ s e^{λs} ds = μ [e^{λs} (s/λ − 1/λ²)]
+    primitive = e * (edges / lam - 1.0 / lam ** 2)
+    return mu * (primitive[1:] - primitive[:-1])
+
+
+def _dyadic_step(duration, grid):
+    """A power-of-two grid step near duration/grid.
+
+    Grid times j·h are then exact binary fractions, so the adjacent pieces of the plan
+    (see :func:`profile_parts`) meet exactly and sampling never double-counts a corner.
+    """
+    return float(2.0 ** np.floor(np.log2(duration / grid)))
+
+
+@dataclass(frozen=True)
+class OptimalProfile:
+    """Piecewise-constant acceleration ``accel[k]`` on ``[k h, (k+1) h)``; ``distance`` signed."""
+
+    step: float
+    accel: np.ndarray
+    distance: float
+    robustness: Robustness
+    lp_solves: int
+
+    @property
+    def duration(self):
+        return self.step * self.accel.size
+
+    @property
+    def node_velocities(self):
+        """Velocity at the grid nodes 0..N (0 at both ends)."""
+        return np.concatenate([[0.0], np.cumsum(self.accel) * self.step])
+
+
+def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol):
+    """LP over u_0..u_{n-1}, v_1..v_{n-1}: a feasible acceleration sequence or None."""
+    m = n - 1
+    # dynamics v_{j+1} − v_j − h u_j = 0 with v_0 = v_n = 0
+    rows = np.concatenate([np.arange(n), np.arange(m), np.arange(1, n)])
+    cols = np.concatenate([np.arange(n), n + np.arange(m), n + np.arange(m)])
+    vals = np.concatenate([np.full(n, -h), np.ones(m), -np.ones(m)])
+    dynamics = sparse.csr_matrix((vals, (rows, cols)), shape=(n, n + m))
+    position = np.concatenate([np.full(n, 0.5 * h * h), np.full(m, h)])
+    eq_rows, eq_rhs = [position], [y]
+    edges = np.arange(n + 1) * h
+    if robustness.kind in ('zv', 'zvd'):
+        residual_rows = [_residual_rows(edges, omega_n, zeta)]
+        if robustness.kind == 'zvd':
+            residual_rows.append(_residual_rows(edges, omega_n, zeta, derivative=True))
+        for row in residual_rows:
+            row = row / np.max(np.abs(row))
+            for part in (row.real, row.imag):
+                eq_rows.append(np.concatenate([part, np.zeros(m)]))
+                eq_rhs.append(0.0)
+    a_eq = sparse.vstack([dynamics, sparse.csr_matrix(np.vstack(eq_rows))])
+    b_eq = np.concatenate([np.zeros(n), eq_rhs])
+    a_ub = b_ub = None
+    if robustness.kind == 'band':
+        phis = 2.0 * np.pi * np.arange(_POLYGON) / _POLYGON
+        blocks, bounds = [], []
+        for ratio in robustness.ratios():
+            w = omega_n * ratio
+            row = _residual_rows(edges, w, zeta)
+            scale = np.max(np.abs(row))
+            # analysis.residual = e^{−ζωT} |C| / (ω |Y|) ≤ tol, |C| by a circumscribed polygon
+            limit = band_tol * y * w * np.exp(zeta * w * n * h) * np.cos(np.pi / _POLYGON)
+            blocks.append((np.outer(np.cos(phis), row.real)
+                           + np.outer(np.sin(phis), row.imag)) / scale)
+            bounds.append(np.full(_POLYGON, limit / scale))
+        a_ub = sparse.hstack([sparse.csr_matrix(np.vstack(blocks)),
+                              sparse.csr_matrix((len(blocks) * _POLYGON, m))])
+        b_ub = np.concatenate(bounds)
+    bounds = [(-amax, amax)] * n + [(0.0, vmax)] * m   # v ≥ 0: no reversal, stays in stroke
+    result = linprog(np.zeros(n + m), A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq,
+                     bounds=bounds, method='highs',
+                     options={'primal_feasibility_tolerance': 1e-10})
+    return result.x[:n] if result.status == 0 else None
+
+
+def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID,
+                 band_tol=None):
+    """Shortest swing-free move on a power-of-two grid of about ``grid`` intervals.
+
+    ``vmax`` is the speed limit in the move's direction.  The grid step is fixed first
+    (from the ZV-shaped rigid duration), then the interval count is bisected, so the
+    duration is optimal to one grid step (≈ 0.3 % at the default grid).
+    """
+    robustness = robustness if isinstance(robustness, Robustness) else \
+        Robustness.parse(robustness)
+    _check_positive(distance=abs(distance), vmax=vmax, amax=amax)
+    tn = 2.0 * np.pi / _omega_d(omega_n, zeta)
+    if grid < 16:
+        raise ValueError(f'grid must have at least 16 intervals, got {grid}')
+    y = abs(float(distance))
+    tr = rigid_time(y, vmax, amax)
+    h = _dyadic_step(tr + 0.5 * tn, grid)
+    # a sliver below the limits, so rounding in the plan never reads as a violation
+    v_lp, a_lp = vmax * (1.0 - _MARGIN), amax * (1.0 - _MARGIN)
+    tol = robustness.tolerance if band_tol is None else band_tol
+
+    def solve(n):
+        return _solve(n, h, y, omega_n, zeta, v_lp, a_lp, robustness, tol)
+
+    lo = int(np.ceil(tr / h)) - 1                      # shorter than Tr: infeasible
+    hi = int(np.ceil((tr + (1.0 if robustness.kind == 'zvd' else 0.5) * tn) / h)) + 1
+    solves, best = 1, solve(hi)
+    while best is None:
+        if hi * h > tr + 6.0 * tn:
+            raise ValueError(f'no swing-free move found up to {hi * h:.3f} s for '
+                             f'{robustness.label()}')
+        lo, hi = hi, hi + int(np.ceil(0.25 * tn / h))
+        solves += 1
+        best = solve(hi)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        solves += 1
+        u = solve(mid)
+        if u is None:
+            lo = mid
+        else:
+            hi, best = mid, u
+    sign = 1.0 if distance > 0 else -1.0
+    return OptimalProfile(h, sign * best, sign * y, robustness, solves)
+
+
+_MARGIN = 1e-6
+
+
+def profile_parts(profile):
+    """The profile as shaping-library pieces: a velocity staircase smoothed over one step.
+
+    A unit-area moving average of length h turns the staircase w_j = v_{j+1} on
+    [j h, (j+1) h) into exactly the piecewise-linear velocity through the node values,
+    so the Plan's own sampling and velocity transform (hence analysis.residual) apply.
+    Returns (pieces, smoothing).
+    """
+    h = profile.step
+    y = abs(profile.distance)
+    sign = np.sign(profile.distance)
+    accel = sign * profile.accel
+    accel = accel - np.mean(accel)                     # end velocity exactly 0
+    stairs = np.clip(np.cumsum(accel)[:-1] * h, 0.0, None)
+    # a hair short of Y, so summing the pieces never rounds past the target (a stroke end)
+    stairs *= y * (1.0 - 1e-12) / (np.sum(stairs) * h)
+    pieces = [Piece('ramp', sign * w * h, j * h, h) for j, w in enumerate(stairs)]
+    return pieces, h
+
+
+def optimal_plan(spec, limits, robustness='zv', grid=GRID):
+    """The time-optimal swing-free :class:`Plan` of ``spec`` (distance, ωn, ζ) under ``limits``.
+
+    A band requirement is checked with analysis.residual_vs_ratio over the whole band and
+    re-solved with a tighter tolerance until it passes.
+    """
+    robustness = robustness if isinstance(robustness, Robustness) else \
+        Robustness.parse(robustness, spec.tolerance)
+    if limits is None or limits.max_velocity is None or limits.max_acceleration is None:
+        raise MoveRejected('the time-optimal move needs limits with max_velocity and '
+                           'max_acceleration')
+    if spec.smoothing > 0.0:
+        raise MoveRejected('the time-optimal move has bounded acceleration already; '
+                           f'smoothing must be 0, got {spec.smoothing}')
+    tolerance = robustness.tolerance
+    ratios = np.linspace(1.0 - robustness.band, 1.0 + robustness.band, 201)
+    for _ in range(8):
+        profile = time_optimal(spec.distance, spec.omega_n, spec.damping,
+                               limits.max_velocity, limits.max_acceleration, robustness,
+                               grid, band_tol=tolerance)
+        pieces, smoothing = profile_parts(profile)
+        info = {'robustness': robustness.label(), 'lp_grid_step': profile.step,
+                'lp_solves': profile.lp_solves}
+        plan = Plan(spec, PlanParts(pieces, info=info, smoothing=smoothing))
+        if robustness.kind != 'band':
+            return plan
+        worst = float(np.max(residual_vs_ratio(plan, ratios)))
+        if worst <= robustness.tolerance:
+            return plan
+        tolerance *= 0.98 * robustness.tolerance / worst
+    raise MoveRejected(f'could not meet {robustness.label()} (worst {100 * worst:.2f} %)')
+
+
+def _fastest_builder(kind):
+    def build(spec, limits):
+        plan = optimal_plan(spec, limits, Robustness(kind))
+        return PlanParts(plan.pieces, info=plan.info, smoothing=plan.smoothing)
+    return build
+
+
+register_method('fastest', 'time-optimal swing-free move under the velocity/acceleration '
+                'limits (LP, zero residual); the duration is chosen, not given',
+                _fastest_builder('zv'), limits_aware=True)
+register_method('fastest_zvd', 'time-optimal move with zero residual and zero slope '
+                'w.r.t. the frequency (LP, ZVD-like robustness); the duration is chosen',
+                _fastest_builder('zvd'), limits_aware=True)
+
+
+@dataclass(frozen=True)
+class AxisLimits:
+    """Direction-dependent limits of the axis; :meth:`for_move` gives shaping Limits."""
+
+    max_velocity_extend: float
+    max_velocity_retract: float
+    max_acceleration: float
+    min_position: float = None
+    max_position: float = None
+
+    def for_move(self, distance):
+        """Limits for a move of signed ``distance`` (the speed limit of its direction)."""
+        speed = self.max_velocity_extend if distance > 0 else self.max_velocity_retract
+        return Limits(self.min_position, self.max_position, speed, self.max_acceleration)
+
+
+def axis_limits(rig, velocity_fraction=0.8):
+    """Velocity and acceleration limits of a rig (RigParams).
+
+    Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow, DESIGN.md §5,
+    rig.hydraulics.full_spool_speeds).  Acceleration: the weaker stall force
+    Ps·A2 − Pt·A1 over the moving mass M + m, times 1 − f²: by the orifice law the valve
+    drop grows as the square of the speed, so at f of full speed only (1 − f²) of the
+    pressure is left to accelerate.  Position: the stroke.
+    """
+    if not 0.0 < velocity_fraction < 1.0:
+        raise ValueError(f'velocity_fraction must be in (0, 1), got {velocity_fraction}')
+    extend, retract = full_spool_speeds(rig)
+    cyl, supply = rig.cylinder, rig.supply
+    force = supply.supply_pressure_pa * cyl.annulus_area_m2 \
+        - supply.tank_pressure_pa * cyl.piston_area_m2
+    mass = rig.link.mass_kg + rig.pendulum.mass_kg
+    return AxisLimits(velocity_fraction * extend, velocity_fraction * retract,
+                      (1.0 - velocity_fraction ** 2) * force / mass, 0.0, cyl.stroke_m)
+
+
+#: ratios ω'/ωn of the comparison tables (README, ``swingfree fastest``).
+RATIOS = (0.9, 1.0, 1.1)
+#: impulse shapers compared, each convolved with the cycloid at its shortest feasible length.
+SHAPED = ('zv', 'mzv', 'zvd', 'ei', 'zvdd', 'ei2', 'ei3')
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One way to make the move, at the shortest duration it can do under the limits."""
+
+    name: str
+    duration: float
+    residuals: tuple
+    peak_velocity: float
+    peak_acceleration: float
+    within_limits: bool
+    note: str = ''
+
+    def row(self, rigid, optimum):
+        """JSON-ready dict with the duration beside Tr and the LP optimum."""
+        return {
+            'method': self.name, 'duration_s': self.duration,
+            'vs_rigid': self.duration / rigid, 'minus_optimum_s': self.duration - optimum,
+            'residuals': {f'{r:g}': v for r, v in zip(RATIOS, self.residuals)},
+            'peak_velocity': self.peak_velocity,
+            'peak_acceleration': None if np.isinf(self.peak_acceleration)
+            else self.peak_acceleration,
+            'within_limits': self.within_limits, 'note': self.note,
+        }
+
+
+def _from_plan(name, plan, limits, note=''):
+    res = tuple(float(r) for r in residual_vs_ratio(plan, RATIOS))
+    return Candidate(name, plan.duration, res, plan.peak_velocity, plan.peak_acceleration,
+                     not limits.violations(plan), note)
+
+
+def shortest_plan(spec, limits, low):
+    """Shortest plan of ``spec``'s method passing ``limits``: scan up from ``low`` s, bisect.
+
+    A scan, not a plain bisection, because feasibility need not be monotone in the
+    duration (the ramp-on-cycloid peak velocity rises again just above τ = tn).
+    """
+    def passing(duration):
+        try:
+            plan = plan_move(spec.replace(duration=duration))
+        except MoveRejected:
+            return None
+        return None if limits.violations(plan) else plan
+
+    previous, duration = low, low
+    for _ in range(400):
+        plan = passing(duration)
+        if plan is not None:
+            break
+        previous, duration = duration, duration * 1.03
+    else:
+        return None
+    while duration - previous > 1e-4 * duration:
+        mid = 0.5 * (previous + duration)
+        trial = passing(mid)
+        if trial is None:
+            previous = mid
+        else:
+            duration, plan = mid, trial
+    return plan
+
+
+def _rigid_plan(distance, vmax, amax, omega_n, zeta):
+    """The rigid optimum as a plan: a pure ramp smoothed over the acceleration time."""
+    tr = rigid_time(distance, vmax, amax)
+    ramp_time = min(vmax / amax, 0.5 * tr)
+    return plan_move(MoveSpec('ramp_custom', duration=tr, distance=distance, y1=0.0,
+                              smoothing=ramp_time, omega_n=omega_n, damping=zeta))
+
+
+def candidates(distance, omega_n, zeta, limits, robustness='zv', grid=GRID):
+    """Every candidate of the shortest-move comparison, the LP optimum among them.
+
+    ``limits`` must bound velocity and acceleration (positions are checked if given).
+    Returns (Tr, LP-optimal duration, [Candidate]).
+    """
+    robustness = robustness if isinstance(robustness, Robustness) else \
+        Robustness.parse(robustness)
+    if limits.max_velocity is None or limits.max_acceleration is None:
+        raise ValueError('limits must give max_velocity and max_acceleration')
+    vmax, amax = limits.max_velocity, limits.max_acceleration
+    tr = rigid_time(distance, vmax, amax)
+    tn = 2.0 * np.pi / _omega_d(omega_n, zeta)
+    rigid = _rigid_plan(distance, vmax, amax, omega_n, zeta)
+    res = tuple(float(r) for r in residual_vs_ratio(rigid, RATIOS))
+    # on the limits by construction (the check would trip on rounding)
+    rows = [Candidate('rigid optimum (bound)', tr, res, rigid.peak_velocity,
+                      rigid.peak_acceleration, True, 'not swing-free')]
+    rigid_res = residual_vs_ratio(rigid, RATIOS)
+    for name in ('zv', 'zvd'):
+        amps, times = shaper(name, omega_n, zeta)
+        res = rigid_res * impulse_residual(amps, times, np.asarray(RATIOS) * omega_n, zeta)
+        rows.append(Candidate(f'{name}-shaped rigid', tr + float(times[-1]),
+                              tuple(float(r) for r in res), rigid.peak_velocity,
+                              rigid.peak_acceleration, True, 'Tr + shaper'))
+    base = dict(distance=distance, omega_n=omega_n, damping=zeta)
+    speed_only = Limits(limits.min_position, limits.max_position, vmax)
+    plan = shortest_plan(MoveSpec('ramp_cycloid', duration=tr, **base), speed_only,
+                         abs(distance) / vmax)
+    if plan is not None:
+        rows.append(_from_plan('ramp_cycloid', plan, limits,
+                               'velocity steps: only the speed limit can be met'))
+    best = None
+    for fraction in np.linspace(0.02, 0.5, 13):
+        spec = MoveSpec('ramp_cycloid', duration=tr + fraction * tn, smoothing=fraction * tn,
+                        **base)
+        plan = shortest_plan(spec, limits, tr)
+        if plan is not None and (best is None or plan.duration < best.duration):
+            best = plan
+    if best is not None:
+        rows.append(_from_plan('ramp_cycloid smoothed', best, limits,
+                               f'smoothing {best.smoothing:.3f} s'))
+    for name in SHAPED:
+        plan = shortest_plan(MoveSpec(name, duration=tr + tn, **base), limits, tr)
+        if plan is not None:
+            rows.append(_from_plan(f'{name} + cycloid', plan, limits))
+    for periods in range(2, 200):
+        plan = plan_move(MoveSpec('cycloid', duration=periods * tn, **base))
+        if not limits.violations(plan):
+            rows.append(_from_plan(f'cycloid {periods} periods', plan, limits))
+            break
+    spec = MoveSpec('fastest', duration=0.0, **base)
+    optimum = optimal_plan(spec, limits, robustness, grid)
+    label = 'fastest (LP)' if robustness.kind == 'zv' else f'fastest (LP, {robustness.label()})'
+    rows.append(_from_plan(label, optimum, limits,
+                           f'grid step {optimum.info["lp_grid_step"]:.4g} s'))
+    if robustness.kind == 'zv':
+        zvd_plan = optimal_plan(spec, limits, Robustness('zvd'), grid)
+        rows.append(_from_plan('fastest_zvd (LP)', zvd_plan, limits,
+                               'zero residual and slope'))
+    return tr, optimum.duration, rows
