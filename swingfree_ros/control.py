@@ -15,7 +15,7 @@
 :func:`loop_margins` linearises rig + controller and gives the bandwidth and margins,
 which is how the README says to retune.
 """
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -162,8 +162,3 @@ def loop_margins(params, gains=None, rate_hz=None):
     return {'bandwidth_hz': float(bandwidth), 'gain_margin_db': float(gain_margin),
             'phase_margin_deg': float(phase_margin),
             'crossover_hz': float(freq[crossover])}
-
-
-def retune(gains, **changes):
-    """A copy of ``gains`` with some fields changed (validated)."""
-    return replace(gains, **changes)

@@ -118,13 +118,21 @@ class _AxisBase:
         return alk, alk
 
     def step(self, u, dt):
-        """Advance ``dt`` seconds with spool command ``u`` (clipped to ±1) held constant."""
+        """Advance ``dt`` seconds with spool command ``u`` (clipped to ±1) held constant.
+
+        This is the per-tick call of the 1 kHz node: ``substeps`` integration steps per
+        tick of up to 1 ms; longer ``dt`` is split so that no step exceeds 1 ms / substeps.
+        """
         if not dt > 0.0 or not math.isfinite(dt):
             raise ValueError(f'dt must be a positive finite time in s, got {dt!r}')
         if u != u:
             raise ValueError('spool command u is NaN')
         u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
-        self._advance(u, dt / self.substeps, self.substeps)
+        # substeps of at most (1 ms / substeps per tick): a long dt is subdivided
+        n = self.substeps
+        if dt > 1.0e-3:
+            n = int(math.ceil(dt * 1.0e3 * n - 1e-9))
+        self._advance(u, dt / n, n)
         self.t += dt
 
     def _spool_update(self, u, h):
@@ -258,6 +266,11 @@ class CompressibleAxis(_AxisBase):
         x0 = self.params.cylinder.start_position_m
         a1, a2, ps, pt = self._a1, self._a2, self._ps, self._pt
         scale = ps - pt
+        if self._alk == 0.0 and self._cl == 0.0:
+            # a leak-free closed valve holds any P1 A1 = P2 A2: take the leakage-bridge
+            # limit P1 + P2 = Ps + Pt so the rig behaves like the leaky default
+            p1 = (ps + pt) * a2 / (a1 + a2)
+            return (p1, p1 * a1 / a2), 0.0
 
         def residual(z):
             p1, p2, s = pt + z[0] * scale, pt + z[1] * scale, z[2]

@@ -1,0 +1,86 @@
+"""Move metrics: the residual-swing fit on measured signals and the per-move figures."""
+import math
+
+import numpy as np
+import pytest
+
+from swingfree_ros.metrics import move_metrics, residual_from_amplitude, swing_amplitude
+
+OMEGA = 4.5
+
+
+def _swing(amplitude, omega=OMEGA, offset=0.0, step=0.0, noise=0.0, seed=1, duration=6.0):
+    t = np.arange(0.0, duration, 1e-3)
+    theta = offset + amplitude * np.sin(omega * t + 0.7)
+    if noise:
+        theta = theta + np.random.default_rng(seed).normal(0.0, noise, t.size)
+    if step:
+        theta = np.round(theta / step) * step
+    return t, theta
+
+
+def test_amplitude_of_a_clean_sinusoid():
+    t, theta = _swing(0.05)
+    assert swing_amplitude(t, theta, 1.0, OMEGA) == pytest.approx(0.05, rel=1e-6)
+
+
+def test_amplitude_is_robust_to_quantisation_noise_offset_and_frequency_error():
+    step = math.radians(0.08)
+    t, theta = _swing(math.radians(0.5), omega=OMEGA * 1.08, offset=math.radians(0.3),
+                      step=step, noise=0.5 * step)
+    amp = swing_amplitude(t, theta, 2.0, OMEGA)
+    assert math.degrees(amp) == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_still_signal_has_a_residual_below_the_resolution():
+    step = math.radians(0.08)
+    t, theta = _swing(0.0, step=step, noise=0.5 * step)
+    assert math.degrees(swing_amplitude(t, theta, 2.0, OMEGA)) < 0.01
+
+
+def test_damped_swing_with_known_damping():
+    t = np.arange(0.0, 8.0, 1e-3)
+    zeta = 0.02
+    s = t - 2.0
+    wd = OMEGA * math.sqrt(1 - zeta ** 2)
+    theta = 0.1 * np.exp(-zeta * OMEGA * s) * np.cos(wd * s)
+    assert swing_amplitude(t, theta, 2.0, OMEGA, zeta=zeta) == pytest.approx(0.1, rel=1e-3)
+
+
+def test_residual_from_amplitude_inverts_the_analogous_system():
+    # theta = (wn^2/g)(xe - y): a 0.3 m unshaped step swings 0.3 * wn^2 / g rad
+    amp = 0.3 * OMEGA ** 2 / 9.81
+    assert residual_from_amplitude(amp, 0.3, OMEGA) == pytest.approx(1.0)
+    assert residual_from_amplitude(amp, -0.3, OMEGA) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match='distance'):
+        residual_from_amplitude(amp, 0.0, OMEGA)
+
+
+def test_too_short_a_window_is_refused():
+    t, theta = _swing(0.05, duration=2.0)
+    with pytest.raises(ValueError, match='period'):
+        swing_amplitude(t, theta, 1.5, OMEGA)
+
+
+def test_move_metrics_of_synthetic_series():
+    t = np.arange(0.0, 6.0, 1e-3)
+    start, duration = 0.2, 1.8
+    s = np.clip((t - start) / duration, 0.0, 1.0)
+    setpoint = 0.1 + 0.3 * s
+    position = setpoint - 0.002 * np.sin(np.pi * s)
+    swing = np.where(t > start + duration, 0.01 * np.sin(OMEGA * t), 0.0)
+    command = np.clip(5.0 * np.sin(np.pi * s), -1.0, 1.0)
+    m = move_metrics(t, setpoint, position, swing, move_start=start, duration=duration,
+                     distance=0.3, target=0.4, omega_n=OMEGA, command=command,
+                     swing_true=swing, position_true=position)
+    assert m['move_time_s'] == duration
+    assert m['residual_swing_deg'] == pytest.approx(math.degrees(0.01), rel=1e-4)
+    assert m['residual_swing_true_deg'] == pytest.approx(m['residual_swing_deg'])
+    assert m['residual_relative'] == pytest.approx(residual_from_amplitude(0.01, 0.3, OMEGA),
+                                                   rel=1e-4)
+    assert m['peak_swing_deg'] == pytest.approx(math.degrees(0.01), rel=1e-3)
+    assert m['max_tracking_error_m'] == pytest.approx(0.002, rel=1e-3)
+    assert m['final_position_error_m'] == pytest.approx(0.0, abs=1e-12)
+    assert m['peak_command'] == 1.0
+    # |5 sin(pi s)| >= 1 for s in [0.064, 0.936]: 0.872 of the 1.8 s move
+    assert m['saturation_time_s'] == pytest.approx(0.872 * 1.8, abs=0.01)
