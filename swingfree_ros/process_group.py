@@ -14,6 +14,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from swingfree_ros.paths import config_path
 
 
@@ -37,22 +39,24 @@ def default_params_file() -> Path:
     return config_path('swingfree.yaml')
 
 
-def node_command(spec: NodeSpec, params_file=None, overrides=None, python=None) -> list:
-    """argv of one node process; ``overrides`` {param: value} become ``-p`` arguments."""
+def node_command(spec: NodeSpec, params_files=(), python=None) -> list:
+    """argv of one node process with the given parameter files (later files win)."""
     argv = [python or sys.executable, '-m', spec.module, '--ros-args']
-    if params_file is not None:
-        argv += ['--params-file', str(params_file)]
-    for name, value in (overrides or {}).items():
-        argv += ['-p', f'{name}:={_ros_value(value)}']
+    for path in params_files:
+        argv += ['--params-file', str(path)]
     return argv
 
 
-def _ros_value(value) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
+def write_overrides(path, node_name: str, overrides: dict) -> Path:
+    """A parameter file with ``overrides`` for one node.
+
+    ``-p name:=value`` would not do: rcl stores it under the ``/**`` wildcard, and a
+    node-specific entry in the main parameter file beats the wildcard.  A second
+    file with a node-specific section, given after the first, does win.
+    """
+    path = Path(path)
+    path.write_text(yaml.safe_dump({node_name: {'ros__parameters': dict(overrides)}}))
+    return path
 
 
 @dataclass
@@ -95,8 +99,14 @@ class ProcessGroup:
         self.children.append(child)
         return child
 
-    def start_node(self, spec: NodeSpec, params_file=None, overrides=None) -> Child:
-        return self.start(spec.name, node_command(spec, params_file, overrides))
+    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:
+        """Start a node process; ``overrides`` {param: value} beat ``params_file``."""
+        name = name or spec.name
+        files = [params_file] if params_file is not None else []
+        if overrides:
+            files.append(write_overrides(self.log_dir / f'{name}.overrides.yaml', spec.name,
+                                         overrides))
+        return self.start(name, node_command(spec, files))
 
     def child(self, name: str) -> Child:
         for child in self.children:

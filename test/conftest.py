@@ -53,6 +53,29 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
+    def watch_diagnostics(self):
+        """Keep the latest status per node in ``self.diagnostics``: name -> (level, msg, dict)."""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
+            TOPIC_DIAGNOSTICS
+
+        self.diagnostics = {}
+
+        def store(message):
+            for status in message.status:
+                self.diagnostics[status.name] = (status.level, status.message,
+                                                 parse_diagnostic_values(status))
+        self.node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, store, DIAGNOSTICS_QOS)
+
+    def collect(self, message_type, topic, qos=None):
+        """Append every message on ``topic`` to the returned list."""
+        from swingfree_ros.nodes.common import STREAM_QOS
+
+        received = []
+        self.node.create_subscription(message_type, topic, received.append, qos or STREAM_QOS)
+        return received
+
     def spin_until(self, predicate, timeout_s: float) -> bool:
         """Spin until ``predicate()`` is true; False on timeout."""
         deadline = time.monotonic() + timeout_s

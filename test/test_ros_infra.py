@@ -9,11 +9,12 @@ import time
 import xml.etree.ElementTree as ET
 
 import pytest
+import yaml
 
 from swingfree_ros import ros_env
 from swingfree_ros.paths import config_path
 from swingfree_ros.process_group import cpu_seconds, describe_exit, node_command, NodeSpec, \
-    ProcessGroup
+    ProcessGroup, write_overrides
 from swingfree_ros.timing import LoopStats
 
 
@@ -125,11 +126,13 @@ def test_process_group_logs_exit_codes_and_cpu(tmp_path):
     assert 'hello' in group.log_text('quick')
 
 
-def test_node_command_passes_params_and_overrides():
-    argv = node_command(NodeSpec('x', 'pkg.mod'), '/p.yaml', {'rate': 500.0, 'on': True},
-                        python='py')
+def test_node_command_and_overrides_file(tmp_path):
+    argv = node_command(NodeSpec('x', 'pkg.mod'), ['/p.yaml', '/q.yaml'], python='py')
     assert argv == ['py', '-m', 'pkg.mod', '--ros-args', '--params-file', '/p.yaml',
-                    '-p', 'rate:=500.0', '-p', 'on:=true']
+                    '--params-file', '/q.yaml']
+    path = write_overrides(tmp_path / 'o.yaml', 'x', {'rate': 500.0, 'on': True})
+    assert yaml.safe_load(path.read_text()) == {'x': {'ros__parameters': {'rate': 500.0,
+                                                                          'on': True}}}
 
 
 _TALKER = textwrap.dedent('''
