@@ -1,0 +1,35 @@
+"""`swingfree paper`: reproduce the paper's simulation figures and key numbers."""
+import json
+
+from swingfree_ros.reports import paper
+
+
+def _run(args):
+    unknown = [n for n in args.only or [] if n not in paper.figure_names()]
+    if unknown:
+        raise ValueError(f'unknown figure(s) {", ".join(unknown)}; choose from '
+                         f'{", ".join(paper.figure_names())}')
+    written = paper.write_report(args.out, only=args.only)
+    rows = paper.key_numbers()
+    if args.json:
+        print(json.dumps({'files': [str(p) for p in written],
+                          'numbers': [dict(zip(('quantity', 'paper', 'swingfree_ros'), r))
+                                      for r in rows]}, indent=2))
+        return
+    for path in written:
+        print(f'wrote {path}')
+    print()
+    print(paper.markdown_table(rows), end='')
+
+
+def register(subparsers):
+    parser = subparsers.add_parser(
+        'paper', help="reproduce the paper's figures 3-10 and key numbers",
+        description="Write the paper's simulation figures (PNG) and a markdown table of its key "
+                    'numbers beside this package\'s into --out.')
+    parser.add_argument('--out', default='out/paper', metavar='DIR',
+                        help='output directory, default out/paper')
+    parser.add_argument('--only', action='append', metavar='FILE.png',
+                        help='write only this figure (repeatable)')
+    parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.set_defaults(func=_run)

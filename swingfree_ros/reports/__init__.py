@@ -1,0 +1,1 @@
+"""Reports built from the library: figures and tables (matplotlib, Agg backend)."""

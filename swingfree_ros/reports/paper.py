@@ -1,0 +1,327 @@
+"""`swingfree paper`: the paper's simulation figures 3-10 and its key numbers.
+
+Each figure is one function ``fig(case, path)`` registered with ``@figure(file name)``;
+adding a figure (e.g. closed-loop ones) is one function plus its decorator.  Rows of the
+key-numbers table are registered the same way with ``@numbers``.
+
+The time-response figures (4, 5, 7, 8) follow the paper's layout (shaped input y, link x,
+swing theta).  Here the link follows y exactly and the swing comes from the nonlinear
+pendulum, paper eq. 2, integrated with scipy (a ramp's velocity steps applied as the
+impulses they are: I0 d(theta') = -m r cos(theta) dv).  The pendulum is the rig's
+(m = 2 kg, r = 0.40 m, DESIGN.md section 4) with IG set so that its period is the paper's
+1.4 s.  Robustness figures (6, 9, 10) use ``analysis.residual_vs_ratio``.
+"""
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from swingfree_ros import analysis
+from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
+from swingfree_ros.shaping import MoveSpec, plan_move
+
+G = 9.81
+RATIOS = np.linspace(0.5, 1.5, 201)
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """The paper's data: Y = 0.3 m, tn = 1.4 s, tau = 1.8 s (sections 3-4)."""
+
+    distance: float = 0.3
+    period: float = 1.4
+    duration: float = 1.8
+    mass: float = 2.0
+    cg_distance: float = 0.40
+
+    @property
+    def omega(self):
+        return 2 * math.pi / self.period
+
+    @property
+    def inertia_g(self):
+        """IG giving the period: eq. 5 solved for IG."""
+        return self.mass * G * self.cg_distance / self.omega ** 2 \
+            - self.mass * self.cg_distance ** 2
+
+    def plan(self, method, duration=None, **extra):
+        return plan_move(MoveSpec(method, self.duration if duration is None else duration,
+                                  distance=self.distance, period=self.period, **extra))
+
+
+def pendulum_response(plan, case, t_end, points=1501):
+    """(t, theta) of the nonlinear pendulum (eq. 2) hanging from a link that follows plan."""
+    m, r = case.mass, case.cg_distance
+    i0 = case.inertia_g + m * r * r
+    steps = dict(plan.velocity_steps)
+    breaks = sorted({0.0, plan.duration, t_end} | set(steps))
+    t_eval = np.linspace(0.0, t_end, points)
+
+    def rhs(t, state):
+        acc = plan.sample(np.array(t))[2]
+        return [state[1], -(m * r * math.cos(state[0]) * acc
+                            + m * G * r * math.sin(state[0])) / i0]
+
+    state = np.zeros(2)
+    theta = np.zeros_like(t_eval)
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        if a in steps:
+            state[1] -= m * r * math.cos(state[0]) * steps[a] / i0
+        sol = solve_ivp(rhs, (a, b), state, method='DOP853', rtol=1e-10, atol=1e-12,
+                        max_step=0.01, dense_output=True)
+        inside = (t_eval >= a) & (t_eval <= b)
+        theta[inside] = sol.sol(t_eval[inside])[0]
+        state = sol.y[:, -1].copy()
+    return t_eval, theta
+
+
+def simulated_residual(plan, case, theta_t=None):
+    """Residual (fraction of an unshaped step) of the nonlinear swing after the move."""
+    t, theta = theta_t if theta_t is not None else \
+        pendulum_response(plan, case, plan.duration + 3 * case.period)
+    amplitude = swing_amplitude(t, theta, plan.duration, case.omega, search=0.05)
+    return residual_from_amplitude(amplitude, plan.distance, case.omega)
+
+
+_FIGURES = {}
+_NUMBERS = []
+
+
+def figure(filename):
+    """Register ``function(case, path)`` as producing ``filename``."""
+    def register(function):
+        _FIGURES[filename] = function
+        return function
+    return register
+
+
+def numbers(function):
+    """Register ``function(case) -> [(quantity, paper value, this package)]``."""
+    _NUMBERS.append(function)
+    return function
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _time_response(plan, case, path, title):
+    plt = _pyplot()
+    t_end = max(5.0, plan.duration + 2.5 * case.period)
+    t, theta = pendulum_response(plan, case, t_end)
+    y = plan.sample(t)[0]
+    res = simulated_residual(plan, case, (t, theta))
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(t, y, label='shaped input y')
+    ax1.plot(t, y, '--', label='link x (follows y)')
+    ax1.set_ylabel('displacement (m)')
+    ax1.legend(loc='lower right', fontsize=8)
+    ax1.grid(alpha=0.3)
+    ax2.plot(t, np.degrees(theta), color='C3')
+    ax2.axvline(plan.duration, color='0.5', lw=0.8, ls=':')
+    ax2.set_ylabel('swing θ (deg)')
+    ax2.set_xlabel('time (s)')
+    ax2.grid(alpha=0.3)
+    ax2.text(0.99, 0.95, f'residual {100 * res:.2f} % '
+             f'({analysis.swing_amplitude_deg(res, plan.distance, case.omega):.2f}° amplitude)',
+             transform=ax2.transAxes, ha='right', va='top', fontsize=8)
+    ax1.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _robustness(curves, path, title):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for label, values in curves.items():
+        ax.plot(RATIOS, 100 * values, label=label)
+    ax.axhline(5.0, color='0.5', lw=0.8, ls='--', label='5 %')
+    ax.set_xlabel("ω'n / ωn")
+    ax.set_ylabel('max. residual swing (% of unshaped step)')
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+@figure('fig03_y1_y2_vs_tau.png')
+def fig03(case, path):
+    """Fig. 3: Y1 and Y2 of a unit swing-free move vs travelling time (eq. 12)."""
+    plt = _pyplot()
+    taus = np.linspace(0.5, 4.0, 141)
+    split = [plan_move(MoveSpec('ramp_cycloid', tau, distance=1.0, period=case.period))
+             for tau in taus]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.plot(taus, [p.y1 for p in split], label='Y1 (cycloid)')
+    ax.plot(taus, [p.y2 for p in split], label='Y2 (ramp)')
+    ax.axvline(case.period, color='0.5', lw=0.8, ls=':')
+    ax.axhline(0.0, color='0.3', lw=0.6)
+    ax.set_xlabel('travelling time τ (s)')
+    ax.set_ylabel('distance (unit move)')
+    ax.set_ylim(-2, 3)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f'Fig. 3: swing-free split, tn = {case.period} s', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+@figure('fig04_ramp_cycloid.png')
+def fig04(case, path):
+    plan = case.plan('ramp_cycloid')
+    _time_response(plan, case, path, f'Fig. 4: cycloid + ramp, Y1 = {plan.y1:.4f} m, '
+                   f'Y2 = {plan.y2:.4f} m (eq. 12), τ = {case.duration} s')
+
+
+@figure('fig05_ramp_custom_0p15.png')
+def fig05(case, path):
+    _time_response(case.plan('ramp_custom', y1=0.15), case, path,
+                   'Fig. 5: cycloid + ramp with Y1 = Y2 = 0.15 m (not eq. 12)')
+
+
+@figure('fig07_zv_cycloid.png')
+def fig07(case, path):
+    plan = case.plan('zv')
+    _time_response(plan, case, path, f'Fig. 7: cycloid {plan.info["base_duration"]:.2f} s '
+                   f'convolved with ZV (+{plan.impulses[0][1]:.2f} s)')
+
+
+@figure('fig08_cycloid.png')
+def fig08(case, path):
+    _time_response(case.plan('cycloid'), case, path,
+                   f'Fig. 8: unshaped cycloid, τ = {case.duration} s')
+
+
+def _tau14_plans(case):
+    """The paper's robustness cases, both moves 1.4 s long: cycloid + ramp over tau = 1.4 s,
+    and a 0.7 s cycloid convolved with ZV (+0.7 s).  Equal total time is the reading under
+    which Fig. 10's conclusion holds (method 1 more robust); a 1.4 s cycloid with ZV
+    (2.1 s in all) would have the wider band."""
+    ramp = case.plan('ramp_cycloid', duration=1.4)
+    zv = case.plan('zv', duration=1.4)
+    return ramp, zv
+
+
+@figure('fig06_robustness_ramp_tau1p4.png')
+def fig06(case, path):
+    ramp, _ = _tau14_plans(case)
+    _robustness({'method 1: cycloid + ramp, τ = 1.4 s': analysis.residual_vs_ratio(ramp, RATIOS)},
+                path, 'Fig. 6: residual swing vs frequency error, method 1')
+
+
+@figure('fig09_robustness_zv_tau1p4.png')
+def fig09(case, path):
+    _, zv = _tau14_plans(case)
+    _robustness({'method 2: 0.7 s cycloid * ZV, 1.4 s': analysis.residual_vs_ratio(zv, RATIOS)},
+                path, 'Fig. 9: residual swing vs frequency error, method 2')
+
+
+@figure('fig10_robustness_compare_tau1p4.png')
+def fig10(case, path):
+    ramp, zv = _tau14_plans(case)
+    _robustness({'method 1 (ramp + cycloid, 1.4 s)': analysis.residual_vs_ratio(ramp, RATIOS),
+                 'method 2 (ZV * 0.7 s cycloid, 1.4 s)': analysis.residual_vs_ratio(zv, RATIOS)},
+                path, 'Fig. 10: both methods, both moves 1.4 s long')
+
+
+EQUAL_TIME_METHODS = ('ramp_cycloid', 'ramp_poly345', 'zv', 'mzv', 'zvd', 'ei', 'cycloid')
+
+
+@figure('fig10b_robustness_equal_time_1p8.png')
+def fig10b(case, path):
+    _robustness({m: analysis.residual_vs_ratio(case.plan(m), RATIOS) for m in EQUAL_TIME_METHODS},
+                path, f'All methods at the same total time {case.duration} s '
+                      f'(Y = {case.distance} m, tn = {case.period} s)')
+
+
+@numbers
+def _eq12_numbers(case):
+    plan = case.plan('ramp_cycloid')
+    return [('Y1 for τ = 1.8 s, tn = 1.4 s (eq. 12)', '0.1185 m', f'{plan.y1:.4f} m'),
+            ('Y2 for τ = 1.8 s, tn = 1.4 s (eq. 12)', '0.1815 m', f'{plan.y2:.4f} m')]
+
+
+@numbers
+def _zv_numbers(case):
+    plan = case.plan('zv')
+    t2 = plan.impulses[0][1]
+    return [('ZV second impulse π/ωn', '0.7 s (ωn = 4.5 rad/s: 0.698 s)', f'{t2:.4f} s'),
+            ('ZV amplitudes', '1/2, 1/2', ', '.join(f'{a:g}' for a in plan.impulses[1])),
+            ('ZV move: cycloid + shaper', '1.1 s + 0.7 s = 1.8 s',
+             f'{plan.info["base_duration"]:.2f} s + {t2:.2f} s = {plan.duration:.2f} s')]
+
+
+def _residual_row(case, label, paper, plan):
+    linear = plan.residual()
+    simulated = simulated_residual(plan, case)
+    return (label, paper, f'{100 * linear:.2f} % linear, {100 * simulated:.2f} % nonlinear '
+            f'({analysis.swing_amplitude_deg(simulated, plan.distance, case.omega):.2f}°)')
+
+
+@numbers
+def _residual_numbers(case):
+    return [
+        _residual_row(case, 'residual, cycloid + ramp with eq. 12 (Fig. 4)', 'no swing',
+                      case.plan('ramp_cycloid')),
+        _residual_row(case, 'residual, Y1 = Y2 = 0.15 m (Fig. 5)', 'keeps swinging',
+                      case.plan('ramp_custom', y1=0.15)),
+        _residual_row(case, 'residual, cycloid * ZV (Fig. 7)', 'no swing', case.plan('zv')),
+        _residual_row(case, 'residual, unshaped cycloid 1.8 s (Fig. 8)',
+                      'keeps swinging (DESIGN.md: ≈ 30 %)', case.plan('cycloid')),
+    ]
+
+
+@numbers
+def _robustness_numbers(case):
+    rows = []
+    for method, paper in (('ramp_cycloid', '≈ 7 % (DESIGN.md)'), ('zv', '≈ 11 % (DESIGN.md)')):
+        rows.append((f"residual at ω'/ωn = 0.9, {method}, 1.8 s", paper,
+                     f'{100 * case.plan(method).residual(0.9):.2f} %'))
+    ramp, zv = _tau14_plans(case)
+    for label, plan in (('method 1, 1.4 s', ramp), ('method 2, 1.4 s', zv)):
+        low, high = analysis.plan_band_width(plan)
+        rows.append((f'5 % band of {label}', 'method 1 more robust (Fig. 10)',
+                     f"ω'/ωn {low:.3f} .. {high:.3f}"))
+    return rows
+
+
+def key_numbers(case=PaperCase()):
+    """[(quantity, paper, this package)] of every registered row function."""
+    return [row for function in _NUMBERS for row in function(case)]
+
+
+def markdown_table(rows):
+    lines = ['| quantity | paper | swingfree_ros |', '|---|---|---|']
+    lines += [f'| {q} | {p} | {v} |' for q, p, v in rows]
+    return '\n'.join(lines) + '\n'
+
+
+def write_report(out_dir, case=PaperCase(), only=None):
+    """Write the registered figures and ``paper_numbers.md`` into out_dir; return the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for filename, function in _FIGURES.items():
+        if only and filename not in only:
+            continue
+        function(case, out / filename)
+        written.append(out / filename)
+    table = out / 'paper_numbers.md'
+    table.write_text('# Key numbers: Alici, Kapucu & Baysec (2000) vs swingfree_ros\n\n'
+                     + markdown_table(key_numbers(case)))
+    written.append(table)
+    return written
+
+
+def figure_names():
+    return list(_FIGURES)
