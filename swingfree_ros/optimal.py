@@ -24,6 +24,7 @@ The returned profile's residual is then checked with :func:`swingfree_ros.analys
 the project's one definition; a band that fails the check is re-solved tighter.
 """
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import sparse
@@ -31,6 +32,7 @@ from scipy.optimize import linprog
 
 from swingfree_ros.analysis import impulse_residual, residual_vs_ratio
 from swingfree_ros.rig.hydraulics import full_spool_speeds
+from swingfree_ros.rig.params import RigParams
 from swingfree_ros.shaping.impulse import shaper
 from swingfree_ros.shaping.moves import (
     Limits, MoveRejected, MoveSpec, Piece, Plan, PlanParts, plan_move, register_method)
@@ -309,15 +311,23 @@ def optimal_plan(spec, limits, robustness='zv', grid=GRID):
     raise MoveRejected(f'could not meet {robustness.label()} (worst {100 * worst:.2f} %)')
 
 
+@lru_cache(maxsize=1)
+def _default_axis_limits():
+    return axis_limits(RigParams.default())
+
+
 def _fastest_builder(kind):
     def build(spec, limits):
+        if limits is None:       # no limits given: those of the default rig
+            limits = _default_axis_limits().for_move(spec.distance)
         plan = optimal_plan(spec, limits, Robustness(kind))
         return PlanParts(plan.pieces, info=plan.info, smoothing=plan.smoothing)
     return build
 
 
 register_method('fastest', 'time-optimal swing-free move under the velocity/acceleration '
-                'limits (LP, zero residual); the duration is chosen, not given',
+                'limits (LP, zero residual; default: the default rig\'s axis limits); the '
+                'duration is chosen, not given',
                 _fastest_builder('zv'), limits_aware=True)
 register_method('fastest_zvd', 'time-optimal move with zero residual and zero slope '
                 'w.r.t. the frequency (LP, ZVD-like robustness); the duration is chosen',

@@ -75,11 +75,15 @@ def test_band_requirement_holds_over_the_whole_band():
     assert not limits.violations(plan)
 
 
-def test_fastest_is_registered_and_needs_limits():
+def test_fastest_is_registered_and_defaults_to_the_rig_limits():
     assert 'fastest' in METHODS and 'fastest_zvd' in METHODS
-    spec = MoveSpec('fastest', duration=0.0, distance=0.3, omega_n=W)
+    spec = MoveSpec('fastest', duration=0.0, start=0.3, distance=-0.2, omega_n=W)
+    rig_limits = axis_limits(RigParams.default()).for_move(-0.2)
+    plan = plan_move(spec)
+    assert rig_limits.violations(plan) == []
+    assert plan.peak_velocity == pytest.approx(rig_limits.max_velocity, rel=1e-3)
     with pytest.raises(MoveRejected, match='max_velocity'):
-        plan_move(spec)
+        optimal_plan(spec, Limits(max_acceleration=2.0))
     with pytest.raises(MoveRejected, match='smoothing'):
         plan_move(spec.replace(smoothing=0.1), Limits(max_velocity=0.5, max_acceleration=2.0))
     with pytest.raises(ValueError, match='duration must be > 0'):
