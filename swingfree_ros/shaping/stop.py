@@ -33,7 +33,7 @@ _TAU_GROWTH = 1.15
 _TAU_STEPS = 40
 
 
-def history_phasor(plan, t, omega=None, zeta=None, samples=20001):
+def history_phasor(plan, t, omega=None, zeta=None, samples=4001):
     """Phasor ``Q`` of the swing excited by ``plan`` up to ``t`` s after its start.
 
     ``omega``/``zeta`` default to the plan's design values.  ``Q`` relates to the

@@ -1,0 +1,256 @@
+"""An rclpy helper that drives the shaper and records the graph's topics.
+
+Used by the ROS demo, the end-to-end tests and the benchmarks, so that they
+set move parameters, start and stop moves and collect data in one way.  The
+helper owns its own rclpy context and spins it in a background thread; the
+caller's environment (ROS_DOMAIN_ID, the loopback profile of
+swingfree_ros.ros_env) must be set before it is created.
+"""
+import json
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from swingfree_ros.nodes import common
+
+SHAPER_NODE = '/shaper_node'
+# Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
+FIELDS = {
+    'joint_states': ('link', 'swing'),
+    'true_state': ('link', 'swing', 'link_velocity', 'swing_velocity'),
+    'setpoint': ('position', 'velocity', 'acceleration'),
+    'commands': ('u',),
+}
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def _joint_values(msg, with_velocity):
+    index = {name: i for i, name in enumerate(msg.name)}
+    link, swing = index['link'], index['swing']
+    values = [msg.position[link], msg.position[swing]]
+    if with_velocity:
+        values += [msg.velocity[link], msg.velocity[swing]]
+    return values
+
+
+class ShaperClient:
+    """Move requests to /shaper_node and recordings of the graph's topics.
+
+    ``record``: the topics (keys of FIELDS) whose messages are stored while a
+    recording runs; the latest message of each is always kept.
+    """
+
+    def __init__(self, name: str = 'swingfree_client', record=tuple(FIELDS)):
+        unknown = set(record) - set(FIELDS)
+        if unknown:
+            raise ValueError(f'record: unknown topics {sorted(unknown)}, allowed {list(FIELDS)}')
+        self._context = Context()
+        rclpy.init(context=self._context, args=[])
+        self.node = Node(name, context=self._context)
+        self._lock = threading.Lock()
+        self._record = set(record)
+        self._buffers = None
+        self.latest = {}
+        self.moves = []
+        node = self.node
+        node.create_subscription(JointState, common.TOPIC_JOINT_STATES,
+                                 self._on_joint_states, common.STREAM_QOS)
+        node.create_subscription(JointState, common.TOPIC_TRUE_STATE,
+                                 self._on_true_state, common.STREAM_QOS)
+        node.create_subscription(JointTrajectory, common.TOPIC_SETPOINT,
+                                 self._on_setpoint, common.STREAM_QOS)
+        node.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS,
+                                 self._on_commands, common.STREAM_QOS)
+        node.create_subscription(String, common.TOPIC_MOVE, self._on_move, common.LATCHED_QOS)
+        self._parameters = AsyncParameterClient(node, SHAPER_NODE)
+        self._triggers = {'start_move': node.create_client(Trigger, common.SERVICE_START_MOVE),
+                          'stop': node.create_client(Trigger, common.SERVICE_STOP)}
+        self._executor = SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    # -- subscriptions -------------------------------------------------------------------
+    def _store(self, topic, t, values):
+        with self._lock:
+            self.latest[topic] = (t, *values)
+            if self._buffers is not None and topic in self._record:
+                self._buffers[topic].append((t, *values))
+
+    def _on_joint_states(self, msg):
+        self._store('joint_states', _stamp(msg), _joint_values(msg, False))
+
+    def _on_true_state(self, msg):
+        self._store('true_state', _stamp(msg), _joint_values(msg, True))
+
+    def _on_setpoint(self, msg):
+        point = msg.points[0]
+        self._store('setpoint', _stamp(msg),
+                    (point.positions[0], point.velocities[0], point.accelerations[0]))
+
+    def _on_commands(self, msg):
+        self._store('commands', self.now(), (msg.data[0],))
+
+    def _on_move(self, msg):
+        move = json.loads(msg.data)
+        with self._lock:
+            if not self.moves or self.moves[-1]['move_id'] != move['move_id']:
+                self.moves.append(move)
+
+    # -- time and waiting ----------------------------------------------------------------
+    def now(self) -> float:
+        """The client node's clock in seconds (the clock the nodes stamp with)."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
+    def _wait(self, condition, timeout, what):
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
+            time.sleep(0.01)
+
+    def wait_for_graph(self, timeout: float = 30.0) -> None:
+        """Block until the shaper's services answer and setpoints and measurements flow."""
+        deadline = time.monotonic() + timeout
+        for client in self._triggers.values():
+            if not client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
+                raise TimeoutError(f'service {client.srv_name} not available')
+        if not self._parameters.wait_for_services(max(0.0, deadline - time.monotonic())):
+            raise TimeoutError(f'parameter services of {SHAPER_NODE} not available')
+        self._wait(lambda: {'setpoint', 'joint_states'} <= set(self.latest),
+                   max(0.0, deadline - time.monotonic()), 'setpoints and measurements')
+
+    def _result(self, future, timeout, what):
+        self._wait(future.done, timeout, what)
+        return future.result()
+
+    # -- parameters and services ---------------------------------------------------------
+    def set_parameters(self, values: dict, timeout: float = 5.0):
+        """Set shaper parameters atomically; returns (successful, reason).
+
+        The ROS type follows the Python type (float -> double, int -> integer),
+        so a wrong type is refused by the node exactly as ``ros2 param set`` would be.
+        """
+        future = self._parameters.set_parameters_atomically(
+            [Parameter(name, value=value) for name, value in values.items()])
+        result = self._result(future, timeout, 'set_parameters_atomically').result
+        return result.successful, result.reason
+
+    def get_parameters(self, names, timeout: float = 5.0) -> dict:
+        """Current values of shaper parameters by name."""
+        future = self._parameters.get_parameters(list(names))
+        response = self._result(future, timeout, 'get_parameters')
+        return {name: parameter_value_to_python(value)
+                for name, value in zip(names, response.values)}
+
+    def _trigger(self, name, timeout):
+        future = self._triggers[name].call_async(Trigger.Request())
+        response = self._result(future, timeout, self._triggers[name].srv_name)
+        return response.success, response.message
+
+    def start_move(self, timeout: float = 5.0):
+        """Call /shaper/start_move; returns (success, message) and, on success, the move dict."""
+        known = len(self.moves)
+        success, message = self._trigger('start_move', timeout)
+        move = self._wait_new_move(known, timeout) if success else None
+        return success, message, move
+
+    def stop(self, timeout: float = 5.0):
+        """Call /shaper/stop; returns (success, message) and the stop's move dict, if any."""
+        known = len(self.moves)
+        success, message = self._trigger('stop', timeout)
+        move = None
+        if success:
+            try:
+                move = self._wait_new_move(known, 1.0)
+            except TimeoutError:
+                move = None  # nothing was moving: the shaper only keeps holding
+        return success, message, move
+
+    def _wait_new_move(self, known, timeout):
+        self._wait(lambda: len(self.moves) > known, timeout, f'the move on {common.TOPIC_MOVE}')
+        with self._lock:
+            return self.moves[-1]
+
+    def wait_until_idle(self, settle: float = 0.0, timeout: float = 60.0) -> None:
+        """Block until the latest move (or stop) has ended on the setpoint stream, plus settle s.
+
+        A stop published while waiting supersedes the move being waited for.
+        """
+        def ended():
+            with self._lock:
+                if not self.moves:
+                    return True
+                if 'setpoint' not in self.latest:
+                    return False
+                move = self.moves[-1]
+                stamp = self.latest['setpoint'][0]
+            return stamp >= move['start_time'] + move['duration'] + settle
+        self._wait(ended, timeout, 'the end of the move')
+
+    # -- recording -----------------------------------------------------------------------
+    def start_recording(self) -> None:
+        """Start (or restart) storing the recorded topics."""
+        with self._lock:
+            self._buffers = {topic: [] for topic in self._record}
+
+    def take_recording(self) -> dict:
+        """Stop recording; topic -> {'t': array, field: array, ...} (seconds, SI units)."""
+        with self._lock:
+            buffers, self._buffers = self._buffers or {}, None
+        out = {}
+        for topic, rows in buffers.items():
+            data = np.asarray(rows, dtype=float).reshape(-1, 1 + len(FIELDS[topic]))
+            out[topic] = {'t': data[:, 0]}
+            out[topic].update({field: data[:, i + 1] for i, field in enumerate(FIELDS[topic])})
+        return out
+
+    def run_move(self, parameters: dict, settle: float, timeout: float = 60.0):
+        """Set ``parameters``, start a move, record it until ``settle`` s after its end.
+
+        Returns (move dict from /shaper/move, recording); raises ValueError with
+        the node's reason if the parameters or the move are refused.
+        """
+        ok, reason = self.set_parameters(parameters)
+        if not ok:
+            raise ValueError(f'parameters refused by {SHAPER_NODE}: {reason}')
+        self.start_recording()
+        success, message, move = self.start_move()
+        if not success:
+            self.take_recording()
+            raise ValueError(f'move refused by {SHAPER_NODE}: {message}')
+        self.wait_until_idle(settle=settle, timeout=timeout)
+        return move, self.take_recording()
+
+    def close(self) -> None:
+        """Stop spinning and release the node and the context."""
+        self._executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self._context)
+        self._thread.join(timeout=5.0)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
