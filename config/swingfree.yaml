@@ -32,3 +32,27 @@ controller_node:
     overlap_compensation: 0.01
     overlap_band: 0.005
     enable_ramp_s: 0.2
+
+shaper_node:
+  ros__parameters:
+    initial_position_m: 0.15      # held until the first move (= the rig's start position)
+    # The next move (set with `ros2 param set`, then call /shaper/start_move):
+    method: ramp_cycloid          # `swingfree methods` lists them
+    target_m: 0.45                # absolute link target (m)
+    duration_s: 1.8               # total move time incl. shaper/smoothing (s)
+    # Swing frequency of the model: exactly one of these three (0 = not given).
+    omega_n_rad_s: 0.0
+    period_s: 1.4
+    pendulum_mass_kg: 0.0         # with pendulum_cg_distance_m, pendulum_inertia_cg_kg_m2
+    pendulum_cg_distance_m: 0.0
+    pendulum_inertia_cg_kg_m2: 0.0
+    damping: 0.0
+    ei_tolerance: 0.05
+    y1_m: 0.15                    # ramp_custom only: the base share Y1 (m)
+    base_profile: cycloid         # base of the impulse shapers
+    smoothing_s: 0.0
+    # Limits every move and stop must keep (0 = not checked for velocity/acceleration).
+    min_position_m: 0.0
+    max_position_m: 0.6
+    max_velocity_m_s: 0.45
+    max_acceleration_m_s2: 0.0
