@@ -161,6 +161,28 @@ class ProcessGroup:
         return False
 
 
+def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None) -> list:
+    """Start the graph's nodes (default GRAPH_NODES) with one parameter file.
+
+    ``overrides``: {param: value} for every node (e.g. servo_rate_hz) or
+    {node name: {param: value}} for one node; both may be mixed.
+    """
+    params_file = default_params_file() if params_file is None else params_file
+    overrides = dict(overrides or {})
+    nodes = list(GRAPH_NODES if nodes is None else nodes)
+    node_names = {spec.name for spec in nodes}
+    shared = {k: v for k, v in overrides.items() if not isinstance(v, dict)}
+    unknown = {k for k, v in overrides.items() if isinstance(v, dict)} - node_names
+    if unknown:
+        raise ValueError(f'overrides for unknown node(s) {sorted(unknown)}; '
+                         f'nodes are {sorted(node_names)}')
+    children = []
+    for spec in nodes:
+        values = {**shared, **overrides.get(spec.name, {})}
+        children.append(group.start_node(spec, params_file, values))
+    return children
+
+
 def describe_exit(code: int) -> str:
     """'0', '2' or 'signal SIGKILL' for a Popen return code."""
     if code is not None and code < 0:

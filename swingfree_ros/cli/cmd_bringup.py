@@ -1,0 +1,124 @@
+"""`swingfree bringup`: start the ROS graph without `ros2 launch`.
+
+Each node runs as its own process (``python -m swingfree_ros.nodes.<node> --ros-args
+--params-file ...``) in the loopback ROS environment of swingfree_ros.ros_env, with
+one log file per node.  Ctrl-C or SIGTERM stops every node by PID (SIGINT, then
+SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
+are stopped too: a graph without its controller or sim is not safe to keep running.
+"""
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+from swingfree_ros import ros_env
+from swingfree_ros.process_group import default_params_file, describe_exit, GRAPH_NODES, \
+    ProcessGroup, start_graph
+
+
+def register(subparsers):
+    names = [spec.name for spec in GRAPH_NODES]
+    parser = subparsers.add_parser(
+        'bringup', help='start the ROS nodes as separate processes (no ros2 launch needed)',
+        description='Start the swingfree ROS graph (' + ', '.join(names) + ') as separate '
+                    'processes on a private loopback DDS domain; Ctrl-C stops them.')
+    parser.add_argument('--params', type=Path, default=None, metavar='YAML',
+                        help='ROS parameter file (default: the installed config/swingfree.yaml)')
+    parser.add_argument('--rate', type=float, default=None, metavar='HZ',
+                        help='servo rate for every node (overrides the parameter file)')
+    parser.add_argument('--log-dir', type=Path, default=None, metavar='DIR',
+                        help='where the node logs go (default: $ROS_LOG_DIR or ~/.ros/log, '
+                             'subdirectory swingfree_bringup_<time>)')
+    parser.add_argument('--domain-id', type=int, default=None, metavar='N',
+                        help='ROS_DOMAIN_ID (default: a free private one)')
+    parser.add_argument('--nodes', default=','.join(names), metavar='LIST',
+                        help=f'comma-separated nodes to start (default: {",".join(names)})')
+    parser.add_argument('--duration', type=float, default=None, metavar='S',
+                        help='stop by itself after S seconds (scripts, tests)')
+    parser.add_argument('--json', action='store_true',
+                        help='print the start-up information and the exit codes as JSON lines')
+    parser.set_defaults(func=_run)
+
+
+def _select_nodes(text):
+    by_name = {spec.name: spec for spec in GRAPH_NODES}
+    chosen = [name.strip() for name in text.split(',') if name.strip()]
+    unknown = [name for name in chosen if name not in by_name]
+    if unknown or not chosen:
+        raise ValueError(f'--nodes: unknown node(s) {", ".join(unknown) or "(none given)"}; '
+                         f'choose from {", ".join(by_name)}')
+    return [by_name[name] for name in chosen]
+
+
+def _default_log_dir():
+    base = Path(os.environ.get('ROS_LOG_DIR') or Path.home() / '.ros' / 'log')
+    return base / time.strftime(f'swingfree_bringup_%Y%m%d-%H%M%S_{os.getpid()}')
+
+
+def _run(args):
+    nodes = _select_nodes(args.nodes)
+    if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
+        raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
+    if args.duration is not None and not args.duration > 0.0:
+        raise ValueError(f'--duration must be > 0 s, got {args.duration:g}')
+    params = default_params_file() if args.params is None else args.params
+    if not Path(params).is_file():
+        raise ValueError(f'--params: no such file {params}')
+    if args.domain_id is None:
+        domain_id = ros_env.allocate_domain_id()
+    else:
+        domain_id = ros_env.validate_domain_id(args.domain_id)
+    log_dir = args.log_dir or _default_log_dir()
+    overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
+
+    stop = {'signal': None}
+
+    def request_stop(signum, frame):
+        stop['signal'] = signum
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir)
+    failed = None
+    try:
+        children = start_graph(group, params, nodes, overrides)
+        _report_start(args, domain_id, params, log_dir, children)
+        deadline = None if args.duration is None else time.monotonic() + args.duration
+        while stop['signal'] is None and (deadline is None or time.monotonic() < deadline):
+            exited = group.exited()
+            if exited:
+                failed = exited
+                break
+            time.sleep(0.1)
+    finally:
+        codes = group.stop()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    _report_stop(args, codes, failed, stop['signal'])
+    return 1 if failed or any(code != 0 for code in codes.values()) else 0
+
+
+def _report_start(args, domain_id, params, log_dir, children):
+    if args.json:
+        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'params': str(params),
+                          'log_dir': str(log_dir),
+                          'nodes': {c.name: {'pid': c.pid, 'log': str(c.log_path)}
+                                    for c in children}}), flush=True)
+        return
+    print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
+          f'{ros_env.PROFILE_FILE})')
+    print(f'parameters: {params}')
+    for child in children:
+        print(f'  {child.name:<16} pid {child.pid:<8} log {child.log_path}')
+    print('Ctrl-C stops all nodes.', flush=True)
+
+
+def _report_stop(args, codes, failed, signum):
+    reason = (f'{signal.Signals(signum).name} received' if signum else
+              'node(s) exited: ' + ', '.join(f'{n} ({describe_exit(c)})' for n, c in failed)
+              if failed else 'duration elapsed')
+    if args.json:
+        print(json.dumps({'event': 'stopped', 'reason': reason, 'exit_codes': codes}), flush=True)
+        return
+    print(f'stopping ({reason}); exit codes:')
+    for name, code in codes.items():
+        print(f'  {name:<16} {describe_exit(code)}')

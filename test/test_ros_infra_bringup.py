@@ -1,0 +1,83 @@
+"""`swingfree bringup` as a user runs it: start-up report, Ctrl-C, a dying node."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+NODES = 'axis_sim_node,controller_node'
+
+
+def _bringup(tmp_path, *extra):
+    argv = [sys.executable, '-m', 'swingfree_ros.cli.main', 'bringup', '--json', '--nodes', NODES,
+            '--rate', '200', '--log-dir', str(tmp_path), *extra]
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _wait_up(log_dir, name, marker):
+    log = log_dir / f'{name}.log'
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline:
+        if log.exists() and marker in log.read_text():
+            return log.read_text()
+        time.sleep(0.1)
+    raise AssertionError(f'{name} did not start: {log.read_text() if log.exists() else ""}')
+
+
+@pytest.fixture
+def bringup(tmp_path):
+    process = _bringup(tmp_path)
+    try:
+        yield process
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):
+    started = json.loads(bringup.stdout.readline())
+    assert started['event'] == 'started'
+    assert 1 <= started['domain_id'] <= 232
+    pids = {name: info['pid'] for name, info in started['nodes'].items()}
+    assert sorted(pids) == sorted(NODES.split(','))
+    assert all(_alive(pid) for pid in pids.values())
+    overrides = (tmp_path / 'axis_sim_node.overrides.yaml').read_text()
+    assert 'servo_rate_hz: 200.0' in overrides
+    assert 'at 200 Hz' in _wait_up(tmp_path, 'axis_sim_node', 'axis model')
+    assert 'at 200 Hz' in _wait_up(tmp_path, 'controller_node', 'position controller')
+    bringup.send_signal(signal.SIGINT)
+    stopped = json.loads(bringup.stdout.readline())
+    assert bringup.wait(timeout=30) == 0
+    assert stopped['reason'] == 'SIGINT received'
+    assert stopped['exit_codes'] == {name: 0 for name in pids}
+    assert not any(_alive(pid) for pid in pids.values())
+    assert 'Traceback' not in (tmp_path / 'axis_sim_node.log').read_text()
+
+
+def test_a_dying_node_stops_the_graph(bringup, tmp_path):
+    started = json.loads(bringup.stdout.readline())
+    _wait_up(tmp_path, 'axis_sim_node', 'axis model')
+    os.kill(started['nodes']['controller_node']['pid'], signal.SIGKILL)
+    stopped = json.loads(bringup.stdout.readline())
+    assert bringup.wait(timeout=30) == 1
+    assert 'controller_node (signal SIGKILL)' in stopped['reason']
+    assert stopped['exit_codes']['axis_sim_node'] == 0
+
+
+def test_bad_arguments_are_one_line_errors(tmp_path):
+    process = _bringup(tmp_path, '--rate', '5')
+    out, err = process.communicate(timeout=30)
+    assert process.returncode == 2
+    assert err.strip() == 'swingfree bringup: error: --rate must be in 10..2000 Hz, got 5'
