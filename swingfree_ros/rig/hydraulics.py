@@ -117,6 +117,19 @@ class _AxisBase:
             return alk, -s - o + alk
         return alk, alk
 
+    def _make_flows(self):
+        """``openings`` times Kv as a closure for the inner loop (``s`` already within ±1)."""
+        kv, o, alk = self._kv, self._o, self._alk
+        leak = kv * alk
+
+        def flows(s):
+            if s > o:
+                return kv * (s - o + alk), leak
+            if s < -o:
+                return leak, kv * (-s - o + alk)
+            return leak, leak
+        return flows
+
     def step(self, u, dt):
         """Advance ``dt`` seconds with spool command ``u`` (clipped to ±1) held constant.
 
@@ -171,6 +184,8 @@ class CompressibleAxis(_AxisBase):
         self._d2 = params.valve.smoothing_pressure_pa ** 2
         self._mr = self._m * self._r
         self._mgr = self._m * self._g * self._r
+        self._deriv = self._make_deriv()
+        self._flows = self._make_flows()
         self.equilibrium_pressures, self.equilibrium_command = self._equilibrium()
         self.reset()
 
@@ -192,60 +207,82 @@ class CompressibleAxis(_AxisBase):
         ap, am = self.openings(s)
         return self._deriv(x, v, th, w, p1, p2, self._kv * ap, self._kv * am)
 
-    def _deriv(self, x, v, th, w, p1, p2, kp, km):
+    def _make_deriv(self):
+        """The right-hand side as a closure over the rig constants (no attribute lookups:
+        it is called 16 times per 1 ms tick)."""
         ps, pt, d2 = self._ps, self._pt, self._d2
-        # smooth signed root sq(Δ) = Δ (Δ² + δ²)^(-1/4) on the four edges
-        d = ps - p1
-        r_pa = d * (d * d + d2) ** -0.25
-        d = p1 - pt
-        r_at = d * (d * d + d2) ** -0.25
-        d = p2 - pt
-        r_bt = d * (d * d + d2) ** -0.25
-        d = ps - p2
-        r_pb = d * (d * d + d2) ** -0.25
-        a1, a2 = self._a1, self._a2
-        ql = self._cl * (p1 - p2)
-        dp1 = self._beta / (self._v01 + a1 * x) * (kp * r_pa - km * r_at - a1 * v - ql)
-        dp2 = self._beta / (self._v02 + a2 * (self._stroke - x)) * (
-            km * r_pb - kp * r_bt + a2 * v + ql)
-        f1 = p1 * a1 - p2 * a2 - self._c * v
-        if x < 0.0:
-            f1 -= self._ks * x + self._bs * v
-        elif x > self._stroke:
-            f1 -= self._ks * (x - self._stroke) + self._bs * v
-        mr, i0, mt = self._mr, self._i0, self._mtot
-        if self.linear:
-            f1 += mr * w * w * th
-            f2 = -self._mgr * th
-            a12 = mr
-        else:
-            sn = math.sin(th)
-            f1 += mr * w * w * sn
-            f2 = -self._mgr * sn
-            a12 = mr * math.cos(th)
-        det = mt * i0 - a12 * a12
-        return (v, (i0 * f1 - a12 * f2) / det, w, (mt * f2 - a12 * f1) / det, dp1, dp2)
+        a1, a2, cl, beta = self._a1, self._a2, self._cl, self._beta
+        v01, v02, stroke = self._v01, self._v02 + self._a2 * self._stroke, self._stroke
+        c, ks, bs = self._c, self._ks, self._bs
+        mr, mgr, i0, mt = self._mr, self._mgr, self._i0, self._mtot
+        linear = self.linear
+        sin, cos = math.sin, math.cos
+        det_linear = mt * i0 - mr * mr
+
+        def deriv(x, v, th, w, p1, p2, kp, km):
+            # smooth signed root sq(Δ) = Δ (Δ² + δ²)^(-1/4) on the four edges
+            d = ps - p1
+            r_pa = d * (d * d + d2) ** -0.25
+            d = p1 - pt
+            r_at = d * (d * d + d2) ** -0.25
+            d = p2 - pt
+            r_bt = d * (d * d + d2) ** -0.25
+            d = ps - p2
+            r_pb = d * (d * d + d2) ** -0.25
+            ql = cl * (p1 - p2)
+            dp1 = beta / (v01 + a1 * x) * (kp * r_pa - km * r_at - a1 * v - ql)
+            dp2 = beta / (v02 - a2 * x) * (km * r_pb - kp * r_bt + a2 * v + ql)
+            f1 = p1 * a1 - p2 * a2 - c * v
+            if x < 0.0:
+                f1 -= ks * x + bs * v
+            elif x > stroke:
+                f1 -= ks * (x - stroke) + bs * v
+            if linear:
+                f1 += mr * w * w * th
+                f2 = -mgr * th
+                a12 = mr
+                det = det_linear
+            else:
+                sn = sin(th)
+                f1 += mr * w * w * sn
+                f2 = -mgr * sn
+                a12 = mr * cos(th)
+                det = mt * i0 - a12 * a12
+            return (v, (i0 * f1 - a12 * f2) / det, w, (mt * f2 - a12 * f1) / det, dp1, dp2)
+        return deriv
 
     def _advance(self, u, h, n):
-        deriv, kv = self._deriv, self._kv
+        deriv, flows = self._deriv, self._flows
         pmin, pmax = self._pmin, self._pmax
         x, v, th, w, p1, p2 = self.x, self.v, self.th, self.w, self.p1, self.p2
+        s, sv = self.s, self.sv
+        a11, a12, _, _ = self._spool.transition(0.5 * h)
+        b11, b12, b21, b22 = self._spool.transition(h)
         hh = 0.5 * h
         h6 = h / 6.0
         for _ in range(n):
-            s0 = self.s
-            s_half = self._spool_update(u, h)
-            ap, am = self.openings(s0)
-            k1 = deriv(x, v, th, w, p1, p2, kv * ap, kv * am)
-            ap, am = self.openings(s_half)
-            kp, km = kv * ap, kv * am
+            # spool: exact solution under the held command, mechanical stop at ±1
+            e0 = s - u
+            s_half = u + a11 * e0 + a12 * sv
+            s_half = -1.0 if s_half < -1.0 else (1.0 if s_half > 1.0 else s_half)
+            s_start = s
+            s = u + b11 * e0 + b12 * sv
+            sv = b21 * e0 + b22 * sv
+            if s > 1.0:
+                s, sv = 1.0, min(sv, 0.0)
+            elif s < -1.0:
+                s, sv = -1.0, max(sv, 0.0)
+            # Kv times the valve openings (a_PA = a_BT, a_PB = a_AT) at the stage times
+            kp, km = flows(s_start)
+            k1 = deriv(x, v, th, w, p1, p2, kp, km)
+            kp, km = flows(s_half)
             k2 = deriv(x + hh * k1[0], v + hh * k1[1], th + hh * k1[2], w + hh * k1[3],
                        p1 + hh * k1[4], p2 + hh * k1[5], kp, km)
             k3 = deriv(x + hh * k2[0], v + hh * k2[1], th + hh * k2[2], w + hh * k2[3],
                        p1 + hh * k2[4], p2 + hh * k2[5], kp, km)
-            ap, am = self.openings(self.s)
+            kp, km = flows(s)
             k4 = deriv(x + h * k3[0], v + h * k3[1], th + h * k3[2], w + h * k3[3],
-                       p1 + h * k3[4], p2 + h * k3[5], kv * ap, kv * am)
+                       p1 + h * k3[4], p2 + h * k3[5], kp, km)
             x += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
             v += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
             th += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
@@ -255,6 +292,7 @@ class CompressibleAxis(_AxisBase):
             p1 = pmin if p1 < pmin else (pmax if p1 > pmax else p1)
             p2 = pmin if p2 < pmin else (pmax if p2 > pmax else p2)
         self.x, self.v, self.th, self.w, self.p1, self.p2 = x, v, th, w, p1, p2
+        self.s, self.sv = s, sv
 
     def _equilibrium(self):
         """Pressures and spool position that hold the link still at the start position.
