@@ -1,0 +1,45 @@
+"""Start the swingfree_ros graph on a ROS 2 Jazzy install (needs launch and launch_ros).
+
+    ros2 launch swingfree_ros swingfree_launch.py
+    ros2 launch swingfree_ros swingfree_launch.py params_file:=/path/my.yaml loopback:=false
+
+``loopback:=true`` (default) keeps DDS on this machine exactly like `swingfree bringup`
+(discovery range LOCALHOST, the package's Fast DDS loopback profile); pass
+``loopback:=false`` when the nodes are spread over several computers on a LAN.
+Machines without ros2 launch use `swingfree bringup`, which starts the same nodes
+with the same parameter file.
+"""
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+PACKAGE = 'swingfree_ros'
+# Console scripts of setup.py, installed to lib/swingfree_ros/ (test_launch_file checks them).
+NODES = ('axis_sim_node', 'controller_node', 'shaper_node')
+
+
+def generate_launch_description():
+    share = get_package_share_directory(PACKAGE)
+    params_file = LaunchConfiguration('params_file')
+    loopback = IfCondition(LaunchConfiguration('loopback'))
+    actions = [
+        DeclareLaunchArgument('params_file',
+                              default_value=os.path.join(share, 'config', 'swingfree.yaml'),
+                              description='ROS parameter file of every node'),
+        DeclareLaunchArgument('loopback', default_value='true',
+                              description='keep all DDS traffic on 127.0.0.1 / shared memory'),
+        SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST', condition=loopback),
+        SetEnvironmentVariable('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp', condition=loopback),
+        SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE',
+                               os.path.join(share, 'config', 'fastdds_loopback.xml'),
+                               condition=loopback),
+    ]
+    for name in NODES:
+        actions.append(Node(package=PACKAGE, executable=name, name=name, output='screen',
+                            emulate_tty=True, parameters=[params_file]))
+    return LaunchDescription(actions)
