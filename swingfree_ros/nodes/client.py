@@ -22,6 +22,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from swingfree_ros import metrics
 from swingfree_ros.nodes import common
 
 SHAPER_NODE = '/shaper_node'
@@ -45,6 +46,28 @@ def _joint_values(msg, with_velocity):
     if with_velocity:
         values += [msg.velocity[link], msg.velocity[swing]]
     return values
+
+
+def recording_metrics(move: dict, recording: dict) -> dict:
+    """metrics.move_metrics of one recorded move (a /shaper/move dict and take_recording()).
+
+    Everything is put on the potentiometer time base; the swing frequency is the
+    shaper's model value, the fit in swing_amplitude searches around it.
+    """
+    js, sp = recording['joint_states'], recording['setpoint']
+    t = js['t']
+    extra = {}
+    if 'true_state' in recording and recording['true_state']['t'].size:
+        true = recording['true_state']
+        extra = {'swing_true': np.interp(t, true['t'], true['swing']),
+                 'position_true': np.interp(t, true['t'], true['link'])}
+    if 'commands' in recording and recording['commands']['t'].size:
+        cmd = recording['commands']
+        extra['command'] = np.interp(t, cmd['t'], cmd['u'])
+    return metrics.move_metrics(
+        t, np.interp(t, sp['t'], sp['position']), js['link'], js['swing'],
+        move_start=move['start_time'], duration=move['duration'], distance=move['distance'],
+        target=move['target'], omega_n=move['omega_n'], **extra)
 
 
 class ShaperClient:
@@ -162,6 +185,12 @@ class ShaperClient:
         response = self._result(future, timeout, 'get_parameters')
         return {name: parameter_value_to_python(value)
                 for name, value in zip(names, response.values)}
+
+    def describe_parameters(self, names, timeout: float = 5.0) -> dict:
+        """rcl_interfaces ParameterDescriptor of shaper parameters by name."""
+        future = self._parameters.describe_parameters(list(names))
+        response = self._result(future, timeout, 'describe_parameters')
+        return {d.name: d for d in response.descriptors}
 
     def _trigger(self, name, timeout):
         future = self._triggers[name].call_async(Trigger.Request())

@@ -1,0 +1,65 @@
+"""End to end over real DDS: shaper, simulated axis and controller as separate processes.
+
+The paper's move (0.3 m from the start position, 1.8 s, swing period 1.4 s) is run with
+ramp_cycloid, zv and the unshaped cycloid (last, since the rig's pendulum is undamped
+and its swing would carry into a following move).  The residual is measured on the
+swing potentiometer after the move (metrics.swing_amplitude via recording_metrics).
+"""
+import pytest
+
+from swingfree_ros.nodes.client import recording_metrics, ShaperClient
+from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup
+
+DISTANCE = 0.3
+SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods
+TARGET_TOLERANCE_M = 1.5e-3
+METHODS = ('ramp_cycloid', 'zv', 'cycloid')
+
+
+@pytest.fixture(scope='module')
+def runs(ros_environment, tmp_path_factory):
+    """Run the three moves once; yields ({method: (move, metrics)}, exit codes, log dir)."""
+    log_dir = tmp_path_factory.mktemp('e2e_moves')
+    results = {}
+    with ProcessGroup(ros_environment, log_dir) as group:
+        for spec in GRAPH_NODES:
+            group.start_node(spec, default_params_file())
+        with ShaperClient('e2e_moves', record=('joint_states', 'true_state', 'setpoint')) \
+                as client:
+            client.wait_for_graph(timeout=60.0)
+            for method in METHODS:
+                start = client.latest['setpoint'][1]
+                target = start + DISTANCE if start < 0.3 else start - DISTANCE
+                move, recording = client.run_move(
+                    {'method': method, 'target_m': target, 'duration_s': 1.8,
+                     'period_s': 1.4}, settle=SETTLE_S)
+                results[method] = (move, recording_metrics(move, recording))
+        codes = group.stop()
+    yield results, codes, log_dir
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_the_link_reaches_the_target(runs, method):
+    move, figures = runs[0][method]
+    assert abs(move['distance']) == pytest.approx(DISTANCE)
+    assert abs(figures['final_position_error_m']) < TARGET_TOLERANCE_M
+
+
+def test_unshaped_cycloid_leaves_the_expected_swing(runs):
+    # DESIGN.md section 3: about 30 % for the 1.8 s cycloid at tn = 1.4 s.
+    residual = runs[0]['cycloid'][1]['residual_relative']
+    assert 0.2 < residual < 0.4
+
+
+@pytest.mark.parametrize('method', ['ramp_cycloid', 'zv'])
+def test_shaped_moves_leave_ten_times_less_swing_than_the_cycloid(runs, method):
+    shaped = runs[0][method][1]['residual_relative']
+    unshaped = runs[0]['cycloid'][1]['residual_relative']
+    assert 10.0 * shaped < unshaped
+
+
+def test_every_node_shut_down_cleanly(runs):
+    _, codes, log_dir = runs
+    assert codes == {name: 0 for name in codes}
+    for spec in GRAPH_NODES:
+        assert 'Traceback' not in (log_dir / f'{spec.name}.log').read_text()
