@@ -13,9 +13,10 @@ zero-padded spectrum refined by a small variable-projection grid (for each trial
 (ωd, σ) the linear parameters A, B, c are solved exactly), so one cycle of data is
 enough to converge.  Uncertainty: the Gauss-Newton covariance s²(JᵀJ)⁻¹, inflated by
 the residual's autocorrelation (12-bit quantisation makes the residual far from white),
-propagated to (ωn, ζ).  The amplitude-dependent period of the real pendulum
-(T ≈ T0 (1 + θ0²/16)) biases ωn by < 0.05 % below 5° of swing, which is why
-:func:`plan_identification_move` aims at a few degrees.
+propagated to (ωn, ζ).  A real pendulum swings slower at large amplitude
+(T ≈ T0 (1 + θ0²/16), the first term of the elliptic-integral series); the fit's
+frequency is corrected by that term (0.07 % at 6°), and
+:func:`plan_identification_move` aims at a few degrees so the higher terms vanish.
 """
 from dataclasses import dataclass, field
 
@@ -184,12 +185,14 @@ def _effective_samples(r):
     return max(1.0, n / max(1.0, tau_int))
 
 
-def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None):
+def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
+                   amplitude_correction=True):
     """Estimate ωn (rad/s) and ζ from a free swing oscillation θ(t) (rad).
 
     ``t_from``/``t_to`` select the free-oscillation window (default: all of it); use the
     end of the exciting move (:func:`free_swing_start`).  ``quantum`` is the
     potentiometer's count size in rad (default: inferred from the signal's levels).
+    ``amplitude_correction`` turns the fitted frequency into the small-swing ωn.
     Raises ValueError for unusable input; a poor but computable estimate is returned
     with ``trusted`` False and the reasons.
     """
@@ -225,14 +228,19 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None):
         cov = np.linalg.inv(jac.T @ jac) * ssr / dof * (n / _effective_samples(residual))
     except np.linalg.LinAlgError:
         cov = np.full((5, 5), np.inf)
+    amplitude = float(np.hypot(a, b))
     omega_n = float(np.hypot(omega_d, sigma))
     zeta = float(sigma / omega_n)
+    if amplitude_correction:
+        # a pendulum swings slower at amplitude θ0: T ≈ T0 (1 + θ0²/16); use the mean
+        # amplitude over the window so ωn is the small-swing value the shapers need
+        mean_amplitude = amplitude * float(np.mean(np.exp(-sigma * s)))
+        omega_n *= 1.0 + mean_amplitude ** 2 / 16.0
     grad_w = np.array([omega_d / omega_n, sigma / omega_n])
     grad_z = np.array([-sigma * omega_d / omega_n ** 3, omega_d ** 2 / omega_n ** 3])
     sub = cov[2:4, 2:4]
     omega_std = float(np.sqrt(max(0.0, grad_w @ sub @ grad_w)))
     zeta_std = float(np.sqrt(max(0.0, grad_z @ sub @ grad_z)))
-    amplitude = float(np.hypot(a, b))
     span = s[-1] + float(np.median(np.diff(s)))
     cycles = float(omega_d * span / (2.0 * np.pi))
     reasons = _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, q)
@@ -281,3 +289,50 @@ def free_swing_start(t, link, tolerance=1e-3, settle=0.05):
     moving = np.flatnonzero(np.abs(link - link[-1]) > tolerance)
     start = t[0] if moving.size == 0 else t[min(moving[-1] + 1, t.size - 1)]
     return float(start + settle)
+
+
+#: default swing amplitude the identification move aims at (deg): ≥ 40 counts of the
+#: default potentiometer, small enough that the period is the small-swing one.
+IDENT_AMPLITUDE_DEG = 4.0
+
+
+def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDENT_AMPLITUDE_DEG,
+                             min_amplitude_deg=1.0):
+    """A short unshaped cycloid that leaves a free swing of about ``amplitude_deg``.
+
+    Its duration is 0.4 of the guessed period: the cycloid's residual stays large (> 0.8
+    of a step) even if the guess is 30 % off, so the excitation does not depend on the
+    guess being right.  Distance from the residual definition (DESIGN.md §2: swing
+    amplitude = residual · Y · ωn²/g), direction toward the larger free stroke.  The
+    move is planned with ``limits`` (shaping Limits, positions = stroke); if they refuse
+    it, the cycloid is lengthened, then the amplitude lowered down to ``min_amplitude_deg``.
+    """
+    from swingfree_ros.analysis import residual
+    from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
+
+    if not (np.isfinite(omega_guess) and omega_guess > 0):
+        raise ValueError(f'omega_guess must be > 0 rad/s, got {omega_guess}')
+    if not 0 < min_amplitude_deg <= amplitude_deg <= 15.0:
+        raise ValueError('need 0 < min_amplitude_deg <= amplitude_deg <= 15 deg, got '
+                         f'{min_amplitude_deg}, {amplitude_deg}')
+    low = limits.min_position if limits is not None else None
+    high = limits.max_position if limits is not None else None
+    room_up = np.inf if high is None else high - start
+    room_down = np.inf if low is None else start - low
+    sign = 1.0 if room_up >= room_down else -1.0
+    period = 2.0 * np.pi / omega_guess
+    last_error = None
+    for amplitude in np.geomspace(amplitude_deg, min_amplitude_deg, 8):
+        for stretch in (0.4, 0.5, 0.6, 0.75):
+            unit = plan_move(MoveSpec('cycloid', duration=stretch * period, distance=1.0,
+                                      omega_n=omega_guess))
+            excitation = float(residual(unit, omega_guess))
+            distance = np.radians(amplitude) * G / (excitation * omega_guess ** 2)
+            spec = MoveSpec('cycloid', duration=stretch * period, start=start,
+                            distance=sign * distance, omega_n=omega_guess)
+            try:
+                return plan_move(spec, limits)
+            except MoveRejected as error:
+                last_error = error
+    raise ValueError(f'no identification move of at least {min_amplitude_deg} deg fits the '
+                     f'limits from {start} m: {last_error}')

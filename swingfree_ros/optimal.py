@@ -350,12 +350,15 @@ class AxisLimits:
         return Limits(self.min_position, self.max_position, speed, self.max_acceleration)
 
 
-def axis_limits(rig, velocity_fraction=0.8):
+def axis_limits(rig, velocity_fraction=0.5):
     """Velocity and acceleration limits of a rig (RigParams).
 
     Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow, DESIGN.md §5,
-    rig.hydraulics.full_spool_speeds).  Acceleration: the weaker stall force
-    Ps·A2 − Pt·A1 over the moving mass M + m, times 1 − f²: by the orifice law the valve
+    rig.hydraulics.full_spool_speeds); the default half leaves the position loop the
+    other half of the valve for corrections (at 0.8 the closed-loop residual of the
+    time-optimal move grows from 0.25 % to 1.6 % on the default rig).  Acceleration: the
+    weaker stall force Ps·A2 − Pt·A1 over the moving mass M + m, times 1 − f²: by the
+    orifice law the valve
     drop grows as the square of the speed, so at f of full speed only (1 − f²) of the
     pressure is left to accelerate.  Position: the stroke.
     """
