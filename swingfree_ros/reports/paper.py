@@ -12,6 +12,7 @@ impulses they are: I0 d(theta') = -m r cos(theta) dv).  The pendulum is the rig'
 1.4 s.  Robustness figures (6, 9, 10) use ``analysis.residual_vs_ratio``.
 """
 from dataclasses import dataclass
+import functools
 import math
 from pathlib import Path
 
@@ -20,7 +21,9 @@ from scipy.integrate import solve_ivp
 
 from swingfree_ros import analysis
 from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
+from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
+from swingfree_ros.simulation import simulate_closed_loop
 
 G = 9.81
 RATIOS = np.linspace(0.5, 1.5, 201)
@@ -242,6 +245,118 @@ def fig10b(case, path):
     _robustness({m: analysis.residual_vs_ratio(case.plan(m), RATIOS) for m in EQUAL_TIME_METHODS},
                 path, f'All methods at the same total time {case.duration} s '
                       f'(Y = {case.distance} m, tn = {case.period} s)')
+
+
+@functools.lru_cache(maxsize=8)
+def _closed_loop_run(case, method, y1=None):
+    """The move in closed loop on the default rig (full model, default P controller,
+    simulated potentiometers), its pendulum set to the case's; from the rig's start."""
+    rig = RigParams.default().with_pendulum(period_s=case.period, mass_kg=case.mass,
+                                            cg_distance_m=case.cg_distance)
+    extra = {} if y1 is None else {'y1': y1}
+    spec = case.plan(method, **extra).spec.replace(start=rig.cylinder.start_position_m)
+    return simulate_closed_loop(plan_move(spec), rig, model='full', seed=0,
+                                settle_s=max(3.0, 2.5 * case.period))
+
+
+def _closed_loop_figure(run, path, title):
+    """Shaped input y, link response x and swing θ of a closed-loop run (Figs 4/5/7/8)."""
+    plt = _pyplot()
+    t = run.t - run.move_start
+    m = run.metrics()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(t, run.setpoint_position, label='shaped input y')
+    ax1.plot(t, run.x, '--', label='link x (closed loop, hydraulic axis)')
+    ax1.set_ylabel('displacement (m)')
+    ax1.legend(loc='lower right', fontsize=8)
+    ax2.plot(t, np.degrees(run.theta), color='C3', label='swing θ')
+    ax2.set_ylabel('swing θ (deg)')
+    ax2.set_xlabel('time (s)')
+    ax2.text(0.99, 0.95, f'residual {m["residual_swing_true_deg"]:.3f}° '
+             f'({100 * m["residual_relative_true"]:.2f} %); peak tracking error '
+             f'{1e3 * m["max_tracking_error_true_m"]:.1f} mm',
+             transform=ax2.transAxes, ha='right', va='top', fontsize=8)
+    for ax in (ax1, ax2):
+        ax.axvline(run.plan.duration, color='0.5', lw=0.8, ls=':')
+        ax.grid(alpha=0.3)
+    ax1.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _potentiometer_figure(run, case, path, title):
+    """Simulated potentiometer swing beside the ideal simulation (layout of Figs 13-16)."""
+    plt = _pyplot()
+    t = run.t - run.move_start
+    t_ideal, theta_ideal = pendulum_response(run.plan, case, float(t[-1]))
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(t, run.setpoint_position, label='shaped input y')
+    ax1.plot(t, run.x_measured, lw=0.8, label='link x (potentiometer)')
+    ax1.set_ylabel('displacement (m)')
+    ax1.legend(loc='lower right', fontsize=8)
+    ax2.plot(t, np.degrees(run.theta_measured), lw=0.7, color='0.4',
+             label='θ potentiometer (closed-loop simulation)')
+    ax2.plot(t_ideal, np.degrees(theta_ideal), color='C3', lw=1.0,
+             label='θ ideal simulation (link follows y)')
+    ax2.set_ylabel('swing θ (deg)')
+    ax2.set_xlabel('time (s)')
+    ax2.legend(loc='upper right', fontsize=8)
+    for ax in (ax1, ax2):
+        ax.axvline(run.plan.duration, color='0.5', lw=0.8, ls=':')
+        ax.grid(alpha=0.3)
+    ax1.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+@figure('fig04c_closed_loop_ramp_cycloid.png')
+def fig04_closed_loop(case, path):
+    _closed_loop_figure(_closed_loop_run(case, 'ramp_cycloid'), path,
+                        'Fig. 4 in closed loop: cycloid + ramp (eq. 12) on the hydraulic axis')
+
+
+@figure('fig05c_closed_loop_ramp_custom_0p15.png')
+def fig05_closed_loop(case, path):
+    _closed_loop_figure(_closed_loop_run(case, 'ramp_custom', 0.15), path,
+                        'Fig. 5 in closed loop: Y1 = Y2 = 0.15 m on the hydraulic axis')
+
+
+@figure('fig07c_closed_loop_zv_cycloid.png')
+def fig07_closed_loop(case, path):
+    _closed_loop_figure(_closed_loop_run(case, 'zv'), path,
+                        'Fig. 7 in closed loop: cycloid convolved with ZV on the hydraulic axis')
+
+
+@figure('fig08c_closed_loop_cycloid.png')
+def fig08_closed_loop(case, path):
+    _closed_loop_figure(_closed_loop_run(case, 'cycloid'), path,
+                        'Fig. 8 in closed loop: unshaped cycloid on the hydraulic axis')
+
+
+@figure('fig13_potentiometer_ramp_cycloid.png')
+def fig13(case, path):
+    _potentiometer_figure(_closed_loop_run(case, 'ramp_cycloid'), case, path,
+                          'Fig. 13 (simulated rig): cycloid + ramp, Y1 = 0.1185, Y2 = 0.1815 m')
+
+
+@figure('fig14_potentiometer_ramp_custom_0p15.png')
+def fig14(case, path):
+    _potentiometer_figure(_closed_loop_run(case, 'ramp_custom', 0.15), case, path,
+                          'Fig. 14 (simulated rig): Y1 = Y2 = 0.15 m')
+
+
+@figure('fig15_potentiometer_zv_cycloid.png')
+def fig15(case, path):
+    _potentiometer_figure(_closed_loop_run(case, 'zv'), case, path,
+                          'Fig. 15 (simulated rig): cycloid convolved with ZV')
+
+
+@figure('fig16_potentiometer_cycloid.png')
+def fig16(case, path):
+    _potentiometer_figure(_closed_loop_run(case, 'cycloid'), case, path,
+                          'Fig. 16 (simulated rig): unshaped cycloid, τ = 1.8 s')
 
 
 @numbers
