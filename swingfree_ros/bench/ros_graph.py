@@ -1,0 +1,156 @@
+"""The whole ROS graph in real time: loop timing per node, CPU use, end-to-end latency.
+
+For each servo rate the graph is started exactly as `swingfree bringup` starts it
+(swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
+(the paper's 0.3 m in 1.8 s) run back to back for the measurement time.  Printed:
+
+- per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
+  warm-up): achieved rate, period p50/p99/max, jitter |period - T| p99/max,
+  overruns (callback longer than T), gaps (period > 3 T);
+- per node, CPU use over the measurement window from /proc/<pid>/stat (% of one core);
+- per move, end-to-end latency from the shaper's first moving setpoint (its header
+  stamp) to the first spool command that reacts to it (receipt here, |du| > 0.05) and
+  to the first potentiometer reading that shows the link moving (> 1 mm, sim stamp).
+  The ramp method's velocity step makes the start of a move a sharp event; the
+  second latency includes the valve and cylinder response, not only transport.
+"""
+import json
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from swingfree_ros import ros_env
+from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
+
+DESCRIPTION = 'whole ROS graph for 60 s of moves at 500 Hz and 1 kHz: rate, jitter, CPU, latency'
+NODE_NAMES = ('shaper_node', 'controller_node', 'axis_sim_node')
+MOVE = {'method': 'ramp_cycloid', 'duration_s': 1.8, 'period_s': 1.4}
+ENDS = (0.15, 0.45)
+SETTLE_S = 0.3
+
+
+def add_arguments(parser):
+    group = parser.add_argument_group('ros_graph')
+    group.add_argument('--ros-rates', type=float, nargs='+', default=[500.0, 1000.0],
+                       metavar='HZ', help='servo rates to measure (default: 500 1000)')
+    group.add_argument('--ros-seconds', type=float, default=60.0, metavar='S',
+                       help='measurement time per rate (default: 60)')
+
+
+def run(args):
+    rates = getattr(args, 'ros_rates', [500.0, 1000.0])
+    seconds = getattr(args, 'ros_seconds', 60.0)
+    if not seconds > 0.0:
+        raise ValueError(f'--ros-seconds must be > 0, got {seconds:g}')
+    domain_id = ros_env.allocate_domain_id()
+    os.environ.update(ros_env.ros_environment(domain_id))
+    results = [measure(rate, seconds) for rate in rates]
+    if getattr(args, 'json', False):
+        print(json.dumps(results, indent=2))
+        return
+    for result in results:
+        _print(result)
+
+
+def measure(rate_hz: float, seconds: float) -> dict:
+    """Run the graph at ``rate_hz`` for ``seconds`` of moves; JSON-ready figures."""
+    from swingfree_ros.nodes.client import ShaperClient   # rclpy only when run
+
+    log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
+    with ProcessGroup(dict(os.environ), log_dir) as group:
+        children = {c.name: c for c in start_graph(group, overrides={'servo_rate_hz': rate_hz})}
+        with ShaperClient('bench_ros_graph') as client:
+            diagnostics = _watch_diagnostics(client.node)
+            client.wait_for_graph(timeout=60.0)
+            time.sleep(3.0)   # past the nodes' 2 s timing warm-up
+            cpu0 = {name: cpu_seconds(c.pid) for name, c in children.items()}
+            wall0 = time.monotonic()
+            latencies, moves = [], 0
+            target = ENDS[1]
+            while time.monotonic() - wall0 < seconds:
+                move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
+                latencies.append(_latency(move, recording))
+                moves += 1
+                target = ENDS[0] if target == ENDS[1] else ENDS[1]
+            wall = time.monotonic() - wall0
+            load = os.getloadavg()[0]
+            cpu = {name: 100.0 * (cpu_seconds(c.pid) - cpu0[name]) / wall
+                   for name, c in children.items()}
+            time.sleep(1.2)   # one more diagnostics period covering the last move
+            nodes = {name: dict(diagnostics.get(f'/{name}', {})) for name in children}
+        codes = group.stop()
+    for name in nodes:
+        nodes[name]['cpu_percent'] = cpu[name]
+        nodes[name]['exit_code'] = codes[name]
+    return {'rate_hz': rate_hz, 'seconds': wall, 'moves': moves, 'log_dir': log_dir,
+            'load_average_1min': load, 'cpus': os.cpu_count(),
+            'nodes': nodes, 'latency_ms': _latency_summary(latencies)}
+
+
+def _watch_diagnostics(node):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
+        TOPIC_DIAGNOSTICS
+
+    latest = {}
+
+    def store(message):
+        for status in message.status:
+            latest[status.name] = parse_diagnostic_values(status)
+    node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, store, DIAGNOSTICS_QOS)
+    return latest
+
+
+def _first(times, mask):
+    index = np.flatnonzero(mask)
+    return float(times[index[0]]) if index.size else None
+
+
+def _latency(move, recording):
+    """(setpoint -> command, setpoint -> measured response) of one move in ms, or None."""
+    sp, cmd, meas = recording['setpoint'], recording['commands'], recording['joint_states']
+    start, direction = move['start'], np.sign(move['target'] - move['start'])
+    t0 = _first(sp['t'], np.abs(sp['velocity']) > 1e-9)
+    if t0 is None:
+        return None, None
+    before = cmd['u'][cmd['t'] < t0]
+    u0 = before[-1] if before.size else 0.0
+    t1 = _first(cmd['t'], (cmd['t'] >= t0) & (np.abs(cmd['u'] - u0) > 0.05))
+    t2 = _first(meas['t'], (meas['t'] >= t0) & (direction * (meas['link'] - start) > 1e-3))
+    return tuple(None if t is None else 1e3 * (t - t0) for t in (t1, t2))
+
+
+def _latency_summary(latencies):
+    out = {}
+    for index, name in enumerate(('setpoint_to_command', 'setpoint_to_measured')):
+        values = np.array([item[index] for item in latencies if item[index] is not None])
+        out[name] = ({'n': int(values.size), 'p50': float(np.percentile(values, 50)),
+                      'p99': float(np.percentile(values, 99)), 'max': float(values.max())}
+                     if values.size else {'n': 0})
+    return out
+
+
+def _print(result):
+    print(f'-- {result["rate_hz"]:g} Hz: {result["moves"]} moves in {result["seconds"]:.1f} s, '
+          f'load average {result["load_average_1min"]:.2f} on {result["cpus"]} CPUs '
+          f'(logs {result["log_dir"]})')
+    print(f'{"node":<16} {"rate Hz":>8} {"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} '
+          f'{"jit99":>6} {"jitmax":>7} {"overrun":>7} {"gaps":>5} {"busy99":>7} {"CPU %":>6}')
+    for name in NODE_NAMES:
+        n = result['nodes'].get(name, {})
+        if 'rate_hz' not in n:
+            print(f'{name:<16} no diagnostics received')
+            continue
+        print(f'{name:<16} {n["rate_hz"]:>8.1f} {n["period_p50_ms"]:>7.3f} '
+              f'{n["period_p99_ms"]:>7.3f} {n["period_max_ms"]:>7.2f} {n["jitter_p99_ms"]:>6.3f} '
+              f'{n["jitter_max_ms"]:>7.2f} {n["overruns"]:>7d} {n["gaps"]:>5d} '
+              f'{n["busy_p99_ms"]:>7.3f} {n["cpu_percent"]:>6.1f}')
+    for name, figures in result['latency_ms'].items():
+        if figures['n']:
+            print(f'latency {name:<22} p50 {figures["p50"]:6.2f} ms  p99 {figures["p99"]:6.2f} ms'
+                  f'  max {figures["max"]:6.2f} ms  ({figures["n"]} moves)')
+        else:
+            print(f'latency {name:<22} not observed')
