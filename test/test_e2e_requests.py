@@ -1,0 +1,113 @@
+"""End to end over real DDS: bad requests are refused with the reason, the graph keeps
+streaming, and /shaper/stop brings the link to rest without leaving swing."""
+import math
+import time
+
+import numpy as np
+import pytest
+
+from swingfree_ros import metrics
+from swingfree_ros.nodes.client import ShaperClient
+from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup
+
+PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
+
+
+@pytest.fixture(scope='module')
+def graph(ros_environment, tmp_path_factory):
+    """The three nodes and a client; the move parameters are reset before each use."""
+    with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests')) as group:
+        for spec in GRAPH_NODES:
+            group.start_node(spec, default_params_file())
+        with ShaperClient('e2e_requests') as client:
+            client.wait_for_graph(timeout=60.0)
+            yield client
+
+
+def _assert_streaming(client, seconds=0.5):
+    """Setpoints, measurements and commands keep coming: no gap over 0.2 s in the window.
+
+    (Not a rate check: on a loaded machine the client itself drops messages.)
+    """
+    client.start_recording()
+    time.sleep(seconds)
+    recording = client.take_recording()
+    for topic in ('setpoint', 'joint_states', 'commands'):
+        stamps = np.concatenate([[client.now() - seconds], recording[topic]['t'],
+                                 [client.now()]])
+        assert np.max(np.diff(stamps)) < 0.2, topic
+
+
+@pytest.mark.parametrize('values,reason', [
+    ({'target_m': float('nan')}, 'out of range'),
+    ({'duration_s': float('inf')}, 'out of range'),
+    ({'method': 'bogus'}, "unknown method 'bogus'"),
+    ({'target_m': 1}, 'Wrong parameter type'),
+    ({'method': 3.0}, 'Wrong parameter type'),
+    ({'servo_rate_hz': 1000.0}, 'read-only'),
+])
+def test_bad_parameters_are_refused_with_the_reason(graph, values, reason):
+    before = graph.get_parameters(list(values))
+    ok, message = graph.set_parameters(values)
+    assert not ok
+    assert reason in message
+    assert graph.get_parameters(list(values)) == before
+    _assert_streaming(graph)
+
+
+@pytest.mark.parametrize('values,reason', [
+    ({'target_m': 0.9}, 'max_position 0.6 m exceeded'),
+    ({'duration_s': 0.5}, 'too short for zv'),
+    ({'duration_s': 0.9}, 'max_velocity 0.45 m/s exceeded'),
+    ({'period_s': 1.4, 'omega_n_rad_s': 4.5}, 'exactly one of omega_n, period'),
+])
+def test_impossible_moves_are_refused_with_the_library_reason(graph, values, reason):
+    assert graph.set_parameters({**PAPER_MOVE, 'omega_n_rad_s': 0.0, **values})[0]
+    success, message, move = graph.start_move()
+    assert not success
+    assert reason in message
+    assert move is None
+    _assert_streaming(graph)
+
+
+def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(graph):
+    assert graph.set_parameters({**PAPER_MOVE, 'omega_n_rad_s': 0.0})[0]
+    start = graph.latest['setpoint'][1]
+    target = start + 0.3 if start < 0.3 else start - 0.3
+    assert graph.set_parameters({'target_m': target})[0]
+    graph.start_recording()
+    success, message, move = graph.start_move()
+    assert success, message
+    time.sleep(0.2)
+    again, reason, _ = graph.start_move()
+    assert not again
+    assert 'a move is already running' in reason
+    time.sleep(0.7)                       # mid-move: the zv move is swinging hard now
+    stopped, message, stop = graph.stop()
+    assert stopped, message
+    assert stop['method'] == 'stop' and stop['stopped_move_id'] == move['move_id']
+    graph.wait_until_idle(settle=3.0)
+    recording = graph.take_recording()
+
+    js, true = recording['joint_states'], recording['true_state']
+    end = stop['start_time'] + stop['duration']
+    # At rest at the stop's target.
+    final = true['t'] > end + 1.0
+    assert np.ptp(true['link'][final]) < 1e-3
+    assert abs(np.mean(true['link_velocity'][final])) < 1e-3
+    assert abs(np.mean(js['link'][js['t'] > end + 1.0]) - stop['target']) < 1.5e-3
+    # The swing the move had built up is gone after the stop.
+    during = (js['t'] > move['start_time']) & (js['t'] < stop['start_time'])
+    peak = np.max(np.abs(js['swing'][during]))
+    residual = metrics.swing_amplitude(js['t'], js['swing'], end + 0.3, move['omega_n'])
+    assert peak > math.radians(3.0)
+    assert residual < 0.1 * peak
+    _assert_streaming(graph)
+
+
+def test_stop_without_a_move_keeps_holding(graph):
+    success, message, move = graph.stop()
+    assert success
+    assert 'no move running' in message
+    assert move is None
+    _assert_streaming(graph)
