@@ -43,9 +43,23 @@ def residual_from_transform(transform, duration, distance, omega, zeta=0.0):
 
 
 def impulse_transform(amplitudes, times, p):
-    """sum_k A_k exp(-p t_k): the transform of an impulse sequence, vectorised over p."""
+    """sum_k A_k exp(-p t_k): the transform of an impulse sequence, vectorised over p.
+
+    Long, evenly spaced sequences (grid-based profiles) use Horner's rule in
+    z = exp(-p dt): one multiply-add per impulse instead of one complex exponential.
+    """
     p = np.asarray(p, dtype=complex)
-    return np.exp(-p[..., None] * np.asarray(times, dtype=float)) @ np.asarray(amplitudes)
+    times = np.asarray(times, dtype=float)
+    amplitudes = np.asarray(amplitudes)  # may be complex (derivatives of a transform)
+    if times.size > 16:
+        steps = np.diff(times)
+        if np.ptp(steps) <= 1e-12 * max(abs(steps[0]), 1e-300):
+            z = np.exp(-p * steps[0])
+            total = np.zeros_like(p)
+            for amplitude in amplitudes[::-1]:
+                total = total * z + amplitude
+            return total * np.exp(-p * times[0])
+    return (np.exp(-p[..., None] * times) * amplitudes).sum(axis=-1)
 
 
 def impulse_residual(amplitudes, times, omega, zeta=0.0):

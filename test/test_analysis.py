@@ -6,6 +6,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from swingfree_ros import analysis
+from swingfree_ros.analysis import complex_frequency
 from swingfree_ros.shaping import MoveSpec, plan_move, shaper
 
 
@@ -95,3 +96,13 @@ def test_bad_damping_refused():
     plan = plan_move(MoveSpec('zv', 1.8, distance=0.3, period=1.4))
     with pytest.raises(ValueError, match=r'damping ratio must be in \[0, 1\)'):
         analysis.residual(plan, 4.5, 1.0)
+
+
+def test_impulse_transform_long_even_sequence_matches_direct_sum():
+    rng = np.random.default_rng(1)
+    amps = rng.random(300)
+    times = 0.2 + 0.01 * np.arange(300)
+    p = complex_frequency(np.linspace(1.0, 10.0, 50), 0.05)
+    direct = np.array([sum(a * np.exp(-q * t) for a, t in zip(amps, times)) for q in p])
+    assert np.allclose(analysis.impulse_transform(amps, times, p), direct, rtol=1e-12,
+                       atol=1e-10)

@@ -18,7 +18,7 @@ RATIOS = np.linspace(0.5, 1.5, 201)
 PLOTTED = ('cycloid', 'ramp_cycloid', 'ramp_custom', 'zv', 'zvd', 'ei', 'ei2', 'fastest')
 
 
-def _plan(method, distance, duration, period):
+def paper_move_plan(method, distance, duration, period):
     """The method's plan for the move; a shaper too long for ``duration`` keeps the base
     time ``duration - tn/2`` of the paper's ZV case instead (e.g. ZVDD: 2.1 + 1.1 s)."""
     extra = {'y1': 0.5 * distance} if method == 'ramp_custom' else {}
@@ -37,7 +37,7 @@ def offline_demo(out_dir='out/demo', distance=0.3, duration=1.8, period=1.4, plo
     plans, rows = {}, []
     for method in METHODS:
         try:
-            plan = _plan(method, distance, duration, period)
+            plan = paper_move_plan(method, distance, duration, period)
         except ValueError as error:
             rows.append({'method': method, 'error': str(error)})
             continue

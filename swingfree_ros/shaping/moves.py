@@ -15,7 +15,7 @@ from typing import Callable, Optional, Tuple
 
 import numpy as np
 
-from swingfree_ros.analysis import residual
+from swingfree_ros.analysis import impulse_transform, residual
 from swingfree_ros.shaping.impulse import SHAPERS, shaper
 from swingfree_ros.shaping.profiles import PROFILES
 from swingfree_ros.shaping.ramp import ramp_split
@@ -236,10 +236,16 @@ class Plan:
     def velocity_transform(self, p):
         """int y'(t) exp(-p t) dt of the move (velocity steps included), vectorised over p."""
         p = np.asarray(p, dtype=complex)
-        total = np.zeros_like(p)
+        # Pieces sharing shape and duration (impulse trains) share one profile transform.
+        groups = {}
         for piece in self.pieces:
-            total = total + piece.distance * np.exp(-p * piece.t0) \
-                * piece.shape.laplace(p * piece.tau)
+            groups.setdefault((id(piece.shape), piece.tau), []).append(piece)
+        total = np.zeros_like(p)
+        for (_, tau), pieces in groups.items():
+            delays = np.array([piece.t0 for piece in pieces])
+            weights = np.array([piece.distance for piece in pieces])
+            total = total + impulse_transform(weights, delays, p) \
+                * pieces[0].shape.laplace(p * tau)
         if self.smoothing > 0.0:
             total = total * PROFILES['ramp'].laplace(p * self.smoothing)
         return total

@@ -24,8 +24,8 @@ _QUADRATURE_RADIUS = 4.0
 def _quadrature(velocity, s):
     """int_0^1 velocity(x) exp(-s x) dx by Gauss-Legendre, vectorised over s."""
     s = np.asarray(s, dtype=complex)
-    kernel = np.exp(-s[..., None] * _GL_X)
-    return kernel @ (_GL_W * velocity(_GL_X))
+    # (elementwise product + sum: a complex-by-real matmul is several times slower here)
+    return (np.exp(-s[..., None] * _GL_X) * (_GL_W * velocity(_GL_X))).sum(axis=-1)
 
 
 class Profile:
@@ -61,9 +61,10 @@ class Profile:
         s = np.asarray(s, dtype=complex)
         near = self._needs_quadrature(s)
         with np.errstate(divide='ignore', invalid='ignore'):
-            out = self._closed_laplace(np.where(near, 1.0, s))
+            out = np.asarray(self._closed_laplace(np.where(near, 1.0, s)), dtype=complex)
         if np.any(near):
-            out = np.where(near, _quadrature(self.velocity, s), out)
+            out = out.copy()
+            out[near] = _quadrature(self.velocity, s[near])
         return out
 
     def sample(self, x):
