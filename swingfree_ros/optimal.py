@@ -325,6 +325,8 @@ def _fastest_builder(kind):
     return build
 
 
+#: the limits-aware methods this module adds to the shaping library's table.
+FASTEST_METHODS = ('fastest', 'fastest_zvd')
 register_method('fastest', 'time-optimal swing-free move under the velocity/acceleration '
                 'limits (LP, zero residual; default: the default rig\'s axis limits); the '
                 'duration is chosen, not given',
