@@ -17,18 +17,28 @@ import math
 import numpy as np
 
 G = 9.81
-#: samples of the frequency search on each side of the expected ω.
-_SEARCH_POINTS = 60
+#: samples of the coarse frequency search on each side of the expected ω (2.5 % apart
+#: at the default search: far finer than the width of the fit's minimum).
+_SEARCH_POINTS = 12
 
 
-def _fit(s, theta, omega, zeta):
-    """(amplitude at s = 0, sum of squared residuals) of the fit at one frequency."""
-    wd = omega * math.sqrt(1.0 - zeta * zeta)
-    decay = np.exp(-zeta * omega * s)
-    basis = np.column_stack((decay * np.cos(wd * s), decay * np.sin(wd * s), np.ones_like(s)))
-    coef, *_ = np.linalg.lstsq(basis, theta, rcond=None)
-    error = theta - basis @ coef
-    return math.hypot(coef[0], coef[1]), float(error @ error)
+def _fit(s, theta, omegas, zeta):
+    """Amplitudes at s = 0 and sums of squared residuals of the fit at each frequency.
+
+    Vectorised over ``omegas`` through the 3×3 normal equations (the basis is well
+    conditioned over a window of a period or more).
+    """
+    omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
+    wd = omegas * math.sqrt(1.0 - zeta * zeta)
+    phase = np.outer(wd, s)
+    decay = np.exp(-zeta * np.outer(omegas, s))
+    basis = np.stack((decay * np.cos(phase), decay * np.sin(phase),
+                      np.ones_like(phase)), axis=1)               # (F, 3, N)
+    gram = basis @ basis.transpose(0, 2, 1)                       # (F, 3, 3)
+    rhs = basis @ theta                                           # (F, 3)
+    coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    sse = float(theta @ theta) - np.einsum('fi,fi->f', coef, rhs)
+    return np.hypot(coef[:, 0], coef[:, 1]), sse
 
 
 def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
@@ -55,19 +65,19 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
                          f'(have {s[-1] if s.size else 0.0:.3f} s)')
     values = theta[keep]
     if search == 0.0:
-        return _fit(s, values, omega, zeta)[0]
+        return float(_fit(s, values, omega, zeta)[0][0])
     grid = omega * np.linspace(1.0 - search, 1.0 + search, 2 * _SEARCH_POINTS + 1)
-    errors = [_fit(s, values, w, zeta)[1] for w in grid]
-    best = int(np.argmin(errors))
-    if 0 < best < grid.size - 1:
-        # parabola through the three best grid points refines the frequency
+    for _ in range(3):
+        # parabola through the three best grid points, then a finer grid around it
+        errors = _fit(s, values, grid, zeta)[1]
+        best = min(max(int(np.argmin(errors)), 1), grid.size - 2)
         e0, e1, e2 = errors[best - 1], errors[best], errors[best + 1]
+        spacing = grid[1] - grid[0]
         curvature = e0 - 2.0 * e1 + e2
         shift = 0.5 * (e0 - e2) / curvature if curvature > 0.0 else 0.0
-        w = grid[best] + shift * (grid[1] - grid[0])
-    else:
-        w = grid[best]
-    return _fit(s, values, w, zeta)[0]
+        w = grid[best] + min(max(shift, -1.0), 1.0) * spacing
+        grid = w + 0.25 * spacing * np.linspace(-2.0, 2.0, 5)
+    return float(_fit(s, values, w, zeta)[0][0])
 
 
 def residual_from_amplitude(amp_rad, distance, omega_n, g=G):
