@@ -86,6 +86,8 @@ def repair(path):
             if info is None:
                 report.lost.append({'file': candidate.name,
                                     'reason': f'no complete chunk ({lost_bytes} bytes)'})
+                if candidate != target:  # an interrupted split with nothing to keep
+                    _remove_split_dir(candidate.parent)
                 continue
             status = 'salvaged'
             report.salvaged.append({'file': candidate.name, 'messages': info.message_count,
@@ -199,7 +201,7 @@ def _salvage_mcap(source, target):
     for cid, (schema_id, topic, metadata) in channels.items():
         name, encoding, msgdef = schemas[schema_id]
         if encoding != 'ros2msg':
-            raise BagError(f'{source}: cannot salvage schema encoding {encoding!r}')
+            return None, [], len(data)
         specs[cid] = TopicSpec(topic, name, parse_qos(metadata.get('offered_qos_profiles', '')),
                                msgdef, _digest(name, msgdef))
     tmp_dir = source.parent / f'{target.stem}.salvage'
@@ -238,9 +240,9 @@ def _scan_mcap(data):
     Returns schemas {id: (name, encoding, text)}, channels {id: (schema, topic, metadata)},
     messages [(channel, log_time, bytes)] and the offset where intact data ends.
     """
-    if data[:8] != MCAP_MAGIC:
-        raise BagError('file does not start with the MCAP magic')
     schemas, channels, messages = {}, {}, []
+    if data[:8] != MCAP_MAGIC:
+        return schemas, channels, messages, 0
     offset = end = 8
     while offset + 9 <= len(data):
         op = data[offset]

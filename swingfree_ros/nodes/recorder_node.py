@@ -1,0 +1,160 @@
+"""recorder_node: writes the graph's topics into a crash-safe rosbag2 bag.
+
+Subscriptions are raw (``raw=True``): the serialized CDR bytes go into the bag
+as received, nothing is decoded or re-encoded.  QoS matches the publishers
+(reliable; transient-local for the plan and the move, so a recorder started
+after a move was planned still records it).  The subscriber queues are deep so
+the DDS layer keeps accepting samples while a split is being closed.  Writing
+goes through :class:`swingfree_ros.bags.writer.SplitWriter` (splits of
+``split_period`` seconds); on SIGINT/SIGTERM the open split is closed, so every
+message received is in the bag.  Topics outside the known set are subscribed
+once they appear in the graph, with their publishers' reliability/durability.
+"""
+import importlib
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, make_qos
+from swingfree_ros.bags.reader import EXPECTED_TYPES
+from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SplitWriter
+from swingfree_ros.nodes import common
+
+# Topic -> type of the graph (docs/architecture.md); the plan and move are transient-local.
+KNOWN_TOPICS = EXPECTED_TYPES
+LATCHED_TOPICS = {common.TOPIC_PLAN, common.TOPIC_MOVE}
+QUEUE_DEPTH = 1000
+ROTATE_RATE_HZ = 10.0
+DISCOVERY_PERIOD_S = 0.5
+
+
+def default_bag_dir():
+    """bags/swingfree_<UTC time> under the working directory."""
+    stamp = datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')
+    return str(Path('bags') / f'swingfree_{stamp}')
+
+
+def message_class(msgtype):
+    """'pkg/msg/Name' -> the rclpy message class."""
+    package, _, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__('recorder_node')
+        self.declare_parameter('bag_dir', '', common.plain_param(
+            'Directory of the new bag (must not exist); empty: bags/swingfree_<UTC time>.',
+            read_only=True))
+        self.declare_parameter('topics', list(KNOWN_TOPICS), common.plain_param(
+            'Topics to record.', read_only=True))
+        self.declare_parameter('storage', 'mcap', common.plain_param(
+            'Storage plugin.', read_only=True, choices=sorted(STORAGES)))
+        self.declare_parameter('compression', 'none', common.plain_param(
+            'zstd: MCAP chunk compression / sqlite3 per-message compression.',
+            read_only=True, choices=list(COMPRESSIONS)))
+        self.declare_parameter('split_period', DEFAULT_SPLIT_PERIOD, common.float_param(
+            'Seconds of recording per split: the most a crash can lose.', 0.05, 3600.0,
+            read_only=True))
+        self.declare_parameter('split_messages', DEFAULT_SPLIT_MESSAGES, common.int_param(
+            'Messages per split at most.', 1, 10_000_000, read_only=True))
+        value = self.get_parameter
+        bag_dir = value('bag_dir').value or default_bag_dir()
+        self.topics = list(dict.fromkeys(value('topics').value))
+        if not self.topics or any(not t.startswith('/') for t in self.topics):
+            raise ValueError(f'topics must be a non-empty list of absolute names, '
+                             f'got {self.topics}')
+        try:
+            self.writer = SplitWriter(bag_dir, value('storage').value,
+                                      value('compression').value, value('split_period').value,
+                                      value('split_messages').value,
+                                      custom_data={'recorder': 'swingfree_ros recorder_node'})
+        except BagError as error:
+            raise ValueError(f'bag_dir: {error}') from None
+        self.received = {t: 0 for t in self.topics}
+        self.write_errors = 0
+        self._raw_subs = {}
+        for topic in self.topics:
+            if topic in KNOWN_TOPICS:
+                self._subscribe(topic, KNOWN_TOPICS[topic], reliable=True,
+                                latched=topic in LATCHED_TOPICS)
+        self._rotate_stats = common.loop_stats(ROTATE_RATE_HZ)
+        self.create_timer(1.0 / ROTATE_RATE_HZ, self._rotate)
+        if len(self._raw_subs) < len(self.topics):
+            self.create_timer(DISCOVERY_PERIOD_S, self._discover)
+        self.diagnostics = common.Diagnostics(self, self._rotate_stats, self._status)
+        self.get_logger().info(f'recording {len(self.topics)} topics to {self.writer.path} '
+                               f'({self.writer.storage}, compression {self.writer.compression}, '
+                               f'splits of {self.writer.split_period:g} s)')
+
+    def _subscribe(self, topic, msgtype, reliable, latched):
+        qos = QoSProfile(depth=1 if latched else QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable
+                         else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                         else DurabilityPolicy.VOLATILE)
+        self.writer.add_topic(topic, msgtype, [make_qos(reliable, latched, qos.depth)])
+        clock = self.get_clock()
+
+        def on_message(data, topic=topic):
+            self.received[topic] += 1
+            try:
+                self.writer.write(topic, clock.now().nanoseconds, data)
+            except (OSError, BagError) as error:
+                self.write_errors += 1
+                self.get_logger().error(f'cannot write {topic}: {error}',
+                                        throttle_duration_sec=1.0)
+        self._raw_subs[topic] = self.create_subscription(
+            message_class(msgtype), topic, on_message, qos, raw=True)
+
+    def _discover(self):
+        """Subscribe to requested topics of unknown type once a publisher exists."""
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic in self._raw_subs or topic not in types:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            offered = publishers[0].qos_profile
+            self._subscribe(topic, types[topic][0],
+                            reliable=offered.reliability == ReliabilityPolicy.RELIABLE,
+                            latched=offered.durability == DurabilityPolicy.TRANSIENT_LOCAL)
+
+    def _rotate(self):
+        now = time.monotonic()
+        self._rotate_stats.tick(now)
+        self.writer.rotate_if_due()
+        self._rotate_stats.done(time.monotonic())
+
+    def _status(self):
+        values = {'bag': str(self.writer.path), 'splits_closed': len(self.writer.files),
+                  'write_errors': self.write_errors}
+        for topic in self.topics:
+            values[f'received {topic}'] = self.received[topic]
+            values[f'written {topic}'] = self.writer.written.get(topic, 0)
+        missing = [t for t in self.topics if t not in self._raw_subs]
+        if self.write_errors:
+            return common.ERROR, f'{self.write_errors} messages could not be written', values
+        if missing:
+            return common.WARN, f'waiting for publishers of {", ".join(missing)}', values
+        return common.OK, 'recording', values
+
+    def destroy_node(self):
+        """Close the open split so everything received is in the bag."""
+        self.writer.close()
+        self.get_logger().info(f'closed {self.writer.path}: '
+                               f'{sum(self.writer.written.values())} messages in '
+                               f'{len(self.writer.files)} splits')
+        return super().destroy_node()
+
+
+def main(args=None):
+    return common.run_node(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,176 @@
+"""recorder_node over DDS: message-for-message read-back with independent readers,
+clean stop on SIGINT/SIGTERM, and what SIGKILL loses (at most about the last second)."""
+import json
+import os
+import signal
+import sqlite3
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from swingfree_ros.bags.reader import open_bag
+from swingfree_ros.bags.repair import repair
+from swingfree_ros.process_group import NodeSpec
+
+RECORDER = NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node')
+TOPICS = ['/axis/joint_states', '/controller/commands', '/shaper/move']
+SPLIT_PERIOD_S = 1.0
+# What SIGKILL may lose beyond one split period: the 10 Hz rotation timer and DDS latency.
+KILL_SLACK_S = 0.3
+
+
+def _start_recorder(process_group, bag_dir, **params):
+    overrides = {'bag_dir': str(bag_dir), 'topics': TOPICS, 'split_period': SPLIT_PERIOD_S}
+    overrides.update(params)
+    return process_group.start_node(RECORDER, overrides=overrides)
+
+
+def _publishers(probe):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+
+    from swingfree_ros.nodes import common
+    node = probe.node
+    return {
+        'state': node.create_publisher(JointState, common.TOPIC_JOINT_STATES, common.STREAM_QOS),
+        'command': node.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS,
+                                         common.STREAM_QOS),
+        'move': node.create_publisher(String, common.TOPIC_MOVE, common.LATCHED_QOS),
+    }
+
+
+def _wait_matched(probe, publishers, process_group):
+    matched = probe.spin_until(
+        lambda: all(p.get_subscription_count() for p in publishers.values()), 20.0)
+    assert matched, process_group.log_text('recorder_node')
+    probe.spin_for(0.5)  # the reader side must know the writers too, or it drops samples
+
+
+def _publish_stream(publishers, count, rate_hz=1000.0, stop_at=None):
+    """Publish count JointState + command pairs; returns [(monotonic time, i)] sent."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    sent = []
+    start = time.monotonic()
+    for i in range(count):
+        now = time.monotonic()
+        if stop_at is not None and now >= stop_at:
+            break
+        publishers['state'].publish(JointState(name=['link', 'swing'],
+                                               position=[i * 1e-4, -i * 1e-6]))
+        publishers['command'].publish(Float64MultiArray(data=[i * 1e-3]))
+        sent.append((now, i))
+        delay = start + (i + 1) / rate_hz - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+    return sent
+
+
+def _bag_files(bag_dir):
+    meta = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return meta, [bag_dir / name for name in meta['relative_file_paths']]
+
+
+def _read_mcap_independently(bag_dir):
+    """(topic, decoded message) in file order, with the mcap library only (not rosbags)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = []
+    for path in _bag_files(bag_dir)[1]:
+        with open(path, 'rb') as handle:
+            reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+            for _schema, channel, _message, decoded in reader.iter_decoded_messages():
+                out.append((channel.topic, decoded))
+    return out
+
+
+def _read_db3_independently(bag_dir):
+    """(topic, raw CDR bytes) in timestamp order, with the sqlite3 module only."""
+    out = []
+    for path in _bag_files(bag_dir)[1]:
+        with sqlite3.connect(path) as conn:
+            out += conn.execute(
+                'SELECT topics.name, messages.data FROM messages JOIN topics '
+                'ON topics.id = messages.topic_id ORDER BY messages.timestamp, messages.id'
+            ).fetchall()
+    return out
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_recorded_bag_reads_back_message_for_message(storage, process_group, probe, tmp_path):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    publishers = _publishers(probe)
+    move = String(data=json.dumps({'move_id': 1, 'method': 'zv'}))
+    publishers['move'].publish(move)  # before the recorder exists: transient-local delivers it
+    bag_dir = tmp_path / 'bag'
+    recorder = _start_recorder(process_group, bag_dir, storage=storage)
+    _wait_matched(probe, publishers, process_group)
+    count = 1500
+    _publish_stream(publishers, count)
+    probe.spin_for(0.5)
+    assert process_group.stop_child(recorder) == 0, process_group.log_text('recorder_node')
+
+    meta, files = _bag_files(bag_dir)
+    assert meta['version'] == 9 and meta['storage_identifier'] == storage
+    assert len(files) >= 2  # 1.5 s of data at 1 s splits
+    if storage == 'mcap':
+        records = _read_mcap_independently(bag_dir)
+        states = [m for t, m in records if t == '/axis/joint_states']
+        commands = [m for t, m in records if t == '/controller/commands']
+        moves = [m for t, m in records if t == '/shaper/move']
+    else:  # CDR padding bytes are not zeroed by the serializer: compare decoded values
+        records = _read_db3_independently(bag_dir)
+        types = {'/axis/joint_states': JointState, '/controller/commands': Float64MultiArray,
+                 '/shaper/move': String}
+        decoded = [(t, deserialize_message(bytes(d), types[t])) for t, d in records]
+        states = [m for t, m in decoded if t == '/axis/joint_states']
+        commands = [m for t, m in decoded if t == '/controller/commands']
+        moves = [m for t, m in decoded if t == '/shaper/move']
+    assert [list(m.position) for m in states] == [[i * 1e-4, -i * 1e-6] for i in range(count)]
+    assert [list(m.data) for m in commands] == [[i * 1e-3] for i in range(count)]
+    assert [m.data for m in moves] == [move.data]
+    with open_bag(bag_dir) as bag:  # the project's own reader agrees on the counts
+        assert bag.counts['/axis/joint_states'] == count
+        assert bag.counts['/controller/commands'] == count
+
+
+def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
+    publishers = _publishers(probe)
+    bag_dir = tmp_path / 'bag'
+    recorder = _start_recorder(process_group, bag_dir, split_period=30.0)
+    _wait_matched(probe, publishers, process_group)
+    _publish_stream(publishers, 300)
+    probe.spin_for(0.3)
+    os.kill(recorder.pid, signal.SIGTERM)
+    assert recorder.process.wait(timeout=10) == 0
+    with open_bag(bag_dir) as bag:  # one long split, closed only by the signal handler
+        assert bag.counts['/axis/joint_states'] == 300
+
+
+def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
+    publishers = _publishers(probe)
+    bag_dir = tmp_path / 'bag'
+    recorder = _start_recorder(process_group, bag_dir)
+    _wait_matched(probe, publishers, process_group)
+    kill_after_s = 3.5
+    sent = _publish_stream(publishers, 10_000, stop_at=time.monotonic() + kill_after_s)
+    killed_at = time.monotonic()
+    os.kill(recorder.pid, signal.SIGKILL)
+    recorder.process.wait(timeout=10)
+
+    report = repair(bag_dir)
+    with open_bag(bag_dir) as bag:
+        positions = bag.series('/axis/joint_states').position[:, 0]
+    recovered = [round(p * 1e4) for p in positions]
+    assert recovered == list(range(len(recovered)))  # a gap-free prefix of what was sent
+    must_have = [i for t, i in sent if t < killed_at - SPLIT_PERIOD_S - KILL_SLACK_S]
+    assert len(recovered) >= len(must_have) > 2000
+    assert report.message_count >= 2 * len(must_have)
+    lost_s = (len(sent) - len(recovered)) / 1000.0
+    print(f'sent {len(sent)}, recovered {len(recovered)}, lost {lost_s:.3f} s; {report}')
+    assert lost_s <= SPLIT_PERIOD_S + KILL_SLACK_S
+    assert not any(p.is_dir() for p in Path(bag_dir).iterdir())
