@@ -54,6 +54,7 @@ class ControllerNode(Node):
         super().__init__('controller_node')
         self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
         self._declare()
         self.rate_hz = self.get_parameter('servo_rate_hz').value
         self.period = 1.0 / self.rate_hz
@@ -114,13 +115,18 @@ class ControllerNode(Node):
         gains = [p for p in parameters if p.name in GAIN_RANGES]
         if gains and hasattr(self, 'controller'):
             try:
-                new = self._gains_from_parameters(gains)
+                self._gains_from_parameters(gains)
             except ValueError as error:
                 return SetParametersResult(successful=False, reason=str(error))
-            self.controller.gains = new
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters):
+        """After a successful set: the controller uses the new gains from the next tick."""
+        gains = [p for p in parameters if p.name in GAIN_RANGES]
+        if gains and hasattr(self, 'controller'):
+            self.controller.gains = self._gains_from_parameters()
             self.get_logger().info('gains changed: ' + ', '.join(
                 f'{p.name}={p.value:g}' for p in gains))
-        return SetParametersResult(successful=True)
 
     def _on_setpoint(self, message):
         if not message.points:
