@@ -9,8 +9,7 @@ def _run(args):
     if unknown:
         raise ValueError(f'unknown figure(s) {", ".join(unknown)}; choose from '
                          f'{", ".join(paper.figure_names())}')
-    written = paper.write_report(args.out, only=args.only)
-    rows = paper.key_numbers()
+    written, rows = paper.write_report(args.out, only=args.only, table=not args.no_table)
     if args.json:
         print(json.dumps({'files': [str(p) for p in written],
                           'numbers': [dict(zip(('quantity', 'paper', 'swingfree_ros'), r))
@@ -18,8 +17,9 @@ def _run(args):
         return
     for path in written:
         print(f'wrote {path}')
-    print()
-    print(paper.markdown_table(rows), end='')
+    if rows:
+        print()
+        print(paper.markdown_table(rows), end='')
 
 
 def register(subparsers):
@@ -31,5 +31,7 @@ def register(subparsers):
                         help='output directory, default out/paper')
     parser.add_argument('--only', action='append', metavar='FILE.png',
                         help='write only this figure (repeatable)')
+    parser.add_argument('--no-table', action='store_true',
+                        help='skip the key-numbers table (figures only)')
     parser.add_argument('--json', action='store_true', help='print JSON')
     parser.set_defaults(func=_run)

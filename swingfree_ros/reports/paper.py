@@ -359,6 +359,43 @@ def fig16(case, path):
                           'Fig. 16 (simulated rig): unshaped cycloid, τ = 1.8 s')
 
 
+@figure('overview_swing_free.png')
+def overview(case, path):
+    """README picture: the paper's idea in one figure (references, swing, robustness)."""
+    plt = _pyplot()
+    plans = {'unshaped cycloid': case.plan('cycloid'),
+             'method 1: ramp + cycloid (eq. 12)': case.plan('ramp_cycloid'),
+             'method 2: cycloid * ZV impulses': case.plan('zv')}
+    fig = plt.figure(figsize=(10, 5.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1))
+    ax_y, ax_theta = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0])
+    ax_r = fig.add_subplot(grid[:, 1])
+    t_end = case.duration + 2.5 * case.period
+    for label, plan in plans.items():
+        t, theta = pendulum_response(plan, case, t_end, points=1200)
+        ax_y.plot(t, plan.sample(t)[0], label=label)
+        ax_theta.plot(t, np.degrees(theta))
+        ax_r.plot(RATIOS, 100 * analysis.residual_vs_ratio(plan, RATIOS), label=label)
+    for ax in (ax_y, ax_theta):
+        ax.axvline(case.duration, color='0.5', lw=0.8, ls=':')
+        ax.grid(alpha=0.3)
+    ax_y.set_ylabel('link position y (m)')
+    ax_y.legend(fontsize=8, loc='lower right')
+    ax_y.set_title(f'{case.distance} m in {case.duration} s, swing period {case.period} s',
+                   fontsize=10)
+    ax_theta.set_ylabel('swing θ (deg)')
+    ax_theta.set_xlabel('time (s)')
+    ax_r.axhline(5.0, color='0.5', lw=0.8, ls='--')
+    ax_r.set_xlabel("true / assumed swing frequency ω'/ωn")
+    ax_r.set_ylabel('residual swing (% of unshaped step)')
+    ax_r.set_ylim(0, 80)
+    ax_r.grid(alpha=0.3)
+    ax_r.set_title('robustness to a wrong swing frequency', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 @numbers
 def _eq12_numbers(case):
     plan = case.plan('ramp_cycloid')
@@ -421,8 +458,9 @@ def markdown_table(rows):
     return '\n'.join(lines) + '\n'
 
 
-def write_report(out_dir, case=PaperCase(), only=None):
-    """Write the registered figures and ``paper_numbers.md`` into out_dir; return the paths."""
+def write_report(out_dir, case=PaperCase(), only=None, table=True):
+    """Write the registered figures (all, or those in ``only``) and, with ``table``,
+    ``paper_numbers.md`` into out_dir; return (paths written, key-number rows)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -431,11 +469,13 @@ def write_report(out_dir, case=PaperCase(), only=None):
             continue
         function(case, out / filename)
         written.append(out / filename)
-    table = out / 'paper_numbers.md'
-    table.write_text('# Key numbers: Alici, Kapucu & Baysec (2000) vs swingfree_ros\n\n'
-                     + markdown_table(key_numbers(case)))
-    written.append(table)
-    return written
+    rows = key_numbers(case) if table else []
+    if table:
+        path = out / 'paper_numbers.md'
+        path.write_text('# Key numbers: Alici, Kapucu & Baysec (2000) vs swingfree_ros\n\n'
+                        + markdown_table(rows))
+        written.append(path)
+    return written, rows
 
 
 def figure_names():
