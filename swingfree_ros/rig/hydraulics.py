@@ -362,19 +362,12 @@ class QuasiStaticAxis(_AxisBase):
         self.v, self.th, self.w = v, theta, omega
         self.s, self.sv = self.equilibrium_command, 0.0
         self._open = self.openings(self.s)
-
-    @property
-    def p1(self):
-        return self._force(self.v, *self._open)[2]
-
-    @property
-    def p2(self):
-        return self._force(self.v, *self._open)[3]
+        self.p1, self.p2 = self._force(v, *self._open)[2:]
 
     @property
     def state(self):
-        f, dfdv, p1, p2 = self._force(self.v, *self._open)
-        return AxisState(self.t, self.x, self.v, self.th, self.w, p1, p2, self.s, self.sv)
+        return AxisState(self.t, self.x, self.v, self.th, self.w, self.p1, self.p2,
+                         self.s, self.sv)
 
     def _chamber(self, a, b, q):
         """Gauge pressure P − Pt with a sqrt(span − P) − b sqrt(P) = q, and dP/dq."""
@@ -384,7 +377,8 @@ class QuasiStaticAxis(_AxisBase):
         if q <= -b * sspan:
             return span, 0.0
         n = a * a + b * b
-        root = math.sqrt(max(n * span - q * q, 0.0))
+        root = n * span - q * q
+        root = math.sqrt(root) if root > 0.0 else 0.0
         w = (a * root - q * b) / n
         dw = (-b - a * q / root) / n if root > 0.0 else 0.0
         return w * w, 2.0 * w * dw
@@ -444,6 +438,7 @@ class QuasiStaticAxis(_AxisBase):
                 previous = abs(res)
                 vn = new
             xp = x + h * vn
+            self.p1, self.p2 = _p1, _p2
             w += h * (mt * f2 - a12 * f1) / det
             th += h * w
             v = vn
