@@ -13,7 +13,8 @@ Three variants, chosen by name with :func:`make_axis`:
     Pressures algebraic (chamber flows balance the piston displacement at every
     instant, sharp square roots, no internal leakage): the actuator force is a
     function of spool opening and velocity, and the velocity update is implicit
-    (Newton on one scalar).  About an order of magnitude cheaper than ``full``.
+    (Newton on one scalar), one step per tick.  About 3x cheaper per tick than ``full``
+    and within 0.1 mm of it while moving.
 
 Speed matters: the axis runs inside a 1 kHz ROS node in real time.  The per-step code
 therefore uses plain floats and the math module, precomputed constants and a hand
