@@ -8,7 +8,7 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 import pytest
 
 from swingfree_ros.nodes.client import recording_metrics, ShaperClient
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup
+from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 
 DISTANCE = 0.3
 SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods
@@ -22,8 +22,7 @@ def runs(ros_environment, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp('e2e_moves')
     results = {}
     with ProcessGroup(ros_environment, log_dir) as group:
-        for spec in GRAPH_NODES:
-            group.start_node(spec, default_params_file())
+        start_graph(group)
         with ShaperClient('e2e_moves', record=('joint_states', 'true_state', 'setpoint')) \
                 as client:
             client.wait_for_graph(timeout=60.0)

@@ -8,7 +8,7 @@ import pytest
 
 from swingfree_ros import metrics
 from swingfree_ros.nodes.client import ShaperClient
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup
+from swingfree_ros.process_group import ProcessGroup, start_graph
 
 PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
 
@@ -17,8 +17,7 @@ PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1
 def graph(ros_environment, tmp_path_factory):
     """The three nodes and a client; the move parameters are reset before each use."""
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests')) as group:
-        for spec in GRAPH_NODES:
-            group.start_node(spec, default_params_file())
+        start_graph(group)
         with ShaperClient('e2e_requests') as client:
             client.wait_for_graph(timeout=60.0)
             yield client
