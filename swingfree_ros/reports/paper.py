@@ -447,6 +447,22 @@ def _robustness_numbers(case):
     return rows
 
 
+@numbers
+def _closed_loop_numbers(case):
+    rows = []
+    for label, paper_value, method, y1 in (
+            ('cycloid + ramp, eq. 12 (Fig. 13)', 'swing-free', 'ramp_cycloid', None),
+            ('Y1 = Y2 = 0.15 m (Fig. 14)', 'keeps swinging', 'ramp_custom', 0.15),
+            ('cycloid * ZV (Fig. 15)', 'swing-free', 'zv', None),
+            ('unshaped cycloid (Fig. 16)', 'keeps swinging', 'cycloid', None)):
+        m = _closed_loop_run(case, method, y1).metrics()
+        rows.append((f'closed-loop residual on the simulated rig, {label}', paper_value,
+                     f'{m["residual_swing_deg"]:.3f}° potentiometer, '
+                     f'{100 * m["residual_relative_true"]:.2f} % true; peak tracking error '
+                     f'{1e3 * m["max_tracking_error_true_m"]:.1f} mm'))
+    return rows
+
+
 def key_numbers(case=PaperCase()):
     """[(quantity, paper, this package)] of every registered row function."""
     return [row for function in _NUMBERS for row in function(case)]
