@@ -90,7 +90,8 @@ def band_width(curve, tolerance=0.05, span=(0.2, 3.0), points=2801):
     ``curve`` maps an array of frequency ratios to residuals.  The boundaries are refined
     with Brent's method; a tiny relative slack keeps shapers whose hump touches the
     tolerance at the design (EI, 3-hump EI) counted as inside.  Returns ``(nan, nan)`` when
-    the residual at ratio 1 is above the tolerance.
+    the residual at ratio 1 is above the tolerance; an edge beyond ``span`` is reported as
+    the end of ``span``.
     """
     limit = tolerance * (1.0 + 1e-7)
     if curve(np.array([1.0]))[0] > limit:

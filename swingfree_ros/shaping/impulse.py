@@ -5,8 +5,9 @@ Amplitudes are positive and sum to 1; times start at 0 (seconds).  Sources:
 * ZV (the paper's two-impulse sequence, section 3.2; Singer & Seering 1990), ZVD and ZVDD
   (Singer & Seering 1990): ``A_k ~ binomial(n, k) K^k``, ``t_k = k pi / wd``,
   ``K = exp(-zeta pi / sqrt(1 - zeta^2))``.
-* MZV (Singhose's "modified"/specified-spacing three-impulse ZV with impulses 3/8 of a damped
-  period apart): undamped amplitudes ``[1 - 1/sqrt2, sqrt2 - 1, 1 - 1/sqrt2]``.
+* MZV (the "modified ZV" offered by printer firmware such as Klipper): three impulses 3/8 of
+  a damped period apart, undamped amplitudes ``[1 - 1/sqrt2, sqrt2 - 1, 1 - 1/sqrt2]``
+  (the phasors at 0, 3pi/4, 3pi/2 cancel).
   These equally spaced shapers stay exact with damping when ``t_k = phi_k / wd`` and
   ``A_k ~ c_k exp(-zeta w t_k)``: the residual sum then reduces to the undamped one.
 * EI, 2-hump EI, 3-hump EI (Singhose, Seering & Singer 1994, "Residual vibration reduction
