@@ -98,7 +98,7 @@ def test_bad_input_one_line_exit_2(capsys, argv, message):
 
 
 def test_console_script_bad_input_no_traceback():
-    # The installed entry point, as a user runs it.
+    # A separate process through the module entry point: stderr and exit status as a user sees.
     proc = subprocess.run([sys.executable, '-m', 'swingfree_ros.cli.main', 'plan', '--method',
                            'zv', '--period', 'nan'], capture_output=True, text=True,
                           timeout=60)
