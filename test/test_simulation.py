@@ -97,3 +97,15 @@ def test_a_move_outside_the_stroke_is_refused(rig):
                               period=1.4))
     with pytest.raises(ValueError, match='stroke'):
         simulate_closed_loop(plan, rig)
+
+
+def test_integral_action_removes_the_holding_error(rig):
+    """The valve needs a spool offset to hold the load; P alone pays for it with an error."""
+    plan = _plan('zv')
+    errors = {}
+    for ki in (0.0, 5.0):
+        gains = ControllerGains.for_rig(rig, ki_per_m_s=ki)
+        run = simulate_closed_loop(plan, rig, gains, model='quasi_static', settle_s=2.0)
+        errors[ki] = abs(run.metrics()['final_position_error_true_m'])
+    assert errors[0.0] > 0.08e-3
+    assert errors[5.0] < 0.04e-3
