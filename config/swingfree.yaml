@@ -20,7 +20,7 @@ axis_sim_node:
 
 controller_node:
   ros__parameters:
-    watchdog_timeout_s: 0.05
+    watchdog_timeout_s: 0.1         # loop gaps of tens of ms occur on a loaded 2-core machine
     enabled: true
     kp_per_m: 40.0
     # Feed-forward = 1 / full-spool speed of the default rig (0.596 / 0.457 m/s),

@@ -91,7 +91,7 @@ class ControllerNode(Node):
         params = [
             ('servo_rate_hz', 500.0, common.float_param('Control loop rate (Hz).', 10.0, 2000.0,
                                                         read_only=True)),
-            ('watchdog_timeout_s', 0.05, common.float_param(
+            ('watchdog_timeout_s', 0.1, common.float_param(
                 'No measurement for this long centres the valve (s).', 0.001, 10.0,
                 read_only=True)),
             ('enabled', True, common.plain_param('Start with the output enabled.',
