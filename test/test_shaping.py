@@ -11,6 +11,13 @@ from swingfree_ros.shaping import (
     ramp_split, shaper)
 
 PAPER = dict(distance=0.3, duration=1.8, period=1.4)
+# The methods of this library (other modules register more, tested where they live).
+OWN = ('cycloid', 'poly345', 'ramp_cycloid', 'ramp_poly345', 'ramp_custom', 'zv', 'mzv', 'zvd',
+       'zvdd', 'ei', 'ei2', 'ei3')
+
+
+def test_own_methods_registered_with_descriptions():
+    assert set(OWN) <= set(METHODS) and all(METHODS[m] for m in OWN)
 
 
 def paper_plan(method, **changes):
@@ -161,7 +168,7 @@ def test_paper_zv_timing_and_residuals_at_1_8_s():
 
 # ---------------------------------------------------------------- moves
 
-@pytest.mark.parametrize('method', sorted(METHODS))
+@pytest.mark.parametrize('method', OWN)
 def test_moves_end_exactly_at_target_at_rest(method):
     plan = paper_plan(method, start=0.1)
     pos, vel, acc = plan.sample(np.array([-1.0, 0.0, plan.duration, plan.duration + 5]))
@@ -169,9 +176,8 @@ def test_moves_end_exactly_at_target_at_rest(method):
     assert vel[0] == 0.0 and vel[2] == 0.0 and acc[2] == 0.0
 
 
-@pytest.mark.parametrize('method', sorted(m for m in METHODS
-                                          if m not in ('cycloid', 'poly345', 'ramp_custom',
-                                                       'ei', 'ei3')))
+@pytest.mark.parametrize('method', [m for m in OWN if m not in ('cycloid', 'poly345',
+                                                                'ramp_custom', 'ei', 'ei3')])
 @pytest.mark.parametrize('zeta', [0.0, 0.05])
 def test_exact_methods_have_zero_residual_at_design(method, zeta):
     plan = paper_plan(method, damping=zeta)
@@ -271,11 +277,17 @@ def test_limit_refusal_names_limit_excess_and_a_passing_duration():
     assert failing.peak_velocity > 0.2
 
 
-def test_acceleration_limit_with_velocity_steps_asks_for_smoothing():
-    with pytest.raises(MoveRejected, match='infinite acceleration .*smoothing'):
-        plan_move(MoveSpec('ramp_cycloid', **PAPER), Limits(max_acceleration=5.0))
-    assert plan_move(MoveSpec('ramp_cycloid', smoothing=0.2, **PAPER),
-                     Limits(max_acceleration=5.0)).peak_acceleration <= 5.0
+def test_acceleration_limit_with_velocity_steps_names_a_passing_smoothing():
+    limits = Limits(max_acceleration=5.0)
+    with pytest.raises(MoveRejected, match='infinite acceleration') as info:
+        plan_move(MoveSpec('ramp_cycloid', **PAPER), limits)
+    smoothing = float(str(info.value).split('a smoothing time of ')[1].split(' s')[0])
+    # The step 0.1008 m/s spread over the smoothing time: about 0.1008 / 5 s is needed.
+    assert smoothing == pytest.approx(0.1008 / 5.0, rel=0.1)
+    assert plan_move(MoveSpec('ramp_cycloid', smoothing=smoothing * 1.001, **PAPER),
+                     limits).peak_acceleration <= 5.0
+    assert plan_move(MoveSpec('ramp_cycloid', smoothing=smoothing * 0.99, **PAPER)) \
+        .peak_acceleration > 5.0
 
 
 def test_stroke_limit_without_any_passing_duration():

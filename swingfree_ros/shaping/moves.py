@@ -445,18 +445,21 @@ def _plan_unchecked(spec, limits=None):
     return Plan(spec, method.build(spec, limits) if method.limits_aware else method.build(spec))
 
 
-def _shortest_passing(spec, limits):
-    """Shortest total duration (s) whose plan passes ``limits``, or None if none does."""
-    def passes(duration):
+def _smallest_passing(spec, limits, name, start):
+    """Smallest value of the spec field ``name`` (duration or smoothing) whose plan passes
+    ``limits``, or None: doubling from ``start`` to a passing value, then bisection."""
+    def passes(value):
         try:
-            return not limits.violations(_plan_unchecked(spec.replace(duration=duration)))
+            return not limits.violations(_plan_unchecked(spec.replace(**{name: value})))
         except MoveRejected:
             return False
-    high = spec.duration
+    high = start
     for _ in range(40):
         if passes(high):
             break
         high *= 2.0
+        if name == 'smoothing' and high >= spec.duration:
+            return None
     else:
         return None
     low = 0.0
@@ -481,13 +484,16 @@ def plan_move(spec, limits=None):
     for name, value, limit, excess in problems:
         unit = _UNITS[name]
         if math.isinf(value):
+            smoothing = _smallest_passing(spec, limits, 'smoothing', 0.01)
+            hint = ('no smoothing time passes at this duration' if smoothing is None
+                    else f'a smoothing time of {smoothing:.4g} s passes at this duration')
             parts.append(f'{name} {limit:.4g} {unit} exceeded: the velocity steps '
                          f'{[round(j, 4) for _, j in plan.velocity_steps]} m/s need infinite '
-                         'acceleration (set a smoothing time)')
+                         f'acceleration ({hint})')
         else:
             parts.append(f'{name} {limit:.4g} {unit} exceeded by {excess:.4g} {unit} '
                          f'(plan reaches {value:.4g} {unit})')
-    shortest = _shortest_passing(spec, limits)
+    shortest = _smallest_passing(spec, limits, 'duration', spec.duration)
     advice = ('no duration passes' if shortest is None
               else f'shortest duration that passes: {shortest:.4g} s')
     raise MoveRejected(f'{spec.method} move refused: {"; ".join(parts)}; {advice}')
