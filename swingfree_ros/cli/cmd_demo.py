@@ -1,15 +1,18 @@
-"""`swingfree demo`: the offline demo — the paper's move planned with every method.
+"""`swingfree demo`: the paper's move with each method on the ROS graph (default) or offline.
 
-``offline_demo`` (plan, compare, plot) and ``print_demo_table`` are reusable so that a
-ROS demo can keep this path as ``demo --offline``.
+``offline_demo`` (plan, compare, plot) and ``print_demo_table`` are the offline path,
+``swingfree demo --offline``; ``ros_demo`` runs the real nodes and measures on the live topics.
 """
 import json
 import math
+import os
 from pathlib import Path
+import tempfile
 
 import numpy as np
 
-from swingfree_ros import analysis
+from swingfree_ros import analysis, ros_env
+from swingfree_ros.process_group import ProcessGroup, start_graph
 from swingfree_ros.shaping import METHODS, SHAPERS, MoveRejected, MoveSpec, plan_move, shaper
 
 RATIOS = np.linspace(0.5, 1.5, 201)
@@ -123,20 +126,157 @@ def print_demo_table(result):
         print(f'wrote {path}')
 
 
+# The ROS demo: the real graph (shaper, simulated axis, controller) over loopback DDS.
+ROS_METHODS = ('ramp_cycloid', 'zv', 'zvd', 'ei', 'ramp_custom', 'cycloid')
+# The rig's pendulum is undamped: a move that leaves more residual than this would
+# spoil the next measurement, so the next method gets a freshly started graph.
+CARRY_OVER = 0.02
+DEMO_RECORD = ('joint_states', 'true_state', 'setpoint', 'commands')
+
+
+def ros_move_duration(method, duration, period):
+    """Total time of ``method`` in the ROS demo: shapers keep the base time ``duration -
+    tn/2`` of the paper's ZV case (as ``paper_move_plan`` does when a shaper is too long),
+    so e.g. ZVD and EI take 1.4 + 1.1 s instead of leaving 0.4 s for the base."""
+    if method not in SHAPERS:
+        return float(duration)
+    return float(shaper(method, 2 * math.pi / period)[1][-1] + duration - period / 2)
+
+
+def _demo_move(client, method, distance, duration, period, settle):
+    """One move on the live graph; a row of the table (or the refusal)."""
+    from swingfree_ros.nodes.client import recording_metrics
+
+    start = client.latest['setpoint'][1]
+    top = client.get_parameters(['max_position_m'])['max_position_m']
+    signed = distance if start + distance <= top else -distance
+    values = {'method': method, 'target_m': start + signed, 'period_s': float(period),
+              'omega_n_rad_s': 0.0, 'y1_m': 0.5 * signed,
+              'duration_s': ros_move_duration(method, duration, period)}
+    try:
+        move, recording = client.run_move(values, settle=settle)
+    except ValueError as error:
+        return {'method': method, 'error': str(error)}
+    figures = recording_metrics(move, recording)
+    return {'method': method, 'move_id': move['move_id'], 'start': move['start'],
+            'target': move['target'], 'duration': move['duration'],
+            'planned_residual': move['residual_at_design'], **figures}
+
+
+def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,
+             settle=3.0, log_dir=None, progress=print):
+    """Run one move per method on the ROS graph; rows of measured figures.
+
+    The graph is started through swingfree_ros.process_group on a private loopback
+    domain (swingfree_ros.ros_env), as `swingfree bringup` does; the figures come from
+    the live topics via swingfree_ros.metrics (recording_metrics).
+    """
+    from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
+
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise ValueError(f'unknown method(s) {", ".join(unknown)}; choose from '
+                         f'{", ".join(METHODS)}')
+    domain_id = ros_env.allocate_domain_id()
+    env = ros_env.ros_environment(domain_id)
+    os.environ.update(env)
+    log_dir = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix='swingfree_demo_'))
+    overrides = {} if rate_hz is None else {'servo_rate_hz': float(rate_hz)}
+    rows, pending, graphs = [], list(methods), 0
+    while pending:
+        graphs += 1
+        with ProcessGroup(env, log_dir / f'graph{graphs}') as group:
+            children = start_graph(group, overrides=overrides)
+            progress(f'graph {graphs}: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
+                     + f'; ROS_DOMAIN_ID={domain_id}, logs in {group.log_dir}')
+            with ShaperClient('swingfree_demo', record=DEMO_RECORD) as client:
+                client.wait_for_graph(timeout=60.0)
+                while pending:
+                    row = _demo_move(client, pending.pop(0), distance, duration, period,
+                                     settle)
+                    rows.append(row)
+                    progress(_progress_line(row))
+                    if row.get('residual_relative', 0.0) > CARRY_OVER and pending:
+                        progress(f'  swing left ({100 * row["residual_relative"]:.1f} %): '
+                                 'restarting the graph for the next method')
+                        break
+            codes = group.stop()
+        failed = {name: code for name, code in codes.items() if code != 0}
+        if failed:
+            raise OSError(f'node(s) exited abnormally: {failed}; logs in {group.log_dir}')
+    return {'distance': distance, 'duration': duration, 'period': period,
+            'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
+
+
+def _progress_line(row):
+    if 'error' in row:
+        return f"{row['method']}: refused: {row['error']}"
+    return (f"{row['method']}: {row['start']:.3f} -> {row['target']:.3f} m in "
+            f"{row['duration']:.3f} s, residual {100 * row['residual_relative']:.2f} % "
+            f"({row['residual_swing_deg']:.2f} deg)")
+
+
+def print_ros_table(result):
+    print(f"\nROS graph, paper's move: {result['distance']} m, {result['duration']} s (shapers:"
+          f" base {result['duration'] - result['period'] / 2:.1f} s + shaper), swing period "
+          f"{result['period']} s. Measured on the swing potentiometer after the move; "
+          'residual in % of an unshaped step.')
+    print(f"{'method':<13} {'total s':>7} {'planned':>8} {'measured':>9} {'residual':>9} "
+          f"{'peak':>7} {'track':>7} {'final':>7}")
+    print(f"{'':<13} {'':>7} {'res %':>8} {'res %':>9} {'deg':>9} {'deg':>7} "
+          f"{'mm':>7} {'mm':>7}")
+    for row in result['rows']:
+        if 'error' in row:
+            print(f"{row['method']:<13} refused: {row['error']}")
+            continue
+        print(f"{row['method']:<13} {row['duration']:7.3f} "
+              f"{100 * row['planned_residual']:8.2f} {100 * row['residual_relative']:9.2f} "
+              f"{row['residual_swing_deg']:9.3f} {row['peak_swing_deg']:7.2f} "
+              f"{1e3 * row['max_tracking_error_m']:7.2f} "
+              f"{1e3 * row['final_position_error_m']:7.2f}")
+    print(f"node logs: {result['log_dir']}")
+
+
 def _run(args):
-    result = offline_demo(args.out)
+    if args.offline:
+        result = offline_demo(args.out)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print_demo_table(result)
+        return
+    if args.settle < 1.8:
+        raise ValueError(f'--settle must be >= 1.8 s (one swing period after the fit start), '
+                         f'got {args.settle:g}')
+    result = ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
+                      log_dir=args.log_dir, progress=(lambda line: None) if args.json
+                      else (lambda line: print(line, flush=True)))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
-        print_demo_table(result)
+        print_ros_table(result)
 
 
 def register(subparsers):
     parser = subparsers.add_parser(
-        'demo', help='plan the paper\'s move with every method, compare, plot',
-        description='Offline demo: the paper\'s 0.3 m / 1.8 s move (swing period 1.4 s) with '
-                    'every method; prints the comparison table and writes plots to --out.')
+        'demo', help='run the paper\'s move with each method on the ROS graph and compare',
+        description='ROS demo: starts the shaper, simulated axis and controller nodes on a '
+                    'private loopback DDS domain, runs the paper\'s 0.3 m / 1.8 s move '
+                    '(swing period 1.4 s) once per method through /shaper/start_move, and '
+                    'prints the residual swing measured on the live topics. --offline: '
+                    'plan every method without ROS, print the table and write plots.')
+    parser.add_argument('--offline', action='store_true',
+                        help='the offline demo (no ROS): every method planned and plotted')
+    parser.add_argument('--methods', default=','.join(ROS_METHODS), metavar='LIST',
+                        help=f'ROS demo: comma-separated methods (default: '
+                             f'{",".join(ROS_METHODS)})')
+    parser.add_argument('--rate', type=float, default=None, metavar='HZ',
+                        help='ROS demo: servo rate of every node (default: config/swingfree.yaml)')
+    parser.add_argument('--settle', type=float, default=3.0, metavar='S',
+                        help='ROS demo: recording time after each move (s, default 3)')
+    parser.add_argument('--log-dir', default=None, metavar='DIR',
+                        help='ROS demo: node logs (default: a new temporary directory)')
     parser.add_argument('--out', default='out/demo', metavar='DIR',
-                        help='plot directory, default out/demo')
+                        help='--offline: plot directory, default out/demo')
     parser.add_argument('--json', action='store_true', help='print JSON')
     parser.set_defaults(func=_run)
