@@ -164,16 +164,26 @@ class OptimalProfile:
         return np.concatenate([[0.0], np.cumsum(self.accel) * self.step])
 
 
-def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol):
-    """LP over u_0..u_{n-1}, v_1..v_{n-1}: a feasible acceleration sequence or None."""
+def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol, span=(None, None)):
+    """LP over u_0..u_{n-1}, v_1..v_{n-1}, x_1..x_{n-1}: an acceleration sequence or None.
+
+    ``span`` bounds the position relative to the start (the stroke), None = free.
+    """
     m = n - 1
-    # dynamics v_{j+1} − v_j − h u_j = 0 with v_0 = v_n = 0
-    rows = np.concatenate([np.arange(n), np.arange(m), np.arange(1, n)])
-    cols = np.concatenate([np.arange(n), n + np.arange(m), n + np.arange(m)])
-    vals = np.concatenate([np.full(n, -h), np.ones(m), -np.ones(m)])
-    dynamics = sparse.csr_matrix((vals, (rows, cols)), shape=(n, n + m))
-    position = np.concatenate([np.full(n, 0.5 * h * h), np.full(m, h)])
-    eq_rows, eq_rhs = [position], [y]
+    j = np.arange(n)
+    inner = np.arange(1, n)
+    # v_{j+1} − v_j − h u_j = 0 and x_{j+1} − x_j − h v_j − h²/2 u_j = 0, j = 0..n−1,
+    # with v_0 = v_n = 0, x_0 = 0, x_n = y
+    rows = np.concatenate([j, inner - 1, inner,
+                           n + j, n + inner, n + inner, n + inner - 1])
+    cols = np.concatenate([j, n + inner - 1, n + inner - 1,
+                           j, n + inner - 1, n + m + inner - 1, n + m + inner - 1])
+    vals = np.concatenate([np.full(n, -h), np.ones(m), -np.ones(m),
+                           np.full(n, -0.5 * h * h), np.full(m, -h), -np.ones(m), np.ones(m)])
+    dynamics = sparse.csr_matrix((vals, (rows, cols)), shape=(2 * n, n + 2 * m))
+    rhs = np.zeros(2 * n)
+    rhs[2 * n - 1] = -y
+    eq_rows, eq_rhs = [], []
     edges = np.arange(n + 1) * h
     if robustness.kind in ('zv', 'zvd'):
         residual_rows = [_residual_rows(edges, omega_n, zeta)]
@@ -182,10 +192,11 @@ def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol):
         for row in residual_rows:
             row = row / np.max(np.abs(row))
             for part in (row.real, row.imag):
-                eq_rows.append(np.concatenate([part, np.zeros(m)]))
+                eq_rows.append(np.concatenate([part, np.zeros(2 * m)]))
                 eq_rhs.append(0.0)
-    a_eq = sparse.vstack([dynamics, sparse.csr_matrix(np.vstack(eq_rows))])
-    b_eq = np.concatenate([np.zeros(n), eq_rhs])
+    a_eq = sparse.vstack([dynamics] + ([sparse.csr_matrix(np.vstack(eq_rows))] if eq_rows
+                                       else []))
+    b_eq = np.concatenate([rhs, eq_rhs])
     a_ub = b_ub = None
     if robustness.kind == 'band':
         phis = 2.0 * np.pi * np.arange(_POLYGON) / _POLYGON
@@ -200,22 +211,24 @@ def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol):
                            + np.outer(np.sin(phis), row.imag)) / scale)
             bounds.append(np.full(_POLYGON, limit / scale))
         a_ub = sparse.hstack([sparse.csr_matrix(np.vstack(blocks)),
-                              sparse.csr_matrix((len(blocks) * _POLYGON, m))])
+                              sparse.csr_matrix((len(blocks) * _POLYGON, 2 * m))])
         b_ub = np.concatenate(bounds)
-    bounds = [(-amax, amax)] * n + [(0.0, vmax)] * m   # v ≥ 0: no reversal, stays in stroke
-    result = linprog(np.zeros(n + m), A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq,
+    bounds = [(-amax, amax)] * n + [(-vmax, vmax)] * m + [span] * m
+    result = linprog(np.zeros(n + 2 * m), A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq,
                      bounds=bounds, method='highs',
                      options={'primal_feasibility_tolerance': 1e-10})
     return result.x[:n] if result.status == 0 else None
 
 
 def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID,
-                 band_tol=None):
+                 band_tol=None, span=(None, None)):
     """Shortest swing-free move on a power-of-two grid of about ``grid`` intervals.
 
-    ``vmax`` is the speed limit in the move's direction.  The grid step is fixed first
-    (from the ZV-shaped rigid duration), then the interval count is bisected, so the
-    duration is optimal to one grid step (≈ 0.3 % at the default grid).
+    ``vmax`` bounds the speed (both directions: a short optimal move may back up first,
+    as the paper's ramp-on-cycloid does for τ < tn); ``span`` = (low, high) bounds the
+    position relative to the start (the stroke; None = free).  The grid step is fixed
+    first (from the ZV-shaped rigid duration), then the interval count is bisected, so
+    the duration is optimal to one grid step (≈ 0.3 % at the default grid).
     """
     robustness = robustness if isinstance(robustness, Robustness) else \
         Robustness.parse(robustness)
@@ -230,8 +243,19 @@ def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID
     v_lp, a_lp = vmax * (1.0 - _MARGIN), amax * (1.0 - _MARGIN)
     tol = robustness.tolerance if band_tol is None else band_tol
 
+    sign = 1.0 if distance > 0 else -1.0
+    low, high = (None if b is None else sign * b for b in span)
+    if sign < 0:
+        low, high = high, low
+    if (low is not None and low > 0.0) or (high is not None and high < y):
+        raise ValueError(f'the position span {span} must contain the start (0) and the '
+                         f'distance {distance}')
+    # between grid nodes the position can overshoot the nodes by at most a h²/8
+    slack = _SLACK + amax * h * h / 8.0
+    bounds = (None if low is None else low + slack, None if high is None else high - slack)
+
     def solve(n):
-        return _solve(n, h, y, omega_n, zeta, v_lp, a_lp, robustness, tol)
+        return _solve(n, h, y, omega_n, zeta, v_lp, a_lp, robustness, tol, bounds)
 
     lo = int(np.ceil(tr / h)) - 1                      # shorter than Tr: infeasible
     hi = int(np.ceil((tr + (1.0 if robustness.kind == 'zvd' else 0.5) * tn) / h)) + 1
@@ -251,11 +275,11 @@ def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID
             lo = mid
         else:
             hi, best = mid, u
-    sign = 1.0 if distance > 0 else -1.0
     return OptimalProfile(h, sign * best, sign * y, robustness, solves)
 
 
 _MARGIN = 1e-6
+_SLACK = 1e-9       # m kept off a stroke end (rounding)
 
 
 def profile_parts(profile):
@@ -271,7 +295,7 @@ def profile_parts(profile):
     sign = np.sign(profile.distance)
     accel = sign * profile.accel
     accel = accel - np.mean(accel)                     # end velocity exactly 0
-    stairs = np.clip(np.cumsum(accel)[:-1] * h, 0.0, None)
+    stairs = np.cumsum(accel)[:-1] * h
     # a hair short of Y, so summing the pieces never rounds past the target (a stroke end)
     stairs *= y * (1.0 - 1e-12) / (np.sum(stairs) * h)
     pieces = [Piece('ramp', sign * w * h, j * h, h) for j, w in enumerate(stairs)]
@@ -295,9 +319,11 @@ def optimal_plan(spec, limits, robustness='zv', grid=GRID):
     tolerance = robustness.tolerance
     ratios = np.linspace(1.0 - robustness.band, 1.0 + robustness.band, 201)
     for _ in range(8):
+        span = tuple(None if p is None else p - spec.start
+                     for p in (limits.min_position, limits.max_position))
         profile = time_optimal(spec.distance, spec.omega_n, spec.damping,
                                limits.max_velocity, limits.max_acceleration, robustness,
-                               grid, band_tol=tolerance)
+                               grid, band_tol=tolerance, span=span)
         pieces, smoothing = profile_parts(profile)
         info = {'robustness': robustness.label(), 'lp_grid_step': profile.step,
                 'lp_solves': profile.lp_solves}
@@ -500,7 +526,7 @@ def candidates(distance, omega_n, zeta, limits, robustness='zv', grid=GRID):
     for periods in range(2, 200):
         plan = plan_move(MoveSpec('cycloid', duration=periods * tn, **base))
         if not limits.violations(plan):
-            rows.append(_from_plan(f'cycloid {periods} periods', plan, limits))
+            rows.append(_from_plan('cycloid k periods', plan, limits, f'k = {periods}'))
             break
     spec = MoveSpec('fastest', duration=0.0, **base)
     optimum = optimal_plan(spec, limits, robustness, grid)

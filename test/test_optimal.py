@@ -148,3 +148,14 @@ def test_bad_limits_raise(kwargs, match):
     values.update(kwargs)
     with pytest.raises(ValueError, match=match):
         time_optimal(**values)
+
+
+def test_short_optimal_move_backs_up_unless_the_stroke_forbids_it():
+    spec = MoveSpec('fastest', duration=0.0, start=0.0, distance=0.05, omega_n=W)
+    free = plan_move(spec, Limits(max_velocity=0.3, max_acceleration=95.0))
+    assert free.position_range[0] < -1e-3          # backs up first, like ramp_cycloid τ < tn
+    stroke = Limits(0.0, 0.6, 0.3, 95.0)
+    held = plan_move(spec, stroke)
+    assert stroke.violations(held) == []
+    assert held.duration >= free.duration
+    assert residual(held, W) < 1e-8

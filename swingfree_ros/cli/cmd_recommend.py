@@ -1,0 +1,81 @@
+"""`swingfree recommend`: which shaping method to use when ωn is only roughly known."""
+from dataclasses import replace
+import json
+
+from swingfree_ros.cli.cmd_plan import add_move_arguments, limits_from_args, spec_from_args
+from swingfree_ros.optimal import axis_limits, parse_fraction
+from swingfree_ros.recommend import recommend
+from swingfree_ros.rig import RigParams
+
+
+def add_rig_limits_argument(parser):
+    parser.add_argument('--rig', metavar='YAML', nargs='?', const='default',
+                        help='take the limits from a rig file (valve flow -> speed, force -> '
+                             'acceleration, stroke); without a file: the default rig')
+
+
+def rig_limits(args, distance):
+    """Limits for a move: from ``--rig`` (if given), then overridden by explicit --max-*."""
+    explicit = limits_from_args(args)
+    if args.rig is None:
+        return explicit
+    rig = RigParams.default() if args.rig == 'default' else RigParams.from_yaml(args.rig)
+    limits = axis_limits(rig).for_move(distance)
+    if explicit is None:
+        return limits
+    changes = {k: v for k, v in vars(explicit).items() if v is not None}
+    return replace(limits, **changes) if changes else limits
+
+
+def register(subparsers):
+    parser = subparsers.add_parser(
+        'recommend', help='rank the shaping methods for a move under frequency uncertainty',
+        description='Plan every method for the move, score each by its worst-case residual '
+                    "over ω'/ωn in [1-u, 1+u], the extra time it needs under the limits and "
+                    'its peak velocity/acceleration, and say which to use and why. Limits: '
+                    '--max-velocity/--max-acceleration/--min-/--max-position and/or --rig.')
+    add_move_arguments(parser, method=False)
+    parser.add_argument('--uncertainty', default='10%', metavar='U',
+                        help='relative frequency uncertainty, e.g. 10%% or 0.1 (default 10%%)')
+    parser.add_argument('--methods', metavar='LIST',
+                        help='comma-separated methods to consider (default: all)')
+    add_rig_limits_argument(parser)
+    parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.set_defaults(func=_run)
+
+
+def _run(args):
+    spec = spec_from_args(args, method='zv')
+    uncertainty = parse_fraction(args.uncertainty, '--uncertainty')
+    methods = [m.strip() for m in args.methods.split(',')] if args.methods else None
+    limits = rig_limits(args, spec.distance)
+    rec = recommend(spec, limits, uncertainty, args.tolerance, methods)
+    if args.json:
+        out = rec.summary()
+        out['move'] = {'distance': spec.distance, 'duration': spec.duration,
+                       'omega_n': spec.omega_n, 'damping': spec.damping, 'start': spec.start}
+        out['limits'] = None if limits is None else vars(limits)
+        print(json.dumps(out, indent=2))
+        return
+    print(f'move {spec.distance:g} m in {spec.duration:g} s, period {spec.period_n:.4g} s, '
+          f'damping {spec.damping:g}; frequency uncertainty ±{100 * uncertainty:g} %; '
+          f'{_limits_text(limits)}')
+    header = (f'{"rank":>4}  {"method":<13} {"duration":>9} {"extra":>7} {"worst res":>9} '
+              f'{"at design":>9} {"peak v":>7} {"peak a":>8}  ok  note')
+    print(header)
+    print('-' * len(header))
+    for rank, s in enumerate(rec.ranked, 1):
+        acc = '   steps' if s.peak_acceleration == float('inf') else f'{s.peak_acceleration:8.3f}'
+        print(f'{rank:>4}  {s.method:<13} {s.duration:8.3f}s {s.extra_time:+6.3f}s '
+              f'{100 * s.worst_residual:8.2f}% {100 * s.design_residual:8.2f}% '
+              f'{s.peak_velocity:7.3f} {acc}  {"yes" if s.meets_tolerance else " no"}  {s.note}')
+    for method, reason in rec.refused:
+        print(f'   -  {method:<13} refused: {reason}')
+    print(f'\nrecommended: {rec.reason}')
+
+
+def _limits_text(limits):
+    if limits is None:
+        return 'no limits'
+    parts = [f'{k.replace("_", " ")} {v:g}' for k, v in vars(limits).items() if v is not None]
+    return 'limits: ' + ', '.join(parts) if parts else 'no limits'
