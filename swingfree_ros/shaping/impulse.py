@@ -155,17 +155,30 @@ def _ei_solution(kind, zeta, tolerance):
     amps, times, _, _ = _unpack(x, n, k_notch)
     if ok != 1 or np.max(np.abs(equations(x))) > 1e-9 or np.any(amps <= 0) \
             or np.any(np.diff(times) <= 0):
-        raise ValueError(f'{kind} shaper (tolerance {tolerance:g}) has no solution for damping '
-                         f'ratio {zeta:g}: its defining conditions cannot be met beyond '
-                         f'{previous:g} (use zvd/zvdd or ei for heavier damping)')
+        raise _NoSolution(previous)
     return tuple(x)
+
+
+class _NoSolution(Exception):
+    """The continuation in zeta failed; ``last`` is the last damping ratio solved."""
+
+    def __init__(self, last):
+        super().__init__(last)
+        self.last = last
 
 
 def _ei_family(kind, omega, zeta, tolerance):
     _check(omega, zeta)
     _check_tolerance(tolerance)
-    amps, times, _, _ = _unpack(np.array(_ei_solution(kind, float(zeta), float(tolerance))),
-                                len(_EI_FAMILY[kind][0](tolerance)[0]), _EI_FAMILY[kind][2])
+    try:
+        solution = _ei_solution(kind, float(zeta), float(tolerance))
+    except _NoSolution as failure:
+        others = 'zvd/zvdd' if kind == 'ei' else 'zvd/zvdd or ei'
+        raise ValueError(f'{kind} shaper (tolerance {tolerance:g}) has no solution for damping '
+                         f'ratio {zeta:g}: its defining conditions cannot be met beyond about '
+                         f'{failure.last:g} (use {others} for heavier damping)') from None
+    amps, times, _, _ = _unpack(np.array(solution), len(_EI_FAMILY[kind][0](tolerance)[0]),
+                                _EI_FAMILY[kind][2])
     return amps, times / omega
 
 
