@@ -2,13 +2,16 @@
 
 For each servo rate the graph is started exactly as `swingfree bringup` starts it
 (swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
-(the paper's 0.3 m in 1.8 s) run back to back for the measurement time.  Printed:
+(the paper's 0.3 m in 1.8 s) run back to back for the measurement time, started
+through the shaper's services by a driver that subscribes to /diagnostics only;
+then ten more moves are recorded by swingfree_ros.nodes.client for the latency.
+Printed:
 
 - per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
   warm-up): achieved rate, period p50/p99/max, jitter |period - T| p99/max,
   overruns (callback longer than T), gaps (period > 3 T);
 - per node, CPU use over the measurement window from /proc/<pid>/stat (% of one core);
-- per move, end-to-end latency from the shaper's first moving setpoint (its header
+- per recorded move, end-to-end latency from the shaper's first moving setpoint (its header
   stamp) to the first spool command that reacts to it (receipt here, |du| > 0.05) and
   to the first potentiometer reading that shows the link moving (> 1 mm, sim stamp).
   The ramp method's velocity step makes the start of a move a sharp event; the
@@ -54,32 +57,50 @@ def run(args):
         _print(result)
 
 
-def measure(rate_hz: float, seconds: float) -> dict:
-    """Run the graph at ``rate_hz`` for ``seconds`` of moves; JSON-ready figures."""
-    from swingfree_ros.nodes.client import ShaperClient   # rclpy only when run
+def measure(rate_hz: float, seconds: float, latency_moves: int = 10) -> dict:
+    """Run the graph at ``rate_hz``: ``seconds`` of moves, then ``latency_moves`` recorded.
+
+    The timing phase drives the shaper through its services and reads nothing but
+    /diagnostics, so no observer of the servo-rate topics loads the two CPUs; the
+    latency phase afterwards records the topics with swingfree_ros.nodes.client.
+    """
+    import rclpy   # rclpy only when the benchmark runs
+
+    from swingfree_ros.nodes.client import ShaperClient
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
+    target = ENDS[1]
     with ProcessGroup(dict(os.environ), log_dir) as group:
         children = {c.name: c for c in start_graph(group, overrides={'servo_rate_hz': rate_hz})}
-        with ShaperClient('bench_ros_graph') as client:
-            diagnostics = _watch_diagnostics(client.node)
-            client.wait_for_graph(timeout=60.0)
-            time.sleep(3.0)   # past the nodes' 2 s timing warm-up
+        context = rclpy.Context()
+        rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+        try:
+            driver = _Driver(context)
+            driver.wait_ready(60.0)
+            driver.spin_for(3.0)   # past the nodes' 2 s timing warm-up
             cpu0 = {name: cpu_seconds(c.pid) for name, c in children.items()}
             wall0 = time.monotonic()
-            latencies, moves = [], 0
-            target = ENDS[1]
+            moves = 0
             while time.monotonic() - wall0 < seconds:
-                move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
-                latencies.append(_latency(move, recording))
+                driver.move({**MOVE, 'target_m': target})
                 moves += 1
                 target = ENDS[0] if target == ENDS[1] else ENDS[1]
             wall = time.monotonic() - wall0
             load = os.getloadavg()[0]
             cpu = {name: 100.0 * (cpu_seconds(c.pid) - cpu0[name]) / wall
                    for name, c in children.items()}
-            time.sleep(1.2)   # one more diagnostics period covering the last move
-            nodes = {name: dict(diagnostics.get(f'/{name}', {})) for name in children}
+            driver.spin_for(1.2)   # one more diagnostics period covering the last move
+            nodes = {name: dict(driver.diagnostics.get(f'/{name}', {})) for name in children}
+            driver.close()
+        finally:
+            rclpy.try_shutdown(context=context)
+        latencies = []
+        with ShaperClient('bench_ros_latency') as client:
+            client.wait_for_graph(timeout=60.0)
+            for _ in range(latency_moves):
+                move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
+                latencies.append(_latency(move, recording))
+                target = ENDS[0] if target == ENDS[1] else ENDS[1]
         codes = group.stop()
     for name in nodes:
         nodes[name]['cpu_percent'] = cpu[name]
@@ -89,19 +110,68 @@ def measure(rate_hz: float, seconds: float) -> dict:
             'nodes': nodes, 'latency_ms': _latency_summary(latencies)}
 
 
-def _watch_diagnostics(node):
-    from diagnostic_msgs.msg import DiagnosticArray
+class _Driver:
+    """Starts moves through the shaper's parameters and Trigger; reads /diagnostics only."""
 
-    from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
-        TOPIC_DIAGNOSTICS
+    def __init__(self, context):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter_client import AsyncParameterClient
+        from std_srvs.srv import Trigger
 
-    latest = {}
+        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
+            SERVICE_START_MOVE, TOPIC_DIAGNOSTICS
 
-    def store(message):
+        self._parse = parse_diagnostic_values
+        self._request = Trigger.Request
+        self.node = rclpy.create_node('bench_ros_driver', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.diagnostics = {}
+        self.node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, self._store,
+                                      DIAGNOSTICS_QOS)
+        self.parameters = AsyncParameterClient(self.node, 'shaper_node')
+        self.start = self.node.create_client(Trigger, SERVICE_START_MOVE)
+
+    def _store(self, message):
         for status in message.status:
-            latest[status.name] = parse_diagnostic_values(status)
-    node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, store, DIAGNOSTICS_QOS)
-    return latest
+            self.diagnostics[status.name] = self._parse(status)
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _wait(self, future, timeout, what):
+        end = time.monotonic() + timeout
+        while not future.done():
+            if time.monotonic() > end:
+                raise TimeoutError(f'no answer from {what} within {timeout:g} s')
+            self.executor.spin_once(timeout_sec=0.05)
+        return future.result()
+
+    def wait_ready(self, timeout):
+        if not (self.start.wait_for_service(timeout_sec=timeout)
+                and self.parameters.wait_for_services(timeout_sec=timeout)):
+            raise TimeoutError('shaper_node services not available')
+
+    def move(self, values):
+        """Set the move parameters, start the move and spin until it has ended (+ settle)."""
+        from rclpy.parameter import Parameter
+
+        result = self._wait(self.parameters.set_parameters_atomically(
+            [Parameter(k, value=v) for k, v in values.items()]), 5.0, 'set_parameters')
+        if not result.result.successful:
+            raise ValueError(f'shaper refused the move parameters: {result.result.reason}')
+        reply = self._wait(self.start.call_async(self._request()), 5.0, 'start_move')
+        if not reply.success:
+            raise ValueError(f'shaper refused the move: {reply.message}')
+        self.spin_for(values['duration_s'] + SETTLE_S)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
 
 
 def _first(times, mask):
