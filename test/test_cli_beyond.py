@@ -1,6 +1,7 @@
 """`swingfree recommend`, `swingfree fastest`, `swingfree identify` on the command line."""
 import json
 
+import numpy as np
 import pytest
 
 from swingfree_ros.cli import cmd_fastest
@@ -77,3 +78,78 @@ def test_fastest_table_sweeps_the_distances(capsys, monkeypatch):
     assert [d['distance'] for d in data] == [0.1, 0.3]
     for move in data:
         assert move['rigid_bound_s'] <= move['time_optimal_s'] <= move['zv_shaped_rigid_s']
+
+
+def test_identify_simulate_meets_the_target(capsys):
+    status, out, _ = run(capsys, 'identify', '--simulate', '--true-period', '2.0',
+                         '--guess-period', '1.6', '--json')
+    assert status == 0
+    data = json.loads(out)
+    assert data['trusted'] and abs(data['omega_n_error_percent']) < 0.5
+
+
+def test_identify_simulate_too_short_record_is_not_trusted(capsys):
+    status, out, _ = run(capsys, 'identify', '--simulate', '--true-period', '3.0',
+                         '--record', '0.8')
+    assert status == 1
+    assert 'NOT trusted' in out and 'too few cycles' in out
+
+
+def _write_bag(path, t, link, swing, moves):
+    """A bag like the recorder's: /axis/joint_states (+ /shaper/move JSON)."""
+    from swingfree_ros.bags.common import jazzy_typestore
+    from swingfree_ros.bags.writer import SplitWriter
+    store = jazzy_typestore()
+    joint_state, header = store.types['sensor_msgs/msg/JointState'], \
+        store.types['std_msgs/msg/Header']
+    stamp, string = store.types['builtin_interfaces/msg/Time'], \
+        store.types['std_msgs/msg/String']
+    with SplitWriter(path, storage='mcap', split_period=3600.0) as writer:
+        writer.add_topic('/axis/joint_states', 'sensor_msgs/msg/JointState')
+        writer.add_topic('/shaper/move', 'std_msgs/msg/String')
+        for info in moves:
+            ns = int(info['start_time'] * 1e9)
+            writer.write('/shaper/move', ns, store.serialize_cdr(
+                string(data=json.dumps(info)), 'std_msgs/msg/String'))
+        for ti, xi, thi in zip(t, link, swing):
+            ns = int(round(ti * 1e9))
+            msg = joint_state(header=header(stamp=stamp(sec=ns // 10**9, nanosec=ns % 10**9),
+                                            frame_id=''),
+                              name=['link', 'swing'], position=np.array([xi, thi]),
+                              velocity=np.zeros(0), effort=np.zeros(0))
+            writer.write('/axis/joint_states', ns,
+                         store.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+
+
+def test_identify_from_a_bag(tmp_path, capsys):
+    from swingfree_ros.control import ControllerGains
+    from swingfree_ros.rig import RigParams
+    from swingfree_ros.shaping import MoveSpec, plan_move
+    from swingfree_ros.simulation import simulate_closed_loop
+    rig = RigParams.default().with_pendulum(period_s=1.7)
+    plan = plan_move(MoveSpec('cycloid', duration=0.6, start=0.15, distance=0.05,
+                              omega_n=4.5))
+    sim = simulate_closed_loop(plan, rig, ControllerGains.for_rig(rig), rate_hz=250.0,
+                               settle_s=3.5)
+    t0 = 1000.0   # bag clocks are absolute
+    move = {'move_id': 1, 'method': 'cycloid', 'start_time': t0 + sim.move_start,
+            'duration': plan.duration, 'omega_n': 4.5}
+    _write_bag(tmp_path / 'bag', t0 + sim.t, sim.x_measured, sim.theta_measured, [move])
+    status, out, _ = run(capsys, 'identify', str(tmp_path / 'bag'), '--json')
+    assert status == 0
+    data = json.loads(out)
+    assert data['move_id'] == 1 and data['trusted']
+    assert abs(data['omega_n'] / rig.pendulum.omega_n - 1) < 0.005
+    # without move descriptions the window starts when the link stops
+    _write_bag(tmp_path / 'bare', t0 + sim.t, sim.x_measured, sim.theta_measured, [])
+    status, out, _ = run(capsys, 'identify', str(tmp_path / 'bare'), '--json')
+    data = json.loads(out)
+    assert status == 0 and 'link stopped' in data['window']
+    assert abs(data['omega_n'] / rig.pendulum.omega_n - 1) < 0.005
+    status, _, err = run(capsys, 'identify', str(tmp_path / 'bag'), '--move', '7')
+    assert status == 2 and 'no move 7' in err
+
+
+def test_identify_needs_exactly_one_source(capsys):
+    status, _, err = run(capsys, 'identify')
+    assert status == 2 and 'BAG or --simulate' in err
