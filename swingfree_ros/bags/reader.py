@@ -102,11 +102,14 @@ class Bag:
     def message_count(self):
         return sum(self.counts.values())
 
-    def _decode_all(self):
-        """Decode every topic with a known decoder once (one pass over the files)."""
-        if self._decoded is not None:
+    def _decode(self, topics):
+        """Decode the given topics (those not decoded yet) in one pass over the files."""
+        if self._decoded is None:
+            self._decoded = {}
+        wanted = [c for c in self.reader.connections if c.msgtype in DECODERS
+                  and c.topic in topics and c.topic not in self._decoded]
+        if not wanted:
             return self._decoded
-        wanted = [c for c in self.reader.connections if c.msgtype in DECODERS]
         total = sum(c.msgcount for c in wanted)
         out = {c.topic: ([], []) for c in wanted}
         show = self.progress if self.progress is not None else (
@@ -124,9 +127,13 @@ class Bag:
         finally:
             if bar is not None:
                 bar.close(total)
-        self._decoded = {topic: (np.asarray(times, np.int64) * 1e-9, values)
-                         for topic, (times, values) in out.items()}
+        for topic, (times, values) in out.items():
+            self._decoded[topic] = (np.asarray(times, np.int64) * 1e-9, values)
         return self._decoded
+
+    def load(self, topics):
+        """Decode these topics now, in one pass (series() and moves() then reuse them)."""
+        self._decode(set(topics))
 
     def series(self, topic):
         """Arrays of one topic; ``t`` is the recorder's receive time (s since epoch).
@@ -135,7 +142,7 @@ class Bag:
         single-point JointTrajectory (the setpoint): ``stamp``, ``position``,
         ``velocity``, ``acceleration`` (N,); Float64MultiArray: ``data`` (N × k).
         """
-        decoded = self._decode_all()
+        decoded = self._decode({topic})
         if topic not in decoded:
             raise BagError(f'{self.path}: no decodable topic {topic} in the bag')
         t, values = decoded[topic]
@@ -160,7 +167,7 @@ class Bag:
 
     def moves(self):
         """Moves in start order, from /shaper/move (JSON) joined with /shaper/plan by stamp."""
-        decoded = self._decode_all()
+        decoded = self._decode({TOPIC_MOVE, TOPIC_PLAN})
         if TOPIC_MOVE not in decoded:
             return []
         plans = []

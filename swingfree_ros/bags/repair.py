@@ -77,7 +77,7 @@ def repair(path):
         try:
             info, specs, zstd_messages = _inspect(candidate, storage)
             status = 'kept'
-        except (ReaderError, OSError, ValueError, struct.error) as error:
+        except (ReaderError, OSError, ValueError, struct.error, sqlite3.Error) as error:
             if storage != 'mcap':
                 report.lost.append({'file': candidate.name, 'reason': str(error)})
                 continue
@@ -92,6 +92,10 @@ def repair(path):
             status = 'salvaged'
             report.salvaged.append({'file': candidate.name, 'messages': info.message_count,
                                     'bytes_discarded': lost_bytes, 'reason': str(error)})
+        if status == 'kept' and candidate != target and not info.message_count:
+            report.lost.append({'file': candidate.name, 'reason': 'no committed messages'})
+            _remove_split_dir(candidate.parent)  # an interrupted split with nothing to keep
+            continue
         if candidate != target:
             if status == 'kept':
                 candidate.replace(target)

@@ -1,0 +1,88 @@
+"""Re-record the small bags under test/data with the system itself.
+
+``swingfree bag record-test-data [--out test/data]`` starts the whole graph (simulated
+axis, controller, shaper, recorder) on a private loopback domain, runs the paper's move
+(0.3 m in 1.8 s, tn = 1.4 s) with method 1 (ramp + cycloid), method 2 (ZV + cycloid)
+and unshaped, and stops the recorder cleanly.  Beside each bag it writes
+``live_metrics.json``: metrics.move_metrics of the same moves computed from the
+client's own live subscription, which the tests compare with what the bag yields.
+This module starts ROS processes, so rclpy is imported only when it runs.
+"""
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from swingfree_ros import ros_env
+from swingfree_ros.process_group import GRAPH_NODES, NodeSpec, ProcessGroup, start_graph
+
+RECORDER = NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node')
+PAPER_MOVE = {'duration_s': 1.8, 'period_s': 1.4, 'omega_n_rad_s': 0.0}
+# Back and forth between 0.15 m and 0.45 m (the rig's start and the paper's 0.3 m).  The
+# simulated pendulum is undamped, so the unshaped move comes last: its swing would
+# otherwise carry over into the moves after it.
+SESSIONS = {
+    'paper_moves': [
+        {**PAPER_MOVE, 'method': 'ramp_cycloid', 'target_m': 0.45},
+        {**PAPER_MOVE, 'method': 'zv', 'target_m': 0.15},
+        {**PAPER_MOVE, 'method': 'cycloid', 'target_m': 0.45},
+    ],
+}
+SETTLE_S = 3.0
+
+
+def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=SETTLE_S):
+    """Record ``moves`` (shaper parameter dicts) into a new bag; returns the live metrics."""
+    from swingfree_ros.nodes.client import ShaperClient, recording_metrics
+    bag_dir = Path(bag_dir)
+    if bag_dir.exists():
+        raise ValueError(f'{bag_dir} exists; remove it first')
+    domain_id = ros_env.allocate_domain_id()
+    env = ros_env.ros_environment(domain_id)
+    os.environ.update(env)  # the in-process client joins the same private domain
+    log_dir = Path(tempfile.mkdtemp(prefix='swingfree_record_'))
+    live = []
+    with ProcessGroup(env, log_dir) as group:
+        start_graph(group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
+        recorder = group.start_node(RECORDER, overrides={
+            'bag_dir': str(bag_dir.resolve()), 'storage': storage, 'compression': compression})
+        with ShaperClient('record_test_data') as client:
+            client.wait_for_graph()
+            _wait_recorder(client, bag_dir)
+            for parameters in moves:
+                move, recording = client.run_move(parameters, settle=settle_s)
+                live.append({'move_id': move['move_id'], 'method': move['method'],
+                             **recording_metrics(move, recording)})
+        code = group.stop_child(recorder)
+        if code != 0:
+            raise RuntimeError(f'recorder exited with {code}: {group.log_text(RECORDER.name)}')
+    shutil.rmtree(log_dir, ignore_errors=True)
+    ros_env.release_domain_id(domain_id)
+    (bag_dir / 'live_metrics.json').write_text(json.dumps(live, indent=2) + '\n')
+    return live
+
+
+def _wait_recorder(client, bag_dir, timeout_s=20.0):
+    """Until the recorder subscribes to the setpoint stream (its publisher sees a reader)."""
+    import time
+    from swingfree_ros.nodes import common
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        subscribers = client.node.get_subscriptions_info_by_topic(common.TOPIC_SETPOINT)
+        if any(info.node_name == 'recorder_node' for info in subscribers):
+            time.sleep(0.5)  # both discovery directions
+            return
+        time.sleep(0.05)
+    raise TimeoutError(f'recorder for {bag_dir} did not subscribe within {timeout_s} s')
+
+
+def record_test_data(out_dir):
+    """Re-record every session into ``out_dir/<name>`` (replacing old bags)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for name, moves in SESSIONS.items():
+        shutil.rmtree(out / name, ignore_errors=True)
+        results[name] = record_session(out / name, moves)
+    return results
