@@ -54,7 +54,7 @@ def test_unshaped_cycloid_leaves_the_expected_swing(runs):
 def test_shaped_moves_leave_ten_times_less_swing_than_the_cycloid(runs, method):
     shaped = runs[0][method][1]['residual_relative']
     unshaped = runs[0]['cycloid'][1]['residual_relative']
-    assert 10.0 * shaped < unshaped
+    assert 10.0 * shaped < unshaped, f'{method} {shaped:.4f}, cycloid {unshaped:.4f}'
 
 
 def test_every_node_shut_down_cleanly(runs):

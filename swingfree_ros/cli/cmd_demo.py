@@ -153,6 +153,7 @@ def _demo_move(client, method, distance, duration, period, settle):
     values = {'method': method, 'target_m': start + signed, 'period_s': float(period),
               'omega_n_rad_s': 0.0, 'y1_m': 0.5 * signed,
               'duration_s': ros_move_duration(method, duration, period)}
+    dropped = _sim_dropped(client)
     try:
         move, recording = client.run_move(values, settle=settle)
     except ValueError as error:
@@ -160,7 +161,13 @@ def _demo_move(client, method, distance, duration, period, settle):
     figures = recording_metrics(move, recording)
     return {'method': method, 'move_id': move['move_id'], 'start': move['start'],
             'target': move['target'], 'duration': move['duration'],
-            'planned_residual': move['residual_at_design'], **figures}
+            'planned_residual': move['residual_at_design'],
+            'sim_dropped_s': _sim_dropped(client) - dropped, **figures}
+
+
+def _sim_dropped(client):
+    """Wall time the simulated axis could not keep up with so far (its diagnostics)."""
+    return client.diagnostics.get('/axis_sim_node', {}).get('dropped_time_s', 0.0)
 
 
 def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,

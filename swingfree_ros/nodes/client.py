@@ -10,6 +10,7 @@ import json
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
 from rclpy.context import Context
@@ -89,6 +90,7 @@ class ShaperClient:
         self._buffers = None
         self.latest = {}
         self.moves = []
+        self.diagnostics = {}     # node name -> {'level', 'message', **values}
         node = self.node
         node.create_subscription(JointState, common.TOPIC_JOINT_STATES,
                                  self._on_joint_states, common.STREAM_QOS)
@@ -99,6 +101,8 @@ class ShaperClient:
         node.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS,
                                  self._on_commands, common.STREAM_QOS)
         node.create_subscription(String, common.TOPIC_MOVE, self._on_move, common.LATCHED_QOS)
+        node.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS,
+                                 self._on_diagnostics, common.DIAGNOSTICS_QOS)
         self._parameters = AsyncParameterClient(node, SHAPER_NODE)
         self._triggers = {'start_move': node.create_client(Trigger, common.SERVICE_START_MOVE),
                           'stop': node.create_client(Trigger, common.SERVICE_STOP)}
@@ -139,6 +143,13 @@ class ShaperClient:
         with self._lock:
             if not self.moves or self.moves[-1]['move_id'] != move['move_id']:
                 self.moves.append(move)
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            values = common.parse_diagnostic_values(status)
+            with self._lock:
+                self.diagnostics[status.name] = {'level': ord(status.level),
+                                                 'message': status.message, **values}
 
     # -- time and waiting ----------------------------------------------------------------
     def now(self) -> float:

@@ -1,0 +1,28 @@
+"""`swingfree demo` on the ROS graph: one short run, and the offline path and bad input."""
+import json
+
+from swingfree_ros.cli.cmd_demo import ros_demo
+from swingfree_ros.cli.main import main
+
+
+def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(tmp_path):
+    lines = []
+    result = ros_demo(['zv'], settle=2.0, log_dir=tmp_path, progress=lines.append)
+    (row,) = result['rows']
+    assert row['method'] == 'zv' and 'error' not in row
+    assert abs(abs(row['target'] - row['start']) - 0.3) < 1e-9
+    assert row['residual_relative'] < 0.03, f'sim dropped {row["sim_dropped_s"]} s (load?)'
+    assert abs(row['final_position_error_m']) < 1.5e-3
+    assert any('ROS_DOMAIN_ID' in line for line in lines)
+    assert (tmp_path / 'graph1' / 'shaper_node.log').is_file()
+
+
+def test_demo_offline_path_is_kept(capsys, tmp_path):
+    assert main(['demo', '--offline', '--json', '--out', str(tmp_path)]) == 0
+    rows = {r['method']: r for r in json.loads(capsys.readouterr().out)['rows']}
+    assert rows['ramp_cycloid']['residual'] < 1e-9
+
+
+def test_demo_refuses_an_unknown_method_before_starting_anything(capsys):
+    assert main(['demo', '--methods', 'zv,bogus']) == 2
+    assert 'unknown method(s) bogus' in capsys.readouterr().err
