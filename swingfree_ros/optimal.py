@@ -24,6 +24,7 @@ The returned profile's residual is then checked with :func:`swingfree_ros.analys
 the project's one definition; a band that fails the check is re-solved tighter.
 """
 from dataclasses import dataclass
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -34,6 +35,7 @@ from swingfree_ros.analysis import impulse_residual, residual_vs_ratio
 from swingfree_ros.rig.hydraulics import full_spool_speeds
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.shaping.impulse import shaper
+from swingfree_ros.shaping.profiles import Profile
 from swingfree_ros.shaping.moves import (
     Limits, MoveRejected, MoveSpec, Piece, Plan, PlanParts, plan_move, register_method)
 
@@ -138,8 +140,8 @@ def _residual_rows(edges, omega_n, zeta, derivative=False):
 def _dyadic_step(duration, grid):
     """A power-of-two grid step near duration/grid.
 
-    Grid times j·h are then exact binary fractions, so the adjacent pieces of the plan
-    (see :func:`profile_parts`) meet exactly and sampling never double-counts a corner.
+    Grid times j·h are then exact binary fractions: a sample at a grid time lands exactly
+    on a node of the profile's interval lookup.
     """
     return float(2.0 ** np.floor(np.log2(duration / grid)))
 
@@ -282,24 +284,71 @@ _MARGIN = 1e-6
 _SLACK = 1e-9       # m kept off a stroke end (rounding)
 
 
-def profile_parts(profile):
-    """The profile as shaping-library pieces: a velocity staircase smoothed over one step.
+class PiecewiseAcceleration(Profile):
+    """Normalised rest-to-rest profile (unit distance, unit duration) with a piecewise-
+    constant acceleration on n equal intervals: the LP's solution as one shaping piece.
 
-    A unit-area moving average of length h turns the staircase w_j = v_{j+1} on
-    [j h, (j+1) h) into exactly the piecewise-linear velocity through the node values,
-    so the Plan's own sampling and velocity transform (hence analysis.residual) apply.
-    Returns (pieces, smoothing).
+    Sampling is a lookup (the shaper node samples it every servo tick); the velocity
+    transform is closed-form per interval, so analysis.residual applies unchanged.
     """
-    h = profile.step
-    y = abs(profile.distance)
-    sign = np.sign(profile.distance)
-    accel = sign * profile.accel
-    accel = accel - np.mean(accel)                     # end velocity exactly 0
-    stairs = np.cumsum(accel)[:-1] * h
-    # a hair short of Y, so summing the pieces never rounds past the target (a stroke end)
-    stairs *= y * (1.0 - 1e-12) / (np.sum(stairs) * h)
-    pieces = [Piece('ramp', sign * w * h, j * h, h) for j, w in enumerate(stairs)]
-    return pieces, h
+
+    name = 'piecewise_acceleration'
+    description = 'piecewise-constant acceleration (time-optimal LP)'
+
+    def __init__(self, accel):
+        accel = np.asarray(accel, dtype=float)
+        n = accel.size
+        h = 1.0 / n
+        accel = accel - np.mean(accel)                 # end velocity exactly 0
+        vel = np.concatenate([[0.0], np.cumsum(accel) * h])
+        pos = np.concatenate([[0.0], np.cumsum(vel[:-1] * h + 0.5 * accel * h * h)])
+        # a hair short of 1, so start + distance · p never rounds past a stroke end
+        scale = (1.0 - 1e-12) / pos[-1]
+        self.n, self.h = n, h
+        self.a, self.v, self.p = accel * scale, vel * scale, pos * scale
+        self.integral_nodes = np.concatenate([[0.0], np.cumsum(
+            self.p[:-1] * h + self.v[:-1] * h * h / 2 + self.a * h ** 3 / 6)])
+
+    def _split(self, x):
+        x = np.asarray(x, dtype=float)
+        k = np.clip((x * self.n).astype(int), 0, self.n - 1)
+        return k, x - k * self.h
+
+    def position(self, x):
+        k, tau = self._split(x)
+        return self.p[k] + self.v[k] * tau + 0.5 * self.a[k] * tau ** 2
+
+    def velocity(self, x):
+        k, tau = self._split(x)
+        return self.v[k] + self.a[k] * tau
+
+    def acceleration(self, x):
+        k, _ = self._split(x)
+        return self.a[k]
+
+    def integral(self, x):
+        k, tau = self._split(x)
+        return (self.integral_nodes[k] + self.p[k] * tau + self.v[k] * tau ** 2 / 2
+                + self.a[k] * tau ** 3 / 6)
+
+    def _needs_quadrature(self, s):
+        return np.zeros(np.shape(s), dtype=bool)     # the closed form is exact here
+
+    def _closed_laplace(self, s):
+        """Σ_k e^{−s x_k} h [v_k g(q) + a_k h f(q)], q = s h, per interval of
+        ∫ (v_k + a_k (x − x_k)) e^{−sx} dx, with g = (1 − e^{−q})/q and
+        f = (1 − e^{−q} − q e^{−q})/q² (its series near 0, where it cancels)."""
+        s = np.asarray(s, dtype=complex)
+        q = s * self.h
+        g = -np.expm1(-q) / q
+        small = np.abs(q) < 0.1
+        qs = np.where(small, q, 0.0)
+        series = sum((-qs) ** n * (n + 1) / math.factorial(n + 2) for n in range(10))
+        qb = np.where(small, 1.0, q)
+        f = np.where(small, series, (-np.expm1(-qb) - qb * np.exp(-qb)) / qb ** 2)
+        x = np.arange(self.n) * self.h
+        kernel = np.exp(-s[..., None] * x)
+        return self.h * (g * (kernel @ self.v[:-1]) + self.h * f * (kernel @ self.a))
 
 
 def optimal_plan(spec, limits, robustness='zv', grid=GRID):
@@ -324,10 +373,11 @@ def optimal_plan(spec, limits, robustness='zv', grid=GRID):
         profile = time_optimal(spec.distance, spec.omega_n, spec.damping,
                                limits.max_velocity, limits.max_acceleration, robustness,
                                grid, band_tol=tolerance, span=span)
-        pieces, smoothing = profile_parts(profile)
+        shape = PiecewiseAcceleration(profile.accel * profile.duration ** 2 / profile.distance)
         info = {'robustness': robustness.label(), 'lp_grid_step': profile.step,
-                'lp_solves': profile.lp_solves}
-        plan = Plan(spec, PlanParts(pieces, info=info, smoothing=smoothing))
+                'lp_intervals': int(profile.accel.size), 'lp_solves': profile.lp_solves}
+        plan = Plan(spec, PlanParts([Piece(shape, spec.distance, 0.0, profile.duration)],
+                                    info=info, smoothing=0.0))
         if robustness.kind != 'band':
             return plan
         worst = float(np.max(residual_vs_ratio(plan, ratios)))

@@ -159,3 +159,15 @@ def test_short_optimal_move_backs_up_unless_the_stroke_forbids_it():
     assert stroke.violations(held) == []
     assert held.duration >= free.duration
     assert residual(held, W) < 1e-8
+
+
+def test_lp_plan_transform_matches_its_sampled_velocity():
+    plan = plan_move(MoveSpec('fastest', duration=0.0, start=0.3, distance=-0.05, omega_n=W),
+                     Limits(0.0, 0.6, 0.3, 95.0))
+    t = np.linspace(0.0, plan.duration, 200001)
+    _, velocity, acceleration = plan.sample(t)
+    for omega in (1.0, W, 20.0):
+        numeric = np.trapezoid(velocity * np.exp(-1j * omega * t), t)
+        assert abs(numeric - plan.velocity_transform(np.array([1j * omega]))[0]) < 1e-8
+    assert np.max(np.abs(acceleration)) <= 95.0
+    assert np.cumsum(acceleration)[-1] * (t[1] - t[0]) == pytest.approx(0.0, abs=1e-3)
