@@ -170,4 +170,5 @@ def test_lp_plan_transform_matches_its_sampled_velocity():
         numeric = np.trapezoid(velocity * np.exp(-1j * omega * t), t)
         assert abs(numeric - plan.velocity_transform(np.array([1j * omega]))[0]) < 1e-8
     assert np.max(np.abs(acceleration)) <= 95.0
-    assert np.cumsum(acceleration)[-1] * (t[1] - t[0]) == pytest.approx(0.0, abs=1e-3)
+    _, v_end, _ = plan.sample(plan.duration - 1e-9)
+    assert abs(v_end) < 1e-6        # comes to rest continuously
