@@ -241,6 +241,10 @@ def print_ros_table(result):
               f"{row['residual_swing_deg']:9.3f} {row['peak_swing_deg']:7.2f} "
               f"{1e3 * row['max_tracking_error_m']:7.2f} "
               f"{1e3 * row['final_position_error_m']:7.2f}")
+    for row in result['rows']:
+        if row.get('sim_dropped_s', 0.0) > 0.0:
+            print(f"warning: the simulated axis fell {row['sim_dropped_s']:.3f} s behind real "
+                  f"time during {row['method']} (CPU load); its figures are not representative")
     print(f"node logs: {result['log_dir']}")
 
 
