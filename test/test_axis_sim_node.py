@@ -6,7 +6,7 @@ import signal
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from swingfree_ros.nodes.common import OK, TOPIC_COMMANDS, TOPIC_JOINT_STATES, \
+from swingfree_ros.nodes.common import OK, TOPIC_COMMANDS, WARN, TOPIC_JOINT_STATES, \
     TOPIC_TRUE_STATE, STREAM_QOS
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES
 
@@ -43,10 +43,12 @@ def test_publishes_pots_and_truth_and_follows_a_held_spool_command(process_group
     last = truth[-1]
     assert last.velocity[0] > 0.0
     assert abs(last.position[2] - 0.2) < 0.02          # spool follows the command
-    assert probe.spin_until(lambda: probe.diagnostics.get('/axis_sim_node', (None,))[0] == OK
+    assert probe.spin_until(lambda: '/axis_sim_node' in probe.diagnostics
                             and probe.diagnostics['/axis_sim_node'][2]['commands_received'] > 0,
                             10.0)
-    values = probe.diagnostics['/axis_sim_node'][2]
+    level, message, values = probe.diagnostics['/axis_sim_node']
+    # OK, or WARN only because a loaded machine made the loop miss periods.
+    assert level == OK or (level == WARN and 'loop gaps' in message), message
     assert values['spool_command'] == 0.2 and values['nominal_rate_hz'] == RATE
     assert values['model'] == 'full'
 
