@@ -91,6 +91,8 @@ def test_stop_ends_the_move_at_rest_and_is_published_as_a_move(shaper):
     client.start_recording()
     _, _, move = client.start_move()
     time.sleep(0.8)
+    # The next move's parameters may be inconsistent (two swing models): the stop is not.
+    assert client.set_parameters({'omega_n_rad_s': 4.5})[0]
     success, message, stop = client.stop()
     assert success and 'stopping' in message
     again, reason, _ = client.stop()

@@ -129,11 +129,19 @@ class ShaperNode(Node):
     def _values(self):
         return {name: self.get_parameter(name).value for name in MOVE_PARAMETERS}
 
-    def _spec_and_limits(self, values):
-        """MoveSpec and Limits from the parameters; the library validates (ValueError)."""
+    @staticmethod
+    def _limits(values):
+        """Limits from the parameters (ValueError if inconsistent)."""
+        return Limits(min_position=values['min_position_m'],
+                      max_position=values['max_position_m'],
+                      max_velocity=values['max_velocity_m_s'] or None,
+                      max_acceleration=values['max_acceleration_m_s2'] or None)
+
+    def _spec(self, values):
+        """MoveSpec of the next move from the parameters; the library validates it."""
         pendulum = (values['pendulum_mass_kg'], values['pendulum_cg_distance_m'],
                     values['pendulum_inertia_cg_kg_m2'])
-        spec = MoveSpec(
+        return MoveSpec(
             method=values['method'], duration=values['duration_s'], start=self.hold,
             target=values['target_m'], omega_n=values['omega_n_rad_s'] or None,
             period=values['period_s'] or None,
@@ -141,11 +149,6 @@ class ShaperNode(Node):
             smoothing=values['smoothing_s'], base=values['base_profile'],
             y1=values['y1_m'] if values['method'] == 'ramp_custom' else None,
             tolerance=values['ei_tolerance'])
-        limits = Limits(min_position=values['min_position_m'],
-                        max_position=values['max_position_m'],
-                        max_velocity=values['max_velocity_m_s'] or None,
-                        max_acceleration=values['max_acceleration_m_s2'] or None)
-        return spec, limits
 
     # -- services -------------------------------------------------------------------------
     def _refuse(self, response, message):
@@ -166,7 +169,7 @@ class ShaperNode(Node):
                                           f'its end or call {common.SERVICE_STOP}')
         values = self._values()
         try:
-            spec, limits = self._spec_and_limits(values)
+            spec, limits = self._spec(values), self._limits(values)
             if not limits.min_position <= self.hold <= limits.max_position:
                 raise ValueError(f'the held position {self.hold:.4g} m is outside the stroke '
                                  f'[{limits.min_position:.4g}, {limits.max_position:.4g}] m')
@@ -194,11 +197,9 @@ class ShaperNode(Node):
             return self._refuse(response, f'a stop is already in progress ({left:.3f} s left)')
         t = (now - start) * 1e-9
         position, velocity, _ = (float(v) for v in plan.sample(t))
-        values = self._values()
         try:
-            _, limits = self._spec_and_limits(values)
             stop = plan_stop(position, velocity, plan.omega_n, plan.damping,
-                             history_phasor(plan, t), limits)
+                             history_phasor(plan, t), self._limits(self._values()))
         except ValueError as error:
             return self._refuse(response, f'{error}; move {move["move_id"]} continues to its '
                                           'target (which is swing-free for the shaped methods)')
