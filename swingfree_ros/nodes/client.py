@@ -163,16 +163,16 @@ class ShaperClient:
                 raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
             time.sleep(0.01)
 
-    def wait_for_graph(self, timeout: float = 30.0) -> None:
-        """Block until the shaper's services answer and setpoints and measurements flow."""
+    def wait_for_graph(self, timeout: float = 30.0, topics=('setpoint', 'joint_states')) -> None:
+        """Block until the shaper's services answer and ``topics`` (FIELDS keys) flow."""
         deadline = time.monotonic() + timeout
         for client in self._triggers.values():
             if not client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
                 raise TimeoutError(f'service {client.srv_name} not available')
         if not self._parameters.wait_for_services(max(0.0, deadline - time.monotonic())):
             raise TimeoutError(f'parameter services of {SHAPER_NODE} not available')
-        self._wait(lambda: {'setpoint', 'joint_states'} <= set(self.latest),
-                   max(0.0, deadline - time.monotonic()), 'setpoints and measurements')
+        self._wait(lambda: set(topics) <= set(self.latest),
+                   max(0.0, deadline - time.monotonic()), ', '.join(topics))
 
     def _result(self, future, timeout, what):
         self._wait(future.done, timeout, what)
