@@ -11,7 +11,8 @@ def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(tmp_path):
     (row,) = result['rows']
     assert row['method'] == 'zv' and 'error' not in row
     assert abs(abs(row['target'] - row['start']) - 0.3) < 1e-9
-    assert row['residual_relative'] < 0.03, f'sim dropped {row["sim_dropped_s"]} s (load?)'
+    assert row['residual_relative'] < 0.03, (
+        f"sim dropped {row['sim_dropped_s']} s, {row['watchdog_trips']} watchdog trips (load?)")
     assert abs(row['final_position_error_m']) < 1.5e-3
     assert any('ROS_DOMAIN_ID' in line for line in lines)
     assert (tmp_path / 'graph1' / 'shaper_node.log').is_file()

@@ -29,10 +29,13 @@ def runs(ros_environment, tmp_path_factory):
             for method in METHODS:
                 start = client.latest['setpoint'][1]
                 target = start + DISTANCE if start < 0.3 else start - DISTANCE
+                before = client.health()
                 move, recording = client.run_move(
                     {'method': method, 'target_m': target, 'duration_s': 1.8,
                      'period_s': 1.4}, settle=SETTLE_S)
-                results[method] = (move, recording_metrics(move, recording))
+                figures = recording_metrics(move, recording)
+                figures['health'] = {k: v - before[k] for k, v in client.health().items()}
+                results[method] = (move, figures)
         codes = group.stop()
     yield results, codes, log_dir
 
@@ -54,7 +57,9 @@ def test_unshaped_cycloid_leaves_the_expected_swing(runs):
 def test_shaped_moves_leave_ten_times_less_swing_than_the_cycloid(runs, method):
     shaped = runs[0][method][1]['residual_relative']
     unshaped = runs[0]['cycloid'][1]['residual_relative']
-    assert 10.0 * shaped < unshaped, f'{method} {shaped:.4f}, cycloid {unshaped:.4f}'
+    assert 10.0 * shaped < unshaped, (
+        f'{method} {shaped:.4f} ({runs[0][method][1]["health"]}), cycloid {unshaped:.4f}; '
+        'a dropped sim time or watchdog trips mean the machine was overloaded')
 
 
 def test_every_node_shut_down_cleanly(runs):

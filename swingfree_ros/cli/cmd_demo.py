@@ -153,7 +153,7 @@ def _demo_move(client, method, distance, duration, period, settle):
     values = {'method': method, 'target_m': start + signed, 'period_s': float(period),
               'omega_n_rad_s': 0.0, 'y1_m': 0.5 * signed,
               'duration_s': ros_move_duration(method, duration, period)}
-    dropped = _sim_dropped(client)
+    before = client.health()
     try:
         move, recording = client.run_move(values, settle=settle)
     except ValueError as error:
@@ -162,12 +162,7 @@ def _demo_move(client, method, distance, duration, period, settle):
     return {'method': method, 'move_id': move['move_id'], 'start': move['start'],
             'target': move['target'], 'duration': move['duration'],
             'planned_residual': move['residual_at_design'],
-            'sim_dropped_s': _sim_dropped(client) - dropped, **figures}
-
-
-def _sim_dropped(client):
-    """Wall time the simulated axis could not keep up with so far (its diagnostics)."""
-    return client.diagnostics.get('/axis_sim_node', {}).get('dropped_time_s', 0.0)
+            **{k: v - before[k] for k, v in client.health().items()}, **figures}
 
 
 def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,
@@ -178,29 +173,43 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     domain (swingfree_ros.ros_env), as `swingfree bringup` does; the figures come from
     the live topics via swingfree_ros.metrics (recording_metrics).
     """
-    from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
-
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         raise ValueError(f'unknown method(s) {", ".join(unknown)}; choose from '
                          f'{", ".join(METHODS)}')
     domain_id = ros_env.allocate_domain_id()
     env = ros_env.ros_environment(domain_id)
-    os.environ.update(env)
     log_dir = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix='swingfree_demo_'))
     overrides = {} if rate_hz is None else {'servo_rate_hz': float(rate_hz)}
-    rows, pending, graphs = [], list(methods), 0
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)      # the in-process client joins the same private domain
+    try:
+        rows = _run_methods(env, list(methods), overrides, log_dir, progress,
+                            (distance, duration, period, settle))
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+        ros_env.release_domain_id(domain_id)
+    return {'distance': distance, 'duration': duration, 'period': period,
+            'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
+
+
+def _run_methods(env, pending, overrides, log_dir, progress, move):
+    """Rows of the methods in ``pending``, restarting the graph after a swinging move."""
+    from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
+
+    rows, graphs = [], 0
     while pending:
         graphs += 1
         with ProcessGroup(env, log_dir / f'graph{graphs}') as group:
             children = start_graph(group, overrides=overrides)
             progress(f'graph {graphs}: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
-                     + f'; ROS_DOMAIN_ID={domain_id}, logs in {group.log_dir}')
+                     + f'; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
             with ShaperClient('swingfree_demo', record=DEMO_RECORD) as client:
                 client.wait_for_graph(timeout=60.0)
                 while pending:
-                    row = _demo_move(client, pending.pop(0), distance, duration, period,
-                                     settle)
+                    row = _demo_move(client, pending.pop(0), *move)
                     rows.append(row)
                     progress(_progress_line(row))
                     if row.get('residual_relative', 0.0) > CARRY_OVER and pending:
@@ -211,8 +220,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
         failed = {name: code for name, code in codes.items() if code != 0}
         if failed:
             raise OSError(f'node(s) exited abnormally: {failed}; logs in {group.log_dir}')
-    return {'distance': distance, 'duration': duration, 'period': period,
-            'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
+    return rows
 
 
 def _progress_line(row):
@@ -242,9 +250,11 @@ def print_ros_table(result):
               f"{1e3 * row['max_tracking_error_m']:7.2f} "
               f"{1e3 * row['final_position_error_m']:7.2f}")
     for row in result['rows']:
-        if row.get('sim_dropped_s', 0.0) > 0.0:
-            print(f"warning: the simulated axis fell {row['sim_dropped_s']:.3f} s behind real "
-                  f"time during {row['method']} (CPU load); its figures are not representative")
+        if row.get('sim_dropped_s', 0.0) > 0.0 or row.get('watchdog_trips', 0) > 0:
+            print(f"warning: during {row['method']} the simulated axis dropped "
+                  f"{row['sim_dropped_s']:.3f} s of real time and the controller's watchdog "
+                  f"tripped {row['watchdog_trips']} times (CPU overload); its figures are not "
+                  'representative')
     print(f"node logs: {result['log_dir']}")
 
 

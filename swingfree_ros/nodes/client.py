@@ -151,6 +151,15 @@ class ShaperClient:
                 self.diagnostics[status.name] = {'level': ord(status.level),
                                                  'message': status.message, **values}
 
+    def health(self) -> dict:
+        """Counters that tell an overloaded machine (from /diagnostics, 1 Hz): wall time
+        the simulated axis dropped and trips of the controller's watchdog, so far."""
+        with self._lock:
+            sim = self.diagnostics.get('/axis_sim_node', {})
+            controller = self.diagnostics.get('/controller_node', {})
+        return {'sim_dropped_s': float(sim.get('dropped_time_s', 0.0)),
+                'watchdog_trips': int(controller.get('watchdog_trips', 0))}
+
     # -- time and waiting ----------------------------------------------------------------
     def now(self) -> float:
         """The client node's clock in seconds (the clock the nodes stamp with)."""
