@@ -80,9 +80,17 @@ class ProcessGroup:
     Children get their own session, so a terminal's Ctrl-C reaches only the
     parent, which forwards it (``stop``).  Use as a context manager so the
     children are always stopped.
+
+    ``rt_priority`` > 0 runs every child under SCHED_FIFO with that priority (set
+    right after the spawn, before the child starts its threads, which inherit it),
+    as servo loops usually run; the kernel's RT throttling still leaves 5 % of
+    each CPU to everything else.  Needs root or CAP_SYS_NICE.
     """
 
-    def __init__(self, env: dict, log_dir):
+    def __init__(self, env: dict, log_dir, rt_priority: int = 0):
+        if not isinstance(rt_priority, int) or not 0 <= rt_priority <= 99:
+            raise ValueError(f'rt_priority must be an integer in 0..99, got {rt_priority!r}')
+        self.rt_priority = rt_priority
         self.env = dict(env)
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -97,6 +105,13 @@ class ProcessGroup:
                                        stdin=subprocess.DEVNULL, start_new_session=True)
         child = Child(name, list(argv), log_path, process)
         self.children.append(child)
+        if self.rt_priority:
+            try:
+                os.sched_setscheduler(process.pid, os.SCHED_FIFO,
+                                      os.sched_param(self.rt_priority))
+            except PermissionError as error:
+                raise ValueError(f'rt_priority {self.rt_priority}: SCHED_FIFO not permitted '
+                                 f'(needs root or CAP_SYS_NICE): {error}') from error
         return child
 
     def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:

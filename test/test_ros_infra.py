@@ -1,5 +1,6 @@
 """ros_env, timing and process_group (ROS-free parts) and the loopback-only DDS profile."""
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -212,3 +213,18 @@ def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
     destinations = re.findall(r'sin_addr=inet_addr\("([0-9.]+)"\)', trace.read_text())
     assert destinations, 'no UDP traffic traced'
     assert set(destinations) == {'127.0.0.1'}
+
+
+def test_process_group_realtime_priority(tmp_path):
+    with pytest.raises(ValueError, match='0..99'):
+        ProcessGroup({}, tmp_path, rt_priority=100)
+    group = ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path, rt_priority=1)
+    try:
+        child = group.start('rt', [sys.executable, '-c', 'import time; time.sleep(30)'])
+    except ValueError as error:
+        pytest.skip(f'SCHED_FIFO not permitted here: {error}')
+    try:
+        assert os.sched_getscheduler(child.pid) == os.SCHED_FIFO
+        assert os.sched_getparam(child.pid).sched_priority == 1
+    finally:
+        group.stop(timeout_s=2.0)

@@ -40,16 +40,19 @@ def add_arguments(parser):
                        metavar='HZ', help='servo rates to measure (default: 500 1000)')
     group.add_argument('--ros-seconds', type=float, default=60.0, metavar='S',
                        help='measurement time per rate (default: 60)')
+    group.add_argument('--ros-rt-priority', type=int, default=0, metavar='P',
+                       help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
 
 
 def run(args):
     rates = getattr(args, 'ros_rates', [500.0, 1000.0])
     seconds = getattr(args, 'ros_seconds', 60.0)
+    rt_priority = getattr(args, 'ros_rt_priority', 0)
     if not seconds > 0.0:
         raise ValueError(f'--ros-seconds must be > 0, got {seconds:g}')
     domain_id = ros_env.allocate_domain_id()
     os.environ.update(ros_env.ros_environment(domain_id))
-    results = [measure(rate, seconds) for rate in rates]
+    results = [measure(rate, seconds, rt_priority=rt_priority) for rate in rates]
     if getattr(args, 'json', False):
         print(json.dumps(results, indent=2))
         return
@@ -57,7 +60,7 @@ def run(args):
         _print(result)
 
 
-def measure(rate_hz: float, seconds: float, latency_moves: int = 10) -> dict:
+def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0) -> dict:
     """Run the graph at ``rate_hz``: ``seconds`` of moves, then ``latency_moves`` recorded.
 
     The timing phase drives the shaper through its services and reads nothing but
@@ -70,7 +73,7 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10) -> dict:
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     target = ENDS[1]
-    with ProcessGroup(dict(os.environ), log_dir) as group:
+    with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group:
         children = {c.name: c for c in start_graph(group, overrides={'servo_rate_hz': rate_hz})}
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
@@ -105,7 +108,8 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10) -> dict:
     for name in nodes:
         nodes[name]['cpu_percent'] = cpu[name]
         nodes[name]['exit_code'] = codes[name]
-    return {'rate_hz': rate_hz, 'seconds': wall, 'moves': moves, 'log_dir': log_dir,
+    return {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'seconds': wall, 'moves': moves,
+            'log_dir': log_dir,
             'load_average_1min': load, 'cpus': os.cpu_count(),
             'nodes': nodes, 'latency_ms': _latency_summary(latencies)}
 
@@ -204,7 +208,9 @@ def _latency_summary(latencies):
 
 
 def _print(result):
-    print(f'-- {result["rate_hz"]:g} Hz: {result["moves"]} moves in {result["seconds"]:.1f} s, '
+    sched = f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else 'normal'
+    print(f'-- {result["rate_hz"]:g} Hz ({sched} scheduling): {result["moves"]} moves in '
+          f'{result["seconds"]:.1f} s, '
           f'load average {result["load_average_1min"]:.2f} on {result["cpus"]} CPUs '
           f'(logs {result["log_dir"]})')
     print(f'{"node":<16} {"rate Hz":>8} {"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} '

@@ -36,6 +36,9 @@ def register(subparsers):
                         help=f'comma-separated nodes to start (default: {",".join(names)})')
     parser.add_argument('--duration', type=float, default=None, metavar='S',
                         help='stop by itself after S seconds (scripts, tests)')
+    parser.add_argument('--rt-priority', type=int, default=0, metavar='P',
+                        help='run the nodes under SCHED_FIFO priority P (1..99; needs root or '
+                             'CAP_SYS_NICE); default 0 = normal scheduling')
     parser.add_argument('--json', action='store_true',
                         help='print the start-up information and the exit codes as JSON lines')
     parser.set_defaults(func=_run)
@@ -60,6 +63,8 @@ def _run(args):
     nodes = _select_nodes(args.nodes)
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
+    if not 0 <= args.rt_priority <= 99:
+        raise ValueError(f'--rt-priority must be in 0..99, got {args.rt_priority}')
     if args.duration is not None and not args.duration > 0.0:
         raise ValueError(f'--duration must be > 0 s, got {args.duration:g}')
     params = default_params_file() if args.params is None else args.params
@@ -77,7 +82,7 @@ def _run(args):
     def request_stop(signum, frame):
         stop['signal'] = signum
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir)
+    group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
     failed = None
     try:
         children = start_graph(group, params, nodes, overrides)
