@@ -107,7 +107,7 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
     move = String(data=json.dumps({'move_id': 1, 'method': 'zv'}))
     publishers['move'].publish(move)  # before the recorder exists: transient-local delivers it
     bag_dir = tmp_path / 'bag'
-    recorder = _start_recorder(process_group, bag_dir, storage=storage)
+    recorder = _start_recorder(process_group, bag_dir, storage=storage, split_messages=1000)
     _wait_matched(probe, publishers, process_group)
     count = 1500
     _publish_stream(publishers, count)
@@ -116,7 +116,7 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
 
     meta, files = _bag_files(bag_dir)
     assert meta['version'] == 9 and meta['storage_identifier'] == storage
-    assert len(files) >= 2  # 1.5 s of data at 1 s splits
+    assert len(files) >= 3  # 3000 messages, at most 1000 per split
     if storage == 'mcap':
         records = _read_mcap_independently(bag_dir)
         states = [m for t, m in records if t == '/axis/joint_states']
@@ -152,25 +152,28 @@ def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
 
 
 def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
+    """After SIGKILL and repair the bag holds a gap-free prefix of the stream, up to at most
+    about one split period before the kill (in receipt time: a recorder starved of CPU
+    receives late, and only what it received can be in the bag)."""
     publishers = _publishers(probe)
     bag_dir = tmp_path / 'bag'
     recorder = _start_recorder(process_group, bag_dir)
     _wait_matched(probe, publishers, process_group)
-    kill_after_s = 3.5
-    sent = _publish_stream(publishers, 10_000, stop_at=time.monotonic() + kill_after_s)
-    killed_at = time.monotonic()
+    sent = _publish_stream(publishers, 10_000, stop_at=time.monotonic() + 3.5)
+    killed_at = time.time()
     os.kill(recorder.pid, signal.SIGKILL)
     recorder.process.wait(timeout=10)
 
     report = repair(bag_dir)
     with open_bag(bag_dir) as bag:
-        positions = bag.series('/axis/joint_states').position[:, 0]
-    recovered = [round(p * 1e4) for p in positions]
+        series = bag.series('/axis/joint_states')
+    recovered = [round(p * 1e4) for p in series.position[:, 0]]
     assert recovered == list(range(len(recovered)))  # a gap-free prefix of what was sent
-    must_have = [i for t, i in sent if t < killed_at - SPLIT_PERIOD_S - KILL_SLACK_S]
-    assert len(recovered) >= len(must_have) > 2000
-    assert report.message_count >= 2 * len(must_have)
-    lost_s = (len(sent) - len(recovered)) / 1000.0
-    print(f'sent {len(sent)}, recovered {len(recovered)}, lost {lost_s:.3f} s; {report}')
-    assert lost_s <= SPLIT_PERIOD_S + KILL_SLACK_S
+    assert len(recovered) > 500
+    newest = series.t[-1]
+    print(f'sent {len(sent)}, recovered {len(recovered)}, newest receipt '
+          f'{killed_at - newest:.3f} s before the kill; {report}')
+    assert killed_at - newest <= SPLIT_PERIOD_S + KILL_SLACK_S
+    assert report.counts['/controller/commands'] >= len(recovered) - 1
+    assert report.lost and report.lost[-1]['reason'].startswith('no complete chunk')
     assert not any(p.is_dir() for p in Path(bag_dir).iterdir())

@@ -16,6 +16,8 @@ from rosbags.rosbag2 import CompressionMode, StoragePlugin
 from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import Stores, get_typestore
 
+# libyaml when present: metadata.yaml is rewritten after every split.
+_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 METADATA_VERSION = 9
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 SUFFIXES = {'mcap': '.mcap', 'sqlite3': '.db3'}
@@ -123,5 +125,6 @@ def write_metadata(bag_dir, storage, compression, topics, files, custom_data=Non
         'ros_distro': 'jazzy',
     }}
     tmp = bag_dir / 'metadata.yaml.tmp'
-    tmp.write_text(yaml.safe_dump(metadata, default_flow_style=False, sort_keys=False))
+    tmp.write_text(yaml.dump(metadata, Dumper=_DUMPER, default_flow_style=False,
+                             sort_keys=False))
     tmp.replace(bag_dir / 'metadata.yaml')

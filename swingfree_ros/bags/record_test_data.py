@@ -30,6 +30,7 @@ SESSIONS = {
     ],
 }
 SETTLE_S = 3.0
+MAX_GAP_S = 0.02   # 10 periods at 500 Hz
 
 
 def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=SETTLE_S):
@@ -77,12 +78,36 @@ def _wait_recorder(client, bag_dir, timeout_s=20.0):
     raise TimeoutError(f'recorder for {bag_dir} did not subscribe within {timeout_s} s')
 
 
-def record_test_data(out_dir):
-    """Re-record every session into ``out_dir/<name>`` (replacing old bags)."""
+def stream_gaps(bag_dir):
+    """Longest gap (s) between header stamps of the setpoint and measurement streams.
+
+    A bag recorded while the machine was starved of CPU has gaps of tens of ms or more:
+    it would show a scheduling accident, not the system.
+    """
+    import numpy as np
+    from swingfree_ros.bags.reader import TOPIC_JOINT_STATES, TOPIC_SETPOINT, open_bag
+    with open_bag(bag_dir) as bag:
+        return max(float(np.max(np.diff(bag.series(t).stamp)))
+                   for t in (TOPIC_SETPOINT, TOPIC_JOINT_STATES))
+
+
+def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S):
+    """Re-record every session into ``out_dir/<name>`` (replacing old bags).
+
+    A recording with a stream gap over ``max_gap_s`` is recorded again (up to
+    ``attempts`` times); then RuntimeError names the gap.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     for name, moves in SESSIONS.items():
-        shutil.rmtree(out / name, ignore_errors=True)
-        results[name] = record_session(out / name, moves)
+        for _ in range(attempts):
+            shutil.rmtree(out / name, ignore_errors=True)
+            results[name] = record_session(out / name, moves)
+            gap = stream_gaps(out / name)
+            if gap <= max_gap_s:
+                break
+        else:
+            raise RuntimeError(f'{out / name}: streams had a {gap * 1e3:.0f} ms gap in each of '
+                               f'{attempts} attempts (machine too busy); try again later')
     return results

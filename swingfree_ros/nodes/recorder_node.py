@@ -6,11 +6,15 @@ as received, nothing is decoded or re-encoded.  QoS matches the publishers
 after a move was planned still records it).  The subscriber queues are deep so
 the DDS layer keeps accepting samples while a split is being closed.  Writing
 goes through :class:`swingfree_ros.bags.writer.SplitWriter` (splits of
-``split_period`` seconds); on SIGINT/SIGTERM the open split is closed, so every
-message received is in the bag.  Topics outside the known set are subscribed
+``split_period`` seconds) in a writer thread: closing a split takes ~0.1 s of YAML
+and file work, which must not delay the receipt times or the subscriptions.  On
+SIGINT/SIGTERM the queue is drained and the open split closed, so every message
+received is in the bag.  Topics outside the known set are subscribed
 once they appear in the graph, with their publishers' reliability/durability.
 """
 import importlib
+import queue
+import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -18,7 +22,8 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, make_qos
+from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, jazzy_typestore, \
+    make_qos
 from swingfree_ros.bags.reader import EXPECTED_TYPES
 from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SplitWriter
 from swingfree_ros.nodes import common
@@ -29,6 +34,8 @@ LATCHED_TOPICS = {common.TOPIC_PLAN, common.TOPIC_MOVE}
 QUEUE_DEPTH = 1000
 ROTATE_RATE_HZ = 10.0
 DISCOVERY_PERIOD_S = 0.5
+ROTATE = object()     # queue item: close the open split if it is due
+ADD_TOPIC = object()  # queue item head: (ADD_TOPIC, topic, type, qos)
 
 
 def default_bag_dir():
@@ -76,6 +83,10 @@ class RecorderNode(Node):
             raise ValueError(f'bag_dir: {error}') from None
         self.received = {t: 0 for t in self.topics}
         self.write_errors = 0
+        self.max_queue = 0
+        self._queue = queue.SimpleQueue()
+        self._writer_thread = threading.Thread(target=self._write_loop, daemon=True)
+        self._writer_thread.start()
         self._raw_subs = {}
         for topic in self.topics:
             if topic in KNOWN_TOPICS:
@@ -96,19 +107,36 @@ class RecorderNode(Node):
                          else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                          else DurabilityPolicy.VOLATILE)
-        self.writer.add_topic(topic, msgtype, [make_qos(reliable, latched, qos.depth)])
+        self._queue.put((ADD_TOPIC, topic, msgtype, [make_qos(reliable, latched, qos.depth)]))
         clock = self.get_clock()
+        put = self._queue.put
 
         def on_message(data, topic=topic):
             self.received[topic] += 1
-            try:
-                self.writer.write(topic, clock.now().nanoseconds, data)
-            except (OSError, BagError) as error:
-                self.write_errors += 1
-                self.get_logger().error(f'cannot write {topic}: {error}',
-                                        throttle_duration_sec=1.0)
+            put((topic, clock.now().nanoseconds, data))
         self._raw_subs[topic] = self.create_subscription(
             message_class(msgtype), topic, on_message, qos, raw=True)
+
+    def _write_loop(self):
+        """Apply queued items in order: messages, ADD_TOPIC, ROTATE, and None (close).
+
+        Only this thread touches the writer (sqlite3 connections are thread-bound).
+        """
+        while True:
+            item = self._queue.get()
+            if item is None:
+                self.writer.close()
+                return
+            try:
+                if item is ROTATE:
+                    self.writer.rotate_if_due()
+                elif item[0] is ADD_TOPIC:
+                    self.writer.add_topic(*item[1:])
+                else:
+                    self.writer.write(*item)
+            except (OSError, BagError) as error:
+                self.write_errors += 1
+                self.get_logger().error(f'cannot write: {error}', throttle_duration_sec=1.0)
 
     def _discover(self):
         """Subscribe to requested topics of unknown type once a publisher exists."""
@@ -120,6 +148,10 @@ class RecorderNode(Node):
             if not publishers:
                 continue
             offered = publishers[0].qos_profile
+            if types[topic][0] not in jazzy_typestore().fielddefs:
+                self.get_logger().warning(f'not recording {topic}: {types[topic][0]} is not a '
+                                          'ROS 2 Jazzy message type', once=True)
+                continue
             self._subscribe(topic, types[topic][0],
                             reliable=offered.reliability == ReliabilityPolicy.RELIABLE,
                             latched=offered.durability == DurabilityPolicy.TRANSIENT_LOCAL)
@@ -127,12 +159,14 @@ class RecorderNode(Node):
     def _rotate(self):
         now = time.monotonic()
         self._rotate_stats.tick(now)
-        self.writer.rotate_if_due()
+        self.max_queue = max(self.max_queue, self._queue.qsize())
+        self._queue.put(ROTATE)
         self._rotate_stats.done(time.monotonic())
 
     def _status(self):
         values = {'bag': str(self.writer.path), 'splits_closed': len(self.writer.files),
-                  'write_errors': self.write_errors}
+                  'write_errors': self.write_errors, 'queue': self._queue.qsize(),
+                  'queue_max': self.max_queue}
         for topic in self.topics:
             values[f'received {topic}'] = self.received[topic]
             values[f'written {topic}'] = self.writer.written.get(topic, 0)
@@ -144,8 +178,9 @@ class RecorderNode(Node):
         return common.OK, 'recording', values
 
     def destroy_node(self):
-        """Close the open split so everything received is in the bag."""
-        self.writer.close()
+        """Drain the queue and close the open split so everything received is in the bag."""
+        self._queue.put(None)
+        self._writer_thread.join()
         self.get_logger().info(f'closed {self.writer.path}: '
                                f'{sum(self.writer.written.values())} messages in '
                                f'{len(self.writer.files)} splits')
