@@ -225,15 +225,19 @@ class ShaperClient:
         return success, message, move
 
     def stop(self, timeout: float = 5.0):
-        """Call /shaper/stop; returns (success, message) and the stop's move dict, if any."""
+        """Call /shaper/stop; returns (success, message) and the stop's move dict, if any.
+
+        A stop while nothing moves only keeps the shaper holding: no move dict then.
+        """
         known = len(self.moves)
+        moving = not self._ended()
         success, message = self._trigger('stop', timeout)
         move = None
-        if success:
+        if success and moving:
             try:
-                move = self._wait_new_move(known, 1.0)
+                move = self._wait_new_move(known, timeout)
             except TimeoutError:
-                move = None  # nothing was moving: the shaper only keeps holding
+                pass        # the move ended just before the call: nothing to stop
         return success, message, move
 
     def _wait_new_move(self, known, timeout):
@@ -241,21 +245,23 @@ class ShaperClient:
         with self._lock:
             return self.moves[-1]
 
+    def _ended(self, settle=0.0):
+        """True once the setpoint stream is past the latest move's end (plus settle s)."""
+        with self._lock:
+            if not self.moves:
+                return True
+            if 'setpoint' not in self.latest:
+                return False
+            move = self.moves[-1]
+            stamp = self.latest['setpoint'][0]
+        return stamp >= move['start_time'] + move['duration'] + settle
+
     def wait_until_idle(self, settle: float = 0.0, timeout: float = 60.0) -> None:
         """Block until the latest move (or stop) has ended on the setpoint stream, plus settle s.
 
         A stop published while waiting supersedes the move being waited for.
         """
-        def ended():
-            with self._lock:
-                if not self.moves:
-                    return True
-                if 'setpoint' not in self.latest:
-                    return False
-                move = self.moves[-1]
-                stamp = self.latest['setpoint'][0]
-            return stamp >= move['start_time'] + move['duration'] + settle
-        self._wait(ended, timeout, 'the end of the move')
+        self._wait(lambda: self._ended(settle), timeout, 'the end of the move')
 
     # -- recording -----------------------------------------------------------------------
     def start_recording(self) -> None:
