@@ -61,6 +61,9 @@ class SwingEstimate:
     t_to: float
     samples: int
     reasons: tuple = field(default_factory=tuple)
+    #: the fitted free swing θ − c = e^{−σ s}(A cos ωd s + B sin ωd s), s = t − t_from:
+    #: (A, B, ωd, σ), to extrapolate the swing's phase (:func:`plan_swing_cancel`).
+    fit: tuple = (0.0, 0.0, 0.0, 0.0)
 
     @property
     def trusted(self):
@@ -69,6 +72,16 @@ class SwingEstimate:
     @property
     def period(self):
         return 2.0 * np.pi / self.omega_n
+
+    def swing_at(self, t):
+        """(θ − offset, θ') of the fitted free swing at time t (rad, rad/s)."""
+        a, b, omega_d, sigma = self.fit
+        s = t - self.t_from
+        decay = np.exp(-sigma * s)
+        c, n = np.cos(omega_d * s), np.sin(omega_d * s)
+        theta = decay * (a * c + b * n)
+        rate = decay * ((b * omega_d - a * sigma) * c - (a * omega_d + b * sigma) * n)
+        return float(theta), float(rate)
 
     @property
     def zeta_for_shaping(self):
@@ -248,7 +261,8 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
         omega_n=omega_n, zeta=zeta, omega_n_std=omega_std, zeta_std=zeta_std,
         amplitude=amplitude, offset=float(c), cycles=cycles, r2=float(r2),
         rms_residual=float(np.sqrt(ssr / n)), quantum=q, t_from=float(t[keep][0]),
-        t_to=float(t[keep][-1]), samples=int(n), reasons=tuple(reasons))
+        t_to=float(t[keep][-1]), samples=int(n), reasons=tuple(reasons),
+        fit=(float(a), float(b), float(omega_d), float(sigma)))
 
 
 def _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, quantum):
@@ -336,3 +350,62 @@ def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDEN
                 last_error = error
     raise ValueError(f'no identification move of at least {min_amplitude_deg} deg fits the '
                      f'limits from {start} m: {last_error}')
+
+
+def plan_swing_cancel(estimate, t_start, position, limits=None):
+    """A move from rest at ``position`` that removes the measured free swing.
+
+    The fitted swing is extrapolated to ``t_start`` and turned into the analogous
+    system's state e = θ g/ωn², e' = θ' g/ωn² (θ = (ωn²/g)(xe − y), DESIGN.md §2), whose
+    phasor the shaping library's swing-free stop cancels (shaping.stop.plan_stop,
+    e = −Im(Q)/ωd, e' = −Im(pQ)/ωd) at the identified ωn and ζ.  Returns a StopPlan.
+    """
+    from swingfree_ros.analysis import complex_frequency
+    from swingfree_ros.shaping.stop import plan_stop
+
+    theta, rate = estimate.swing_at(t_start)
+    omega, zeta = estimate.omega_n, estimate.zeta_for_shaping
+    e, e_dot = theta * G / omega ** 2, rate * G / omega ** 2
+    pole = complex_frequency(omega, zeta)
+    imag = -e * pole.imag
+    real = (-e_dot * pole.imag - pole.real * imag) / pole.imag
+    return plan_stop(position, 0.0, omega, zeta, complex(real, imag), limits)
+
+
+class IdentificationSession:
+    """Swing samples of one identification move, for a node that receives them one by one.
+
+    The free-swing window starts ``settle`` s after the move ends and lasts ``record`` s
+    (clock of the sample stamps, the same as ``move_start``).  ``done(t)`` says when the
+    window is over; :meth:`estimate` then fits it.
+    """
+
+    def __init__(self, plan, move_start, settle=0.3, record=3.0, quantum=None, policy=None):
+        if not settle >= 0 or not record > 0:
+            raise ValueError(f'settle must be >= 0 s and record > 0 s, got {settle}, {record}')
+        self.plan = plan
+        self.move_start = float(move_start)
+        self.t_from = self.move_start + plan.duration + settle
+        self.t_to = self.t_from + record
+        self.quantum, self.policy = quantum, policy
+        self._t, self._theta = [], []
+
+    def add(self, t, theta):
+        """Keep a sample inside the window; True once the window is complete."""
+        if self.t_from <= t <= self.t_to and (not self._t or t > self._t[-1]):
+            self._t.append(float(t))
+            self._theta.append(float(theta))
+        return t >= self.t_to
+
+    @property
+    def samples(self):
+        return len(self._t)
+
+    def estimate(self):
+        """SwingEstimate of the window (ValueError if too few samples arrived)."""
+        if len(self._t) < 20:
+            raise ValueError(f'only {len(self._t)} swing samples arrived in the '
+                             f'{self.t_to - self.t_from:.2f} s window (is /axis/joint_states '
+                             'published?)')
+        return estimate_swing(np.array(self._t), np.array(self._theta), quantum=self.quantum,
+                              policy=self.policy)

@@ -15,6 +15,14 @@
   brought to rest, with the swing the move has excited so far (model frequency)
   cancelled as well.
 
+- ``/shaper/identify`` (Trigger) makes a small identification move, collects the swing
+  potentiometer from ``/axis/joint_states`` during the free swing after it, estimates
+  ωn and ζ (``identification.estimate_swing``) and answers with them and their
+  uncertainty (also on ``/diagnostics``).  Only a trusted estimate is kept (otherwise
+  the response says why); then the excited swing is cancelled with the identified
+  frequency and, while ``use_identified`` is true, later moves use the identified
+  ωn and ζ instead of the configured ones.
+
 Move parameters are ROS parameters with descriptors; ``0`` means "not given" for the
 three ways to state the swing frequency (omega_n_rad_s, period_s, pendulum_*) and for
 the velocity/acceleration limits.
@@ -24,17 +32,24 @@ import math
 import sys
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from swingfree_ros.identification import (
+    IDENT_AMPLITUDE_DEG, IdentificationSession, plan_identification_move, plan_swing_cancel)
 from swingfree_ros.nodes import common
 from swingfree_ros.shaping import Limits, METHODS, MoveSpec, PROFILES, plan_move
 from swingfree_ros.shaping.stop import history_phasor, plan_stop
 
 BASES = [name for name, profile in PROFILES.items() if not profile.start_jump]
+SERVICE_IDENTIFY = '/shaper/identify'
+IDENTIFY_GRACE_S = 2.0      # extra wait for swing samples before the service gives up
 MAX_PLAN_POINTS = 20000
 # Parameters that describe a move (published with it on /shaper/move).
 MOVE_PARAMETERS = (
@@ -77,6 +92,13 @@ def _declarations():
         ('max_acceleration_m_s2', 0.0, f('Acceleration limit (m/s^2); 0 = not checked (the '
                                          'ramp methods need smoothing_s > 0 to pass one).',
                                          0.0, 1e4)),
+        ('use_identified', True, common.plain_param(
+            'Later moves use the omega_n and damping found by /shaper/identify (once a '
+            'trusted estimate exists) instead of the configured frequency.')),
+        ('identification_amplitude_deg', IDENT_AMPLITUDE_DEG, f(
+            'Swing the identification move aims at (deg).', 1.0, 15.0)),
+        ('identification_record_s', 3.0, f('Free swing recorded for identification (s).',
+                                           0.5, 60.0)),
     ]
 
 
@@ -96,6 +118,9 @@ class ShaperNode(Node):
         self.refusals = 0
         self.last_refusal = ''
         self.stats = common.loop_stats(self.rate_hz)
+        self.identifying = None     # (IdentificationSession, Future) while recording
+        self.identified = None      # the last trusted SwingEstimate
+        self.last_identification = None
 
         self.setpoint_pub = self.create_publisher(JointTrajectory, common.TOPIC_SETPOINT,
                                                   common.STREAM_QOS)
@@ -104,6 +129,9 @@ class ShaperNode(Node):
         self.move_pub = self.create_publisher(String, common.TOPIC_MOVE, common.LATCHED_QOS)
         self.create_service(Trigger, common.SERVICE_START_MOVE, self._on_start_move)
         self.create_service(Trigger, common.SERVICE_STOP, self._on_stop)
+        # own group: the handler awaits the recording while the stream keeps ticking
+        self.create_service(Trigger, SERVICE_IDENTIFY, self._on_identify,
+                            callback_group=MutuallyExclusiveCallbackGroup())
         self._point = JointTrajectoryPoint()
         self._message = JointTrajectory(joint_names=[common.SETPOINT_JOINT],
                                         points=[self._point])
@@ -127,7 +155,13 @@ class ShaperNode(Node):
         return SetParametersResult(successful=True)
 
     def _values(self):
-        return {name: self.get_parameter(name).value for name in MOVE_PARAMETERS}
+        values = {name: self.get_parameter(name).value for name in MOVE_PARAMETERS}
+        if self.identified is not None and self.get_parameter('use_identified').value:
+            values.update(omega_n_rad_s=self.identified.omega_n, period_s=0.0,
+                          pendulum_mass_kg=0.0, pendulum_cg_distance_m=0.0,
+                          pendulum_inertia_cg_kg_m2=0.0,
+                          damping=self.identified.zeta_for_shaping)
+        return values
 
     @staticmethod
     def _limits(values):
@@ -167,6 +201,9 @@ class ShaperNode(Node):
             return self._refuse(response, f'a move is already running (move {move["move_id"]}, '
                                           f'{move["method"]}, {left:.3f} s left); wait for '
                                           f'its end or call {common.SERVICE_STOP}')
+        if self.identifying is not None:
+            return self._refuse(response, 'an identification is recording the free swing; '
+                                          f'wait for {SERVICE_IDENTIFY} to answer')
         values = self._values()
         try:
             spec, limits = self._spec(values), self._limits(values)
@@ -211,6 +248,73 @@ class ShaperNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    async def _on_identify(self, request, response):
+        """Identification move, free-swing recording, estimate; answers when done."""
+        if self.active is not None or self.identifying is not None:
+            return self._refuse(response, 'a move or an identification is running; call '
+                                          f'{SERVICE_IDENTIFY} when the shaper is idle')
+        values = self._values()
+        try:
+            limits = self._limits(values)
+            # only the swing frequency of this spec is used (same parameter mapping)
+            omega = self._spec({**values, 'method': 'cycloid',
+                                'target_m': self.hold + 1.0}).omega_n
+            plan = plan_identification_move(
+                omega, self.hold, limits, self.get_parameter('identification_amplitude_deg').value)
+        except ValueError as error:
+            return self._refuse(response, f'identification move refused: {error}')
+        move = self._begin(plan, {'purpose': 'identification', **plan.summary()})
+        session = IdentificationSession(plan, move['start_time'],
+                                        record=self.get_parameter('identification_record_s').value)
+        done = Future()
+        self.identifying = (session, done)
+        subscription = self.create_subscription(JointState, common.TOPIC_JOINT_STATES,
+                                                self._on_joint_states, common.STREAM_QOS)
+        try:
+            await done
+        finally:
+            self.destroy_subscription(subscription)
+            self.identifying = None
+        try:
+            estimate = session.estimate()
+        except ValueError as error:
+            return self._refuse(response, f'identification failed: {error}')
+        self.last_identification = estimate
+        text = (f'omega_n = {estimate.omega_n:.4f} ± {estimate.omega_n_std:.4f} rad/s '
+                f'(period {estimate.period:.4f} s), zeta = {estimate.zeta:.4f} ± '
+                f'{estimate.zeta_std:.4f}, amplitude {math.degrees(estimate.amplitude):.2f} '
+                f'deg over {estimate.cycles:.1f} cycles')
+        if not estimate.trusted:
+            return self._refuse(response, f'estimate not trusted ({text}): '
+                                          f'{"; ".join(estimate.reasons)}; parameters '
+                                          'unchanged')
+        self.identified = estimate
+        text += ('; later moves use it' if self.get_parameter('use_identified').value else
+                 '; kept, but later moves use the configured frequency (use_identified false)')
+        try:
+            now = self.get_clock().now()
+            cancel = plan_swing_cancel(estimate, now.nanoseconds * 1e-9, self.hold, limits)
+            if cancel.duration > 0.0:
+                stop = self._begin(cancel, {'purpose': 'swing cancel', **cancel.summary()},
+                                   start=now)
+                text += (f'; cancelling the excited swing (move {stop["move_id"]}, '
+                         f'{cancel.duration:.2f} s)')
+        except ValueError as error:
+            text += f'; the excited swing is left (no cancelling move within the limits: {error})'
+        response.success = True
+        response.message = f'identified: {text}'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_joint_states(self, msg):
+        swing = common.JOINT_NAMES[1]
+        if self.identifying is None or swing not in msg.name:
+            return
+        session, done = self.identifying
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if session.add(t, msg.position[list(msg.name).index(swing)]) and not done.done():
+            done.set_result(True)
+
     def _begin(self, plan, description, start=None):
         """Make ``plan`` the active trajectory (from ``start``, default now) and publish it."""
         start = self.get_clock().now() if start is None else start
@@ -242,6 +346,10 @@ class ShaperNode(Node):
     def _tick(self):
         self.stats.tick(common.monotonic())
         now = self.get_clock().now()
+        if self.identifying is not None:
+            session, done = self.identifying
+            if now.nanoseconds * 1e-9 > session.t_to + IDENTIFY_GRACE_S and not done.done():
+                done.set_result(False)      # samples stopped arriving: estimate what came
         position, velocity, acceleration = self.hold, 0.0, 0.0
         if self.active is not None:
             plan, start, move = self.active
@@ -272,6 +380,20 @@ class ShaperNode(Node):
         level = common.OK
         message = self.state if not self.last_refusal else \
             f'{self.state}; last refusal: {self.last_refusal}'
+        if self.identifying is not None:
+            values['identification'] = 'recording'
+        estimate = self.last_identification
+        if estimate is not None:
+            values.update(identified_omega_n_rad_s=estimate.omega_n,
+                          identified_omega_n_std_rad_s=estimate.omega_n_std,
+                          identified_damping=estimate.zeta,
+                          identified_damping_std=estimate.zeta_std,
+                          identification_trusted=estimate.trusted,
+                          identification_reasons='; '.join(estimate.reasons) or 'none',
+                          using_identified=bool(self.identified is not None
+                                                and self.get_parameter('use_identified').value))
+            if not estimate.trusted:
+                level = common.WARN
         return level, message, values
 
 
