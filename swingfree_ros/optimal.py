@@ -394,8 +394,14 @@ def _default_axis_limits():
 
 def _fastest_builder(kind):
     def build(spec, limits):
-        if limits is None:       # no limits given: those of the default rig
-            limits = _default_axis_limits().for_move(spec.distance)
+        # a limit not given is the default rig's (the shaper node leaves 0 = unchecked)
+        rig = _default_axis_limits().for_move(spec.distance)
+        if limits is None:
+            limits = rig
+        elif limits.max_velocity is None or limits.max_acceleration is None:
+            limits = Limits(limits.min_position, limits.max_position,
+                            limits.max_velocity or rig.max_velocity,
+                            limits.max_acceleration or rig.max_acceleration)
         plan = optimal_plan(spec, limits, Robustness(kind))
         return PlanParts(plan.pieces, info=plan.info, smoothing=plan.smoothing)
     return build
@@ -404,7 +410,7 @@ def _fastest_builder(kind):
 #: the limits-aware methods this module adds to the shaping library's table.
 FASTEST_METHODS = ('fastest', 'fastest_zvd')
 register_method('fastest', 'time-optimal swing-free move under the velocity/acceleration '
-                'limits (LP, zero residual; default: the default rig\'s axis limits); the '
+                'limits (LP, zero residual; a limit not given: the default rig\'s); the '
                 'duration is chosen, not given',
                 _fastest_builder('zv'), limits_aware=True)
 register_method('fastest_zvd', 'time-optimal move with zero residual and zero slope '

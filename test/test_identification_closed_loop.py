@@ -71,3 +71,54 @@ def test_replanning_after_a_wrong_omega(method, error):
     after = residual(replanned)
     assert wrong > 0.2 * unshaped          # the wrong ωn really hurts
     assert after < 0.05 * unshaped
+
+
+class Sequence:
+    """Two plans back to back (the second starting ``t2`` s after the first), for the sim."""
+
+    def __init__(self, first, second, t2):
+        self.first, self.second, self.t2 = first, second, t2
+        self.start, self.target = first.start, second.target
+        self.distance = self.target - self.start
+        self.duration = t2 + second.duration
+        self.position_range = (min(first.position_range[0], second.position_range[0]),
+                               max(first.position_range[1], second.position_range[1]))
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        early, late = self.first.sample(t), self.second.sample(t - self.t2)
+        return tuple(np.where(t < self.t2, a, b) for a, b in zip(early, late))
+
+
+def test_the_excited_swing_is_cancelled_with_the_identified_frequency():
+    from swingfree_ros.identification import plan_swing_cancel
+    from swingfree_ros.metrics import swing_amplitude
+    omega = RIG.pendulum.omega_n
+    ident = plan_identification_move(1.2 * omega, 0.15, LIMITS)
+    sim = simulate_closed_loop(ident, RIG, GAINS, settle_s=SETTLE + RECORD + 0.1)
+    t_from = sim.move_start + ident.duration + SETTLE
+    estimate = estimate_swing(sim.t, sim.theta_measured, t_from, t_from + RECORD)
+    t_cancel = t_from + RECORD + 0.05
+    cancel = plan_swing_cancel(estimate, t_cancel, ident.target, LIMITS)
+    assert LIMITS.violations(cancel) == []
+    both = Sequence(ident, cancel, t_cancel - sim.move_start)
+    after = simulate_closed_loop(both, RIG, GAINS, settle_s=3.0)
+    before = swing_amplitude(sim.t, sim.theta, t_from, omega)
+    left = swing_amplitude(after.t, after.theta, after.move_start + both.duration + 0.3, omega)
+    assert np.degrees(before) > 2.0
+    assert left < 0.05 * before
+
+
+def test_session_collects_the_window_and_estimates():
+    from swingfree_ros.identification import IdentificationSession
+    omega = RIG.pendulum.omega_n
+    plan = plan_identification_move(omega, 0.15, LIMITS)
+    sim = simulate_closed_loop(plan, RIG, GAINS, settle_s=SETTLE + RECORD + 0.1)
+    session = IdentificationSession(plan, sim.move_start, settle=SETTLE, record=RECORD)
+    with pytest.raises(ValueError, match='only 0 swing samples'):
+        session.estimate()
+    done = [session.add(t, th) for t, th in zip(sim.t, sim.theta_measured)]
+    assert done[-1] and not done[0]
+    assert session.samples == pytest.approx(RECORD * 1000, abs=2)
+    estimate = session.estimate()
+    assert estimate.trusted and abs(estimate.omega_n / omega - 1) < 0.005

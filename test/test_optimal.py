@@ -172,3 +172,12 @@ def test_lp_plan_transform_matches_its_sampled_velocity():
     assert np.max(np.abs(acceleration)) <= 95.0
     _, v_end, _ = plan.sample(plan.duration - 1e-9)
     assert abs(v_end) < 1e-6        # comes to rest continuously
+
+
+def test_fastest_fills_a_missing_limit_from_the_rig():
+    rig_limits = axis_limits(RigParams.default()).for_move(0.2)
+    spec = MoveSpec('fastest', duration=0.0, start=0.15, distance=0.2, omega_n=W)
+    plan = plan_move(spec, Limits(0.0, 0.6, max_velocity=0.2))     # as the shaper node gives
+    assert plan.peak_velocity <= 0.2
+    assert plan.peak_acceleration <= rig_limits.max_acceleration
+    assert plan.peak_acceleration > 0.5 * rig_limits.max_acceleration   # it is used
