@@ -114,14 +114,26 @@ def print_comparison(result):
 
 
 def print_sweep(results):
-    """Durations (s, and /Tr) of every candidate across the moves of the sweep."""
+    """Across the sweep: durations (s, /Tr) and residuals (%) at ω'/ωn = 0.9 / 1.0 / 1.1."""
     names = [row['method'] for row in results[0]['candidates']]
-    head = ''.join(f'{r["distance"]:>15g} m' for r in results)
+    head = ''.join(f'{r["distance"]:>16g} m' for r in results)
+    ratios = '/'.join(f'{r:g}' for r in results[0]['ratios'])
     print(f'{"duration s (/Tr)":<28}{head}')
     for name in names:
-        cells = []
-        for result in results:
-            row = next((c for c in result['candidates'] if c['method'] == name), None)
-            cells.append(f'{"-":>17}' if row is None else
-                         f'{row["duration_s"]:9.3f} ({row["vs_rigid"]:4.2f})')
-        print(f'{name:<28}{"".join(cells)}')
+        print(f'{name:<28}' + ''.join(_cell(result, name, _duration) for result in results))
+    print(f'\n{"residual % at " + ratios:<28}{head}')
+    for name in names:
+        print(f'{name:<28}' + ''.join(_cell(result, name, _residuals) for result in results))
+
+
+def _duration(row):
+    return f'{row["duration_s"]:.3f} ({row["vs_rigid"]:.2f})'
+
+
+def _residuals(row):
+    return '/'.join(f'{100 * v:.1f}' for v in row['residuals'].values())
+
+
+def _cell(result, name, text):
+    row = next((c for c in result['candidates'] if c['method'] == name), None)
+    return f'{"-" if row is None else text(row):>18}'
