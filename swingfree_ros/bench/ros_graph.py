@@ -50,6 +50,9 @@ def run(args):
     rt_priority = getattr(args, 'ros_rt_priority', 0)
     if not seconds > 0.0:
         raise ValueError(f'--ros-seconds must be > 0, got {seconds:g}')
+    if rt_priority:
+        # The observer too, so the latency figures measure the graph, not a starved observer.
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     domain_id = ros_env.allocate_domain_id()
     os.environ.update(ros_env.ros_environment(domain_id))
     results = [measure(rate, seconds, rt_priority=rt_priority) for rate in rates]
