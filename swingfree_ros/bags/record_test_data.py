@@ -31,10 +31,16 @@ SESSIONS = {
 }
 SETTLE_S = 3.0
 MAX_GAP_S = 0.02   # 10 periods at 500 Hz
+RT_PRIORITY = 20
 
 
-def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=SETTLE_S):
-    """Record ``moves`` (shaper parameter dicts) into a new bag; returns the live metrics."""
+def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=SETTLE_S,
+                   rt_priority=0):
+    """Record ``moves`` (shaper parameter dicts) into a new bag; returns the live metrics.
+
+    ``rt_priority`` > 0 runs the nodes under SCHED_FIFO (see ProcessGroup), so a busy
+    machine does not starve the servo loop while the reference data is recorded.
+    """
     from swingfree_ros.nodes.client import ShaperClient, recording_metrics
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
@@ -44,9 +50,12 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     os.environ.update(env)  # the in-process client joins the same private domain
     log_dir = Path(tempfile.mkdtemp(prefix='swingfree_record_'))
     live = []
-    with ProcessGroup(env, log_dir) as group:
+    # The recorder runs one FIFO level below the nodes: its split rotation must not take
+    # a CPU from the servo loop, but it must not be starved either.
+    with ProcessGroup(env, log_dir, rt_priority=rt_priority) as group, \
+            ProcessGroup(env, log_dir, rt_priority=rt_priority // 2) as recorder_group:
         start_graph(group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
-        recorder = group.start_node(RECORDER, overrides={
+        recorder = recorder_group.start_node(RECORDER, overrides={
             'bag_dir': str(bag_dir.resolve()), 'storage': storage, 'compression': compression})
         with ShaperClient('record_test_data') as client:
             client.wait_for_graph()
@@ -55,9 +64,10 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
                 move, recording = client.run_move(parameters, settle=settle_s)
                 live.append({'move_id': move['move_id'], 'method': move['method'],
                              **recording_metrics(move, recording)})
-        code = group.stop_child(recorder)
+        code = recorder_group.stop_child(recorder)
         if code != 0:
-            raise RuntimeError(f'recorder exited with {code}: {group.log_text(RECORDER.name)}')
+            raise RuntimeError(f'recorder exited with {code}: '
+                               f'{recorder_group.log_text(RECORDER.name)}')
     shutil.rmtree(log_dir, ignore_errors=True)
     ros_env.release_domain_id(domain_id)
     (bag_dir / 'live_metrics.json').write_text(json.dumps(live, indent=2) + '\n')
@@ -78,6 +88,16 @@ def _wait_recorder(client, bag_dir, timeout_s=20.0):
     raise TimeoutError(f'recorder for {bag_dir} did not subscribe within {timeout_s} s')
 
 
+def rt_permitted(priority):
+    """True if this process may use SCHED_FIFO at ``priority`` (root or CAP_SYS_NICE)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError):
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 def stream_gaps(bag_dir):
     """Longest gap (s) between header stamps of the setpoint and measurement streams.
 
@@ -91,19 +111,22 @@ def stream_gaps(bag_dir):
                    for t in (TOPIC_SETPOINT, TOPIC_JOINT_STATES))
 
 
-def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S):
+def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S, rt_priority=RT_PRIORITY):
     """Re-record every session into ``out_dir/<name>`` (replacing old bags).
 
     A recording with a stream gap over ``max_gap_s`` is recorded again (up to
-    ``attempts`` times); then RuntimeError names the gap.
+    ``attempts`` times); then RuntimeError names the gap.  Without permission for
+    SCHED_FIFO (``rt_priority``) the nodes run at normal priority.
     """
+    if rt_priority and not rt_permitted(rt_priority):
+        rt_priority = 0
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     for name, moves in SESSIONS.items():
         for _ in range(attempts):
             shutil.rmtree(out / name, ignore_errors=True)
-            results[name] = record_session(out / name, moves)
+            results[name] = record_session(out / name, moves, rt_priority=rt_priority)
             gap = stream_gaps(out / name)
             if gap <= max_gap_s:
                 break

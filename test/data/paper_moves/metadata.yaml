@@ -18,12 +18,11 @@ rosbag2_bagfile_information:
   - paper_moves_13.mcap
   - paper_moves_14.mcap
   - paper_moves_15.mcap
-  - paper_moves_16.mcap
   duration:
-    nanoseconds: 19221092294
+    nanoseconds: 16235571249
   starting_time:
-    nanoseconds_since_epoch: 1797184945334769245
-  message_count: 25879
+    nanoseconds_since_epoch: 1797185705348839155
+  message_count: 32450
   topics_with_message_count:
   - topic_metadata:
       name: /shaper/setpoint
@@ -46,7 +45,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
-    message_count: 5521
+    message_count: 8070
   - topic_metadata:
       name: /shaper/plan
       type: trajectory_msgs/msg/JointTrajectory
@@ -112,7 +111,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 6953
+    message_count: 8102
   - topic_metadata:
       name: /axis/true_state
       type: sensor_msgs/msg/JointState
@@ -134,7 +133,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 6952
+    message_count: 8101
   - topic_metadata:
       name: /controller/commands
       type: std_msgs/msg/Float64MultiArray
@@ -156,7 +155,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-    message_count: 6373
+    message_count: 8107
   - topic_metadata:
       name: /diagnostics
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -178,112 +177,106 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 74
+    message_count: 64
   compression_format: ''
   compression_mode: ''
   files:
   - path: paper_moves_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184945334769245
+      nanoseconds_since_epoch: 1797185705348839155
     duration:
-      nanoseconds: 1005332987
-    message_count: 760
+      nanoseconds: 1003989200
+    message_count: 2010
   - path: paper_moves_1.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184946374344268
+      nanoseconds_since_epoch: 1797185706352866261
     duration:
-      nanoseconds: 1002348503
-    message_count: 836
+      nanoseconds: 1029510499
+    message_count: 2058
   - path: paper_moves_2.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184947406605080
+      nanoseconds_since_epoch: 1797185707382412256
     duration:
-      nanoseconds: 1000733451
-    message_count: 1295
+      nanoseconds: 1042380868
+    message_count: 2086
   - path: paper_moves_3.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184948667323270
+      nanoseconds_since_epoch: 1797185708424832154
     duration:
-      nanoseconds: 1009952863
-    message_count: 1957
+      nanoseconds: 1034079494
+    message_count: 2065
   - path: paper_moves_4.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184949815257800
+      nanoseconds_since_epoch: 1797185709458952202
     duration:
-      nanoseconds: 1000734462
-    message_count: 1807
+      nanoseconds: 1049469466
+    message_count: 2085
   - path: paper_moves_5.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184951062050613
+      nanoseconds_since_epoch: 1797185710508458841
     duration:
-      nanoseconds: 1040326181
-    message_count: 1527
+      nanoseconds: 1035899185
+    message_count: 2062
   - path: paper_moves_6.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184952404797882
+      nanoseconds_since_epoch: 1797185711544394192
     duration:
-      nanoseconds: 1001191473
-    message_count: 2822
+      nanoseconds: 1041993840
+    message_count: 2087
   - path: paper_moves_7.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184953538298060
+      nanoseconds_since_epoch: 1797185712586426282
     duration:
-      nanoseconds: 1004124953
-    message_count: 1964
+      nanoseconds: 1035971000
+    message_count: 2078
   - path: paper_moves_8.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184954683811514
+      nanoseconds_since_epoch: 1797185713622435685
     duration:
-      nanoseconds: 1003410118
-    message_count: 1776
+      nanoseconds: 1034411714
+    message_count: 2067
   - path: paper_moves_9.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184955810676036
+      nanoseconds_since_epoch: 1797185714657009228
     duration:
-      nanoseconds: 1005545237
-    message_count: 1408
+      nanoseconds: 1031844788
+    message_count: 2066
   - path: paper_moves_10.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184956928909663
+      nanoseconds_since_epoch: 1797185715688892434
     duration:
-      nanoseconds: 1000983801
-    message_count: 1606
+      nanoseconds: 1055867811
+    message_count: 2111
   - path: paper_moves_11.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184957961419362
+      nanoseconds_since_epoch: 1797185716744798759
     duration:
-      nanoseconds: 1000964469
-    message_count: 1640
+      nanoseconds: 1045503455
+    message_count: 2096
   - path: paper_moves_12.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184959003358187
+      nanoseconds_since_epoch: 1797185717790337002
     duration:
-      nanoseconds: 1001595139
-    message_count: 1111
+      nanoseconds: 1036515637
+    message_count: 2076
   - path: paper_moves_13.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184960193823622
+      nanoseconds_since_epoch: 1797185718826997640
     duration:
-      nanoseconds: 1004796822
-    message_count: 1291
+      nanoseconds: 1031442218
+    message_count: 2066
   - path: paper_moves_14.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184961346889722
+      nanoseconds_since_epoch: 1797185719858547490
     duration:
-      nanoseconds: 1118642287
-    message_count: 960
+      nanoseconds: 1031849183
+    message_count: 2050
   - path: paper_moves_15.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797184963135466507
+      nanoseconds_since_epoch: 1797185720890433099
     duration:
-      nanoseconds: 1003551982
-    message_count: 2613
-  - path: paper_moves_16.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797184964305980121
-    duration:
-      nanoseconds: 249881418
-    message_count: 506
+      nanoseconds: 693977305
+    message_count: 1387
   custom_data:
     recorder: swingfree_ros recorder_node
   ros_distro: jazzy

@@ -1,0 +1,205 @@
+"""Bag replay over DDS: the recorded setpoint stream of test/data/paper_moves drives a fresh
+controller + simulated axis, and recorded measurements drive the controller alone; a
+recorder_node captures the new run and the response is compared with the recorded one.
+
+The replayed messages are the bag's raw CDR bytes, published at the pace of their
+header stamps.  The new run's clock differs by a constant offset, found from the
+replayed setpoints themselves (new receipt time minus recorded stamp, median)."""
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
+from swingfree_ros.bags.reader import TOPIC_COMMANDS, TOPIC_JOINT_STATES, TOPIC_SETPOINT, \
+    Move, open_bag
+from swingfree_ros.bags.record_test_data import rt_permitted
+from swingfree_ros.process_group import default_params_file, NodeSpec, ProcessGroup
+
+BAG = Path(__file__).parent / 'data' / 'paper_moves'
+NODES = {name: NodeSpec(name, f'swingfree_ros.nodes.{name}')
+         for name in ('controller_node', 'axis_sim_node', 'recorder_node')}
+# Closed loop (setpoints -> controller -> sim): the same moves, up to scheduling jitter of
+# the loaded machine.  Per move: residual and peak swing (deg), tracking/final error (m).
+RESIDUAL_TOL_DEG = 0.1
+RESIDUAL_TOL_REL = 0.05
+PEAK_TOL_DEG = 0.3
+TRACKING_TOL_M = 3e-3       # max: one setpoint 10 ms late at 0.3 m/s
+RMS_TRACKING_TOL_M = 1e-3
+FINAL_TOL_M = 3e-4
+LINK_TOL_M = 3e-3            # largest difference of the true link position over the run
+# Controller alone: commands on the replayed inputs vs. the recorded commands.
+COMMAND_RMS_TOL = 0.03
+COMMAND_PEAK_TOL = 0.05
+ENABLE_RAMP_SKIP_S = 0.5     # the controller ramps its output in when measurements start
+RT_PRIORITY = 20 if rt_permitted(20) else 0
+
+
+def _recorded(topics, t_from=None, t_to=None):
+    """[(header stamp s, topic, raw bytes)] of the shipped bag in stamp order, in a window.
+
+    Paced by the publishers' stamps, not the recorder's receipt times, so the replay
+    is what the controller saw (a busy recorder receives in bursts)."""
+    out = []
+    with open_bag(BAG) as bag:
+        for topic in topics:
+            stamps = bag.series(topic).stamp
+            connections = [c for c in bag.reader.connections if c.topic == topic]
+            raws = [bytes(raw) for _, _, raw in bag.reader.messages(connections)]
+            assert len(raws) == len(stamps)
+            out += [(s, topic, r) for s, r in zip(stamps, raws)
+                    if (t_from is None or s >= t_from) and (t_to is None or s <= t_to)]
+    return sorted(out, key=lambda m: m[0])
+
+
+def _publishers(probe, topics):
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+
+    from swingfree_ros.nodes import common
+    types = {TOPIC_SETPOINT: JointTrajectory, TOPIC_JOINT_STATES: JointState}
+    return {t: probe.node.create_publisher(types[t], t, common.STREAM_QOS) for t in topics}
+
+
+def _replay(probe, publishers, messages):
+    """Publish the raw messages at their recorded pace (in a thread while the probe spins);
+    the thread runs under SCHED_FIFO where permitted, like the nodes."""
+    def run():
+        if RT_PRIORITY:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+        start, first = time.monotonic(), messages[0][0]
+        for ts, topic, raw in messages:
+            delay = start + (ts - first) - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            publishers[topic].publish(raw)
+    thread = threading.Thread(target=run)
+    thread.start()
+    while thread.is_alive():
+        probe.spin_for(0.2)
+    thread.join()
+
+
+@pytest.fixture
+def rt_group(ros_environment, tmp_path):
+    """The nodes under test under SCHED_FIFO where permitted: the comparison is about the
+    system, not about a neighbour starving the servo loop of CPU."""
+    group = ProcessGroup(ros_environment, tmp_path / 'rt_logs', rt_priority=RT_PRIORITY)
+    try:
+        yield group
+    finally:
+        group.stop()
+
+
+@pytest.fixture
+def recorder_group(ros_environment, tmp_path):
+    """The recorder one FIFO priority level below the nodes (or normal priority): its split
+    rotation must not take a CPU from them, but it must not be starved either."""
+    group = ProcessGroup(ros_environment, tmp_path / 'recorder_logs',
+                         rt_priority=RT_PRIORITY // 2)
+    try:
+        yield group
+    finally:
+        group.stop()
+
+
+def _start(rt_group, recorder_group, names, bag_dir, topics):
+    for name in names:
+        rt_group.start_node(NODES[name], default_params_file())
+    recorder_group.start_node(NODES['recorder_node'], default_params_file(),
+                              {'bag_dir': str(bag_dir), 'topics': topics})
+
+
+def _wait_subscribed(probe, publishers, process_group, count):
+    ok = probe.spin_until(
+        lambda: all(p.get_subscription_count() >= count for p in publishers.values()), 30.0)
+    assert ok, {c.name: c.log_path.read_text() for c in process_group.children}
+    probe.spin_for(1.0)  # both discovery directions, and the nodes' first ticks
+
+
+def _offset(new_bag, messages, topic=TOPIC_SETPOINT):
+    """New receipt time minus recorded stamp of the replayed messages (s, median)."""
+    old = np.array([ts for ts, t, _ in messages if t == topic])
+    new = new_bag.series(topic).t
+    assert new.size == old.size, 'the recorder must receive every replayed message'
+    return float(np.median(new - old))
+
+
+@pytest.fixture(scope='module')
+def recorded_rows():
+    return compare_bags([BAG])
+
+
+def test_replayed_setpoints_reproduce_the_closed_loop_response(
+        rt_group, recorder_group, probe, tmp_path, recorded_rows):
+    new_dir = tmp_path / 'replay'
+    _start(rt_group, recorder_group, ['axis_sim_node', 'controller_node'], new_dir,
+           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, '/axis/true_state', TOPIC_COMMANDS])
+    publishers = _publishers(probe, [TOPIC_SETPOINT])
+    _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
+    messages = _recorded([TOPIC_SETPOINT])
+    _replay(probe, publishers, messages)
+    probe.spin_for(0.5)
+    assert recorder_group.stop_child(recorder_group.child('recorder_node')) == 0
+
+    with open_bag(BAG) as old_bag, open_bag(new_dir) as new_bag:
+        offset = _offset(new_bag, messages)
+        recording = bag_recording(new_bag)
+        sp = new_bag.series(TOPIC_SETPOINT)  # replayed stamps are old: use receipt times
+        recording['setpoint'] = {'t': sp.t, 'position': sp.position}
+        old_true = old_bag.series('/axis/true_state')
+        new_true = new_bag.series('/axis/true_state')
+        for old_move, row in zip(old_bag.moves(), recorded_rows):
+            move = Move(old_move.info, old_move.start_time + offset,
+                        end_time=old_move.end_time + offset)
+            new = move_row(row['move'], move, recording)
+            assert 'error' not in new, new
+            for key in ('residual_swing_deg', 'residual_swing_true_deg'):
+                tol = RESIDUAL_TOL_DEG + RESIDUAL_TOL_REL * row[key]
+                assert new[key] == pytest.approx(row[key], abs=tol), (row['method'], key)
+            assert new['peak_swing_true_deg'] == pytest.approx(
+                row['peak_swing_true_deg'], abs=PEAK_TOL_DEG), row['method']
+            assert new['max_tracking_error_m'] == pytest.approx(
+                row['max_tracking_error_m'], abs=TRACKING_TOL_M), row['method']
+            assert new['rms_tracking_error_m'] == pytest.approx(
+                row['rms_tracking_error_m'], abs=RMS_TRACKING_TOL_M), row['method']
+            assert new['final_position_error_m'] == pytest.approx(
+                row['final_position_error_m'], abs=FINAL_TOL_M), row['method']
+        # The whole trajectory of the true link position, on the recorded time base.
+        t_old = new_true.stamp - offset
+        inside = (t_old > old_true.stamp[0]) & (t_old < old_true.stamp[-1])
+        link_old = np.interp(t_old[inside], old_true.stamp, old_true.position[:, 0])
+        assert np.max(np.abs(new_true.position[inside, 0] - link_old)) < LINK_TOL_M
+
+
+def test_replayed_measurements_make_the_controller_repeat_its_commands(
+        rt_group, recorder_group, probe, tmp_path):
+    with open_bag(BAG) as bag:
+        first = bag.moves()[0]
+        old_cmd = bag.series(TOPIC_COMMANDS)
+    t_from, t_to = first.start_time - 1.0, first.start_time + first.info['duration'] + 1.0
+    new_dir = tmp_path / 'replay'
+    _start(rt_group, recorder_group, ['controller_node'], new_dir,
+           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_COMMANDS])
+    publishers = _publishers(probe, [TOPIC_SETPOINT, TOPIC_JOINT_STATES])
+    _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
+    messages = _recorded([TOPIC_SETPOINT, TOPIC_JOINT_STATES], t_from, t_to)
+    _replay(probe, publishers, messages)
+    assert recorder_group.stop_child(recorder_group.child('recorder_node')) == 0
+
+    with open_bag(new_dir) as new_bag:
+        offset = _offset(new_bag, messages)
+        measured_offset = _offset(new_bag, messages, TOPIC_JOINT_STATES)
+        assert measured_offset == pytest.approx(offset, abs=0.01)
+        new_cmd = new_bag.series(TOPIC_COMMANDS)
+    t_new = new_cmd.t - offset  # on the recorded time base
+    keep = (t_new > t_from + ENABLE_RAMP_SKIP_S) & (t_new < t_to)
+    assert keep.sum() > 500
+    u_new = new_cmd.data[keep, 0]
+    u_old = np.interp(t_new[keep], old_cmd.t, old_cmd.data[:, 0])
+    assert np.max(np.abs(u_old)) > 0.3  # the window holds the move, not only holding
+    assert np.sqrt(np.mean((u_new - u_old) ** 2)) < COMMAND_RMS_TOL
+    assert np.max(np.abs(u_new)) == pytest.approx(np.max(np.abs(u_old)), abs=COMMAND_PEAK_TOL)
