@@ -23,6 +23,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from swingfree_ros.analysis import complex_frequency, residual
+from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
+from swingfree_ros.shaping.stop import plan_stop
+
 G = 9.81
 #: plausible swing frequencies (rad/s): periods from about 0.3 s to 6 s.
 OMEGA_RANGE = (1.0, 20.0)
@@ -321,9 +325,6 @@ def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDEN
     move is planned with ``limits`` (shaping Limits, positions = stroke); if they refuse
     it, the cycloid is lengthened, then the amplitude lowered down to ``min_amplitude_deg``.
     """
-    from swingfree_ros.analysis import residual
-    from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
-
     if not (np.isfinite(omega_guess) and omega_guess > 0):
         raise ValueError(f'omega_guess must be > 0 rad/s, got {omega_guess}')
     if not 0 < min_amplitude_deg <= amplitude_deg <= 15.0:
@@ -360,9 +361,6 @@ def plan_swing_cancel(estimate, t_start, position, limits=None):
     phasor the shaping library's swing-free stop cancels (shaping.stop.plan_stop,
     e = −Im(Q)/ωd, e' = −Im(pQ)/ωd) at the identified ωn and ζ.  Returns a StopPlan.
     """
-    from swingfree_ros.analysis import complex_frequency
-    from swingfree_ros.shaping.stop import plan_stop
-
     theta, rate = estimate.swing_at(t_start)
     omega, zeta = estimate.omega_n, estimate.zeta_for_shaping
     e, e_dot = theta * G / omega ** 2, rate * G / omega ** 2

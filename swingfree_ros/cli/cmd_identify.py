@@ -11,8 +11,12 @@ import math
 import numpy as np
 
 from swingfree_ros.bags.reader import open_bag, TOPIC_JOINT_STATES
+from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import (
     estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
+from swingfree_ros.optimal import axis_limits
+from swingfree_ros.rig import RigParams
+from swingfree_ros.simulation import simulate_closed_loop
 
 SETTLE_S = 0.3     # after a move ends, the position loop's last transient
 
@@ -116,11 +120,6 @@ def _from_bag(args, quantum):
 
 
 def _simulate(args, quantum):
-    from swingfree_ros.control import ControllerGains
-    from swingfree_ros.optimal import axis_limits
-    from swingfree_ros.rig import RigParams
-    from swingfree_ros.simulation import simulate_closed_loop
-
     nominal = RigParams.default() if args.rig is None else RigParams.from_yaml(args.rig)
     rig = nominal if args.true_period is None else nominal.with_pendulum(
         period_s=args.true_period)
