@@ -127,7 +127,7 @@ def _validate_signal(t, theta):
 
 
 def _quantum(theta):
-    """Smallest level spacing of the signal: the potentiometer's count size if it is gridded."""
+    """Typical (median) spacing of the signal's levels: the count size if it is gridded."""
     levels = np.unique(theta)
     steps = np.diff(levels)
     steps = steps[steps > 1e-12 * max(1.0, float(np.max(np.abs(levels))))]
