@@ -56,3 +56,12 @@ shaper_node:
     max_position_m: 0.6
     max_velocity_m_s: 0.45
     max_acceleration_m_s2: 0.0
+
+recorder_node:
+  ros__parameters:
+    bag_dir: ''                   # '' = bags/swingfree_<UTC time> under the working directory
+    storage: mcap                 # mcap | sqlite3
+    compression: none             # none | zstd (MCAP chunks / sqlite3 per message)
+    split_period: 1.0             # s per split: the most a crash (SIGKILL) can lose
+    split_messages: 20000
+    # topics: the seven graph topics by default (see `ros2 param describe`)

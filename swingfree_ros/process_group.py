@@ -32,6 +32,7 @@ GRAPH_NODES = [
     NodeSpec('axis_sim_node', 'swingfree_ros.nodes.axis_sim_node'),
     NodeSpec('controller_node', 'swingfree_ros.nodes.controller_node'),
     NodeSpec('shaper_node', 'swingfree_ros.nodes.shaper_node'),
+    NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node'),
 ]
 
 
