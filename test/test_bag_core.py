@@ -223,3 +223,21 @@ def test_a_bag_that_is_only_missing_its_metadata_is_fixed_by_repair(tmp_path):
     assert report.kept == ['nometa_0.mcap'] and report.message_count == 20
     assert _positions(bag_dir) == list(range(10))
     assert Path(bag_dir / 'metadata.yaml').is_file()
+
+
+def test_progress_bar_goes_to_stderr_only_when_asked(tmp_path, capsys):
+    bag_dir = tmp_path / 'bag'
+    _write(bag_dir, 300)
+    with open_bag(bag_dir) as bag:  # not a terminal, small bag: no bar
+        bag.series(STATE)
+    assert capsys.readouterr().err == ''
+    with open_bag(bag_dir, progress=True) as bag:
+        bag.series(STATE)
+    err = capsys.readouterr().err
+    assert 'reading bag' in err and '100.0 %' in err
+
+
+def test_a_single_split_file_is_a_bag_too(tmp_path):
+    bag_dir = tmp_path / 'bag'
+    _write(bag_dir, 1500, split_messages=1000)
+    assert _positions(bag_dir / 'bag_1.mcap') == list(range(500, 1000))

@@ -139,12 +139,24 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
 
 
 def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from swingfree_ros.nodes import common
+    statuses = []
+    probe.node.create_subscription(
+        DiagnosticArray, common.TOPIC_DIAGNOSTICS,
+        lambda m: statuses.extend(s for s in m.status if s.name == '/recorder_node'),
+        common.DIAGNOSTICS_QOS)
     publishers = _publishers(probe)
     bag_dir = tmp_path / 'bag'
     recorder = _start_recorder(process_group, bag_dir, split_period=30.0)
     _wait_matched(probe, publishers, process_group)
     _publish_stream(publishers, 300)
-    probe.spin_for(0.3)
+    count = len(statuses)
+    assert probe.spin_until(lambda: len(statuses) > count + 1, 5.0)  # a full period later
+    values = common.parse_diagnostic_values(statuses[-1])
+    assert values['received /axis/joint_states'] == values['written /axis/joint_states'] == 300
+    assert values['write_errors'] == 0 and values['splits_closed'] == 0
     os.kill(recorder.pid, signal.SIGTERM)
     assert recorder.process.wait(timeout=10) == 0
     with open_bag(bag_dir) as bag:  # one long split, closed only by the signal handler
