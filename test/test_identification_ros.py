@@ -57,7 +57,10 @@ def session(ros_environment, tmp_path_factory):
             move, recording = client.run_move({**MOVE, 'method': 'zv', 'target_m': 0.15},
                                               settle=SETTLE_S)
             out['identified'] = (move, recording_metrics(move, recording))
-            move, recording = client.run_move({**MOVE, 'method': 'cycloid', 'target_m': 0.45},
+            move, recording = client.run_move({'method': 'fastest', 'duration_s': 0.0,
+                                               'target_m': 0.45}, settle=0.5)
+            out['fastest'] = (move, recording['setpoint'])
+            move, recording = client.run_move({**MOVE, 'method': 'cycloid', 'target_m': 0.15},
                                               settle=SETTLE_S)
             out['unshaped'] = recording_metrics(move, recording)
         out['codes'] = group.stop()
@@ -98,3 +101,14 @@ def test_nodes_shut_down_cleanly(session):
     assert session['codes'] == {name: 0 for name in session['codes']}
     for spec in GRAPH_NODES:
         assert 'Traceback' not in (session['log_dir'] / f'{spec.name}.log').read_text()
+
+
+def test_fastest_with_duration_zero_streams_within_the_limits(session):
+    from swingfree_ros.optimal import axis_limits
+    move, setpoints = session['fastest']
+    rig = axis_limits(RigParams.default()).for_move(0.3)
+    assert move['method'] == 'fastest' and move['target'] == pytest.approx(0.45)
+    assert move['duration'] < 2.0
+    assert abs(setpoints['velocity']).max() <= 0.45            # the node's max_velocity_m_s
+    assert abs(setpoints['acceleration']).max() <= rig.max_acceleration
+    assert setpoints['position'][-1] == pytest.approx(0.45)
