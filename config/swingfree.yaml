@@ -15,6 +15,7 @@ axis_sim_node:
     pendulum_period_s: 0.0        # 0 = the rig file's pendulum; else the true period
     pendulum_mass_kg: 0.0
     pendulum_cg_distance_m: 0.0
+    pendulum_inertia_cg_kg_m2: -1.0   # negative = the rig file's IG
     seed: 0
     publish_clock: false
 
@@ -45,6 +46,7 @@ shaper_node:
     period_s: 1.4
     pendulum_mass_kg: 0.0         # with pendulum_cg_distance_m, pendulum_inertia_cg_kg_m2
     pendulum_cg_distance_m: 0.0
+    pendulum_inertia_cg_kg_m2: -1.0   # negative = the rig file's IG
     pendulum_inertia_cg_kg_m2: 0.0
     damping: 0.0
     ei_tolerance: 0.05

@@ -54,13 +54,21 @@ def test_publishes_pots_and_truth_and_follows_a_held_spool_command(process_group
 
 
 def test_pendulum_override_changes_the_true_natural_frequency(process_group, probe):
-    _start(process_group, pendulum_period_s=1.6, model='quasi_static')
+    _start(process_group, pendulum_period_s=1.6, pendulum_mass_kg=3.0, model='quasi_static')
     probe.watch_diagnostics()
     assert probe.spin_until(lambda: '/axis_sim_node' in probe.diagnostics, 30.0), \
         process_group.log_text('axis_sim_node')
     values = probe.diagnostics['/axis_sim_node'][2]
     assert math.isclose(values['omega_n_rad_s'], 2.0 * math.pi / 1.6, rel_tol=1e-4)
     assert values['model'] == 'quasi_static'
+    process_group.stop()
+    # IG = 0: a point mass at r = 0.4 m, omega_n = sqrt(g / r) (paper eq. 5).
+    _start(process_group, name='point_mass', pendulum_inertia_cg_kg_m2=0.0)
+    probe.diagnostics.clear()
+    assert probe.spin_until(lambda: '/axis_sim_node' in probe.diagnostics, 30.0), \
+        process_group.log_text('point_mass')
+    omega = probe.diagnostics['/axis_sim_node'][2]['omega_n_rad_s']
+    assert math.isclose(omega, math.sqrt(9.81 / 0.40), rel_tol=1e-4)
 
 
 def test_bad_parameters_are_refused_with_the_reason(process_group):
@@ -72,6 +80,9 @@ def test_bad_parameters_are_refused_with_the_reason(process_group):
     bad_rate = _start(process_group, name='too_fast', servo_rate_hz=5000.0)
     assert bad_rate.process.wait(timeout=30) == 2
     assert 'servo_rate_hz' in process_group.log_text('too_fast')
+    too_short = _start(process_group, name='too_short', pendulum_period_s=0.5)
+    assert too_short.process.wait(timeout=30) == 2
+    assert 'shorter than the point-mass limit' in process_group.log_text('too_short')
 
 
 def test_sigterm_and_sigint_stop_cleanly(process_group, probe):

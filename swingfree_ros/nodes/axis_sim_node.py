@@ -14,6 +14,7 @@ dropped (reported in the diagnostics) instead of integrating a burst that would 
 it fall further behind.  With ``publish_clock`` the node publishes ``/clock`` with the
 model time, and stamps its messages with it, for nodes run with ``use_sim_time``.
 """
+import dataclasses
 import math
 import sys
 
@@ -46,6 +47,13 @@ class AxisSimNode(Node):
         overrides = {'period_s': p['pendulum_period_s'] or None,
                      'mass_kg': p['pendulum_mass_kg'] or None,
                      'cg_distance_m': p['pendulum_cg_distance_m'] or None}
+        inertia = p['pendulum_inertia_cg_kg_m2']
+        if inertia >= 0.0:
+            if overrides['period_s'] is not None:
+                raise ValueError('give pendulum_period_s or pendulum_inertia_cg_kg_m2, not both '
+                                 '(the period sets IG)')
+            rig = dataclasses.replace(rig, pendulum=dataclasses.replace(
+                rig.pendulum, inertia_cg_kg_m2=inertia))
         if any(v is not None for v in overrides.values()):
             rig = rig.with_pendulum(**overrides)
         self.rig = rig
@@ -98,6 +106,9 @@ class AxisSimNode(Node):
             ('pendulum_cg_distance_m', 0.0, common.float_param(
                 'True hook-to-CG distance (m); 0 = from the rig file.', 0.0, 10.0,
                 read_only=True)),
+            ('pendulum_inertia_cg_kg_m2', -1.0, common.float_param(
+                'True inertia about the CG (kg m^2); negative = from the rig file.', -1.0,
+                100.0, read_only=True)),
             ('seed', 0, common.int_param('Seed of the potentiometer noise.', 0, 2 ** 31 - 1,
                                          read_only=True)),
             ('publish_clock', False, common.plain_param(
@@ -108,7 +119,8 @@ class AxisSimNode(Node):
 
     def _values(self):
         names = ('rig_file', 'model', 'servo_rate_hz', 'max_catch_up_s', 'pendulum_period_s',
-                 'pendulum_mass_kg', 'pendulum_cg_distance_m', 'seed', 'publish_clock')
+                 'pendulum_mass_kg', 'pendulum_cg_distance_m', 'pendulum_inertia_cg_kg_m2', 'seed',
+                 'publish_clock')
         return {name: self.get_parameter(name).value for name in names}
 
     @staticmethod
@@ -119,11 +131,6 @@ class AxisSimNode(Node):
                     successful=False,
                     reason=f'model must be one of {", ".join(sorted(MODELS))}, '
                            f'got {param.value!r}')
-            if param.name == 'pendulum_period_s' and 0.0 < param.value < 0.3:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f'pendulum_period_s must be 0 (rig file) or >= 0.3 s, '
-                           f'got {param.value}')
             if isinstance(param.value, float) and not math.isfinite(param.value):
                 return SetParametersResult(successful=False,
                                            reason=f'{param.name} must be finite')
