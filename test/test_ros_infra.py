@@ -228,3 +228,19 @@ def test_process_group_realtime_priority(tmp_path):
         assert os.sched_getparam(child.pid).sched_priority == 1
     finally:
         group.stop(timeout_s=2.0)
+
+
+def test_stop_escalates_to_sigkill_for_a_child_that_ignores_signals(tmp_path):
+    stubborn = ('import signal, time\n'
+                'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
+                'signal.signal(signal.SIGTERM, signal.SIG_IGN)\n'
+                'print("ready", flush=True)\n'
+                'time.sleep(60)\n')
+    group = ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path)
+    child = group.start('stubborn', [sys.executable, '-c', stubborn])
+    end = time.monotonic() + 20.0
+    while 'ready' not in group.log_text('stubborn') and time.monotonic() < end:
+        time.sleep(0.05)
+    codes = group.stop(timeout_s=0.5)
+    assert describe_exit(codes['stubborn']) == 'signal SIGKILL'
+    assert child.returncode() is not None
