@@ -106,6 +106,7 @@ def measure(rate_hz, seconds, rt_priority=0):
         code = recorder_group.stop_child(recorder)
         load = os.getloadavg()[0]
     result = _bag_figures(bag_dir, counter.sent)
+    result['counter_hz'] = counter.sent / wall
     result.update({'rate_hz': rate_hz, 'rt_priority': rt_priority, 'seconds': wall,
                    'moves': moves, 'recorder_exit_code': code,
                    'recorder_cpu_percent': recorder_cpu,
@@ -198,10 +199,10 @@ def _print(r):
     print(f'recorder throughput: {r["throughput_msgs_per_s"]:.0f} msgs/s '
           f'({r["messages"]} messages), CPU {r["recorder_cpu_percent"]:.0f} % of a core, '
           f'queue max {r["recorder_queue_max"]}, exit {r["recorder_exit_code"]}')
-    print(f'counter at {COUNTER_HZ:g} Hz: sent {r["counter_sent"]}, recorded '
+    print(f'counter ({r["counter_hz"]:.0f} Hz achieved): sent {r["counter_sent"]}, recorded '
           f'{r["counter_recorded"]}, dropped {r["dropped"]}')
-    print('topic rates: ' + ', '.join(f'{t} {hz:.0f} Hz'
-                                      for t, hz in r['topic_rates_hz'].items()))
+    rates = ', '.join(f'{t} {hz:.0f} Hz' for t, hz in r['topic_rates_hz'].items())
+    print(f'mean rates over the bag: {rates}')
     print(f'bag size: {r["mb_per_min"]:.2f} MB/min as recorded, '
           f'{r["mb_per_min_zstd"]:.2f} MB/min with zstd chunks')
     print(f'compare: {r["compare_s"]:.2f} s for {r["moves_compared"]} moves = '
