@@ -160,11 +160,6 @@ class OptimalProfile:
     def duration(self):
         return self.step * self.accel.size
 
-    @property
-    def node_velocities(self):
-        """Velocity at the grid nodes 0..N (0 at both ends)."""
-        return np.concatenate([[0.0], np.cumsum(self.accel) * self.step])
-
 
 def _solve(n, h, y, omega_n, zeta, vmax, amax, robustness, band_tol, span=(None, None)):
     """LP over u_0..u_{n-1}, v_1..v_{n-1}, x_1..x_{n-1}: an acceleration sequence or None.

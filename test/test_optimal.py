@@ -181,3 +181,17 @@ def test_fastest_fills_a_missing_limit_from_the_rig():
     assert plan.peak_velocity <= 0.2
     assert plan.peak_acceleration <= rig_limits.max_acceleration
     assert plan.peak_acceleration > 0.5 * rig_limits.max_acceleration   # it is used
+
+
+def test_piecewise_acceleration_profile_is_consistent():
+    from swingfree_ros.optimal import PiecewiseAcceleration
+    shape = PiecewiseAcceleration([3.0, 1.0, -2.0, -2.0])
+    x = np.linspace(0.0, 1.0, 40001)
+    pos, vel = shape.position(x), shape.velocity(x)
+    assert pos[0] == 0.0 and pos[-1] == pytest.approx(1.0) and vel[-1] == pytest.approx(0.0)
+    assert np.allclose(np.gradient(pos, x), vel, atol=1e-3)
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (pos[1:] + pos[:-1]) * np.diff(x))])
+    assert np.allclose(shape.integral(x), integral, atol=1e-8)
+    s = np.array([0.5j, 3.0 + 2.0j, 40.0j])
+    numeric = [np.trapezoid(vel * np.exp(-z * x), x) for z in s]
+    assert np.allclose(shape.laplace(s), numeric, atol=1e-8)
