@@ -84,6 +84,11 @@ def test_without_an_unshaped_move_the_reference_comes_from_analysis(tmp_path):
         assert row['unshaped_source'] == 'analysis'
         assert row['unshaped_residual_relative'] == pytest.approx(predicted, rel=1e-6)
         assert row['vs_unshaped'] == pytest.approx(row['residual_relative'] / predicted)
+    # Given both bags, the reference is the unshaped move recorded in the other one.
+    both = compare_bags([copy, BAG])
+    assert [r['move'] for r in both] == ['shaped_only#1', 'shaped_only#2', 'paper_moves#1',
+                                         'paper_moves#2', 'paper_moves#3']
+    assert {r['unshaped_source'] for r in both} == {'bag (paper_moves#3)'}
 
 
 def test_cli_table_json_csv_and_plots(tmp_path, capsys):
