@@ -153,3 +153,19 @@ def test_identify_from_a_bag(tmp_path, capsys):
 def test_identify_needs_exactly_one_source(capsys):
     status, _, err = run(capsys, 'identify')
     assert status == 2 and 'BAG or --simulate' in err
+
+
+def test_identify_the_recorded_paper_moves(capsys):
+    """The committed bag of the real graph: the unshaped move's swing identifies the rig,
+    the shaped moves leave too little swing to be trusted (and say so)."""
+    from pathlib import Path
+    from swingfree_ros.rig import RigParams
+    bag = str(Path(__file__).parent / 'data' / 'paper_moves')
+    status, out, _ = run(capsys, 'identify', bag, '--move', '3', '--json')
+    data = json.loads(out)
+    assert status == 0 and data['method'] == 'cycloid' and data['trusted']
+    assert abs(data['omega_n'] / RigParams.default().pendulum.omega_n - 1) < 0.005
+    status, out, _ = run(capsys, 'identify', bag, '--move', '2', '--json')
+    data = json.loads(out)
+    assert status == 1 and data['method'] == 'zv' and not data['trusted']
+    assert any('quantisation' in reason for reason in data['reasons'])
