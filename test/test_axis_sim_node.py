@@ -50,7 +50,7 @@ def test_publishes_pots_and_truth_and_follows_a_held_spool_command(process_group
     # OK, or WARN only because a loaded machine made the loop miss periods.
     assert level == OK or (level == WARN and 'loop gaps' in message), message
     assert values['spool_command'] == 0.2 and values['nominal_rate_hz'] == RATE
-    assert values['model'] == 'full'
+    assert values['model'] == 'full' and values['at_end_stop'] is False
 
 
 def test_pendulum_override_changes_the_true_natural_frequency(process_group, probe):

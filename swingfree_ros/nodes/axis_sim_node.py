@@ -187,7 +187,11 @@ class AxisSimNode(Node):
         level, message = common.OK, 'running'
         if self.commands_received == 0:
             level, message = common.WARN, 'no spool command received yet'
+        at_end_stop = not 0.0 < state.x < self.rig.cylinder.stroke_m
+        if at_end_stop:
+            level, message = common.WARN, f'link at an end stop (x = {state.x:.4f} m)'
         values = {'model': self.model, 'model_time_s': state.t, 'link_m': state.x,
+                  'at_end_stop': at_end_stop,
                   'swing_rad': state.theta, 'spool_command': self.command,
                   'commands_received': self.commands_received,
                   'bad_commands': self.bad_commands, 'command_age_s': age,
