@@ -34,7 +34,7 @@ def _launch_nodes():
 def test_launch_nodes_are_setup_entry_points_with_main():
     scripts = _console_scripts()
     nodes = _launch_nodes()
-    assert set(nodes) == {'axis_sim_node', 'controller_node', 'shaper_node'}
+    assert set(nodes) >= {'axis_sim_node', 'controller_node', 'shaper_node'}
     for name in nodes:
         assert scripts[name] == f'swingfree_ros.nodes.{name}:main'
         spec = importlib.util.find_spec(f'swingfree_ros.nodes.{name}')

@@ -1,7 +1,8 @@
 """The whole ROS graph in real time: loop timing per node, CPU use, end-to-end latency.
 
-For each servo rate the graph is started exactly as `swingfree bringup` starts it
-(swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
+For each servo rate the servo graph (shaper, controller, simulated axis; the
+recorder has its own benchmark, bench/bags.py) is started exactly as `swingfree
+bringup` starts it (swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
 (the paper's 0.3 m in 1.8 s) run back to back for the measurement time, started
 through the shaper's services by a driver that subscribes to /diagnostics only;
 then ten more moves are recorded by swingfree_ros.nodes.client for the latency.
@@ -25,7 +26,7 @@ import time
 import numpy as np
 
 from swingfree_ros import ros_env
-from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
+from swingfree_ros.process_group import cpu_seconds, GRAPH_NODES, ProcessGroup, start_graph
 
 DESCRIPTION = 'whole ROS graph for 60 s of moves at 500 Hz and 1 kHz: rate, jitter, CPU, latency'
 NODE_NAMES = ('shaper_node', 'controller_node', 'axis_sim_node')
@@ -77,7 +78,9 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     target = ENDS[1]
     with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group:
-        children = {c.name: c for c in start_graph(group, overrides={'servo_rate_hz': rate_hz})}
+        servo_graph = [spec for spec in GRAPH_NODES if spec.name in NODE_NAMES]
+        children = {c.name: c for c in start_graph(group, nodes=servo_graph,
+                                                   overrides={'servo_rate_hz': rate_hz})}
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         try:
