@@ -7,8 +7,9 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 """
 import pytest
 
+from swingfree_ros.cli.cmd_demo import CONTROL_NODES
 from swingfree_ros.nodes.client import recording_metrics, ShaperClient
-from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.process_group import ProcessGroup, start_graph
 
 DISTANCE = 0.3
 SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods
@@ -22,7 +23,7 @@ def runs(ros_environment, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp('e2e_moves')
     results = {}
     with ProcessGroup(ros_environment, log_dir) as group:
-        start_graph(group)
+        start_graph(group, nodes=CONTROL_NODES)
         with ShaperClient('e2e_moves', record=('joint_states', 'true_state', 'setpoint')) \
                 as client:
             client.wait_for_graph(timeout=60.0)
@@ -65,5 +66,5 @@ def test_shaped_moves_leave_ten_times_less_swing_than_the_cycloid(runs, method):
 def test_every_node_shut_down_cleanly(runs):
     _, codes, log_dir = runs
     assert codes == {name: 0 for name in codes}
-    for spec in GRAPH_NODES:
+    for spec in CONTROL_NODES:
         assert 'Traceback' not in (log_dir / f'{spec.name}.log').read_text()

@@ -12,7 +12,7 @@ import tempfile
 import numpy as np
 
 from swingfree_ros import analysis, ros_env
-from swingfree_ros.process_group import ProcessGroup, start_graph
+from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.shaping import METHODS, SHAPERS, MoveRejected, MoveSpec, plan_move, shaper
 
 RATIOS = np.linspace(0.5, 1.5, 201)
@@ -132,6 +132,8 @@ ROS_METHODS = ('ramp_cycloid', 'zv', 'zvd', 'ei', 'ramp_custom', 'cycloid')
 # spoil the next measurement, so the next method gets a freshly started graph.
 CARRY_OVER = 0.02
 DEMO_RECORD = ('joint_states', 'true_state', 'setpoint', 'commands')
+# The shaper, the simulated axis and the controller; GRAPH_NODES adds the recorder.
+CONTROL_NODES = [spec for spec in GRAPH_NODES if spec.name != 'recorder_node']
 
 
 def ros_move_duration(method, duration, period):
@@ -166,12 +168,13 @@ def _demo_move(client, method, distance, duration, period, settle):
 
 
 def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,
-             settle=3.0, log_dir=None, progress=print):
+             settle=3.0, log_dir=None, progress=print, record=True):
     """Run one move per method on the ROS graph; rows of measured figures.
 
     The graph is started through swingfree_ros.process_group on a private loopback
-    domain (swingfree_ros.ros_env), as `swingfree bringup` does; the figures come from
-    the live topics via swingfree_ros.metrics (recording_metrics).
+    domain (swingfree_ros.ros_env), as `swingfree bringup` does, with the recorder
+    (bags as its parameters say) unless ``record`` is false; the figures come from the
+    live topics via swingfree_ros.metrics (recording_metrics).
     """
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
@@ -185,8 +188,8 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     os.environ.clear()
     os.environ.update(env)      # the in-process client joins the same private domain
     try:
-        rows = _run_methods(env, list(methods), overrides, log_dir, progress,
-                            (distance, duration, period, settle))
+        rows = _run_methods(env, GRAPH_NODES if record else CONTROL_NODES, list(methods),
+                            overrides, log_dir, progress, (distance, duration, period, settle))
     finally:
         os.environ.clear()
         os.environ.update(saved)
@@ -195,7 +198,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
             'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
 
 
-def _run_methods(env, pending, overrides, log_dir, progress, move):
+def _run_methods(env, nodes, pending, overrides, log_dir, progress, move):
     """Rows of the methods in ``pending``, restarting the graph after a swinging move."""
     from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
 
@@ -203,7 +206,7 @@ def _run_methods(env, pending, overrides, log_dir, progress, move):
     while pending:
         graphs += 1
         with ProcessGroup(env, log_dir / f'graph{graphs}') as group:
-            children = start_graph(group, overrides=overrides)
+            children = start_graph(group, nodes=nodes, overrides=overrides)
             progress(f'graph {graphs}: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
                      + f'; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
             with ShaperClient('swingfree_demo', record=DEMO_RECORD) as client:
@@ -270,7 +273,8 @@ def _run(args):
         raise ValueError(f'--settle must be >= 1.8 s (one swing period after the fit start), '
                          f'got {args.settle:g}')
     result = ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
-                      log_dir=args.log_dir, progress=(lambda line: None) if args.json
+                      log_dir=args.log_dir, record=not args.no_record,
+                      progress=(lambda line: None) if args.json
                       else (lambda line: print(line, flush=True)))
     if args.json:
         print(json.dumps(result, indent=2))
@@ -297,6 +301,9 @@ def register(subparsers):
                         help='ROS demo: recording time after each move (s, default 3)')
     parser.add_argument('--log-dir', default=None, metavar='DIR',
                         help='ROS demo: node logs (default: a new temporary directory)')
+    parser.add_argument('--no-record', action='store_true',
+                        help='ROS demo: without recorder_node (by default it writes bags as '
+                             'config/swingfree.yaml says: bags/swingfree_<UTC time>)')
     parser.add_argument('--out', default='out/demo', metavar='DIR',
                         help='--offline: plot directory, default out/demo')
     parser.add_argument('--json', action='store_true', help='print JSON')
