@@ -81,7 +81,7 @@ def _wait_recorder(client, bag_dir, timeout_s=20.0):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         subscribers = client.node.get_subscriptions_info_by_topic(common.TOPIC_SETPOINT)
-        if any(info.node_name == 'recorder_node' for info in subscribers):
+        if any(info.node_name.startswith('recorder_node') for info in subscribers):
             time.sleep(0.5)  # both discovery directions
             return
         time.sleep(0.05)

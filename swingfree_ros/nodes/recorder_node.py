@@ -19,6 +19,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -31,9 +33,12 @@ from swingfree_ros.nodes import common
 # Topic -> type of the graph (docs/architecture.md); the plan and move are transient-local.
 KNOWN_TOPICS = EXPECTED_TYPES
 LATCHED_TOPICS = {common.TOPIC_PLAN, common.TOPIC_MOVE}
-QUEUE_DEPTH = 1000
+QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at worst
+DRAIN_RATE_HZ = 100.0
 ROTATE_RATE_HZ = 10.0
 DISCOVERY_PERIOD_S = 0.5
+# No QoS-event handlers on the subscriptions (waitables the graph does not need).
+NO_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 ROTATE = object()     # queue item: close the open split if it is due
 ADD_TOPIC = object()  # queue item head: (ADD_TOPIC, topic, type, qos)
 
@@ -42,6 +47,10 @@ def default_bag_dir():
     """bags/swingfree_<UTC time> under the working directory."""
     stamp = datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')
     return str(Path('bags') / f'swingfree_{stamp}')
+
+
+def _never_called(message):
+    raise AssertionError('the inbox node is never spun')
 
 
 def message_class(msgtype):
@@ -88,10 +97,16 @@ class RecorderNode(Node):
         self._writer_thread = threading.Thread(target=self._write_loop, daemon=True)
         self._writer_thread.start()
         self._raw_subs = {}
+        # The subscriptions live on a node no executor spins: a timer drains them, so the
+        # cost per message is one take, not one executor wake-up (wait-set rebuild).
+        self._inbox = rclpy.create_node('recorder_node_inbox', context=self.context,
+                                        start_parameter_services=False)
+        self._sim_time = self.get_parameter('use_sim_time').value
         for topic in self.topics:
             if topic in KNOWN_TOPICS:
                 self._subscribe(topic, KNOWN_TOPICS[topic], reliable=True,
                                 latched=topic in LATCHED_TOPICS)
+        self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
         self._rotate_stats = common.loop_stats(ROTATE_RATE_HZ)
         self.create_timer(1.0 / ROTATE_RATE_HZ, self._rotate)
         if len(self._raw_subs) < len(self.topics):
@@ -108,14 +123,27 @@ class RecorderNode(Node):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                          else DurabilityPolicy.VOLATILE)
         self._queue.put((ADD_TOPIC, topic, msgtype, [make_qos(reliable, latched, qos.depth)]))
-        clock = self.get_clock()
-        put = self._queue.put
+        self._raw_subs[topic] = self._inbox.create_subscription(
+            message_class(msgtype), topic, _never_called, qos, raw=True,
+            event_callbacks=NO_EVENTS)
 
-        def on_message(data, topic=topic):
-            self.received[topic] += 1
-            put((topic, clock.now().nanoseconds, data))
-        self._raw_subs[topic] = self.create_subscription(
-            message_class(msgtype), topic, on_message, qos, raw=True)
+    def _drain(self):
+        """Take every message waiting in the subscriptions (receipt time from the rmw)."""
+        put = self._queue.put
+        sim_time = self._sim_time
+        for topic, subscription in list(self._raw_subs.items()):
+            handle = subscription.handle
+            taken = 0
+            with handle:
+                while True:
+                    message = handle.take_message(subscription.msg_type, True)
+                    if message is None:
+                        break
+                    stamp = (self.get_clock().now().nanoseconds if sim_time
+                             else message[1]['received_timestamp'])
+                    put((topic, stamp, message[0]))
+                    taken += 1
+            self.received[topic] += taken
 
     def _write_loop(self):
         """Apply queued items in order: messages, ADD_TOPIC, ROTATE, and None (close).
@@ -179,6 +207,8 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         """Drain the queue and close the open split so everything received is in the bag."""
+        self._drain()
+        self._inbox.destroy_node()
         self._queue.put(None)
         self._writer_thread.join()
         self.get_logger().info(f'closed {self.writer.path}: '
