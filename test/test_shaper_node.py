@@ -23,7 +23,7 @@ def shaper(process_group):
     """A running shaper_node (default parameters) and a client connected to it."""
     child = process_group.start_node(SHAPER, default_params_file())
     with ShaperClient('test_shaper_client', record=('setpoint',)) as client:
-        client.wait_for_graph(timeout=30.0, topics=('setpoint',))
+        client.wait_for_graph(timeout=30.0, topics=('setpoint',), controller=False)
         yield client, child, process_group
 
 

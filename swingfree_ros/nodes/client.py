@@ -172,16 +172,28 @@ class ShaperClient:
                 raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
             time.sleep(0.01)
 
-    def wait_for_graph(self, timeout: float = 30.0, topics=('setpoint', 'joint_states')) -> None:
-        """Block until the shaper's services answer and ``topics`` (FIELDS keys) flow."""
+    def wait_for_graph(self, timeout: float = 30.0,
+                       topics=('setpoint', 'joint_states', 'commands'), controller=True) -> None:
+        """Block until the shaper's services answer, ``topics`` (FIELDS keys) flow and, with
+        ``controller``, the controller reports (diagnostics, 1 Hz) its loop closed and its
+        output fully ramped in, so that a move started now is tracked from its start."""
         deadline = time.monotonic() + timeout
+
+        def left():
+            return max(0.0, deadline - time.monotonic())
         for client in self._triggers.values():
-            if not client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
+            if not client.wait_for_service(timeout_sec=left()):
                 raise TimeoutError(f'service {client.srv_name} not available')
-        if not self._parameters.wait_for_services(max(0.0, deadline - time.monotonic())):
+        if not self._parameters.wait_for_services(left()):
             raise TimeoutError(f'parameter services of {SHAPER_NODE} not available')
-        self._wait(lambda: set(topics) <= set(self.latest),
-                   max(0.0, deadline - time.monotonic()), ', '.join(topics))
+        self._wait(lambda: set(topics) <= set(self.latest), left(), ', '.join(topics))
+        if controller:
+            self._wait(self._controller_ready, left(), 'controller_node tracking')
+
+    def _controller_ready(self):
+        with self._lock:
+            status = self.diagnostics.get('/controller_node', {})
+        return status.get('watchdog_active') is False and status.get('output_ramp', 0) >= 1
 
     def _result(self, future, timeout, what):
         self._wait(future.done, timeout, what)
