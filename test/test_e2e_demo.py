@@ -1,6 +1,8 @@
 """`swingfree demo` on the ROS graph: one short run, and the offline path and bad input."""
 import json
 
+import pytest
+
 from swingfree_ros.cli.cmd_demo import ros_demo
 from swingfree_ros.cli.main import main
 
@@ -25,6 +27,11 @@ def test_demo_offline_path_is_kept(capsys, tmp_path):
     assert rows['ramp_cycloid']['residual'] < 1e-9
 
 
-def test_demo_refuses_an_unknown_method_before_starting_anything(capsys):
-    assert main(['demo', '--methods', 'zv,bogus']) == 2
-    assert 'unknown method(s) bogus' in capsys.readouterr().err
+@pytest.mark.parametrize('argv,message', [
+    (['--methods', 'zv,bogus'], 'unknown method(s) bogus'),
+    (['--rate', '5'], '--rate must be in 10..2000 Hz'),
+    (['--settle', '0.5'], '--settle must be >= 1.8 s'),
+])
+def test_demo_refuses_bad_input_before_starting_anything(capsys, argv, message):
+    assert main(['demo', *argv]) == 2
+    assert message in capsys.readouterr().err

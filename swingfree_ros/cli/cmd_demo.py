@@ -269,6 +269,8 @@ def _run(args):
         else:
             print_demo_table(result)
         return
+    if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
+        raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
     if args.settle < 1.8:
         raise ValueError(f'--settle must be >= 1.8 s (one swing period after the fit start), '
                          f'got {args.settle:g}')
