@@ -120,6 +120,24 @@ def _wait_subscribed(probe, publishers, process_group, count):
     probe.spin_for(1.0)  # both discovery directions, and the nodes' first ticks
 
 
+def _wait_recording(probe, topics, timeout_s=30.0):
+    """Until the recorder's diagnostics show messages received on ``topics`` (DDS matching
+    of the nodes' streams can take seconds on a loaded machine)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from swingfree_ros.nodes import common
+    received = {}
+
+    def on_diagnostics(message):
+        for status in message.status:
+            if status.name == '/recorder_node':
+                received.update(common.parse_diagnostic_values(status))
+    probe.node.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, on_diagnostics,
+                                   common.DIAGNOSTICS_QOS)
+    assert probe.spin_until(
+        lambda: all(received.get(f'received {t}', 0) > 0 for t in topics), timeout_s), received
+
+
 def _offset(new_bag, messages, topic=TOPIC_SETPOINT):
     """New receipt time minus recorded stamp of the replayed messages (s, median)."""
     old = np.array([ts for ts, t, _ in messages if t == topic])
@@ -140,6 +158,7 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
            [TOPIC_SETPOINT, TOPIC_JOINT_STATES, '/axis/true_state', TOPIC_COMMANDS])
     publishers = _publishers(probe, [TOPIC_SETPOINT])
     _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
+    _wait_recording(probe, [TOPIC_JOINT_STATES, '/axis/true_state', TOPIC_COMMANDS])
     messages = _recorded([TOPIC_SETPOINT])
     _replay(probe, publishers, messages)
     probe.spin_for(0.5)
@@ -186,6 +205,7 @@ def test_replayed_measurements_make_the_controller_repeat_its_commands(
            [TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_COMMANDS])
     publishers = _publishers(probe, [TOPIC_SETPOINT, TOPIC_JOINT_STATES])
     _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
+    _wait_recording(probe, [TOPIC_COMMANDS])
     messages = _recorded([TOPIC_SETPOINT, TOPIC_JOINT_STATES], t_from, t_to)
     _replay(probe, publishers, messages)
     assert recorder_group.stop_child(recorder_group.child('recorder_node')) == 0

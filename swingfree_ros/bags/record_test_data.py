@@ -30,7 +30,8 @@ SESSIONS = {
     ],
 }
 SETTLE_S = 3.0
-MAX_GAP_S = 0.02   # 10 periods at 500 Hz
+MAX_GAP_S = 0.02        # 10 periods at 500 Hz
+MAX_TRACKING_M = 5e-3   # the loop tracks the 0.3 m / 1.8 s moves within ~2 mm (DESIGN §5)
 RT_PRIORITY = 20
 
 
@@ -74,18 +75,34 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     return live
 
 
-def _wait_recorder(client, bag_dir, timeout_s=20.0):
-    """Until the recorder subscribes to the setpoint stream (its publisher sees a reader)."""
+def _wait_recorder(client, bag_dir, timeout_s=30.0):
+    """Until the recorder's diagnostics show it receiving every stream of the graph.
+
+    (Its subscriptions existing is not enough: under load DDS matching can take seconds,
+    and a move started meanwhile would be missing from the bag.)
+    """
     import time
+    from diagnostic_msgs.msg import DiagnosticArray
     from swingfree_ros.nodes import common
+    streams = (common.TOPIC_SETPOINT, common.TOPIC_JOINT_STATES, common.TOPIC_TRUE_STATE,
+               common.TOPIC_COMMANDS)
+    received = {}
+
+    def on_diagnostics(message):
+        for status in message.status:
+            if status.name == '/recorder_node':
+                received.update(common.parse_diagnostic_values(status))
+    subscription = client.node.create_subscription(
+        DiagnosticArray, common.TOPIC_DIAGNOSTICS, on_diagnostics, common.DIAGNOSTICS_QOS)
     deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        subscribers = client.node.get_subscriptions_info_by_topic(common.TOPIC_SETPOINT)
-        if any(info.node_name.startswith('recorder_node') for info in subscribers):
-            time.sleep(0.5)  # both discovery directions
-            return
-        time.sleep(0.05)
-    raise TimeoutError(f'recorder for {bag_dir} did not subscribe within {timeout_s} s')
+    try:
+        while not all(received.get(f'received {t}', 0) > 0 for t in streams):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'recorder for {bag_dir} not receiving every stream within '
+                                   f'{timeout_s} s: {received}')
+            time.sleep(0.05)
+    finally:
+        client.node.destroy_subscription(subscription)
 
 
 def rt_permitted(priority):
@@ -114,9 +131,9 @@ def stream_gaps(bag_dir):
 def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S, rt_priority=RT_PRIORITY):
     """Re-record every session into ``out_dir/<name>`` (replacing old bags).
 
-    A recording with a stream gap over ``max_gap_s`` is recorded again (up to
-    ``attempts`` times); then RuntimeError names the gap.  Without permission for
-    SCHED_FIFO (``rt_priority``) the nodes run at normal priority.
+    A recording with a stream gap over ``max_gap_s`` or a move tracked worse than
+    MAX_TRACKING_M is recorded again (up to ``attempts`` times); then RuntimeError.
+    Without permission for SCHED_FIFO (``rt_priority``) the nodes run at normal priority.
     """
     if rt_priority and not rt_permitted(rt_priority):
         rt_priority = 0
@@ -128,9 +145,11 @@ def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S, rt_priority=RT_PR
             shutil.rmtree(out / name, ignore_errors=True)
             results[name] = record_session(out / name, moves, rt_priority=rt_priority)
             gap = stream_gaps(out / name)
-            if gap <= max_gap_s:
+            tracking = max(m['max_tracking_error_m'] for m in results[name])
+            if gap <= max_gap_s and tracking <= MAX_TRACKING_M:
                 break
         else:
-            raise RuntimeError(f'{out / name}: streams had a {gap * 1e3:.0f} ms gap in each of '
-                               f'{attempts} attempts (machine too busy); try again later')
+            raise RuntimeError(f'{out / name}: a {gap * 1e3:.0f} ms stream gap or '
+                               f'{tracking * 1e3:.1f} mm tracking error in each of {attempts} '
+                               'attempts (machine too busy?); try again later')
     return results
