@@ -139,8 +139,9 @@ class RecorderNode(Node):
                     message = handle.take_message(subscription.msg_type, True)
                     if message is None:
                         break
-                    stamp = (self.get_clock().now().nanoseconds if sim_time
-                             else message[1]['received_timestamp'])
+                    stamp = 0 if sim_time else message[1]['received_timestamp']
+                    if not stamp:  # sim time, or an rmw that does not report receipt
+                        stamp = self.get_clock().now().nanoseconds
                     put((topic, stamp, message[0]))
                     taken += 1
             self.received[topic] += taken
