@@ -3,8 +3,10 @@
 Subscriptions are raw (``raw=True``): the serialized CDR bytes go into the bag
 as received, nothing is decoded or re-encoded.  QoS matches the publishers
 (reliable; transient-local for the plan and the move, so a recorder started
-after a move was planned still records it).  The subscriber queues are deep so
-the DDS layer keeps accepting samples while a split is being closed.  Writing
+after a move was planned still records it).  The subscriptions belong to a node
+that no executor spins; a 100 Hz timer takes what they hold (receipt time from the
+rmw), which costs a take per message instead of an executor wake-up, and their
+queues are deep (1000) so DDS keeps accepting samples between two drains.  Writing
 goes through :class:`swingfree_ros.bags.writer.SplitWriter` (splits of
 ``split_period`` seconds) in a writer thread: closing a split takes ~0.1 s of YAML
 and file work, which must not delay the receipt times or the subscriptions.  On
