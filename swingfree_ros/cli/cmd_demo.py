@@ -131,7 +131,7 @@ ROS_METHODS = ('ramp_cycloid', 'zv', 'zvd', 'ei', 'ramp_custom', 'cycloid')
 # The rig's pendulum is undamped: a move that leaves more residual than this would
 # spoil the next measurement, so the next method gets a freshly started graph.
 CARRY_OVER = 0.02
-DEMO_RECORD = ('joint_states', 'true_state', 'setpoint', 'commands')
+DEMO_RECORD = ('joint_states', 'setpoint')    # what the table needs; each costs CPU
 # The shaper, the simulated axis and the controller; GRAPH_NODES adds the recorder.
 CONTROL_NODES = [spec for spec in GRAPH_NODES if spec.name != 'recorder_node']
 

@@ -74,8 +74,8 @@ def recording_metrics(move: dict, recording: dict) -> dict:
 class ShaperClient:
     """Move requests to /shaper_node and recordings of the graph's topics.
 
-    ``record``: the topics (keys of FIELDS) whose messages are stored while a
-    recording runs; the latest message of each is always kept.
+    ``record``: the topics (keys of FIELDS) subscribed to and stored while a recording
+    runs (the setpoint is always subscribed); the latest message of each is kept.
     """
 
     def __init__(self, name: str = 'swingfree_client', record=tuple(FIELDS)):
@@ -92,14 +92,18 @@ class ShaperClient:
         self.moves = []
         self.diagnostics = {}     # node name -> {'level', 'message', **values}
         node = self.node
-        node.create_subscription(JointState, common.TOPIC_JOINT_STATES,
-                                 self._on_joint_states, common.STREAM_QOS)
-        node.create_subscription(JointState, common.TOPIC_TRUE_STATE,
-                                 self._on_true_state, common.STREAM_QOS)
-        node.create_subscription(JointTrajectory, common.TOPIC_SETPOINT,
-                                 self._on_setpoint, common.STREAM_QOS)
-        node.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS,
-                                 self._on_commands, common.STREAM_QOS)
+        streams = {
+            'joint_states': (JointState, common.TOPIC_JOINT_STATES, self._on_joint_states),
+            'true_state': (JointState, common.TOPIC_TRUE_STATE, self._on_true_state),
+            'setpoint': (JointTrajectory, common.TOPIC_SETPOINT, self._on_setpoint),
+            'commands': (Float64MultiArray, common.TOPIC_COMMANDS, self._on_commands),
+        }
+        # Each servo-rate subscription costs this process ~10 % of a core: only the
+        # recorded ones, plus the setpoint (start position, end of a move).
+        self.subscribed = self._record | {'setpoint'}
+        for topic in self.subscribed:
+            message_type, name, callback = streams[topic]
+            node.create_subscription(message_type, name, callback, common.STREAM_QOS)
         node.create_subscription(String, common.TOPIC_MOVE, self._on_move, common.LATCHED_QOS)
         node.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS,
                                  self._on_diagnostics, common.DIAGNOSTICS_QOS)
@@ -172,11 +176,13 @@ class ShaperClient:
                 raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
             time.sleep(0.01)
 
-    def wait_for_graph(self, timeout: float = 30.0,
-                       topics=('setpoint', 'joint_states', 'commands'), controller=True) -> None:
-        """Block until the shaper's services answer, ``topics`` (FIELDS keys) flow and, with
-        ``controller``, the controller reports (diagnostics, 1 Hz) its loop closed and its
-        output fully ramped in, so that a move started now is tracked from its start."""
+    def wait_for_graph(self, timeout: float = 30.0, topics=None, controller=True) -> None:
+        """Block until the shaper's services answer, ``topics`` (default: the subscribed
+        ones) flow and, with ``controller``, the controller reports (diagnostics, 1 Hz) its
+        loop closed and its output fully ramped in, so a move started now is tracked."""
+        topics = self.subscribed if topics is None else set(topics)
+        if not topics <= self.subscribed:
+            raise ValueError(f'topics {sorted(topics - self.subscribed)} are not subscribed')
         deadline = time.monotonic() + timeout
 
         def left():
