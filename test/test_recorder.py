@@ -189,3 +189,35 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
     assert report.counts['/controller/commands'] >= len(recovered) - 1
     assert report.lost and report.lost[-1]['reason'].startswith('no complete chunk')
     assert not any(p.is_dir() for p in Path(bag_dir).iterdir())
+
+
+def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp_path):
+    """The whole graph: the recorder is killed 1.2 s into a 1.8 s move; after repair the
+    bag identifies the move and holds its measurements up to at most ~1 s before."""
+    from swingfree_ros.bags.record_test_data import wait_recorder_receiving
+    from swingfree_ros.nodes.client import ShaperClient
+    from swingfree_ros.process_group import GRAPH_NODES, start_graph
+    bag_dir = tmp_path / 'bag'
+    start_graph(process_group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
+    recorder = process_group.start_node(RECORDER, overrides={'bag_dir': str(bag_dir)})
+    with ShaperClient('sigkill_mid_move', record=()) as client:
+        client.wait_for_graph(timeout=60.0)
+        wait_recorder_receiving(client, bag_dir)
+        ok, reason = client.set_parameters({'method': 'zv', 'target_m': 0.45,
+                                            'duration_s': 1.8, 'period_s': 1.4})
+        assert ok, reason
+        success, message, move = client.start_move()
+        assert success, message
+        time.sleep(max(0.0, move['start_time'] + 1.2 - time.time()))
+        killed_at = time.time()
+        os.kill(recorder.pid, signal.SIGKILL)
+        recorder.process.wait(timeout=10)
+    report = repair(bag_dir)
+    assert report.kept  # the closed splits open as they are
+    with open_bag(bag_dir) as bag:
+        moves = bag.moves()
+        states = bag.series('/axis/joint_states')
+    assert [m.info['move_id'] for m in moves] == [move['move_id']]
+    assert moves[0].plan is not None and moves[0].info['method'] == 'zv'
+    assert killed_at - states.t[-1] <= SPLIT_PERIOD_S + KILL_SLACK_S
+    assert states.stamp[-1] > move['start_time']  # part of the move itself is in the bag

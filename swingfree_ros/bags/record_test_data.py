@@ -60,7 +60,7 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
             'bag_dir': str(bag_dir.resolve()), 'storage': storage, 'compression': compression})
         with ShaperClient('record_test_data') as client:
             client.wait_for_graph()
-            _wait_recorder(client, bag_dir)
+            wait_recorder_receiving(client, bag_dir)
             for parameters in moves:
                 move, recording = client.run_move(parameters, settle=settle_s)
                 live.append({'move_id': move['move_id'], 'method': move['method'],
@@ -75,7 +75,7 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     return live
 
 
-def _wait_recorder(client, bag_dir, timeout_s=30.0):
+def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
     """Until the recorder's diagnostics show it receiving every stream of the graph.
 
     (Its subscriptions existing is not enough: under load DDS matching can take seconds,
