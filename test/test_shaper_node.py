@@ -122,3 +122,20 @@ def test_signal_shuts_down_cleanly(shaper, signum):
     child.process.send_signal(signum)
     assert child.process.wait(timeout=10) == 0
     assert 'Traceback' not in child.log_path.read_text()
+
+
+def test_diagnostics_report_state_timing_and_the_last_refusal(shaper):
+    client, _, _ = shaper
+    assert client.set_parameters({'method': 'zv', 'duration_s': 0.5})[0]
+    success, message, _ = client.start_move()
+    assert not success
+
+    def reported():
+        status = client.diagnostics.get('/shaper_node', {})
+        return status.get('last_refusal') == message
+    client.wait_for(reported, 5.0, 'the refusal on /diagnostics')
+    status = client.diagnostics['/shaper_node']
+    assert status['state'] == 'idle' and status['refusals'] == 1
+    assert status['nominal_rate_hz'] == 500.0
+    assert {'rate_hz', 'period_p99_ms', 'jitter_max_ms', 'overruns'} <= set(status)
+    assert message in status['message']

@@ -169,7 +169,8 @@ class ShaperClient:
         """The client node's clock in seconds (the clock the nodes stamp with)."""
         return self.node.get_clock().now().nanoseconds * 1e-9
 
-    def _wait(self, condition, timeout, what):
+    def wait_for(self, condition, timeout, what):
+        """Poll ``condition()`` (the spin thread updates state); TimeoutError names ``what``."""
         deadline = time.monotonic() + timeout
         while not condition():
             if time.monotonic() > deadline:
@@ -192,9 +193,9 @@ class ShaperClient:
                 raise TimeoutError(f'service {client.srv_name} not available')
         if not self._parameters.wait_for_services(left()):
             raise TimeoutError(f'parameter services of {SHAPER_NODE} not available')
-        self._wait(lambda: set(topics) <= set(self.latest), left(), ', '.join(topics))
+        self.wait_for(lambda: set(topics) <= set(self.latest), left(), ', '.join(topics))
         if controller:
-            self._wait(self._controller_ready, left(), 'controller_node tracking')
+            self.wait_for(self._controller_ready, left(), 'controller_node tracking')
 
     def _controller_ready(self):
         with self._lock:
@@ -202,7 +203,7 @@ class ShaperClient:
         return status.get('watchdog_active') is False and status.get('output_ramp', 0) >= 1
 
     def _result(self, future, timeout, what):
-        self._wait(future.done, timeout, what)
+        self.wait_for(future.done, timeout, what)
         return future.result()
 
     # -- parameters and services ---------------------------------------------------------
@@ -259,7 +260,7 @@ class ShaperClient:
         return success, message, move
 
     def _wait_new_move(self, known, timeout):
-        self._wait(lambda: len(self.moves) > known, timeout, f'the move on {common.TOPIC_MOVE}')
+        self.wait_for(lambda: len(self.moves) > known, timeout, f'the move on {common.TOPIC_MOVE}')
         with self._lock:
             return self.moves[-1]
 
@@ -279,7 +280,7 @@ class ShaperClient:
 
         A stop published while waiting supersedes the move being waited for.
         """
-        self._wait(lambda: self._ended(settle), timeout, 'the end of the move')
+        self.wait_for(lambda: self._ended(settle), timeout, 'the end of the move')
 
     # -- recording -----------------------------------------------------------------------
     def start_recording(self) -> None:
