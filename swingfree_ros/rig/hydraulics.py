@@ -102,6 +102,7 @@ class _AxisBase:
         valve = params.valve
         self._kv, self._o, self._alk = (valve.flow_coefficient_m3_per_s_sqrt_pa, valve.overlap,
                                         valve.leakage_opening)
+        self._flows = self._make_flows()
         self.t = 0.0
 
     @property
@@ -111,15 +112,12 @@ class _AxisBase:
     def openings(self, s):
         """(a_PA = a_BT, a_PB = a_AT) of the four-edge valve at spool position ``s``."""
         s = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
-        o, alk = self._o, self._alk
-        if s > o:
-            return s - o + alk, alk
-        if s < -o:
-            return alk, -s - o + alk
-        return alk, alk
+        kp, km = self._flows(s)
+        return kp / self._kv, km / self._kv
 
     def _make_flows(self):
-        """``openings`` times Kv as a closure for the inner loop (``s`` already within ±1)."""
+        """Kv times the openings as a closure for the inner loop (``s`` already within ±1):
+        the one definition of the valve's opening law (DESIGN.md section 4)."""
         kv, o, alk = self._kv, self._o, self._alk
         leak = kv * alk
 
@@ -186,7 +184,6 @@ class CompressibleAxis(_AxisBase):
         self._mr = self._m * self._r
         self._mgr = self._m * self._g * self._r
         self._deriv = self._make_deriv()
-        self._flows = self._make_flows()
         self.equilibrium_pressures, self.equilibrium_command = self._equilibrium()
         self.reset()
 
