@@ -22,6 +22,8 @@ rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
 import numpy as np
 from scipy.optimize import brentq
 
+from swingfree_ros.physics import GRAVITY, swing_per_deflection
+
 
 def complex_frequency(omega, zeta=0.0):
     """p = -zeta w + i w sqrt(1 - zeta^2): the free-oscillation pole of the swing."""
@@ -116,6 +118,6 @@ def plan_band_width(plan, tolerance=0.05, zeta=None):
     return band_width(lambda r: residual_vs_ratio(plan, r, zeta), tolerance)
 
 
-def swing_amplitude_deg(residual_value, distance, omega, g=9.81):
+def swing_amplitude_deg(residual_value, distance, omega, g=GRAVITY):
     """Swing angle amplitude (degrees) of a residual (DESIGN.md: theta = res |Y| w^2 / g)."""
-    return np.degrees(np.asarray(residual_value) * abs(distance) * omega ** 2 / g)
+    return np.degrees(np.asarray(residual_value) * abs(distance) * swing_per_deflection(omega, g))

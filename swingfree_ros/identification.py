@@ -24,10 +24,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from swingfree_ros.analysis import complex_frequency, residual
+from swingfree_ros.physics import swing_per_deflection
 from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
 from swingfree_ros.shaping.stop import plan_stop
 
-G = 9.81
 #: plausible swing frequencies (rad/s): periods from about 0.3 s to 6 s.
 OMEGA_RANGE = (1.0, 20.0)
 #: plausible damping ratios of a pendulum on a pivot.
@@ -342,7 +342,7 @@ def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDEN
             unit = plan_move(MoveSpec('cycloid', duration=stretch * period, distance=1.0,
                                       omega_n=omega_guess))
             excitation = float(residual(unit, omega_guess))
-            distance = np.radians(amplitude) * G / (excitation * omega_guess ** 2)
+            distance = np.radians(amplitude) / (excitation * swing_per_deflection(omega_guess))
             spec = MoveSpec('cycloid', duration=stretch * period, start=start,
                             distance=sign * distance, omega_n=omega_guess)
             try:
@@ -363,7 +363,8 @@ def plan_swing_cancel(estimate, t_start, position, limits=None):
     """
     theta, rate = estimate.swing_at(t_start)
     omega, zeta = estimate.omega_n, estimate.zeta_for_shaping
-    e, e_dot = theta * G / omega ** 2, rate * G / omega ** 2
+    per_deflection = swing_per_deflection(omega)
+    e, e_dot = theta / per_deflection, rate / per_deflection
     pole = complex_frequency(omega, zeta)
     imag = -e * pole.imag
     real = (-e_dot * pole.imag - pole.real * imag) / pole.imag

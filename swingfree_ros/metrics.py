@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-G = 9.81
+from swingfree_ros.physics import GRAVITY, swing_per_deflection
+
 #: samples of the coarse frequency search on each side of the expected ω (2.5 % apart
 #: at the default search: far finer than the width of the fit's minimum).
 _SEARCH_POINTS = 12
@@ -80,13 +81,13 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
     return float(_fit(s, values, w, zeta)[0][0])
 
 
-def residual_from_amplitude(amp_rad, distance, omega_n, g=G):
+def residual_from_amplitude(amp_rad, distance, omega_n, g=GRAVITY):
     """Relative residual (1.0 = unshaped step) from a swing amplitude: θ = (ωn²/g)(xe − y)."""
     if distance == 0.0:
         raise ValueError('distance must be non-zero')
     if not omega_n > 0.0:
         raise ValueError(f'omega_n must be positive, got {omega_n!r}')
-    return float(amp_rad) * g / (omega_n ** 2 * abs(distance))
+    return float(amp_rad) / (swing_per_deflection(omega_n, g) * abs(distance))
 
 
 def move_metrics(t, setpoint, position, swing, *, move_start, duration, distance, target,

@@ -20,12 +20,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from swingfree_ros import analysis
+from swingfree_ros.physics import GRAVITY, inertia_for_frequency
 from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.simulation import simulate_closed_loop
 
-G = 9.81
 RATIOS = np.linspace(0.5, 1.5, 201)
 
 
@@ -46,8 +46,7 @@ class PaperCase:
     @property
     def inertia_g(self):
         """IG giving the period: eq. 5 solved for IG."""
-        return self.mass * G * self.cg_distance / self.omega ** 2 \
-            - self.mass * self.cg_distance ** 2
+        return inertia_for_frequency(self.mass, self.cg_distance, self.omega)
 
     def plan(self, method, duration=None, **extra):
         return plan_move(MoveSpec(method, self.duration if duration is None else duration,
@@ -65,7 +64,7 @@ def pendulum_response(plan, case, t_end, points=1501):
     def rhs(t, state):
         acc = plan.sample(np.array(t))[2]
         return [state[1], -(m * r * math.cos(state[0]) * acc
-                            + m * G * r * math.sin(state[0])) / i0]
+                            + m * GRAVITY * r * math.sin(state[0])) / i0]
 
     state = np.zeros(2)
     theta = np.zeros_like(t_eval)

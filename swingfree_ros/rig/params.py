@@ -10,6 +10,7 @@ from pathlib import Path
 
 import yaml
 
+from swingfree_ros import physics
 from swingfree_ros.paths import config_path
 
 DEFAULT_FILE = 'rig_default.yaml'
@@ -112,7 +113,7 @@ class Pendulum:
     mass_kg: float = 2.0
     cg_distance_m: float = 0.40
     inertia_cg_kg_m2: float = 0.0676
-    gravity_m_per_s2: float = 9.81
+    gravity_m_per_s2: float = physics.GRAVITY
 
     def validate(self, prefix):
         _check(f'{prefix}.mass_kg', self.mass_kg, 0.0, low_open=True)
@@ -128,8 +129,8 @@ class Pendulum:
     @property
     def omega_n(self):
         """Natural frequency of small swings, ωn = sqrt(m g r / I0) (paper eq. 5)."""
-        return math.sqrt(self.mass_kg * self.gravity_m_per_s2 * self.cg_distance_m
-                         / self.inertia_pivot_kg_m2)
+        return physics.natural_frequency(self.mass_kg, self.cg_distance_m,
+                                         self.inertia_cg_kg_m2, self.gravity_m_per_s2)
 
     @property
     def period_s(self):
@@ -144,8 +145,8 @@ class Pendulum:
         _check('true_period_s', period_s, 0.0, low_open=True)
         omega = 2.0 * math.pi / period_s
         limit = 2.0 * math.pi * math.sqrt(self.cg_distance_m / self.gravity_m_per_s2)
-        inertia_cg = (self.mass_kg * self.gravity_m_per_s2 * self.cg_distance_m / omega ** 2
-                      - self.mass_kg * self.cg_distance_m ** 2)
+        inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
+                                                   self.gravity_m_per_s2)
         if inertia_cg < 0.0:
             raise RigParameterError(
                 f'true_period_s = {period_s} is shorter than the point-mass limit '

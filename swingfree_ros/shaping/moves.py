@@ -15,24 +15,24 @@ from typing import Callable, Optional, Tuple
 
 import numpy as np
 
+from swingfree_ros import physics
 from swingfree_ros.analysis import impulse_transform, residual
+from swingfree_ros.physics import GRAVITY
 from swingfree_ros.shaping.impulse import SHAPERS, shaper
 from swingfree_ros.shaping.profiles import PROFILES
 from swingfree_ros.shaping.ramp import ramp_split
-
-G = 9.81
 
 
 class MoveRejected(ValueError):
     """A move that cannot be planned as asked (too short, over a limit)."""
 
 
-def natural_frequency(m, r, ig, g=G):
-    """Swing natural frequency of a compound pendulum, paper eq. 5: sqrt(m g r / I0)."""
+def natural_frequency(m, r, ig, g=GRAVITY):
+    """Swing natural frequency of a compound pendulum, paper eq. 5, with its inputs checked."""
     for name, value in (('mass m', m), ('distance r', r), ('g', g)):
         _positive(name, value)
     _finite_nonnegative('inertia IG', ig)
-    return math.sqrt(m * g * r / (ig + m * r * r))
+    return physics.natural_frequency(m, r, ig, g)
 
 
 def _finite(name, value):

@@ -1,0 +1,26 @@
+"""The pendulum facts every layer shares (paper section 2, DESIGN.md section 2).
+
+One definition each: gravity, the compound pendulum's natural frequency (eq. 5) and
+its inverse, and the link between the swing angle and the analogous system's
+deflection, theta = (wn^2 / g)(xe - y).
+"""
+import math
+
+#: Standard gravity (m/s^2); also the rig file's default ``pendulum.gravity_m_per_s2``.
+GRAVITY = 9.81
+
+
+def natural_frequency(m, r, ig, g=GRAVITY):
+    """Small-swing natural frequency sqrt(m g r / I0), I0 = IG + m r^2 (paper eq. 5)."""
+    return math.sqrt(m * g * r / (ig + m * r * r))
+
+
+def inertia_for_frequency(m, r, omega, g=GRAVITY):
+    """IG that gives the natural frequency ``omega`` (eq. 5 solved for IG); negative when
+    ``omega`` exceeds the point-mass limit sqrt(g / r)."""
+    return m * g * r / omega ** 2 - m * r * r
+
+
+def swing_per_deflection(omega, g=GRAVITY):
+    """Swing angle (rad) per metre of analogous-system deflection xe - y: wn^2 / g."""
+    return omega ** 2 / g
