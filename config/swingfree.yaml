@@ -46,7 +46,6 @@ shaper_node:
     period_s: 1.4
     pendulum_mass_kg: 0.0         # with pendulum_cg_distance_m, pendulum_inertia_cg_kg_m2
     pendulum_cg_distance_m: 0.0
-    pendulum_inertia_cg_kg_m2: -1.0   # negative = the rig file's IG
     pendulum_inertia_cg_kg_m2: 0.0
     damping: 0.0
     ei_tolerance: 0.05
