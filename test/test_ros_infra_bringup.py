@@ -59,9 +59,10 @@ def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):
     assert 'at 200 Hz' in _wait_up(tmp_path, 'controller_node', 'position controller')
     bringup.send_signal(signal.SIGINT)
     stopped = json.loads(bringup.stdout.readline())
-    assert bringup.wait(timeout=30) == 0
+    logs = {name: (tmp_path / f'{name}.log').read_text() for name in pids}
+    assert bringup.wait(timeout=30) == 0, (stopped, logs, bringup.stderr.read())
     assert stopped['reason'] == 'SIGINT received'
-    assert stopped['exit_codes'] == {name: 0 for name in pids}
+    assert stopped['exit_codes'] == {name: 0 for name in pids}, (stopped, logs)
     assert not any(_alive(pid) for pid in pids.values())
     assert 'Traceback' not in (tmp_path / 'axis_sim_node.log').read_text()
 
