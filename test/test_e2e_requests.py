@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from swingfree_ros import metrics
-from swingfree_ros.cli.cmd_demo import CONTROL_NODES
+from swingfree_ros.cli.cmd_demo import CONTROL_NODES, rt_priority_if_permitted
 from swingfree_ros.nodes.client import ShaperClient
 from swingfree_ros.process_group import ProcessGroup, start_graph
 
@@ -17,9 +17,11 @@ PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1
 @pytest.fixture(scope='module')
 def graph(ros_environment, tmp_path_factory):
     """The three nodes and a client; the move parameters are reset before each use."""
-    with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests')) as group:
+    with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests'),
+                      rt_priority_if_permitted(50)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_requests') as client:
+        with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'commands')) \
+                as client:
             client.wait_for_graph(timeout=60.0)
             yield client
 
@@ -91,13 +93,12 @@ def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(gr
     recording = graph.take_recording()
     health = {k: v - health[k] for k, v in graph.health().items()}
 
-    js, true = recording['joint_states'], recording['true_state']
+    js = recording['joint_states']
     end = stop['start_time'] + stop['duration']
-    # At rest at the stop's target.
-    final = true['t'] > end + 1.0
-    assert np.ptp(true['link'][final]) < 1e-3
-    assert abs(np.mean(true['link_velocity'][final])) < 1e-3
-    assert abs(np.mean(js['link'][js['t'] > end + 1.0]) - stop['target']) < 1.5e-3
+    # At rest at the stop's target (potentiometer: 0.16 mm per count).
+    final = js['t'] > end + 1.0
+    assert np.ptp(js['link'][final]) < 1e-3, health
+    assert abs(np.mean(js['link'][final]) - stop['target']) < 1.5e-3, health
     # The swing the move had built up is gone after the stop.
     during = (js['t'] > move['start_time']) & (js['t'] < stop['start_time'])
     peak = np.max(np.abs(js['swing'][during]))

@@ -7,6 +7,8 @@ import json
 import math
 import os
 from pathlib import Path
+import subprocess
+import sys
 import tempfile
 
 import numpy as np
@@ -136,6 +138,22 @@ DEMO_RECORD = ('joint_states', 'setpoint')    # what the table needs; each costs
 CONTROL_NODES = [spec for spec in GRAPH_NODES if spec.name != 'recorder_node']
 
 
+def rt_priority_if_permitted(priority):
+    """``priority`` if processes started from here may run under SCHED_FIFO, else 0.
+
+    Probed on a short-lived child, as ProcessGroup sets it on its children.
+    """
+    child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(1)'])
+    try:
+        os.sched_setscheduler(child.pid, os.SCHED_FIFO, os.sched_param(priority))
+        return priority
+    except (PermissionError, OSError):
+        return 0
+    finally:
+        child.kill()
+        child.wait()
+
+
 def ros_move_duration(method, duration, period):
     """Total time of ``method`` in the ROS demo: shapers keep the base time ``duration -
     tn/2`` of the paper's ZV case (as ``paper_move_plan`` does when a shaper is too long),
@@ -168,13 +186,14 @@ def _demo_move(client, method, distance, duration, period, settle):
 
 
 def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,
-             settle=3.0, log_dir=None, progress=print, record=True):
+             settle=3.0, log_dir=None, progress=print, record=True, rt_priority=0):
     """Run one move per method on the ROS graph; rows of measured figures.
 
     The graph is started through swingfree_ros.process_group on a private loopback
     domain (swingfree_ros.ros_env), as `swingfree bringup` does, with the recorder
-    (bags as its parameters say) unless ``record`` is false; the figures come from the
-    live topics via swingfree_ros.metrics (recording_metrics).
+    (bags as its parameters say) unless ``record`` is false, the nodes under SCHED_FIFO
+    if ``rt_priority`` > 0; the figures come from the live topics via
+    swingfree_ros.metrics (recording_metrics).
     """
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
@@ -189,7 +208,8 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     os.environ.update(env)      # the in-process client joins the same private domain
     try:
         rows = _run_methods(env, GRAPH_NODES if record else CONTROL_NODES, list(methods),
-                            overrides, log_dir, progress, (distance, duration, period, settle))
+                            overrides, log_dir, progress, (distance, duration, period, settle),
+                            rt_priority)
     finally:
         os.environ.clear()
         os.environ.update(saved)
@@ -198,14 +218,14 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
             'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
 
 
-def _run_methods(env, nodes, pending, overrides, log_dir, progress, move):
+def _run_methods(env, nodes, pending, overrides, log_dir, progress, move, rt_priority):
     """Rows of the methods in ``pending``, restarting the graph after a swinging move."""
     from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
 
     rows, graphs = [], 0
     while pending:
         graphs += 1
-        with ProcessGroup(env, log_dir / f'graph{graphs}') as group:
+        with ProcessGroup(env, log_dir / f'graph{graphs}', rt_priority) as group:
             children = start_graph(group, nodes=nodes, overrides=overrides)
             progress(f'graph {graphs}: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
                      + f'; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
@@ -276,6 +296,7 @@ def _run(args):
                          f'got {args.settle:g}')
     result = ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
                       log_dir=args.log_dir, record=not args.no_record,
+                      rt_priority=args.rt_priority,
                       progress=(lambda line: None) if args.json
                       else (lambda line: print(line, flush=True)))
     if args.json:
@@ -303,6 +324,9 @@ def register(subparsers):
                         help='ROS demo: recording time after each move (s, default 3)')
     parser.add_argument('--log-dir', default=None, metavar='DIR',
                         help='ROS demo: node logs (default: a new temporary directory)')
+    parser.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                        help='ROS demo: run the nodes under SCHED_FIFO priority N (1..99; needs '
+                             'root or CAP_SYS_NICE), as servo loops run; default 0 = normal')
     parser.add_argument('--no-record', action='store_true',
                         help='ROS demo: without recorder_node (by default it writes bags as '
                              'config/swingfree.yaml says: bags/swingfree_<UTC time>)')
