@@ -3,14 +3,14 @@ import json
 
 import pytest
 
-from swingfree_ros.cli.cmd_demo import ros_demo, rt_priority_if_permitted
+from swingfree_ros.cli.cmd_demo import DEMO_RT_PRIORITY, ros_demo, rt_priority_if_permitted
 from swingfree_ros.cli.main import main
 
 
 def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(tmp_path):
     lines = []
     result = ros_demo(['zv'], settle=2.0, log_dir=tmp_path, progress=lines.append,
-                      record=False, rt_priority=rt_priority_if_permitted(50))
+                      record=False, rt_priority=rt_priority_if_permitted(DEMO_RT_PRIORITY))
     (row,) = result['rows']
     assert row['method'] == 'zv' and 'error' not in row
     assert abs(abs(row['target'] - row['start']) - 0.3) < 1e-9

@@ -7,7 +7,7 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 """
 import pytest
 
-from swingfree_ros.cli.cmd_demo import CONTROL_NODES, rt_priority_if_permitted
+from swingfree_ros.cli.cmd_demo import CONTROL_NODES, DEMO_RT_PRIORITY, rt_priority_if_permitted
 from swingfree_ros.nodes.client import recording_metrics, ShaperClient
 from swingfree_ros.process_group import ProcessGroup, start_graph
 
@@ -15,9 +15,6 @@ DISTANCE = 0.3
 SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods
 TARGET_TOLERANCE_M = 1.5e-3
 METHODS = ('ramp_cycloid', 'zv', 'cycloid')
-# Servo loops run under SCHED_FIFO where permitted, so other load on the machine does
-# not starve the real-time graph (without permission the nodes run normally).
-RT_PRIORITY = 50
 
 
 @pytest.fixture(scope='module')
@@ -25,7 +22,9 @@ def runs(ros_environment, tmp_path_factory):
     """Run the three moves once; yields ({method: (move, metrics)}, exit codes, log dir)."""
     log_dir = tmp_path_factory.mktemp('e2e_moves')
     results = {}
-    with ProcessGroup(ros_environment, log_dir, rt_priority_if_permitted(RT_PRIORITY)) as group:
+    # SCHED_FIFO where permitted, as the demo: other load then does not starve the graph.
+    priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
+    with ProcessGroup(ros_environment, log_dir, priority) as group:
         start_graph(group, nodes=CONTROL_NODES)
         with ShaperClient('e2e_moves', record=('joint_states', 'setpoint')) as client:
             client.wait_for_graph(timeout=60.0)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from swingfree_ros import metrics
-from swingfree_ros.cli.cmd_demo import CONTROL_NODES, rt_priority_if_permitted
+from swingfree_ros.cli.cmd_demo import CONTROL_NODES, DEMO_RT_PRIORITY, rt_priority_if_permitted
 from swingfree_ros.nodes.client import ShaperClient
 from swingfree_ros.process_group import ProcessGroup, start_graph
 
@@ -18,7 +18,7 @@ PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1
 def graph(ros_environment, tmp_path_factory):
     """The three nodes and a client; the move parameters are reset before each use."""
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests'),
-                      rt_priority_if_permitted(50)) as group:
+                      rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
         with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'commands')) \
                 as client:

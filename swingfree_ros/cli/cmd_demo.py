@@ -134,6 +134,10 @@ ROS_METHODS = ('ramp_cycloid', 'zv', 'zvd', 'ei', 'ramp_custom', 'cycloid')
 # spoil the next measurement, so the next method gets a freshly started graph.
 CARRY_OVER = 0.02
 DEMO_RECORD = ('joint_states', 'setpoint')    # what the table needs; each costs CPU
+# SCHED_FIFO priority of the demo's nodes where permitted: other load on the machine
+# then does not starve the real-time graph (measured here: tracking errors of cm and
+# residuals of 5-80 % under load without it, < 2 mm and the planned residuals with it).
+DEMO_RT_PRIORITY = 50
 # The shaper, the simulated axis and the controller; GRAPH_NODES adds the recorder.
 CONTROL_NODES = [spec for spec in GRAPH_NODES if spec.name != 'recorder_node']
 
@@ -227,8 +231,10 @@ def _run_methods(env, nodes, pending, overrides, log_dir, progress, move, rt_pri
         graphs += 1
         with ProcessGroup(env, log_dir / f'graph{graphs}', rt_priority) as group:
             children = start_graph(group, nodes=nodes, overrides=overrides)
+            scheduling = f'SCHED_FIFO {rt_priority}' if rt_priority else 'normal scheduling'
             progress(f'graph {graphs}: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
-                     + f'; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
+                     + f'; {scheduling}; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
+                       f'logs in {group.log_dir}')
             with ShaperClient('swingfree_demo', record=DEMO_RECORD) as client:
                 client.wait_for_graph(timeout=60.0)
                 while pending:
@@ -296,7 +302,8 @@ def _run(args):
                          f'got {args.settle:g}')
     result = ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
                       log_dir=args.log_dir, record=not args.no_record,
-                      rt_priority=args.rt_priority,
+                      rt_priority=(rt_priority_if_permitted(DEMO_RT_PRIORITY)
+                                   if args.rt_priority is None else args.rt_priority),
                       progress=(lambda line: None) if args.json
                       else (lambda line: print(line, flush=True)))
     if args.json:
@@ -324,9 +331,10 @@ def register(subparsers):
                         help='ROS demo: recording time after each move (s, default 3)')
     parser.add_argument('--log-dir', default=None, metavar='DIR',
                         help='ROS demo: node logs (default: a new temporary directory)')
-    parser.add_argument('--rt-priority', type=int, default=0, metavar='N',
-                        help='ROS demo: run the nodes under SCHED_FIFO priority N (1..99; needs '
-                             'root or CAP_SYS_NICE), as servo loops run; default 0 = normal')
+    parser.add_argument('--rt-priority', type=int, default=None, metavar='N',
+                        help=f'ROS demo: run the nodes under SCHED_FIFO priority N (1..99; needs '
+                             f'root or CAP_SYS_NICE), as servo loops run; 0 = normal scheduling; '
+                             f'default {DEMO_RT_PRIORITY} where permitted, else 0')
     parser.add_argument('--no-record', action='store_true',
                         help='ROS demo: without recorder_node (by default it writes bags as '
                              'config/swingfree.yaml says: bags/swingfree_<UTC time>)')
