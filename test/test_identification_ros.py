@@ -11,7 +11,7 @@ import pytest
 from std_srvs.srv import Trigger
 
 from swingfree_ros.nodes.client import recording_metrics, ShaperClient
-from swingfree_ros.nodes.shaper_node import SERVICE_IDENTIFY
+from swingfree_ros.graph import SERVICE_IDENTIFY
 from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import RigParams
 

@@ -17,23 +17,10 @@ from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import TypesysError
 
 from swingfree_ros.bags.common import SUFFIXES, BagError, jazzy_typestore
+from swingfree_ros.graph import (  # noqa: F401 (re-exported for the bag tools)
+    TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE, TOPIC_PLAN,
+    TOPIC_SETPOINT, TOPIC_TRUE_STATE, TOPIC_TYPES)
 
-TOPIC_SETPOINT = '/shaper/setpoint'
-TOPIC_PLAN = '/shaper/plan'
-TOPIC_MOVE = '/shaper/move'
-TOPIC_JOINT_STATES = '/axis/joint_states'
-TOPIC_TRUE_STATE = '/axis/true_state'
-TOPIC_COMMANDS = '/controller/commands'
-TOPIC_DIAGNOSTICS = '/diagnostics'
-EXPECTED_TYPES = {
-    TOPIC_SETPOINT: 'trajectory_msgs/msg/JointTrajectory',
-    TOPIC_PLAN: 'trajectory_msgs/msg/JointTrajectory',
-    TOPIC_MOVE: 'std_msgs/msg/String',
-    TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
-    TOPIC_TRUE_STATE: 'sensor_msgs/msg/JointState',
-    TOPIC_COMMANDS: 'std_msgs/msg/Float64MultiArray',
-    TOPIC_DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
-}
 PROGRESS_MIN_MESSAGES = 50_000
 
 
@@ -261,7 +248,7 @@ def _describe(path, reader, progress):
         if conn.msgtype not in known:
             raise BagError(f'{path}: topic {conn.topic} has unknown type {conn.msgtype} '
                            '(no definition in the bag)')
-        expected = EXPECTED_TYPES.get(conn.topic)
+        expected = TOPIC_TYPES.get(conn.topic)
         if expected and conn.msgtype != expected:
             raise BagError(f'{path}: topic {conn.topic} has type {conn.msgtype}, '
                            f'expected {expected}')

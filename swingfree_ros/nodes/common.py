@@ -17,20 +17,12 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from swingfree_ros.graph import (  # noqa: F401 (the nodes use them as common.<NAME>)
+    JOINT_NAMES, SERVICE_ENABLE, SERVICE_IDENTIFY, SERVICE_START_MOVE, SERVICE_STOP,
+    SETPOINT_JOINT, TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE,
+    TOPIC_PLAN, TOPIC_SETPOINT, TOPIC_TRUE_STATE)
 from swingfree_ros.timing import LoopStats
 
-TOPIC_SETPOINT = '/shaper/setpoint'
-TOPIC_PLAN = '/shaper/plan'
-TOPIC_MOVE = '/shaper/move'
-TOPIC_JOINT_STATES = '/axis/joint_states'
-TOPIC_TRUE_STATE = '/axis/true_state'
-TOPIC_COMMANDS = '/controller/commands'
-TOPIC_DIAGNOSTICS = '/diagnostics'
-SERVICE_START_MOVE = '/shaper/start_move'
-SERVICE_STOP = '/shaper/stop'
-SERVICE_ENABLE = '/controller/enable'
-JOINT_NAMES = ['link', 'swing']
-SETPOINT_JOINT = 'link'
 
 STREAM_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,

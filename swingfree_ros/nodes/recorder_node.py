@@ -28,12 +28,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, jazzy_typestore, \
     make_qos
-from swingfree_ros.bags.reader import EXPECTED_TYPES
+from swingfree_ros.graph import TOPIC_TYPES
 from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SplitWriter
 from swingfree_ros.nodes import common
 
 # Topic -> type of the graph (docs/architecture.md); the plan and move are transient-local.
-KNOWN_TOPICS = EXPECTED_TYPES
+KNOWN_TOPICS = TOPIC_TYPES
 LATCHED_TOPICS = {common.TOPIC_PLAN, common.TOPIC_MOVE}
 QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at worst
 DRAIN_RATE_HZ = 100.0

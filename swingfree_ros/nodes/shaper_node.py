@@ -48,7 +48,6 @@ from swingfree_ros.shaping import Limits, METHODS, MoveSpec, PROFILES, plan_move
 from swingfree_ros.shaping.stop import history_phasor, plan_stop
 
 BASES = [name for name, profile in PROFILES.items() if not profile.start_jump]
-SERVICE_IDENTIFY = '/shaper/identify'
 IDENTIFY_GRACE_S = 2.0      # extra wait for swing samples before the service gives up
 MAX_PLAN_POINTS = 20000
 # Parameters that describe a move (published with it on /shaper/move).
@@ -130,7 +129,7 @@ class ShaperNode(Node):
         self.create_service(Trigger, common.SERVICE_START_MOVE, self._on_start_move)
         self.create_service(Trigger, common.SERVICE_STOP, self._on_stop)
         # own group: the handler awaits the recording while the stream keeps ticking
-        self.create_service(Trigger, SERVICE_IDENTIFY, self._on_identify,
+        self.create_service(Trigger, common.SERVICE_IDENTIFY, self._on_identify,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._point = JointTrajectoryPoint()
         self._message = JointTrajectory(joint_names=[common.SETPOINT_JOINT],
@@ -203,7 +202,7 @@ class ShaperNode(Node):
                                           f'its end or call {common.SERVICE_STOP}')
         if self.identifying is not None:
             return self._refuse(response, 'an identification is recording the free swing; '
-                                          f'wait for {SERVICE_IDENTIFY} to answer')
+                                          f'wait for {common.SERVICE_IDENTIFY} to answer')
         values = self._values()
         try:
             spec, limits = self._spec(values), self._limits(values)
@@ -252,7 +251,7 @@ class ShaperNode(Node):
         """Identification move, free-swing recording, estimate; answers when done."""
         if self.active is not None or self.identifying is not None:
             return self._refuse(response, 'a move or an identification is running; call '
-                                          f'{SERVICE_IDENTIFY} when the shaper is idle')
+                                          f'{common.SERVICE_IDENTIFY} when the shaper is idle')
         values = self._values()
         try:
             limits = self._limits(values)
