@@ -19,8 +19,9 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 PACKAGE = 'swingfree_ros'
-# Console scripts of setup.py, installed to lib/swingfree_ros/ (test_launch_file checks them).
-NODES = ('axis_sim_node', 'controller_node', 'shaper_node')
+# Console scripts of setup.py, installed to lib/swingfree_ros/; the same set as
+# process_group.GRAPH_NODES, which `swingfree bringup` starts (test_ros_infra_launch checks both).
+NODES = ('axis_sim_node', 'controller_node', 'shaper_node', 'recorder_node')
 
 
 def generate_launch_description():

@@ -1,5 +1,6 @@
-"""The launch file (launch/launch_ros are not installable here): its nodes must be the
-console scripts of setup.py, each pointing at an existing node module with main()."""
+"""The launch file (launch/launch_ros are not installable here): its nodes must be
+process_group.GRAPH_NODES (what `swingfree bringup` starts), each a console script of
+setup.py pointing at an existing node module with main()."""
 import ast
 import importlib.util
 from pathlib import Path
@@ -34,7 +35,7 @@ def _launch_nodes():
 def test_launch_nodes_are_setup_entry_points_with_main():
     scripts = _console_scripts()
     nodes = _launch_nodes()
-    assert set(nodes) >= {'axis_sim_node', 'controller_node', 'shaper_node'}
+    assert len(nodes) == len(set(nodes)), f'duplicate node in the launch file: {nodes}'
     for name in nodes:
         assert scripts[name] == f'swingfree_ros.nodes.{name}:main'
         spec = importlib.util.find_spec(f'swingfree_ros.nodes.{name}')
@@ -56,7 +57,6 @@ def test_launch_file_starts_each_node_by_package_executable_and_params():
 
 
 def test_bringup_starts_the_same_nodes_as_the_launch_file():
-    graph = {spec.name for spec in GRAPH_NODES}
-    assert set(_launch_nodes()) <= graph
+    assert set(_launch_nodes()) == {spec.name for spec in GRAPH_NODES}
     for spec in GRAPH_NODES:
         assert spec.module == f'swingfree_ros.nodes.{spec.name}'
