@@ -144,3 +144,46 @@ def move_metrics(t, setpoint, position, swing, *, move_start, duration, distance
         out['peak_command'] = float(np.max(np.abs(command)))
         out['saturation_time_s'] = float(np.sum(dt[np.abs(command) >= 1.0 - 1e-9]))
     return out
+
+
+def align_recording(recording):
+    """A recording's series on the potentiometer time base.
+
+    ``recording`` is per topic ``{'t': s, field: array}``: ``joint_states`` (link,
+    swing: what the potentiometers read, stamped by the simulator), ``setpoint``
+    (position) and, when recorded, ``true_state`` (link, swing) and ``commands`` (u).
+    The potentiometer samples are what a real rig would give, so the other series are
+    interpolated onto their times.  Returns ``t``, ``link``, ``swing``, ``setpoint`` and,
+    for non-empty optional topics, ``link_true``, ``swing_true``, ``command``.
+    """
+    js, sp = recording['joint_states'], recording['setpoint']
+    t = np.asarray(js['t'], dtype=float)
+    if t.size == 0 or np.asarray(sp['t']).size == 0:
+        raise ValueError('recording: joint_states and setpoint need at least one sample')
+    out = {'t': t, 'link': np.asarray(js['link'], dtype=float),
+           'swing': np.asarray(js['swing'], dtype=float),
+           'setpoint': np.interp(t, sp['t'], sp['position'])}
+    true = recording.get('true_state')
+    if true is not None and np.asarray(true['t']).size:
+        out['link_true'] = np.interp(t, true['t'], true['link'])
+        out['swing_true'] = np.interp(t, true['t'], true['swing'])
+    commands = recording.get('commands')
+    if commands is not None and np.asarray(commands['t']).size:
+        out['command'] = np.interp(t, commands['t'], commands['u'])
+    return out
+
+
+def recording_metrics(move, recording):
+    """:func:`move_metrics` of one recorded move (live topics or a bag alike).
+
+    ``move``: the /shaper/move fields ``start_time``, ``duration``, ``distance``,
+    ``target``, ``omega_n`` and ``damping`` (the shaper's model: the fit searches
+    around its frequency); ``recording``: as for :func:`align_recording`.
+    """
+    series = align_recording(recording)
+    return move_metrics(
+        series['t'], series['setpoint'], series['link'], series['swing'],
+        move_start=move['start_time'], duration=move['duration'], distance=move['distance'],
+        target=move['target'], omega_n=move['omega_n'], zeta=move.get('damping') or 0.0,
+        command=series.get('command'), swing_true=series.get('swing_true'),
+        position_true=series.get('link_true'))

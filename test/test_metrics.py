@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from swingfree_ros.metrics import move_metrics, residual_from_amplitude, swing_amplitude
+from swingfree_ros.metrics import align_recording, move_metrics, recording_metrics, \
+    residual_from_amplitude, swing_amplitude
 
 OMEGA = 4.5
 
@@ -84,3 +85,86 @@ def test_move_metrics_of_synthetic_series():
     assert m['peak_command'] == 1.0
     # |5 sin(pi s)| >= 1 for s in [0.064, 0.936]: 0.872 of the 1.8 s move
     assert m['saturation_time_s'] == pytest.approx(0.872 * 1.8, abs=0.01)
+
+
+def _recording(zeta=0.0):
+    """A move as the topics carry it: potentiometers at 1 kHz, the setpoint at 500 Hz,
+    truth at 1 kHz 0.2 ms later, commands at 200 Hz (receipt times)."""
+    start, duration = 0.2, 1.8
+
+    def setpoint(t):
+        return 0.1 + 0.3 * np.clip((t - start) / duration, 0.0, 1.0)
+
+    def swing(t):
+        s = t - (start + duration)
+        return np.where(s > 0.0, 0.01 * np.exp(-zeta * OMEGA * s)
+                        * np.sin(OMEGA * math.sqrt(1 - zeta ** 2) * s), 0.0)
+
+    t_js = np.arange(0.0, 6.0, 1e-3)
+    t_sp = np.arange(0.0, 6.001, 2e-3)
+    t_cmd = np.arange(0.0, 6.001, 5e-3)
+    recording = {
+        'joint_states': {'t': t_js, 'link': setpoint(t_js) - 0.001, 'swing': swing(t_js)},
+        'setpoint': {'t': t_sp, 'position': setpoint(t_sp)},
+        'true_state': {'t': t_js + 2e-4, 'link': setpoint(t_js + 2e-4),
+                       'swing': swing(t_js + 2e-4)},
+        'commands': {'t': t_cmd, 'u': 0.5 * np.sin(t_cmd)},
+    }
+    move = {'start_time': start, 'duration': duration, 'distance': 0.3, 'target': 0.4,
+            'omega_n': OMEGA, 'damping': zeta, 'method': 'cycloid'}
+    return move, recording, setpoint
+
+
+def test_recording_is_put_on_the_potentiometer_time_base():
+    _, recording, setpoint = _recording()
+    series = align_recording(recording)
+    t = recording['joint_states']['t']
+    assert np.array_equal(series['t'], t)
+    assert np.array_equal(series['swing'], recording['joint_states']['swing'])
+    # piecewise linear with its corners on setpoint samples: interpolation is exact
+    assert np.max(np.abs(series['setpoint'] - setpoint(t))) < 1e-12
+    # truth starts 0.2 ms later (its first value held), corners between its samples
+    assert series['link_true'][0] == setpoint(2e-4)
+    assert np.max(np.abs(series['link_true'] - setpoint(t))) < 3e-5
+    assert np.max(np.abs(series['swing_true'][1:] - recording['joint_states']['swing'][1:])) \
+        < 1e-5
+    assert np.max(np.abs(series['command'] - 0.5 * np.sin(t))) < 1e-5
+    # topics not recorded (or recorded empty) add no series
+    partial = {k: recording[k] for k in ('joint_states', 'setpoint')}
+    partial['commands'] = {'t': np.empty(0), 'u': np.empty(0)}
+    assert set(align_recording(partial)) == {'t', 'link', 'swing', 'setpoint'}
+    with pytest.raises(ValueError, match='setpoint'):
+        align_recording({**partial, 'setpoint': {'t': np.empty(0), 'position': np.empty(0)}})
+
+
+def test_recording_metrics_are_the_move_metrics_of_the_aligned_series():
+    move, recording, setpoint = _recording()
+    figures = recording_metrics(move, recording)
+    js = recording['joint_states']
+    t = js['t']
+    expected = move_metrics(t, setpoint(t), js['link'], js['swing'], move_start=0.2,
+                            duration=1.8, distance=0.3, target=0.4, omega_n=OMEGA,
+                            swing_true=js['swing'], position_true=setpoint(t),
+                            command=0.5 * np.sin(t))
+    assert set(figures) == set(expected)
+    for key, value in expected.items():
+        # truth 0.2 ms off the potentiometer samples: interpolated, not exact at corners
+        assert figures[key] == pytest.approx(value, rel=1e-3, abs=5e-5), key
+    assert figures['residual_swing_deg'] == pytest.approx(math.degrees(0.01), rel=1e-3)
+    assert figures['max_tracking_error_m'] == pytest.approx(0.001, rel=1e-6)
+    assert figures['peak_command'] == pytest.approx(0.5, abs=1e-5)
+    partial = {k: recording[k] for k in ('joint_states', 'setpoint')}
+    assert set(recording_metrics(move, partial)) == {
+        'move_time_s', 'peak_swing_deg', 'residual_swing_deg', 'residual_relative',
+        'max_tracking_error_m', 'rms_tracking_error_m', 'final_position_error_m'}
+
+
+def test_recording_metrics_fit_with_the_moves_model_damping():
+    move, recording, _ = _recording(zeta=0.05)
+    damped = recording_metrics(move, recording)
+    # the fit starts settle_s = 0.3 s after the move, where the swing has decayed
+    at_fit_start = 0.01 * math.exp(-0.05 * OMEGA * 0.3)
+    assert damped['residual_swing_deg'] == pytest.approx(math.degrees(at_fit_start),
+                                                         rel=1e-3)
+    undamped = recording_metrics({**move, 'damping': 0.0}, recording)
+    assert abs(undamped['residual_swing_deg'] / damped['residual_swing_deg'] - 1.0) > 0.05

@@ -1,9 +1,9 @@
 """Offline comparison of the moves in recorded bags (``swingfree compare``).
 
-Every figure comes from :func:`swingfree_ros.metrics.move_metrics`, the function the
-offline simulation and the ROS tests use, so the residual swing has one definition.
-The series are put on the potentiometer time base (header stamps of
-/axis/joint_states); the setpoint, ground truth and commands are interpolated onto it.
+Every figure comes from :func:`swingfree_ros.metrics.recording_metrics`, the function
+the live client (demo, ROS tests) uses on the same topics, and through it from
+``move_metrics``, which the offline simulation uses: the residual swing and the
+alignment on the potentiometer time base have one definition.
 "The unshaped move at the same distance and duration" is the base profile alone
 (cycloid, or 3-4-5 polynomial for poly345 bases): its measured residual if one of the
 bags holds such a move, otherwise its residual from :func:`swingfree_ros.analysis.residual`.
@@ -72,21 +72,6 @@ def _window(recording, t0, t1):
             for topic, cols in recording.items()}
 
 
-def _aligned(window):
-    """Setpoint, truth and commands interpolated onto the potentiometer times."""
-    js = window['joint_states']
-    t = js['t']
-    out = {'t': t, 'link': js['link'], 'swing': js['swing'],
-           'setpoint': np.interp(t, window['setpoint']['t'], window['setpoint']['position'])}
-    if 'true_state' in window and window['true_state']['t'].size:
-        true = window['true_state']
-        out['link_true'] = np.interp(t, true['t'], true['link'])
-        out['swing_true'] = np.interp(t, true['t'], true['swing'])
-    if 'commands' in window and window['commands']['t'].size:
-        out['command'] = np.interp(t, window['commands']['t'], window['commands']['u'])
-    return out
-
-
 def unshaped_method(info):
     """The base profile of a move, i.e. the same move without shaping."""
     parameters = info.get('parameters') or {}
@@ -116,19 +101,9 @@ def move_row(label, move, recording):
     if window['joint_states']['t'].size < 10 or window['setpoint']['t'].size < 2:
         row['error'] = 'too few samples recorded for this move'
         return row
-    series = _aligned(window)
-    row['_series'] = series
-    extra = {}
-    if 'swing_true' in series:
-        extra = {'swing_true': series['swing_true'], 'position_true': series['link_true']}
-    if 'command' in series:
-        extra['command'] = series['command']
+    row['_series'] = metrics.align_recording(window)
     try:
-        figures = metrics.move_metrics(
-            series['t'], series['setpoint'], series['link'], series['swing'],
-            move_start=move.start_time, duration=info['duration'], distance=info['distance'],
-            target=info['target'], omega_n=info['omega_n'], zeta=info.get('damping') or 0.0,
-            **extra)
+        figures = metrics.recording_metrics({**info, 'start_time': move.start_time}, window)
     except ValueError as error:
         row['error'] = f'no metrics: {error}'
         return row

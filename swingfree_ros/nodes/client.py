@@ -23,7 +23,8 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from swingfree_ros import metrics
+# Re-exported: callers apply it to run_move() results (demo, ROS tests); ROS-free.
+from swingfree_ros.metrics import recording_metrics  # noqa: F401
 from swingfree_ros.nodes import common
 
 SHAPER_NODE = '/shaper_node'
@@ -47,28 +48,6 @@ def _joint_values(msg, with_velocity):
     if with_velocity:
         values += [msg.velocity[link], msg.velocity[swing]]
     return values
-
-
-def recording_metrics(move: dict, recording: dict) -> dict:
-    """metrics.move_metrics of one recorded move (a /shaper/move dict and take_recording()).
-
-    Everything is put on the potentiometer time base; the swing frequency is the
-    shaper's model value, the fit in swing_amplitude searches around it.
-    """
-    js, sp = recording['joint_states'], recording['setpoint']
-    t = js['t']
-    extra = {}
-    if 'true_state' in recording and recording['true_state']['t'].size:
-        true = recording['true_state']
-        extra = {'swing_true': np.interp(t, true['t'], true['swing']),
-                 'position_true': np.interp(t, true['t'], true['link'])}
-    if 'commands' in recording and recording['commands']['t'].size:
-        cmd = recording['commands']
-        extra['command'] = np.interp(t, cmd['t'], cmd['u'])
-    return metrics.move_metrics(
-        t, np.interp(t, sp['t'], sp['position']), js['link'], js['swing'],
-        move_start=move['start_time'], duration=move['duration'], distance=move['distance'],
-        target=move['target'], omega_n=move['omega_n'], **extra)
 
 
 class ShaperClient:
