@@ -371,25 +371,16 @@ def plan_swing_cancel(estimate, t_start, position, limits=None):
     return plan_stop(position, 0.0, omega, zeta, complex(real, imag), limits)
 
 
-class IdentificationSession:
-    """Swing samples of one identification move, for a node that receives them one by one.
+class SwingWindow:
+    """Swing samples inside [t_from, t_to] (clock of the sample stamps), received one by one."""
 
-    The free-swing window starts ``settle`` s after the move ends and lasts ``record`` s
-    (clock of the sample stamps, the same as ``move_start``).  ``done(t)`` says when the
-    window is over; :meth:`estimate` then fits it.
-    """
-
-    def __init__(self, plan, move_start, settle=0.3, record=3.0, quantum=None, policy=None):
-        if not settle >= 0 or not record > 0:
-            raise ValueError(f'settle must be >= 0 s and record > 0 s, got {settle}, {record}')
-        self.plan = plan
-        self.move_start = float(move_start)
-        self.t_from = self.move_start + plan.duration + settle
-        self.t_to = self.t_from + record
-        self.quantum, self.policy = quantum, policy
+    def __init__(self, t_from, t_to):
+        if not t_to > t_from:
+            raise ValueError(f'the window must end after it starts, got [{t_from}, {t_to}] s')
+        self.t_from, self.t_to = float(t_from), float(t_to)
         self._t, self._theta = [], []
 
-    def add(self, t, theta):
+    def add(self, t, theta, link=None):
         """Keep a sample inside the window; True once the window is complete."""
         if self.t_from <= t <= self.t_to and (not self._t or t > self._t[-1]):
             self._t.append(float(t))
@@ -400,11 +391,193 @@ class IdentificationSession:
     def samples(self):
         return len(self._t)
 
-    def estimate(self):
-        """SwingEstimate of the window (ValueError if too few samples arrived)."""
+    def series(self):
+        """(t, θ) arrays of the window (ValueError if too few samples arrived)."""
         if len(self._t) < 20:
             raise ValueError(f'only {len(self._t)} swing samples arrived in the '
                              f'{self.t_to - self.t_from:.2f} s window (is /axis/joint_states '
                              'published?)')
-        return estimate_swing(np.array(self._t), np.array(self._theta), quantum=self.quantum,
-                              policy=self.policy)
+        return np.array(self._t), np.array(self._theta)
+
+
+class IdentificationSession(SwingWindow):
+    """Swing samples of one identification move, for a node that receives them one by one.
+
+    The free-swing window starts ``settle`` s after the move ends and lasts ``record`` s
+    (clock of the sample stamps, the same as ``move_start``).  ``done(t)`` says when the
+    window is over; :meth:`estimate` then fits it.  Link samples given to :meth:`add`
+    during the move give the position loop's lag (:meth:`lag`).
+    """
+
+    def __init__(self, plan, move_start, settle=0.3, record=3.0, quantum=None, policy=None):
+        if not settle >= 0 or not record > 0:
+            raise ValueError(f'settle must be >= 0 s and record > 0 s, got {settle}, {record}')
+        self.plan = plan
+        self.move_start = float(move_start)
+        t_from = self.move_start + plan.duration + settle
+        super().__init__(t_from, t_from + record)
+        self.quantum, self.policy = quantum, policy
+        self._link_t, self._link = [], []
+
+    def add(self, t, theta, link=None):
+        if link is not None and self.move_start <= t <= self.t_from:
+            self._link_t.append(float(t))
+            self._link.append(float(link))
+        return super().add(t, theta)
+
+    def estimate(self):
+        """SwingEstimate of the window (ValueError if too few samples arrived)."""
+        t, theta = self.series()
+        return estimate_swing(t, theta, quantum=self.quantum, policy=self.policy)
+
+    def lag(self):
+        """:func:`tracking_lag` of the link samples received during the move (s)."""
+        return tracking_lag(self._link_t, self._link, self.plan, self.move_start)
+
+
+#: a lag beyond this (s) is not a position loop's: a clock or stamping problem.
+MAX_LAG_S = 0.2
+
+
+def tracking_lag(t, link, plan, move_start, resolution=1e-3):
+    """How late (s) the measured link follows the setpoint of ``plan`` started at ``move_start``.
+
+    The shift d (and offset) that best fits x(t) = x_ref(t − d) + b in least squares, on a
+    ``resolution`` grid within ±MAX_LAG_S refined by a parabola: the low-frequency group
+    delay of transport + position loop, i.e. the phase error a swing-cancelling move would
+    otherwise make at ωn (slightly negative when the feed-forward leads).  ValueError if
+    the move was not sampled, the best shift is at the edge of the range or the link does
+    not follow the setpoint (rms misfit over 10 % of the link's motion).
+    """
+    t, link = _validate_signal(t, link)
+    _, velocity, _ = plan.sample(t - move_start)
+    moving = np.abs(velocity) > 0.2 * np.max(np.abs(velocity), initial=0.0)
+    if np.count_nonzero(moving) < 20:
+        raise ValueError(f'only {np.count_nonzero(moving)} link samples while the move ran: '
+                         'cannot measure the lag')
+    lags = np.arange(-MAX_LAG_S, MAX_LAG_S + 0.5 * resolution, resolution)
+    error = link - plan.sample(t[None, :] - move_start - lags[:, None])[0]
+    error -= np.mean(error, axis=1, keepdims=True)
+    sse = np.sum(error ** 2, axis=1)
+    k = int(np.argmin(sse))
+    if k in (0, lags.size - 1):
+        raise ValueError(f'the link lags the setpoint by more than ±{MAX_LAG_S} s '
+                         '(clocks or stamps wrong?): cannot measure the lag')
+    misfit = np.sqrt(sse[k] / t.size)
+    if misfit > 0.1 * np.std(link):
+        raise ValueError(f'the link does not follow the setpoint (rms misfit {misfit:.3g} m): '
+                         'cannot measure the lag')
+    e0, e1, e2 = sse[k - 1], sse[k], sse[k + 1]
+    curvature = e0 - 2.0 * e1 + e2
+    shift = 0.5 * (e0 - e2) / curvature if curvature > 0.0 else 0.0
+    return float(lags[k] + shift * resolution)
+
+
+def measure_swing(t, theta, omega, zeta=0.0, quantum=None):
+    """The free swing in (t, θ) at a known ωn and ζ, as a SwingEstimate (no frequency fit).
+
+    The linear part of :func:`estimate_swing`'s model, θ = c + e^{−σs}(A cos ωd s + B sin ωd
+    s): with the frequency known (identified), a short or sub-degree swing still gives a
+    reliable amplitude and phase.  The amplitude is that of metrics.swing_amplitude at the
+    same frequency without search.
+    """
+    t, theta = _validate_signal(t, theta)
+    if t.size < 20:
+        raise ValueError(f'need at least 20 swing samples, got {t.size}')
+    pole = complex_frequency(omega, zeta)
+    omega_d, sigma = float(pole.imag), float(-pole.real)
+    s = t - t[0]
+    basis = _basis(s, omega_d, sigma)
+    (a, b, c), *_ = np.linalg.lstsq(basis, theta, rcond=None)
+    error = basis @ np.array([a, b, c]) - theta
+    ssr = float(error @ error)
+    sst = float(np.sum((theta - np.mean(theta)) ** 2))
+    span = s[-1] + float(np.median(np.diff(s)))
+    return SwingEstimate(
+        omega_n=float(omega), zeta=float(zeta), omega_n_std=0.0, zeta_std=0.0,
+        amplitude=float(np.hypot(a, b)), offset=float(c),
+        cycles=float(omega_d * span / (2.0 * np.pi)), r2=1.0 - ssr / sst if sst > 0 else 0.0,
+        rms_residual=float(np.sqrt(ssr / t.size)),
+        quantum=_quantum(theta) if quantum is None else float(quantum),
+        t_from=float(t[0]), t_to=float(t[-1]), samples=int(t.size),
+        fit=(float(a), float(b), omega_d, sigma))
+
+
+@dataclass(frozen=True)
+class CancelPolicy:
+    """When a swing-cancelling pass is repeated (:class:`SwingCanceller`)."""
+
+    #: swing left (deg) above which another pass is planned.
+    threshold_deg: float = 0.1
+    #: most cancelling moves after one identification.
+    max_passes: int = 3
+    #: free swing measured after each pass (swing periods) ...
+    record_periods: float = 1.5
+    #: ... from this long (s) after the link has come to rest.
+    settle: float = 0.3
+
+    def __post_init__(self):
+        if not 0.0 < self.threshold_deg <= 5.0:
+            raise ValueError(f'threshold_deg must be in (0, 5] deg, got {self.threshold_deg}')
+        if not (isinstance(self.max_passes, (int, np.integer)) and 1 <= self.max_passes <= 10):
+            raise ValueError(f'max_passes must be an integer in [1, 10], got {self.max_passes}')
+        if not 1.0 <= self.record_periods <= 10.0:
+            raise ValueError('record_periods must be in [1, 10] swing periods, got '
+                             f'{self.record_periods}')
+        if not 0.0 <= self.settle <= 5.0:
+            raise ValueError(f'settle must be in [0, 5] s, got {self.settle}')
+
+
+class SwingCanceller:
+    """Cancel the swing after an identification in passes until what is left is small.
+
+    Over a real network the setpoint reaches the link late, so one cancelling move
+    (:func:`plan_swing_cancel`) leaves a few percent of the swing, which an undamped
+    pendulum keeps.  Each pass: :meth:`plan` a cancel from the latest description of the
+    swing (first the identification's fit, extrapolated ``lag`` s beyond the move's start,
+    when the link really starts), feed :attr:`window` the swing samples after it,
+    :meth:`measure` the swing left (:func:`measure_swing` at the identified ωn, ζ);
+    :attr:`again` says whether another pass is due (above the threshold, passes left).
+    """
+
+    def __init__(self, estimate, limits=None, policy=None, lag=0.0):
+        if not abs(lag) <= MAX_LAG_S:
+            raise ValueError(f'lag must be within ±{MAX_LAG_S} s, got {lag}')
+        self.identified = estimate
+        self.swing = estimate
+        self.limits, self.lag = limits, float(lag)
+        self.policy = policy or CancelPolicy()
+        self.passes = 0
+        self.window = None
+        self.left = None
+
+    def plan(self, t_start, position):
+        """The next cancelling move from rest at ``position``, started at ``t_start``."""
+        if self.window is not None and self.left is None:
+            raise ValueError('measure the swing left by the previous pass first')
+        cancel = plan_swing_cancel(self.swing, t_start + self.lag, position, self.limits)
+        self.passes += 1
+        t_from = t_start + cancel.duration + self.lag + self.policy.settle
+        self.window = SwingWindow(t_from, t_from + self.policy.record_periods
+                                  * self.identified.period)
+        self.left = None
+        return cancel
+
+    def measure(self):
+        """SwingEstimate of the swing left after the last pass (from :attr:`window`)."""
+        t, theta = self.window.series()
+        self.left = measure_swing(t, theta, self.identified.omega_n,
+                                  self.identified.zeta_for_shaping, self.identified.quantum)
+        self.swing = self.left
+        return self.left
+
+    @property
+    def left_deg(self):
+        """Swing amplitude (deg) measured after the last pass (None before a measurement)."""
+        return None if self.left is None else float(np.degrees(self.left.amplitude))
+
+    @property
+    def again(self):
+        """True when the last measurement is above the threshold and passes remain."""
+        return (self.left is not None and self.left_deg > self.policy.threshold_deg
+                and self.passes < self.policy.max_passes)

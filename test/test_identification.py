@@ -109,3 +109,60 @@ def test_constant_signal_raises():
     t = np.arange(0.0, 3.0, 1e-3)
     with pytest.raises(ValueError, match='constant'):
         estimate_swing(t, np.zeros_like(t))
+
+
+def test_measure_swing_at_a_known_frequency_matches_the_metrics_definition():
+    from swingfree_ros.identification import measure_swing
+    from swingfree_ros.metrics import swing_amplitude
+    t, theta, omega = quantised_swing(1.4, 0.0, amplitude_deg=0.5, duration=2.1, seed=7)
+    left = measure_swing(t, theta, omega, quantum=COUNT)
+    assert np.degrees(left.amplitude) == pytest.approx(0.5, abs=0.01)
+    assert left.amplitude == pytest.approx(swing_amplitude(t, theta, t[0], omega, search=0.0),
+                                           rel=1e-6)
+    # the phase is right too: the fit predicts the noise-free swing a period later
+    rng = np.random.default_rng(7)
+    phase = rng.uniform(0.0, 2.0 * np.pi)
+    later = t[-1] + 1.4
+    truth = np.radians(0.5) * np.cos(omega * later + phase)
+    assert left.swing_at(later)[0] == pytest.approx(truth, abs=np.radians(0.01))
+
+
+def test_tracking_lag_of_a_delayed_link():
+    from swingfree_ros.identification import tracking_lag
+    from swingfree_ros.shaping import MoveSpec, plan_move
+    plan = plan_move(MoveSpec('cycloid', duration=0.6, start=0.15, distance=0.05, omega_n=4.5))
+    t = np.arange(0.0, 1.0, 2e-3)
+    quantum = 0.163e-3
+    link = np.round((plan.sample(t - 0.1 - 0.025)[0] + 2e-4) / quantum) * quantum
+    assert tracking_lag(t, link, plan, 0.1) == pytest.approx(0.025, abs=1e-3)
+    with pytest.raises(ValueError, match='more than'):
+        tracking_lag(t, plan.sample(t - 0.1 - 0.5)[0], plan, 0.1)
+    with pytest.raises(ValueError, match='does not follow'):
+        tracking_lag(t, plan.sample(t - 0.12)[0] + 0.006 * np.sin(60.0 * t), plan, 0.1)
+    with pytest.raises(ValueError, match='cannot measure the lag'):
+        tracking_lag(t[t > 0.8], link[t > 0.8], plan, 0.1)
+
+
+@pytest.mark.parametrize('bad', [dict(threshold_deg=0.0), dict(max_passes=0),
+                                 dict(max_passes=2.5), dict(record_periods=0.5),
+                                 dict(settle=-1.0)])
+def test_cancel_policy_rejects_bad_values(bad):
+    from swingfree_ros.identification import CancelPolicy
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        CancelPolicy(**bad)
+
+
+def test_canceller_measures_before_the_next_pass():
+    from swingfree_ros.identification import SwingCanceller
+    t, theta, _ = quantised_swing(1.4, 0.0, amplitude_deg=3.0)
+    estimate = estimate_swing(t, theta, quantum=COUNT)
+    canceller = SwingCanceller(estimate)
+    cancel = canceller.plan(3.0, 0.3)
+    assert cancel.duration > 0 and canceller.passes == 1
+    assert canceller.window.t_from == pytest.approx(3.0 + cancel.duration + 0.3)
+    assert canceller.window.t_to - canceller.window.t_from == pytest.approx(1.5 * 1.4, rel=0.01)
+    assert not canceller.again and canceller.left_deg is None
+    with pytest.raises(ValueError, match='measure'):
+        canceller.plan(8.0, cancel.target)
+    with pytest.raises(ValueError, match='lag'):
+        SwingCanceller(estimate, lag=1.0)

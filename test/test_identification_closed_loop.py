@@ -74,20 +74,23 @@ def test_replanning_after_a_wrong_omega(method, error):
 
 
 class Sequence:
-    """Two plans back to back (the second starting ``t2`` s after the first), for the sim."""
+    """Plans back to back, ``[(t0, plan), ...]`` with t0 s after the first one's start, for the
+    sim; ``delay`` (s) makes the whole setpoint reach the loop late (a network's latency)."""
 
-    def __init__(self, first, second, t2):
-        self.first, self.second, self.t2 = first, second, t2
-        self.start, self.target = first.start, second.target
+    def __init__(self, parts, delay=0.0):
+        self.parts, self.delay = parts, delay
+        self.start, self.target = parts[0][1].start, parts[-1][1].target
         self.distance = self.target - self.start
-        self.duration = t2 + second.duration
-        self.position_range = (min(first.position_range[0], second.position_range[0]),
-                               max(first.position_range[1], second.position_range[1]))
+        self.duration = delay + parts[-1][0] + parts[-1][1].duration
+        self.position_range = (min(plan.position_range[0] for _, plan in parts),
+                               max(plan.position_range[1] for _, plan in parts))
 
     def sample(self, t):
-        t = np.asarray(t, dtype=float)
-        early, late = self.first.sample(t), self.second.sample(t - self.t2)
-        return tuple(np.where(t < self.t2, a, b) for a, b in zip(early, late))
+        t = np.asarray(t, dtype=float) - self.delay
+        out = self.parts[0][1].sample(t)
+        for t0, plan in self.parts[1:]:
+            out = tuple(np.where(t >= t0, b, a) for a, b in zip(out, plan.sample(t - t0)))
+        return out
 
 
 def test_the_excited_swing_is_cancelled_with_the_identified_frequency():
@@ -101,7 +104,7 @@ def test_the_excited_swing_is_cancelled_with_the_identified_frequency():
     t_cancel = t_from + RECORD + 0.05
     cancel = plan_swing_cancel(estimate, t_cancel, ident.target, LIMITS)
     assert LIMITS.violations(cancel) == []
-    both = Sequence(ident, cancel, t_cancel - sim.move_start)
+    both = Sequence([(0.0, ident), (t_cancel - sim.move_start, cancel)])
     after = simulate_closed_loop(both, RIG, GAINS, settle_s=3.0)
     before = swing_amplitude(sim.t, sim.theta, t_from, omega)
     left = swing_amplitude(after.t, after.theta, after.move_start + both.duration + 0.3, omega)
@@ -122,3 +125,79 @@ def test_session_collects_the_window_and_estimates():
     assert session.samples == pytest.approx(RECORD * 1000, abs=2)
     estimate = session.estimate()
     assert estimate.trusted and abs(estimate.omega_n / omega - 1) < 0.005
+
+
+LEAD = 0.2        # s, the sim's lead before the first move (simulate_closed_loop lead_s)
+
+
+def run_until(parts, t_end, delay):
+    """Closed loop of the plans in ``parts`` (sim time of the first start = LEAD) to t_end."""
+    plan = Sequence(parts, delay)
+    return simulate_closed_loop(plan, RIG, GAINS, lead_s=LEAD,
+                                settle_s=t_end + 0.05 - LEAD - plan.duration)
+
+
+def identify_and_cancel(delay, compensate, policy=None):
+    """The node's /shaper/identify sequence on the offline loop with a setpoint delay.
+
+    Returns the canceller after its last pass, the measured lag and the last simulation.
+    """
+    from swingfree_ros.identification import IdentificationSession, SwingCanceller
+    omega = RIG.pendulum.omega_n
+    ident = plan_identification_move(1.2 * omega, 0.15, LIMITS)
+    session = IdentificationSession(ident, LEAD, settle=SETTLE, record=RECORD)
+    parts = [(0.0, ident)]
+    sim = run_until(parts, session.t_to, delay)
+    for t, theta, link in zip(sim.t, sim.theta_measured, sim.x_measured):
+        session.add(t, theta, link)
+    estimate = session.estimate()
+    lag = session.lag()
+    canceller = SwingCanceller(estimate, LIMITS, policy, lag=lag if compensate else 0.0)
+    t_start, position = session.t_to + 0.05, ident.target
+    while True:
+        cancel = canceller.plan(t_start, position)
+        assert LIMITS.violations(cancel) == []
+        parts.append((t_start - LEAD, cancel))
+        sim = run_until(parts, canceller.window.t_to, delay)
+        for t, theta in zip(sim.t, sim.theta_measured):
+            canceller.window.add(t, theta)
+        canceller.measure()
+        if not canceller.again:
+            return canceller, lag, sim
+        t_start, position = canceller.window.t_to + 0.05, cancel.target
+
+
+def true_swing_left_deg(canceller, sim):
+    from swingfree_ros.metrics import swing_amplitude
+    return np.degrees(swing_amplitude(sim.t, sim.theta, canceller.window.t_from,
+                                      RIG.pendulum.omega_n, search=0.0))
+
+
+def test_the_lag_is_measured_from_the_identification_move():
+    _, lag, _ = identify_and_cancel(0.03, compensate=True)
+    assert lag == pytest.approx(0.03, abs=0.003)     # the loop's own lag is about 1 ms
+
+
+def test_a_second_pass_removes_what_a_late_cancel_left():
+    # 40 ms of latency: the first cancel is 0.18 rad off in phase and leaves ~0.5 deg
+    canceller, _, sim = identify_and_cancel(0.04, compensate=False)
+    threshold = canceller.policy.threshold_deg
+    assert canceller.passes == 2
+    assert canceller.left_deg < threshold and not canceller.again
+    assert true_swing_left_deg(canceller, sim) < threshold
+    assert canceller.left_deg == pytest.approx(true_swing_left_deg(canceller, sim), abs=0.02)
+
+
+def test_the_passes_are_bounded():
+    from swingfree_ros.identification import CancelPolicy
+    canceller, _, _ = identify_and_cancel(0.04, compensate=False,
+                                          policy=CancelPolicy(max_passes=1))
+    assert canceller.passes == 1
+    assert canceller.left_deg > canceller.policy.threshold_deg      # left, but no more passes
+    assert not canceller.again
+
+
+def test_lag_compensation_cancels_in_one_pass():
+    canceller, _, sim = identify_and_cancel(0.04, compensate=True)
+    assert canceller.passes == 1
+    assert true_swing_left_deg(canceller, sim) < 0.5 * canceller.policy.threshold_deg
