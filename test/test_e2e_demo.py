@@ -1,16 +1,28 @@
-"""`swingfree demo` on the ROS graph: one short run, and the offline path and bad input."""
+"""`swingfree demo` on the ROS graph: one short run (zv, then the identification part on the
+same graph), and the offline path, the flags and bad input."""
 import json
+import math
 
 import pytest
 
+from swingfree_ros.cli import cmd_demo
 from swingfree_ros.cli.cmd_demo import DEMO_RT_PRIORITY, ros_demo, rt_priority_if_permitted
 from swingfree_ros.cli.main import main
+from swingfree_ros.rig import RigParams
 
 
-def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(tmp_path):
-    lines = []
-    result = ros_demo(['zv'], settle=2.0, log_dir=tmp_path, progress=lines.append,
+@pytest.fixture(scope='module')
+def demo(tmp_path_factory):
+    """One ROS demo run: the zv row, then the identification (its own cycloid as the
+    unshaped reference, so one graph does it all)."""
+    lines, log_dir = [], tmp_path_factory.mktemp('demo')
+    result = ros_demo(['zv'], settle=2.0, log_dir=log_dir, progress=lines.append,
                       record=False, rt_priority=rt_priority_if_permitted(DEMO_RT_PRIORITY))
+    return result, lines, log_dir
+
+
+def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(demo):
+    result, lines, tmp_path = demo
     (row,) = result['rows']
     assert row['method'] == 'zv' and 'error' not in row
     assert abs(abs(row['target'] - row['start']) - 0.3) < 1e-9
@@ -19,6 +31,43 @@ def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(tmp_path):
     assert abs(row['final_position_error_m']) < 1.5e-3
     assert any('ROS_DOMAIN_ID' in line for line in lines)
     assert (tmp_path / 'graph1' / 'shaper_node.log').is_file()
+
+
+def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped(demo, capsys):
+    result, lines, log_dir = demo
+    ident = result['identification']
+    load = f"sim dropped {ident['sim_dropped_s']} s, {ident['watchdog_trips']} watchdog trips"
+    assert ident['success'], ident['message']
+    assert 'omega_n = ' in ident['message'] and '±' in ident['message']
+    rig_omega = RigParams.default().pendulum.omega_n
+    assert ident['assumed_period_s'] == pytest.approx(1.2 * 1.4)
+    assert ident['wrong']['omega_n_rad_s'] == pytest.approx(2 * math.pi / 1.68)
+    assert ident['omega_n_rad_s'] == pytest.approx(rig_omega, rel=0.005)
+    assert 0.0 < ident['omega_n_std_rad_s'] < 0.0025 * rig_omega
+    assert ident['identified']['omega_n_rad_s'] == pytest.approx(ident['omega_n_rad_s'])
+    assert ident['unshaped']['source'] == 'measured here'       # no cycloid in the table
+    assert ident['wrong']['share_of_unshaped'] > 0.2, load
+    assert ident['identified']['share_of_unshaped'] < 0.05, load
+    assert ident['passed'] is True
+    assert (log_dir / 'graph2').exists() is False       # zv leaves no swing: one graph
+    json.dumps(result)                                  # what --json prints
+    cmd_demo.print_ros_table(result)
+    out = capsys.readouterr().out
+    assert 'PASS: after one identification move the residual is' in out
+    assert f"{ident['omega_n_rad_s']:.4f} ± {ident['omega_n_std_rad_s']:.4f} rad/s" in out
+
+
+def test_no_identify_flag_skips_the_identification(monkeypatch, capsys):
+    calls = []
+
+    def fake_ros_demo(methods, **kwargs):
+        calls.append(kwargs)
+        return {'rows': [], 'identification': None}
+    monkeypatch.setattr(cmd_demo, 'ros_demo', fake_ros_demo)
+    assert main(['demo', '--no-identify', '--json', '--rt-priority', '0']) == 0
+    assert json.loads(capsys.readouterr().out)['identification'] is None
+    assert main(['demo', '--json', '--rt-priority', '0']) == 0
+    assert [c['identify'] for c in calls] == [False, True]
 
 
 def test_demo_offline_path_is_kept(capsys, tmp_path):

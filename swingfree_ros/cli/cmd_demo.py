@@ -1,7 +1,9 @@
 """`swingfree demo`: the paper's move with each method on the ROS graph (default) or offline.
 
 ``offline_demo`` (plan, compare, plot) and ``print_demo_table`` are the offline path,
-``swingfree demo --offline``; ``ros_demo`` runs the real nodes and measures on the live topics.
+``swingfree demo --offline``; ``ros_demo`` runs the real nodes and measures on the live topics,
+then (issue 6) a ZV move planned with a swing period 20 % off, /shaper/identify and the move
+re-planned with the identified values.
 """
 import json
 import math
@@ -15,6 +17,7 @@ import numpy as np
 
 from swingfree_ros import analysis, ros_env
 from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import METHODS, SHAPERS, MoveRejected, MoveSpec, plan_move, shaper
 
 RATIOS = np.linspace(0.5, 1.5, 201)
@@ -172,10 +175,9 @@ def _demo_move(client, method, distance, duration, period, settle):
     from swingfree_ros.nodes.client import recording_metrics
 
     start = client.latest['setpoint'][1]
-    top = client.get_parameters(['max_position_m'])['max_position_m']
-    signed = distance if start + distance <= top else -distance
-    values = {'method': method, 'target_m': start + signed, 'period_s': float(period),
-              'omega_n_rad_s': 0.0, 'y1_m': 0.5 * signed,
+    target = client.target_for(distance)
+    values = {'method': method, 'target_m': target, 'period_s': float(period),
+              'omega_n_rad_s': 0.0, 'y1_m': 0.5 * (target - start),
               'duration_s': ros_move_duration(method, duration, period)}
     before = client.health()
     try:
@@ -189,9 +191,71 @@ def _demo_move(client, method, distance, duration, period, settle):
             **{k: v - before[k] for k, v in client.health().items()}, **figures}
 
 
+# Issue 6: the shaper is told a swing period this many times the demo's before identifying,
+# and the re-planned move must leave less than this share of the unshaped cycloid's residual.
+IDENTIFY_PERIOD_FACTOR = 1.2
+IDENTIFY_TARGET_SHARE = 0.05
+_IDENTIFICATION = 'identification'     # the item of the demo's queue after the methods
+
+
+def _demo_identification(client, rows, distance, duration, period, settle, progress):
+    """Issue 6's check on the live graph: ZV with a wrong period, /shaper/identify, ZV
+    re-planned with the identified values; residuals as shares of the unshaped cycloid's
+    (the table's, else a cycloid move run here last)."""
+    from swingfree_ros.nodes.client import identify_and_replan, share_of_unshaped
+
+    wrong_period = IDENTIFY_PERIOD_FACTOR * period
+    rig_period = RigParams.default().pendulum.period_s
+    progress(f'identification: zv planned with period {wrong_period:.3f} s '
+             f'({100 * (wrong_period / rig_period - 1):+.0f} % vs the rig\'s {rig_period:.3f} s),'
+             ' then /shaper/identify, then zv re-planned with the identified values')
+    before = client.health()
+    seq = identify_and_replan(
+        client, {'method': 'zv', 'period_s': wrong_period, 'omega_n_rad_s': 0.0,
+                 'duration_s': ros_move_duration('zv', duration, wrong_period)},
+        distance, settle)
+    success, message = seq['identify']
+    progress(f'  /shaper/identify: {message}')
+    unshaped = next((r for r in rows if r['method'] == 'cycloid' and 'error' not in r), None)
+    source = 'table'
+    if unshaped is None:
+        unshaped, source = _demo_move(client, 'cycloid', distance, duration, period,
+                                      settle), 'measured here'
+        if 'error' in unshaped:
+            raise ValueError(f'the unshaped cycloid move was refused: {unshaped["error"]}')
+    status = seq['diagnostics']
+
+    def measured(pair):
+        move, figures = pair
+        return {'move_id': move['move_id'], 'duration': move['duration'],
+                'omega_n_rad_s': move['omega_n'], 'damping': move['parameters']['damping'],
+                'residual_swing_deg': figures['residual_swing_deg'],
+                'share_of_unshaped': share_of_unshaped(figures, unshaped),
+                'max_tracking_error_m': figures['max_tracking_error_m']}
+    result = {
+        'assumed_period_s': wrong_period, 'rig_period_s': rig_period,
+        'success': success, 'message': message,
+        'omega_n_rad_s': status.get('identified_omega_n_rad_s'),
+        'omega_n_std_rad_s': status.get('identified_omega_n_std_rad_s'),
+        'damping': status.get('identified_damping'),
+        'damping_std': status.get('identified_damping_std'),
+        'wrong': measured(seq['wrong']),
+        'identified': None if seq['identified'] is None else measured(seq['identified']),
+        'unshaped': {'source': source, 'move_id': unshaped['move_id'],
+                     'residual_swing_deg': unshaped['residual_swing_deg']},
+        'target_share': IDENTIFY_TARGET_SHARE,
+        **{k: v - before[k] for k, v in client.health().items()},
+    }
+    result['passed'] = (result['identified'] is not None and
+                        result['identified']['share_of_unshaped'] < IDENTIFY_TARGET_SHARE)
+    return result
+
+
 def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_hz=None,
-             settle=3.0, log_dir=None, progress=print, record=True, rt_priority=0):
-    """Run one move per method on the ROS graph; rows of measured figures.
+             settle=3.0, log_dir=None, progress=print, record=True, rt_priority=0,
+             identify=True):
+    """Run one move per method on the ROS graph, then (``identify``) the identification
+    part; rows of measured figures and the identification's.
 
     The graph is started through swingfree_ros.process_group on a private loopback
     domain (swingfree_ros.ros_env), as `swingfree bringup` does, with the recorder
@@ -210,23 +274,26 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     saved = dict(os.environ)
     os.environ.clear()
     os.environ.update(env)      # the in-process client joins the same private domain
+    queue = list(methods) + ([_IDENTIFICATION] if identify else [])
     try:
-        rows = _run_methods(env, GRAPH_NODES if record else CONTROL_NODES, list(methods),
-                            overrides, log_dir, progress, (distance, duration, period, settle),
-                            rt_priority)
+        rows, identification = _run_methods(
+            env, GRAPH_NODES if record else CONTROL_NODES, queue, overrides, log_dir,
+            progress, (distance, duration, period, settle), rt_priority)
     finally:
         os.environ.clear()
         os.environ.update(saved)
         ros_env.release_domain_id(domain_id)
     return {'distance': distance, 'duration': duration, 'period': period,
-            'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows}
+            'domain_id': domain_id, 'log_dir': str(log_dir), 'rows': rows,
+            'identification': identification}
 
 
 def _run_methods(env, nodes, pending, overrides, log_dir, progress, move, rt_priority):
-    """Rows of the methods in ``pending``, restarting the graph after a swinging move."""
+    """Rows of the methods in ``pending`` and the identification's result (if queued),
+    restarting the graph after a swinging move."""
     from swingfree_ros.nodes.client import ShaperClient   # rclpy only for the ROS demo
 
-    rows, graphs = [], 0
+    rows, identification, graphs = [], None, 0
     while pending:
         graphs += 1
         with ProcessGroup(env, log_dir / f'graph{graphs}', rt_priority) as group:
@@ -238,7 +305,11 @@ def _run_methods(env, nodes, pending, overrides, log_dir, progress, move, rt_pri
             with ShaperClient('swingfree_demo', record=DEMO_RECORD) as client:
                 client.wait_for_graph(timeout=60.0)
                 while pending:
-                    row = _demo_move(client, pending.pop(0), *move)
+                    item = pending.pop(0)
+                    if item == _IDENTIFICATION:
+                        identification = _demo_identification(client, rows, *move, progress)
+                        continue
+                    row = _demo_move(client, item, *move)
                     rows.append(row)
                     progress(_progress_line(row))
                     if row.get('residual_relative', 0.0) > CARRY_OVER and pending:
@@ -249,7 +320,7 @@ def _run_methods(env, nodes, pending, overrides, log_dir, progress, move, rt_pri
         failed = {name: code for name, code in codes.items() if code != 0}
         if failed:
             raise OSError(f'node(s) exited abnormally: {failed}; logs in {group.log_dir}')
-    return rows
+    return rows, identification
 
 
 def _progress_line(row):
@@ -284,7 +355,47 @@ def print_ros_table(result):
                   f"{row['sim_dropped_s']:.3f} s of real time and the controller's watchdog "
                   f"tripped {row['watchdog_trips']} times (CPU overload); its figures are not "
                   'representative')
+    if result['identification'] is not None:
+        print_identification(result['identification'])
     print(f"node logs: {result['log_dir']}")
+
+
+def print_identification(ident):
+    """The identification part: the service's answer and the residuals before/after."""
+    print(f"\nIdentification (issue 6): the shaper is told a swing period of "
+          f"{ident['assumed_period_s']:.3f} s, the rig's is {ident['rig_period_s']:.3f} s "
+          f"({100 * (ident['assumed_period_s'] / ident['rig_period_s'] - 1):+.1f} %).")
+    if ident['omega_n_rad_s'] is not None:
+        rig_omega = 2 * math.pi / ident['rig_period_s']
+        print(f"/shaper/identify: ωn = {ident['omega_n_rad_s']:.4f} ± "
+              f"{ident['omega_n_std_rad_s']:.4f} rad/s (rig {rig_omega:.4f}), "
+              f"ζ = {ident['damping']:.4f} ± {ident['damping_std']:.4f}")
+    if not ident['success']:
+        print(f"/shaper/identify refused: {ident['message']}")
+    unshaped = ident['unshaped']
+    print(f"{'move':<37} {'ωn':>7} {'residual':>9} {'share of':>9}")
+    print(f"{'':<37} {'rad/s':>7} {'deg':>9} {'unshaped':>9}")
+    lines = [('zv, wrong ωn', ident['wrong']),
+             ('zv, re-planned with identified ωn, ζ', ident['identified'])]
+    for label, row in lines:
+        if row is None:
+            print(f'{label:<37} not run: the identification was refused')
+            continue
+        print(f"{label:<37} {row['omega_n_rad_s']:7.4f} {row['residual_swing_deg']:9.3f} "
+              f"{100 * row['share_of_unshaped']:8.2f}%")
+    print(f"{'cycloid (unshaped, ' + unshaped['source'] + ')':<37} {'':>7} "
+          f"{unshaped['residual_swing_deg']:9.3f} {100.0:8.2f}%")
+    target = 100 * ident['target_share']
+    if ident['identified'] is None:
+        print(f'FAIL: no re-planned move (identification refused); target < {target:g} %')
+    else:
+        share = 100 * ident['identified']['share_of_unshaped']
+        print(f"{'PASS' if ident['passed'] else 'FAIL'}: after one identification move the "
+              f'residual is {share:.2f} % of the unshaped cycloid\'s (target < {target:g} %)')
+    if ident['sim_dropped_s'] > 0.0 or ident['watchdog_trips'] > 0:
+        print(f"warning: during the identification the simulated axis dropped "
+              f"{ident['sim_dropped_s']:.3f} s of real time and the controller's watchdog "
+              f"tripped {ident['watchdog_trips']} times (CPU overload)")
 
 
 def _run(args):
@@ -302,6 +413,7 @@ def _run(args):
                          f'got {args.settle:g}')
     result = ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
                       log_dir=args.log_dir, record=not args.no_record,
+                      identify=not args.no_identify,
                       rt_priority=(rt_priority_if_permitted(DEMO_RT_PRIORITY)
                                    if args.rt_priority is None else args.rt_priority),
                       progress=(lambda line: None) if args.json
@@ -318,7 +430,9 @@ def register(subparsers):
         description='ROS demo: starts the shaper, simulated axis and controller nodes on a '
                     'private loopback DDS domain, runs the paper\'s 0.3 m / 1.8 s move '
                     '(swing period 1.4 s) once per method through /shaper/start_move, and '
-                    'prints the residual swing measured on the live topics. --offline: '
+                    'prints the residual swing measured on the live topics; then a zv move '
+                    'planned with a period 20 % too long, /shaper/identify and the zv move '
+                    're-planned with the identified values (--no-identify: skip). --offline: '
                     'plan every method without ROS, print the table and write plots.')
     parser.add_argument('--offline', action='store_true',
                         help='the offline demo (no ROS): every method planned and plotted')
@@ -338,6 +452,10 @@ def register(subparsers):
     parser.add_argument('--no-record', action='store_true',
                         help='ROS demo: without recorder_node (by default it writes bags as '
                              'config/swingfree.yaml says: bags/swingfree_<UTC time>)')
+    parser.add_argument('--no-identify', action='store_true',
+                        help='ROS demo: skip the identification part (zv with a swing period '
+                             f'{IDENTIFY_PERIOD_FACTOR:g} x too long, /shaper/identify, zv '
+                             're-planned with the identified values)')
     parser.add_argument('--out', default='out/demo', metavar='DIR',
                         help='--offline: plot directory, default out/demo')
     parser.add_argument('--json', action='store_true', help='print JSON')

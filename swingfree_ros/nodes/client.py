@@ -50,6 +50,48 @@ def _joint_values(msg, with_velocity):
     return values
 
 
+def share_of_unshaped(figures: dict, unshaped: dict) -> float:
+    """Residual swing of a move as a share of an unshaped move's of the same distance.
+
+    A ratio of the fitted swing amplitudes: ``residual_relative`` is normalised with the
+    shaper's model frequency, which is the wrong one before an identification.
+    """
+    return figures['residual_swing_deg'] / unshaped['residual_swing_deg']
+
+
+def identify_and_replan(client, move: dict, distance: float, settle: float) -> dict:
+    """Issue 6's sequence on the live graph: ``move`` (shaper parameters without a target,
+    e.g. ZV with a wrong period) over ``distance`` m from the held position, then
+    /shaper/identify, then the same move again with use_identified true.
+
+    Returns {'wrong': (move dict, figures), 'identify': (success, message),
+    'diagnostics': the shaper's /diagnostics values after the answer,
+    'identified': (move dict, figures) or None if the identification was refused}.
+    """
+    out = {'wrong': _measured_move(client, move, distance, settle)}
+    out['identify'] = client.identify()
+    try:            # diagnostics come at 1 Hz; a refused identification publishes none
+        client.wait_for(lambda: 'identified_omega_n_rad_s' in client.shaper_status(), 5.0,
+                        'the identification on /diagnostics')
+    except TimeoutError:
+        pass
+    out['diagnostics'] = client.shaper_status()
+    out['identified'] = None
+    if out['identify'][0]:
+        client.wait_until_idle(settle=0.5)      # the swing-cancelling move
+        ok, reason = client.set_parameters({'use_identified': True})
+        if not ok:
+            raise ValueError(f'use_identified refused by {SHAPER_NODE}: {reason}')
+        out['identified'] = _measured_move(client, move, distance, settle)
+    return out
+
+
+def _measured_move(client, move, distance, settle):
+    """(move dict, recording_metrics) of ``move`` over ``distance`` from the held position."""
+    done, recording = client.run_move({**move, 'target_m': client.target_for(distance)}, settle)
+    return done, recording_metrics(done, recording)
+
+
 class ShaperClient:
     """Move requests to /shaper_node and recordings of the graph's topics.
 
@@ -88,7 +130,8 @@ class ShaperClient:
                                  self._on_diagnostics, common.DIAGNOSTICS_QOS)
         self._parameters = AsyncParameterClient(node, SHAPER_NODE)
         self._triggers = {'start_move': node.create_client(Trigger, common.SERVICE_START_MOVE),
-                          'stop': node.create_client(Trigger, common.SERVICE_STOP)}
+                          'stop': node.create_client(Trigger, common.SERVICE_STOP),
+                          'identify': node.create_client(Trigger, common.SERVICE_IDENTIFY)}
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -142,6 +185,11 @@ class ShaperClient:
             controller = self.diagnostics.get('/controller_node', {})
         return {'sim_dropped_s': float(sim.get('dropped_time_s', 0.0)),
                 'watchdog_trips': int(controller.get('watchdog_trips', 0))}
+
+    def shaper_status(self) -> dict:
+        """The latest /diagnostics values of shaper_node (empty before the first)."""
+        with self._lock:
+            return dict(self.diagnostics.get(SHAPER_NODE, {}))
 
     # -- time and waiting ----------------------------------------------------------------
     def now(self) -> float:
@@ -237,6 +285,20 @@ class ShaperClient:
             except TimeoutError:
                 pass        # the move ended just before the call: nothing to stop
         return success, message, move
+
+    def identify(self, timeout: float = 30.0):
+        """Call /shaper/identify; returns (success, message), the message with ωn ± σ and
+        ζ ± σ.  It answers after the identification move and the free-swing recording."""
+        return self._trigger('identify', timeout)
+
+    def target_for(self, distance: float, timeout: float = 5.0) -> float:
+        """A target ``distance`` m from the held position: up if the stroke
+        (max_position_m) allows, else down."""
+        self.wait_for(lambda: 'setpoint' in self.latest, timeout, 'the setpoint stream')
+        with self._lock:
+            start = self.latest['setpoint'][1]
+        top = self.get_parameters(['max_position_m'], timeout)['max_position_m']
+        return start + distance if start + distance <= top else start - distance
 
     def _wait_new_move(self, known, timeout):
         self.wait_for(lambda: len(self.moves) > known, timeout, f'the move on {common.TOPIC_MOVE}')
