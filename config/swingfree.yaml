@@ -57,6 +57,13 @@ shaper_node:
     max_position_m: 0.6
     max_velocity_m_s: 0.45
     max_acceleration_m_s2: 0.0
+    # /shaper/identify: after the fit, cancel the excited swing, measure what is left over
+    # identification_cancel_record_periods periods and cancel again while it is above the
+    # threshold, at most identification_cancel_passes moves in all.
+    identification_cancel_threshold_deg: 0.1
+    identification_cancel_passes: 3
+    identification_cancel_record_periods: 1.5
+    identification_compensate_lag: true   # cancel from when the link really moves
 
 recorder_node:
   ros__parameters:

@@ -515,6 +515,9 @@ class CancelPolicy:
     record_periods: float = 1.5
     #: ... from this long (s) after the link has come to rest.
     settle: float = 0.3
+    #: a pass must leave at most this share of the swing it cancelled, else no more passes
+    #: (the link's timing is not what the cancel assumed: another pass would not converge).
+    max_share_left: float = 0.5
 
     def __post_init__(self):
         if not 0.0 < self.threshold_deg <= 5.0:
@@ -526,6 +529,8 @@ class CancelPolicy:
                              f'{self.record_periods}')
         if not 0.0 <= self.settle <= 5.0:
             raise ValueError(f'settle must be in [0, 5] s, got {self.settle}')
+        if not 0.0 < self.max_share_left <= 1.0:
+            raise ValueError(f'max_share_left must be in (0, 1], got {self.max_share_left}')
 
 
 class SwingCanceller:
@@ -537,7 +542,8 @@ class SwingCanceller:
     swing (first the identification's fit, extrapolated ``lag`` s beyond the move's start,
     when the link really starts), feed :attr:`window` the swing samples after it,
     :meth:`measure` the swing left (:func:`measure_swing` at the identified ωn, ζ);
-    :attr:`again` says whether another pass is due (above the threshold, passes left).
+    :attr:`again` says whether another pass is due (above the threshold, passes left, and
+    the last pass reduced the swing as expected), :attr:`outcome` why not.
     """
 
     def __init__(self, estimate, limits=None, policy=None, lag=0.0):
@@ -550,12 +556,14 @@ class SwingCanceller:
         self.passes = 0
         self.window = None
         self.left = None
+        self.cancelled = None       # amplitude (rad) the last pass cancelled
 
     def plan(self, t_start, position):
         """The next cancelling move from rest at ``position``, started at ``t_start``."""
         if self.window is not None and self.left is None:
             raise ValueError('measure the swing left by the previous pass first')
         cancel = plan_swing_cancel(self.swing, t_start + self.lag, position, self.limits)
+        self.cancelled = self.swing.amplitude
         self.passes += 1
         t_from = t_start + cancel.duration + self.lag + self.policy.settle
         self.window = SwingWindow(t_from, t_from + self.policy.record_periods
@@ -577,7 +585,22 @@ class SwingCanceller:
         return None if self.left is None else float(np.degrees(self.left.amplitude))
 
     @property
+    def outcome(self):
+        """Why there is no further pass, or None while one is due (or nothing is measured)."""
+        if self.left is None:
+            return None
+        if self.left_deg <= self.policy.threshold_deg:
+            return 'below the threshold'
+        if self.left.amplitude > self.policy.max_share_left * self.cancelled:
+            return (f'the last pass left {self.left_deg:.3f} of '
+                    f'{np.degrees(self.cancelled):.3f} deg (more than '
+                    f'{self.policy.max_share_left:g}): the link does not move when the '
+                    'cancel assumes, no more passes')
+        if self.passes >= self.policy.max_passes:
+            return f'max_passes ({self.policy.max_passes}) reached'
+        return None
+
+    @property
     def again(self):
-        """True when the last measurement is above the threshold and passes remain."""
-        return (self.left is not None and self.left_deg > self.policy.threshold_deg
-                and self.passes < self.policy.max_passes)
+        """True when the last measurement calls for another pass (see :attr:`outcome`)."""
+        return self.left is not None and self.outcome is None

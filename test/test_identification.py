@@ -145,7 +145,7 @@ def test_tracking_lag_of_a_delayed_link():
 
 @pytest.mark.parametrize('bad', [dict(threshold_deg=0.0), dict(max_passes=0),
                                  dict(max_passes=2.5), dict(record_periods=0.5),
-                                 dict(settle=-1.0)])
+                                 dict(settle=-1.0), dict(max_share_left=0.0)])
 def test_cancel_policy_rejects_bad_values(bad):
     from swingfree_ros.identification import CancelPolicy
     with pytest.raises(ValueError, match=next(iter(bad))):
@@ -161,7 +161,7 @@ def test_canceller_measures_before_the_next_pass():
     assert cancel.duration > 0 and canceller.passes == 1
     assert canceller.window.t_from == pytest.approx(3.0 + cancel.duration + 0.3)
     assert canceller.window.t_to - canceller.window.t_from == pytest.approx(1.5 * 1.4, rel=0.01)
-    assert not canceller.again and canceller.left_deg is None
+    assert not canceller.again and canceller.left_deg is None and canceller.outcome is None
     with pytest.raises(ValueError, match='measure'):
         canceller.plan(8.0, cancel.target)
     with pytest.raises(ValueError, match='lag'):

@@ -151,8 +151,8 @@ def identify_and_cancel(delay, compensate, policy=None):
     for t, theta, link in zip(sim.t, sim.theta_measured, sim.x_measured):
         session.add(t, theta, link)
     estimate = session.estimate()
-    lag = session.lag()
-    canceller = SwingCanceller(estimate, LIMITS, policy, lag=lag if compensate else 0.0)
+    lag = session.lag() if compensate else 0.0
+    canceller = SwingCanceller(estimate, LIMITS, policy, lag=lag)
     t_start, position = session.t_to + 0.05, ident.target
     while True:
         cancel = canceller.plan(t_start, position)
@@ -184,6 +184,7 @@ def test_a_second_pass_removes_what_a_late_cancel_left():
     threshold = canceller.policy.threshold_deg
     assert canceller.passes == 2
     assert canceller.left_deg < threshold and not canceller.again
+    assert canceller.outcome == 'below the threshold'
     assert true_swing_left_deg(canceller, sim) < threshold
     assert canceller.left_deg == pytest.approx(true_swing_left_deg(canceller, sim), abs=0.02)
 
@@ -194,7 +195,16 @@ def test_the_passes_are_bounded():
                                           policy=CancelPolicy(max_passes=1))
     assert canceller.passes == 1
     assert canceller.left_deg > canceller.policy.threshold_deg      # left, but no more passes
-    assert not canceller.again
+    assert not canceller.again and canceller.outcome == 'max_passes (1) reached'
+
+
+def test_no_more_passes_when_a_pass_does_not_reduce_the_swing():
+    # a quarter second late (an overloaded machine): the cancel is 1.1 rad off in phase and
+    # leaves as much as it removed; more passes with the same timing would not converge
+    canceller, _, _ = identify_and_cancel(0.25, compensate=False)
+    assert canceller.passes == 1 and not canceller.again
+    assert 'no more passes' in canceller.outcome
+    assert canceller.left_deg > 0.5 * np.degrees(canceller.identified.amplitude)
 
 
 def test_lag_compensation_cancels_in_one_pass():

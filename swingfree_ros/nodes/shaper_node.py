@@ -20,8 +20,9 @@
   ωn and ζ (``identification.estimate_swing``) and answers with them and their
   uncertainty (also on ``/diagnostics``).  Only a trusted estimate is kept (otherwise
   the response says why); then the excited swing is cancelled with the identified
-  frequency and, while ``use_identified`` is true, later moves use the identified
-  ωn and ζ instead of the configured ones.
+  frequency in passes (``identification.SwingCanceller``: cancel, measure the swing
+  left, again while above the threshold) and, while ``use_identified`` is true, later
+  moves use the identified ωn and ζ instead of the configured ones.
 
 Move parameters are ROS parameters with descriptors; ``0`` means "not given" for the
 three ways to state the swing frequency (omega_n_rad_s, period_s, pendulum_*) and for
@@ -42,7 +43,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.identification import (
-    IDENT_AMPLITUDE_DEG, IdentificationSession, plan_identification_move, plan_swing_cancel)
+    CancelPolicy, IDENT_AMPLITUDE_DEG, IdentificationSession, plan_identification_move,
+    SwingCanceller)
 from swingfree_ros.nodes import common
 from swingfree_ros.shaping import Limits, METHODS, MoveSpec, PROFILES, plan_move
 from swingfree_ros.shaping.stop import history_phasor, plan_stop
@@ -98,6 +100,16 @@ def _declarations():
             'Swing the identification move aims at (deg).', 1.0, 15.0)),
         ('identification_record_s', 3.0, f('Free swing recorded for identification (s).',
                                            0.5, 60.0)),
+        ('identification_cancel_threshold_deg', CancelPolicy.threshold_deg, f(
+            'Swing left after a cancelling move (deg) above which another one is made.',
+            0.01, 5.0)),
+        ('identification_cancel_passes', CancelPolicy.max_passes, common.int_param(
+            'Most swing-cancelling moves after one identification.', 1, 10)),
+        ('identification_cancel_record_periods', CancelPolicy.record_periods, f(
+            'Free swing measured after each cancelling move (swing periods).', 1.0, 10.0)),
+        ('identification_compensate_lag', True, common.plain_param(
+            'Start the swing-cancelling move by the link lag measured during the '
+            'identification move (transport + position loop).')),
     ]
 
 
@@ -117,9 +129,10 @@ class ShaperNode(Node):
         self.refusals = 0
         self.last_refusal = ''
         self.stats = common.loop_stats(self.rate_hz)
-        self.identifying = None     # (IdentificationSession, Future) while recording
+        self.identifying = None     # (SwingWindow, Future) from /shaper/identify to its answer
         self.identified = None      # the last trusted SwingEstimate
         self.last_identification = None
+        self.last_cancel = None     # SwingCanceller of the last identification
 
         self.setpoint_pub = self.create_publisher(JointTrajectory, common.TOPIC_SETPOINT,
                                                   common.STREAM_QOS)
@@ -248,7 +261,7 @@ class ShaperNode(Node):
         return response
 
     async def _on_identify(self, request, response):
-        """Identification move, free-swing recording, estimate; answers when done."""
+        """Identification move, free-swing recording, estimate, cancel; answers when done."""
         if self.active is not None or self.identifying is not None:
             return self._refuse(response, 'a move or an identification is running; call '
                                           f'{common.SERVICE_IDENTIFY} when the shaper is idle')
@@ -262,23 +275,33 @@ class ShaperNode(Node):
                 omega, self.hold, limits, self.get_parameter('identification_amplitude_deg').value)
         except ValueError as error:
             return self._refuse(response, f'identification move refused: {error}')
-        move = self._begin(plan, {'purpose': 'identification', **plan.summary()})
-        session = IdentificationSession(plan, move['start_time'],
-                                        record=self.get_parameter('identification_record_s').value)
-        done = Future()
-        self.identifying = (session, done)
+        # subscribed before the move: its link samples give the loop's lag
         subscription = self.create_subscription(JointState, common.TOPIC_JOINT_STATES,
                                                 self._on_joint_states, common.STREAM_QOS)
         try:
-            await done
+            move = self._begin(plan, {'purpose': 'identification', **plan.summary()})
+            record = self.get_parameter('identification_record_s').value
+            session = IdentificationSession(plan, move['start_time'], record=record)
+            await self._record(session)
+            return await self._identified(session, limits, response)
         finally:
             self.destroy_subscription(subscription)
             self.identifying = None
+
+    async def _record(self, window):
+        """Collect /axis/joint_states swing samples into ``window`` until it is over."""
+        done = Future()
+        self.identifying = (window, done)
+        await done
+
+    async def _identified(self, session, limits, response):
+        """Estimate of the recorded swing; a trusted one is kept and its swing cancelled."""
         try:
             estimate = session.estimate()
         except ValueError as error:
             return self._refuse(response, f'identification failed: {error}')
         self.last_identification = estimate
+        self.last_cancel = None
         text = (f'omega_n = {estimate.omega_n:.4f} ± {estimate.omega_n_std:.4f} rad/s '
                 f'(period {estimate.period:.4f} s), zeta = {estimate.zeta:.4f} ± '
                 f'{estimate.zeta_std:.4f}, amplitude {math.degrees(estimate.amplitude):.2f} '
@@ -290,20 +313,52 @@ class ShaperNode(Node):
         self.identified = estimate
         text += ('; later moves use it' if self.get_parameter('use_identified').value else
                  '; kept, but later moves use the configured frequency (use_identified false)')
-        try:
-            now = self.get_clock().now()
-            cancel = plan_swing_cancel(estimate, now.nanoseconds * 1e-9, self.hold, limits)
-            if cancel.duration > 0.0:
-                stop = self._begin(cancel, {'purpose': 'swing cancel', **cancel.summary()},
-                                   start=now)
-                text += (f'; cancelling the excited swing (move {stop["move_id"]}, '
-                         f'{cancel.duration:.2f} s)')
-        except ValueError as error:
-            text += f'; the excited swing is left (no cancelling move within the limits: {error})'
+        text += await self._cancel(session, estimate, limits)
         response.success = True
         response.message = f'identified: {text}'
         self.get_logger().info(response.message)
         return response
+
+    async def _cancel(self, session, estimate, limits):
+        """Swing-cancelling passes (identification.SwingCanceller); text for the response."""
+        lag, lag_text = 0.0, 'lag not compensated'
+        if self.get_parameter('identification_compensate_lag').value:
+            try:
+                lag = session.lag()
+                lag_text = f'link lag {1e3 * lag:.1f} ms compensated'
+            except ValueError as error:
+                lag_text = f'lag not compensated: {error}'
+        policy = CancelPolicy(
+            threshold_deg=self.get_parameter('identification_cancel_threshold_deg').value,
+            max_passes=self.get_parameter('identification_cancel_passes').value,
+            record_periods=self.get_parameter('identification_cancel_record_periods').value)
+        canceller = SwingCanceller(estimate, limits, policy, lag)
+        self.last_cancel = canceller
+        moves, problem = [], ''
+        while True:
+            now = self.get_clock().now()
+            try:
+                cancel = canceller.plan(now.nanoseconds * 1e-9, self.hold)
+            except ValueError as error:
+                problem = f'; no cancelling move within the limits: {error}'
+                break
+            if cancel.duration > 0.0:
+                moves.append(self._begin(cancel, {'purpose': 'swing cancel', 'pass':
+                                                  canceller.passes, **cancel.summary()},
+                                         start=now)['move_id'])
+            await self._record(canceller.window)
+            try:
+                canceller.measure()
+            except ValueError as error:
+                problem = f'; the swing left was not measured: {error}'
+                break
+            if not canceller.again:
+                break
+        left = ('unknown' if canceller.left_deg is None else
+                f'{canceller.left_deg:.3f} deg left (threshold {policy.threshold_deg:g} deg: '
+                f'{canceller.outcome})')
+        return (f'; cancelling the excited swing: {canceller.passes} pass(es) '
+                f'(moves {", ".join(map(str, moves)) or "none"}), {left}, {lag_text}{problem}')
 
     def _on_joint_states(self, msg):
         swing = common.JOINT_NAMES[1]
@@ -311,7 +366,10 @@ class ShaperNode(Node):
             return
         session, done = self.identifying
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        if session.add(t, msg.position[list(msg.name).index(swing)]) and not done.done():
+        names = list(msg.name)
+        link = msg.position[names.index(common.JOINT_NAMES[0])] \
+            if common.JOINT_NAMES[0] in names else None
+        if session.add(t, msg.position[names.index(swing)], link) and not done.done():
             done.set_result(True)
 
     def _begin(self, plan, description, start=None):
@@ -393,6 +451,12 @@ class ShaperNode(Node):
                                                 and self.get_parameter('use_identified').value))
             if not estimate.trusted:
                 level = common.WARN
+        canceller = self.last_cancel
+        if canceller is not None:
+            values.update(identification_cancel_passes=canceller.passes,
+                          identification_lag_s=canceller.lag)
+            if canceller.left_deg is not None:
+                values['identification_swing_left_deg'] = canceller.left_deg
         return level, message, values
 
 
