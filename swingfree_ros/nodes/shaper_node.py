@@ -438,7 +438,8 @@ class ShaperNode(Node):
         message = self.state if not self.last_refusal else \
             f'{self.state}; last refusal: {self.last_refusal}'
         if self.identifying is not None:
-            values['identification'] = 'recording'
+            values['identification'] = 'recording' if self.last_cancel is None else \
+                f'cancelling the swing, pass {self.last_cancel.passes}'
         estimate = self.last_identification
         if estimate is not None:
             values.update(identified_omega_n_rad_s=estimate.omega_n,
