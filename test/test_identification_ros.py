@@ -41,14 +41,16 @@ def session(ros_environment, tmp_path_factory):
             out['identify'] = sequence['identify']
             out['diagnostics'] = sequence['diagnostics']
             out['identified'] = sequence['identified']
-            target = client.target_for(DISTANCE)
-            move, recording = client.run_move({'method': 'fastest', 'duration_s': 0.0,
-                                               'target_m': target}, settle=0.5)
-            out['fastest'] = (move, recording['setpoint'], target)
+            # the unshaped reference right after the re-planned (nearly swing-free) move:
+            # the pendulum is undamped, so whatever swing a move starts with stays in its fit
             move, recording = client.run_move(
                 {**MOVE, 'method': 'cycloid', 'target_m': client.target_for(DISTANCE)},
                 settle=SETTLE_S)
             out['unshaped'] = recording_metrics(move, recording)
+            target = client.target_for(DISTANCE)
+            move, recording = client.run_move({'method': 'fastest', 'duration_s': 0.0,
+                                               'target_m': target}, settle=0.5)
+            out['fastest'] = (move, recording['setpoint'], target)
         out['codes'] = group.stop()
     out['log_dir'] = log_dir
     yield out
