@@ -44,7 +44,9 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     assert ident['wrong']['omega_n_rad_s'] == pytest.approx(2 * math.pi / 1.68)
     assert ident['omega_n_rad_s'] == pytest.approx(rig_omega, rel=0.005)
     assert 0.0 < ident['omega_n_std_rad_s'] < 0.0025 * rig_omega
-    assert ident['identified']['omega_n_rad_s'] == pytest.approx(ident['omega_n_rad_s'])
+    # the estimate comes from /diagnostics, whose values carry 6 significant digits
+    assert ident['identified']['omega_n_rad_s'] == pytest.approx(ident['omega_n_rad_s'],
+                                                                 rel=1e-5)
     assert ident['unshaped']['source'] == 'measured here'       # no cycloid in the table
     assert ident['wrong']['share_of_unshaped'] > 0.2, load
     assert ident['identified']['share_of_unshaped'] < 0.05, load
