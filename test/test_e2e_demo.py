@@ -38,6 +38,7 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     ident = result['identification']
     load = f"sim dropped {ident['sim_dropped_s']} s, {ident['watchdog_trips']} watchdog trips"
     assert ident['success'], ident['message']
+    assert ident['attempts'] <= 2       # one repeat allowed when a recording was disturbed
     assert 'omega_n = ' in ident['message'] and '±' in ident['message']
     rig_omega = RigParams.default().pendulum.omega_n
     assert ident['assumed_period_s'] == pytest.approx(1.2 * 1.4)

@@ -214,6 +214,8 @@ def _demo_identification(client, rows, distance, duration, period, settle, progr
         client, {'method': 'zv', 'period_s': wrong_period, 'omega_n_rad_s': 0.0,
                  'duration_s': ros_move_duration('zv', duration, wrong_period)},
         distance, settle)
+    for refused in seq['refused']:
+        progress(f'  /shaper/identify (repeated): {refused}')
     success, message = seq['identify']
     progress(f'  /shaper/identify: {message}')
     unshaped = next((r for r in rows if r['method'] == 'cycloid' and 'error' not in r), None)
@@ -234,7 +236,7 @@ def _demo_identification(client, rows, distance, duration, period, settle, progr
                 'max_tracking_error_m': figures['max_tracking_error_m']}
     result = {
         'assumed_period_s': wrong_period, 'rig_period_s': rig_period,
-        'success': success, 'message': message,
+        'success': success, 'message': message, 'attempts': 1 + len(seq['refused']),
         'omega_n_rad_s': status.get('identified_omega_n_rad_s'),
         'omega_n_std_rad_s': status.get('identified_omega_n_std_rad_s'),
         'damping': status.get('identified_damping'),
@@ -370,6 +372,9 @@ def print_identification(ident):
         print(f"/shaper/identify: ωn = {ident['omega_n_rad_s']:.4f} ± "
               f"{ident['omega_n_std_rad_s']:.4f} rad/s (rig {rig_omega:.4f}), "
               f"ζ = {ident['damping']:.4f} ± {ident['damping_std']:.4f}")
+    if ident['attempts'] > 1:
+        print(f"(identification moves: {ident['attempts']}; the shaper did not trust the "
+              f"recording of the first {ident['attempts'] - 1})")
     if not ident['success']:
         print(f"/shaper/identify refused: {ident['message']}")
     unshaped = ident['unshaped']

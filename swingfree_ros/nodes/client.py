@@ -59,17 +59,27 @@ def share_of_unshaped(figures: dict, unshaped: dict) -> float:
     return figures['residual_swing_deg'] / unshaped['residual_swing_deg']
 
 
-def identify_and_replan(client, move: dict, distance: float, settle: float) -> dict:
+def identify_and_replan(client, move: dict, distance: float, settle: float,
+                        attempts: int = 2) -> dict:
     """Issue 6's sequence on the live graph: ``move`` (shaper parameters without a target,
     e.g. ZV with a wrong period) over ``distance`` m from the held position, then
     /shaper/identify, then the same move again with use_identified true.
 
-    Returns {'wrong': (move dict, figures), 'identify': (success, message),
+    An identification whose estimate the shaper does not trust (a recording disturbed,
+    e.g. by a loop stall) changes nothing; it is repeated up to ``attempts`` times in all.
+
+    Returns {'wrong': (move dict, figures), 'identify': (success, message) of the last call,
+    'refused': messages of the untrusted attempts before it,
     'diagnostics': the shaper's /diagnostics values after the answer,
     'identified': (move dict, figures) or None if the identification was refused}.
     """
-    out = {'wrong': _measured_move(client, move, distance, settle)}
+    out = {'wrong': _measured_move(client, move, distance, settle), 'refused': []}
     out['identify'] = client.identify()
+    while not out['identify'][0] and 'not trusted' in out['identify'][1] \
+            and len(out['refused']) + 1 < attempts:
+        out['refused'].append(out['identify'][1])
+        client.wait_until_idle(settle=0.5)
+        out['identify'] = client.identify()
     try:            # diagnostics come at 1 Hz; a refused identification publishes none
         client.wait_for(lambda: 'identified_omega_n_rad_s' in client.shaper_status(), 5.0,
                         'the identification on /diagnostics')
