@@ -190,9 +190,8 @@ def format_table(rows):
 
 def plot_rows(rows, out_dir):
     """Per-move figures in the layout of the paper's Figs 13-16 and a method overlay."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from swingfree_ros.reports.plots import pyplot
+    plt = pyplot()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

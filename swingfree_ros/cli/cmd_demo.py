@@ -70,9 +70,8 @@ def offline_demo(out_dir='out/demo', distance=0.3, duration=1.8, period=1.4, plo
 
 
 def _plots(plans, out):
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from swingfree_ros.reports.plots import pyplot
+    plt = pyplot()
     out.mkdir(parents=True, exist_ok=True)
     t_end = max(p.duration for p in plans.values()) + 0.2
     t = np.linspace(0.0, t_end, 1500)

@@ -12,6 +12,7 @@ import numpy as np
 
 from swingfree_ros import analysis
 from swingfree_ros.shaping import METHODS, Limits, MoveSpec, plan_move
+from swingfree_ros.reports.plots import plot_robustness
 
 
 def add_move_arguments(parser, method=True):
@@ -170,25 +171,6 @@ def _method_list(text):
         raise ValueError(f'unknown method(s) {", ".join(unknown) or "(none given)"}; choose '
                          f'from {", ".join(METHODS)} or all')
     return names
-
-
-def plot_robustness(curves, ratios, path, title):
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for name, values in curves.items():
-        ax.plot(ratios, 100 * values, label=name)
-    ax.axhline(5.0, color='0.5', lw=0.8, ls='--', label='5 %')
-    ax.set_xlabel("frequency ratio ω'/ωn")
-    ax.set_ylabel('residual swing (% of unshaped step)')
-    ax.set_title(title)
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _cmd_robustness(args):

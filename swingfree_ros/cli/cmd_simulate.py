@@ -128,9 +128,8 @@ def _print_report(r):
 
 def plot_result(result, path):
     """Shaped input y, link x (true and potentiometer), swing θ and spool command."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from swingfree_ros.reports.plots import pyplot
+    plt = pyplot()
     t = result.t - result.move_start
     fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True,
                                         gridspec_kw={'height_ratios': [2, 2, 1]})

@@ -21,6 +21,7 @@ from scipy.integrate import solve_ivp
 
 from swingfree_ros import analysis
 from swingfree_ros.physics import GRAVITY, inertia_for_frequency
+from swingfree_ros.reports.plots import plot_robustness, pyplot
 from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
@@ -105,15 +106,8 @@ def numbers(function):
     return function
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _time_response(plan, case, path, title):
-    plt = _pyplot()
+    plt = pyplot()
     t_end = max(5.0, plan.duration + 2.5 * case.period)
     t, theta = pendulum_response(plan, case, t_end)
     y = plan.sample(t)[0]
@@ -139,26 +133,13 @@ def _time_response(plan, case, path, title):
 
 
 def _robustness(curves, path, title):
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for label, values in curves.items():
-        ax.plot(RATIOS, 100 * values, label=label)
-    ax.axhline(5.0, color='0.5', lw=0.8, ls='--', label='5 %')
-    ax.set_xlabel("ω'n / ωn")
-    ax.set_ylabel('max. residual swing (% of unshaped step)')
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plot_robustness(curves, RATIOS, path, title)
 
 
 @figure('fig03_y1_y2_vs_tau.png')
 def fig03(case, path):
     """Fig. 3: Y1 and Y2 of a unit swing-free move vs travelling time (eq. 12)."""
-    plt = _pyplot()
+    plt = pyplot()
     taus = np.linspace(0.5, 4.0, 141)
     split = [plan_move(MoveSpec('ramp_cycloid', tau, distance=1.0, period=case.period))
              for tau in taus]
@@ -260,7 +241,7 @@ def _closed_loop_run(case, method, y1=None):
 
 def _closed_loop_figure(run, path, title):
     """Shaped input y, link response x and swing θ of a closed-loop run (Figs 4/5/7/8)."""
-    plt = _pyplot()
+    plt = pyplot()
     t = run.t - run.move_start
     m = run.metrics()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
@@ -286,7 +267,7 @@ def _closed_loop_figure(run, path, title):
 
 def _potentiometer_figure(run, case, path, title):
     """Simulated potentiometer swing beside the ideal simulation (layout of Figs 13-16)."""
-    plt = _pyplot()
+    plt = pyplot()
     t = run.t - run.move_start
     t_ideal, theta_ideal = pendulum_response(run.plan, case, float(t[-1]))
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
@@ -361,7 +342,7 @@ def fig16(case, path):
 @figure('overview_swing_free.png')
 def overview(case, path):
     """README picture: the paper's idea in one figure (references, swing, robustness)."""
-    plt = _pyplot()
+    plt = pyplot()
     plans = {'unshaped cycloid': case.plan('cycloid'),
              'method 1: ramp + cycloid (eq. 12)': case.plan('ramp_cycloid'),
              'method 2: cycloid * ZV impulses': case.plan('zv')}

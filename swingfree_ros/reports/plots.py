@@ -1,0 +1,27 @@
+"""Plotting shared by the reports and the CLI: a headless pyplot and the robustness plot."""
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed), imported on first use."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_robustness(curves, ratios, path, title):
+    """Residual swing (% of an unshaped step) vs frequency ratio, one line per curve."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for label, values in curves.items():
+        ax.plot(ratios, 100 * values, label=label)
+    ax.axhline(5.0, color='0.5', lw=0.8, ls='--', label='5 %')
+    ax.set_xlabel("frequency ratio ω'/ωn (true / assumed)")
+    ax.set_ylabel('residual swing (% of unshaped step)')
+    ax.set_title(title, fontsize=10)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2 if len(curves) > 4 else 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
