@@ -20,7 +20,7 @@ from swingfree_ros.timing import LoopStats
 
 
 def test_ros_variables_keep_discovery_on_loopback():
-    env = ros_env.ros_environment(7, base={'ROS_STATIC_PEERS': '10.0.0.1', 'PATH': '/bin',
+    env = ros_env.ros_environment(7, base={'ROS_STATIC_PEERS': 'rig-pc.example', 'PATH': '/bin',
                                            'ROS_LOCALHOST_ONLY': '0'})
     assert env['ROS_DOMAIN_ID'] == '7'
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
