@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from swingfree_ros.analysis import complex_frequency, residual
+from swingfree_ros.metrics import swing_basis
 from swingfree_ros.physics import swing_per_deflection
 from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
 from swingfree_ros.shaping.stop import plan_stop
@@ -160,19 +161,13 @@ def _spectral_peak(s, x, omega_range):
     return float(omega[k])
 
 
-def _basis(s, omega_d, sigma):
-    decay = np.exp(-sigma * s)
-    return np.column_stack([decay * np.cos(omega_d * s), decay * np.sin(omega_d * s),
-                            np.ones_like(s)])
-
-
 def _seed(s, x, omega_peak):
     """Variable-projection grid around the spectral peak: best (A, B, ωd, σ, c)."""
     best = None
     for omega_d in omega_peak * np.geomspace(0.6, 1.6, 41):
         for zeta in (0.0, 0.02, 0.05, 0.1, 0.2):
             sigma = zeta * omega_d
-            basis = _basis(s, omega_d, sigma)
+            basis = swing_basis(s, omega_d, sigma)
             coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
             cost = float(np.sum((basis @ coef - x) ** 2))
             if best is None or cost < best[0]:
@@ -487,7 +482,7 @@ def measure_swing(t, theta, omega, zeta=0.0, quantum=None):
     pole = complex_frequency(omega, zeta)
     omega_d, sigma = float(pole.imag), float(-pole.real)
     s = t - t[0]
-    basis = _basis(s, omega_d, sigma)
+    basis = swing_basis(s, omega_d, sigma)
     (a, b, c), *_ = np.linalg.lstsq(basis, theta, rcond=None)
     error = basis @ np.array([a, b, c]) - theta
     ssr = float(error @ error)

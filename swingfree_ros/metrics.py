@@ -23,6 +23,19 @@ from swingfree_ros.physics import GRAVITY, swing_per_deflection
 _SEARCH_POINTS = 12
 
 
+def swing_basis(s, omega_d, sigma):
+    """Columns of the free-swing model θ(s) = e^{−σs}(A cos ωd s + B sin ωd s) + c.
+
+    Shape (N, 3) for scalar ``omega_d``/``sigma``, (F, N, 3) for arrays of F; shared by
+    this module's amplitude fit and the identification's frequency fit.
+    """
+    omega_d = np.asarray(omega_d, dtype=float)[..., None]
+    decay = np.exp(-np.asarray(sigma, dtype=float)[..., None] * s)
+    phase = omega_d * s
+    return np.stack((decay * np.cos(phase), decay * np.sin(phase),
+                     np.ones_like(phase)), axis=-1)
+
+
 def _fit(s, theta, omegas, zeta):
     """Amplitudes at s = 0 and sums of squared residuals of the fit at each frequency.
 
@@ -31,10 +44,7 @@ def _fit(s, theta, omegas, zeta):
     """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     wd = omegas * math.sqrt(1.0 - zeta * zeta)
-    phase = np.outer(wd, s)
-    decay = np.exp(-zeta * np.outer(omegas, s))
-    basis = np.stack((decay * np.cos(phase), decay * np.sin(phase),
-                      np.ones_like(phase)), axis=1)               # (F, 3, N)
+    basis = swing_basis(s, wd, zeta * omegas).transpose(0, 2, 1)  # (F, 3, N)
     gram = basis @ basis.transpose(0, 2, 1)                       # (F, 3, 3)
     rhs = basis @ theta                                           # (F, 3)
     coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
