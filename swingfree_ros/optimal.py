@@ -109,13 +109,11 @@ def parse_fraction(text, name):
 
 
 def shaped_rigid_time(distance, vmax, amax, omega_n, zeta=0.0, robustness='zv'):
-    """Tr plus the duration of the ZV (π/ωd) or ZVD (2π/ωd) impulse sequence."""
+    """Tr plus the length of the ZV (π/ωd) or ZVD (2π/ωd) impulse sequence."""
     kind = robustness.kind if isinstance(robustness, Robustness) else robustness
-    periods = {'zv': 0.5, 'zvd': 1.0}
-    if kind not in periods:
+    if kind not in ('zv', 'zvd'):
         raise ValueError(f"shaped rigid optimum needs robustness 'zv' or 'zvd', got {kind!r}")
-    return rigid_time(distance, vmax, amax) + periods[kind] * 2.0 * np.pi / _omega_d(
-        omega_n, zeta)
+    return rigid_time(distance, vmax, amax) + float(shaper(kind, omega_n, zeta)[1][-1])
 
 
 def _omega_d(omega_n, zeta):
@@ -550,7 +548,8 @@ def candidates(distance, omega_n, zeta, limits, robustness='zv', grid=GRID):
     for name in ('zv', 'zvd'):
         amps, times = shaper(name, omega_n, zeta)
         res = rigid_res * impulse_residual(amps, times, np.asarray(RATIOS) * omega_n, zeta)
-        rows.append(Candidate(f'{name}-shaped rigid', tr + float(times[-1]),
+        rows.append(Candidate(f'{name}-shaped rigid',
+                              shaped_rigid_time(distance, vmax, amax, omega_n, zeta, name),
                               tuple(float(r) for r in res), rigid.peak_velocity,
                               rigid.peak_acceleration, True, 'Tr + shaper'))
     base = dict(distance=distance, omega_n=omega_n, damping=zeta)
