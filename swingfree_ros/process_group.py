@@ -199,6 +199,24 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     return children
 
 
+def rt_priority_if_permitted(priority: int) -> int:
+    """``priority`` if processes started from here may run under SCHED_FIFO, else 0.
+
+    Probed on a short-lived child, as ProcessGroup sets it on its children.
+    """
+    if not priority:
+        return 0
+    child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(1)'])
+    try:
+        os.sched_setscheduler(child.pid, os.SCHED_FIFO, os.sched_param(priority))
+        return priority
+    except (PermissionError, OSError):
+        return 0
+    finally:
+        child.kill()
+        child.wait()
+
+
 def describe_exit(code: int) -> str:
     """'0', '2' or 'signal SIGKILL' for a Popen return code."""
     if code is not None and code < 0:

@@ -5,8 +5,9 @@ import math
 
 import pytest
 
-from swingfree_ros.cli import cmd_demo
-from swingfree_ros.cli.cmd_demo import DEMO_RT_PRIORITY, ros_demo, rt_priority_if_permitted
+from swingfree_ros.live import demo as live_demo
+from swingfree_ros.live.demo import DEMO_RT_PRIORITY, ros_demo
+from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.cli.main import main
 from swingfree_ros.rig import RigParams
 
@@ -54,7 +55,7 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     assert ident['passed'] is True
     assert (log_dir / 'graph2').exists() is False       # zv leaves no swing: one graph
     json.dumps(result)                                  # what --json prints
-    cmd_demo.print_ros_table(result)
+    live_demo.print_ros_table(result)
     out = capsys.readouterr().out
     assert 'PASS: after one identification move the residual is' in out
     assert f"{ident['omega_n_rad_s']:.4f} ± {ident['omega_n_std_rad_s']:.4f} rad/s" in out
@@ -66,7 +67,7 @@ def test_no_identify_flag_skips_the_identification(monkeypatch, capsys):
     def fake_ros_demo(methods, **kwargs):
         calls.append(kwargs)
         return {'rows': [], 'identification': None}
-    monkeypatch.setattr(cmd_demo, 'ros_demo', fake_ros_demo)
+    monkeypatch.setattr(live_demo, 'ros_demo', fake_ros_demo)
     assert main(['demo', '--no-identify', '--json', '--rt-priority', '0']) == 0
     assert json.loads(capsys.readouterr().out)['identification'] is None
     assert main(['demo', '--json', '--rt-priority', '0']) == 0

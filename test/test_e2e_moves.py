@@ -7,8 +7,9 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 """
 import pytest
 
-from swingfree_ros.cli.cmd_demo import CONTROL_NODES, DEMO_RT_PRIORITY, rt_priority_if_permitted
-from swingfree_ros.nodes.client import recording_metrics, ShaperClient
+from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.process_group import rt_priority_if_permitted
+from swingfree_ros.live.client import recording_metrics, ShaperClient
 from swingfree_ros.process_group import ProcessGroup, start_graph
 
 DISTANCE = 0.3

@@ -194,8 +194,8 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
 def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp_path):
     """The whole graph: the recorder is killed 1.2 s into a 1.8 s move; after repair the
     bag identifies the move and holds its measurements up to at most ~1 s before."""
-    from swingfree_ros.bags.record_test_data import wait_recorder_receiving
-    from swingfree_ros.nodes.client import ShaperClient
+    from swingfree_ros.live.record_test_data import wait_recorder_receiving
+    from swingfree_ros.live.client import ShaperClient
     from swingfree_ros.process_group import GRAPH_NODES, start_graph
     bag_dir = tmp_path / 'bag'
     start_graph(process_group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])

@@ -16,7 +16,7 @@ import pytest
 from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
 from swingfree_ros.bags.reader import TOPIC_COMMANDS, TOPIC_JOINT_STATES, TOPIC_SETPOINT, \
     Move, open_bag
-from swingfree_ros.bags.record_test_data import rt_permitted
+from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.process_group import default_params_file, NodeSpec, ProcessGroup
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'
@@ -35,7 +35,7 @@ LINK_TOL_M = 3e-3            # largest difference of the true link position over
 COMMAND_RMS_TOL = 0.03
 COMMAND_PEAK_TOL = 0.05
 ENABLE_RAMP_SKIP_S = 0.5     # the controller ramps its output in when measurements start
-RT_PRIORITY = 20 if rt_permitted(20) else 0
+RT_PRIORITY = rt_priority_if_permitted(20)
 
 
 def _recorded(topics, t_from=None, t_to=None):

@@ -11,7 +11,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.nodes import common
-from swingfree_ros.nodes.client import ShaperClient
+from swingfree_ros.live.client import ShaperClient
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES
 from swingfree_ros.shaping import MoveSpec, plan_move
 

@@ -5,7 +5,7 @@ recorder has its own benchmark, bench/bags.py) is started exactly as `swingfree
 bringup` starts it (swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
 (the paper's 0.3 m in 1.8 s) run back to back for the measurement time, started
 through the shaper's services by a driver that subscribes to /diagnostics only;
-then ten more moves are recorded by swingfree_ros.nodes.client for the latency.
+then ten more moves are recorded by swingfree_ros.live.client for the latency.
 Printed:
 
 - per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
@@ -69,11 +69,11 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
 
     The timing phase drives the shaper through its services and reads nothing but
     /diagnostics, so no observer of the servo-rate topics loads the two CPUs; the
-    latency phase afterwards records the topics with swingfree_ros.nodes.client.
+    latency phase afterwards records the topics with swingfree_ros.live.client.
     """
     import rclpy   # rclpy only when the benchmark runs
 
-    from swingfree_ros.nodes.client import ShaperClient
+    from swingfree_ros.live.client import ShaperClient
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     target = ENDS[1]

@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 from swingfree_ros import analysis
-from swingfree_ros.cli.cmd_demo import paper_move_plan
+from swingfree_ros.reports.demo import paper_move_plan
 from swingfree_ros.shaping import METHODS
 
 DESCRIPTION = 'plan one move per method; 1000-ratio residual sweep over all methods'

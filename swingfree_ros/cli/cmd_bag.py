@@ -82,7 +82,7 @@ def _info(args):
 
 
 def _record(args):
-    from swingfree_ros.bags.record_test_data import record_test_data
+    from swingfree_ros.live.record_test_data import record_test_data
     for name, live in record_test_data(args.out).items():
         print(f'{args.out / name}: ' + ', '.join(
             f'{m["method"]} residual {m["residual_swing_deg"]:.3f} deg' for m in live))

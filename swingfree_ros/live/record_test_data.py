@@ -15,7 +15,8 @@ import tempfile
 from pathlib import Path
 
 from swingfree_ros import ros_env
-from swingfree_ros.process_group import GRAPH_NODES, NodeSpec, ProcessGroup, start_graph
+from swingfree_ros.process_group import GRAPH_NODES, NodeSpec, ProcessGroup, \
+    rt_priority_if_permitted, start_graph
 
 RECORDER = NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node')
 PAPER_MOVE = {'duration_s': 1.8, 'period_s': 1.4, 'omega_n_rad_s': 0.0}
@@ -42,7 +43,7 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     ``rt_priority`` > 0 runs the nodes under SCHED_FIFO (see ProcessGroup), so a busy
     machine does not starve the servo loop while the reference data is recorded.
     """
-    from swingfree_ros.nodes.client import ShaperClient, recording_metrics
+    from swingfree_ros.live.client import ShaperClient, recording_metrics
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
         raise ValueError(f'{bag_dir} exists; remove it first')
@@ -105,16 +106,6 @@ def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
         client.node.destroy_subscription(subscription)
 
 
-def rt_permitted(priority):
-    """True if this process may use SCHED_FIFO at ``priority`` (root or CAP_SYS_NICE)."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (PermissionError, OSError):
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
-
-
 def stream_gaps(bag_dir):
     """Longest gap (s) between header stamps of the setpoint and measurement streams.
 
@@ -135,8 +126,7 @@ def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S, rt_priority=RT_PR
     MAX_TRACKING_M is recorded again (up to ``attempts`` times); then RuntimeError.
     Without permission for SCHED_FIFO (``rt_priority``) the nodes run at normal priority.
     """
-    if rt_priority and not rt_permitted(rt_priority):
-        rt_priority = 0
+    rt_priority = rt_priority_if_permitted(rt_priority)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
