@@ -36,9 +36,40 @@ def _check_zeta(zeta):
         raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
 
 
+#: Largest zeta * omega * T the residual is evaluated for.  The transform V(p) grows like
+#: e^(zeta w T) while the factor e^(-zeta w T) shrinks it again; a double overflows beyond
+#: e^709, and 600 leaves room for the distance and the profiles' own magnitudes.
+MAX_DECAY_EXPONENT = 600.0
+#: Largest omega * T (rad): at 1e12 rad a double still resolves the phase to 1e-4 rad.
+MAX_PHASE_RAD = 1.0e12
+
+
+def check_evaluable(omega, zeta, duration):
+    """ValueError unless the residual of a move of ``duration`` can be evaluated at the
+    swing frequencies ``omega`` (finite, >= 0) with damping ``zeta``: within
+    MAX_PHASE_RAD and MAX_DECAY_EXPONENT, so no figure overflows into inf or nan."""
+    _check_zeta(zeta)
+    omega = np.asarray(omega, dtype=float)
+    if omega.size == 0:
+        return
+    if not (np.all(np.isfinite(omega)) and np.min(omega) >= 0.0):
+        raise ValueError(f'swing frequencies must be finite and >= 0 rad/s, got '
+                         f'{np.min(omega):g}..{np.max(omega):g} rad/s')
+    highest = float(np.max(omega))
+    if highest * duration > MAX_PHASE_RAD:
+        raise ValueError(f'omega {highest:g} rad/s over {duration:g} s is '
+                         f'{highest * duration:.3g} rad of swing phase, beyond the '
+                         f'{MAX_PHASE_RAD:g} rad a residual can be evaluated for')
+    if zeta * highest * duration > MAX_DECAY_EXPONENT:
+        raise ValueError(f'the swing decays by exp(-{zeta * highest * duration:.4g}) during '
+                         f'the {duration:g} s move (damping {zeta:g}, omega {highest:g} '
+                         f'rad/s), beyond the exp(-{MAX_DECAY_EXPONENT:g}) the residual can '
+                         'be evaluated for; shorten the move or lower the damping')
+
+
 def residual_from_transform(transform, duration, distance, omega, zeta=0.0):
     """Residual from a velocity transform ``transform(p)`` of a move ending at ``duration``."""
-    _check_zeta(zeta)
+    check_evaluable(omega, zeta, duration)
     omega = np.asarray(omega, dtype=float)
     p = complex_frequency(omega, zeta)
     return np.abs(transform(p)) * np.exp(-zeta * omega * duration) / abs(distance)
@@ -83,7 +114,11 @@ def residual_vs_ratio(plan, ratios, zeta=None):
     ``zeta`` defaults to the plan's design damping ratio.
     """
     zeta = plan.damping if zeta is None else zeta
-    return residual(plan, np.asarray(ratios, dtype=float) * plan.omega_n, zeta)
+    ratios = np.asarray(ratios, dtype=float)
+    if ratios.size:     # checked before the product, which would overflow with a warning
+        check_evaluable([float(np.min(ratios)) * plan.omega_n,
+                         float(np.max(ratios)) * plan.omega_n], zeta, plan.duration)
+    return residual(plan, ratios * plan.omega_n, zeta)
 
 
 def band_width(curve, tolerance=0.05, span=(0.2, 3.0), points=2801):

@@ -219,8 +219,8 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
     s = t[keep] - t[keep][0]
     x = theta[keep]
     q = _quantum(x) if quantum is None else float(quantum)
-    if q < 0:
-        raise ValueError(f'quantum must be >= 0 rad, got {q}')
+    if not 0.0 <= q <= 2.0 * np.pi:     # a count wider than a full turn is not a count
+        raise ValueError(f'quantum must be in [0, 2 pi] rad, got {q}')
     if np.ptp(x) == 0.0:
         raise ValueError('swing signal is constant in the window: nothing to identify')
     omega_peak = _spectral_peak(s, x, policy.omega_range)

@@ -37,10 +37,19 @@ from swingfree_ros.rig.params import RigParams
 from swingfree_ros.shaping.impulse import shaper
 from swingfree_ros.shaping.profiles import Profile
 from swingfree_ros.shaping.moves import (
-    Limits, MoveRejected, MoveSpec, Piece, Plan, PlanParts, plan_move, register_method)
+    DURATION_RANGE_S, Limits, MoveRejected, MoveSpec, Piece, Plan, PlanParts, plan_move,
+    register_method)
 
 #: LP grid intervals at the ZV-shaped rigid duration (duration resolution ≈ 0.2-0.4 %).
 GRID = 256
+#: Work bounds of one time-optimal search.  The LP's cost grows faster than its size:
+#: timed with time_optimal for the paper's move, 256 intervals take 0.65 s (8 solves),
+#: 1024 take 0.6-7 s (11 solves), 4096 take 84 s (12 solves, about 7 s each).  The grid
+#: is at most MAX_GRID; the search for a feasible duration stops at MAX_LP_INTERVALS
+#: (four times the largest grid; the default grid never gets there: at most about
+#: 13 times 256 intervals, at Tr + 6 tn).
+MAX_GRID = 1024
+MAX_LP_INTERVALS = 4096
 _POLYGON = 16
 
 
@@ -229,10 +238,13 @@ def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID
         Robustness.parse(robustness)
     _check_positive(distance=abs(distance), vmax=vmax, amax=amax)
     tn = 2.0 * np.pi / _omega_d(omega_n, zeta)
-    if grid < 16:
-        raise ValueError(f'grid must have at least 16 intervals, got {grid}')
+    if not 16 <= grid <= MAX_GRID:
+        raise ValueError(f'grid must have 16..{MAX_GRID} intervals, got {grid}')
     y = abs(float(distance))
     tr = rigid_time(y, vmax, amax)
+    if tr + tn > DURATION_RANGE_S[1]:
+        raise ValueError(f'the rigid optimum Tr = {tr:.4g} s plus a swing period {tn:.4g} s '
+                         f'is longer than the longest move, {DURATION_RANGE_S[1]:g} s')
     h = _dyadic_step(tr + 0.5 * tn, grid)
     # a sliver below the limits, so rounding in the plan never reads as a violation
     v_lp, a_lp = vmax * (1.0 - _MARGIN), amax * (1.0 - _MARGIN)
@@ -260,6 +272,10 @@ def time_optimal(distance, omega_n, zeta, vmax, amax, robustness='zv', grid=GRID
             raise ValueError(f'no swing-free move found up to {hi * h:.3f} s for '
                              f'{robustness.label()}')
         lo, hi = hi, hi + int(np.ceil(0.25 * tn / h))
+        if hi > MAX_LP_INTERVALS:
+            raise ValueError(f'no swing-free move found within {MAX_LP_INTERVALS} LP '
+                             f'intervals ({lo * h:.3f} s) for {robustness.label()}; a '
+                             'smaller grid searches longer moves')
         solves += 1
         best = solve(hi)
     while hi - lo > 1:
@@ -496,7 +512,7 @@ def shortest_plan(spec, limits, low):
     def passing(duration):
         try:
             plan = plan_move(spec.replace(duration=duration))
-        except MoveRejected:
+        except ValueError:          # MoveRejected, or a duration beyond the plausible range
             return None
         return None if limits.violations(plan) else plan
 

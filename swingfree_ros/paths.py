@@ -1,9 +1,11 @@
-"""Where the package's installed resources (config/, launch/) are.
+"""Where the package's installed resources (config/, launch/) are, and reading YAML files.
 
 On a colcon/ament install they are in the package's share directory; in a
 source checkout (editable pip install) they are beside the package.
 """
 from pathlib import Path
+
+import yaml
 
 PACKAGE = 'swingfree_ros'
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
@@ -28,3 +30,20 @@ def config_path(name: str) -> Path:
     if not path.is_file():
         raise FileNotFoundError(f'config file not found: {path}')
     return path
+
+
+def load_yaml(path):
+    """The content of a YAML file; a file that is not text or not YAML is a ValueError of
+    one line naming the file and, for YAML, the line and column of the problem."""
+    path = Path(path)
+    try:
+        with path.open(encoding='utf-8') as stream:
+            return yaml.safe_load(stream)
+    except UnicodeDecodeError as error:
+        raise ValueError(f'{path}: not a text file (byte {error.start} is not UTF-8)') \
+            from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, 'problem_mark', None)
+        where = '' if mark is None else f' (line {mark.line + 1}, column {mark.column + 1})'
+        problem = getattr(error, 'problem', None) or 'cannot be parsed'
+        raise ValueError(f'{path}: not valid YAML: {problem}{where}') from None

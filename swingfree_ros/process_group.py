@@ -5,18 +5,24 @@ start nodes through this module, so they run the same way everywhere: one
 ``python -m swingfree_ros.nodes.<node> --ros-args --params-file ...`` process
 per node, the loopback ROS environment of ros_env, one log file per node.
 Only processes started here are ever signalled, and only by their PID.
+
+A command that owns node processes runs inside :func:`unwind_on_signals`: SIGINT,
+SIGTERM and SIGHUP then raise :class:`Interrupted`, so every ``with ProcessGroup``
+block unwinds and stops its children instead of the process dying with them running.
 """
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
-from swingfree_ros.paths import config_path
+from swingfree_ros.paths import config_path, load_yaml
 
 
 @dataclass(frozen=True)
@@ -38,6 +44,116 @@ GRAPH_NODES = [
 
 def default_params_file() -> Path:
     return config_path('swingfree.yaml')
+
+
+def check_params_file(path) -> Path:
+    """``path`` if it is a readable ROS parameter file, else ValueError (one line).
+
+    Checks what every node would otherwise fail on at start-up, each in its own log:
+    the file exists, parses as YAML, and every section is a mapping that ends in a
+    ``ros__parameters`` mapping (``node:`` or ``namespace: node:``, ``/**`` included).
+    The values themselves are checked by the nodes' parameter descriptors.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f'{path}: ' + ('not a file' if path.exists() else 'no such file'))
+    data = load_yaml(path)
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f'{path}: not a ROS parameter file: expected a mapping of node '
+                         f'names to {{ros__parameters: {{...}}}}, got {type(data).__name__}')
+
+    def check(section, where):
+        if not isinstance(section, dict) or not section:
+            raise ValueError(f'{path}: {where} must be a mapping with ros__parameters, got '
+                             f'{section!r:.60}')
+        if 'ros__parameters' in section:
+            if not isinstance(section['ros__parameters'], dict):
+                raise ValueError(f'{path}: {where}.ros__parameters must be a mapping of '
+                                 f'parameter names to values')
+            return
+        for name, inner in section.items():
+            check(inner, f'{where}.{name}')
+    for name, section in data.items():
+        check(section, str(name))
+    return path
+
+
+#: The signals that stop a command owning node processes (demo, bringup).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop signal turned into an exception by :func:`unwind_on_signals`.
+
+    A KeyboardInterrupt, so ``except Exception`` does not swallow it; ``exit_status`` is
+    the shell's 128 + signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
+    """
+
+    def __init__(self, signum):
+        self.signum = int(signum)
+        super().__init__(signal.Signals(self.signum).name)
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + self.signum
+
+
+class _SignalState:
+    """What :func:`unwind_on_signals` has seen: its handler raises only once, and not inside
+    a :func:`_uninterrupted` section (starting or stopping children), where the signal is
+    held until the section ends."""
+
+    active = False
+    raised = False
+    pending = None
+    depth = 0
+
+
+def _on_stop_signal(signum, frame):
+    state = _SignalState
+    if state.raised:
+        return                      # already unwinding: the stop in progress must finish
+    if state.depth:
+        state.pending = state.pending or signum
+        return
+    state.raised = True
+    raise Interrupted(signum)
+
+
+@contextmanager
+def unwind_on_signals(signals=STOP_SIGNALS):
+    """Within this block, the first of ``signals`` raises :class:`Interrupted` in the main
+    thread; later ones are ignored until the block is left, so the unwinding ``with
+    ProcessGroup`` blocks always finish stopping their children (by PID).  A no-op
+    outside the main thread (signals are delivered only there)."""
+    if threading.current_thread() is not threading.main_thread() or _SignalState.active:
+        yield
+        return
+    state = _SignalState
+    state.active, state.raised, state.pending, state.depth = True, False, None, 0
+    previous = {signum: signal.signal(signum, _on_stop_signal) for signum in signals}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+        state.active = False
+
+
+@contextmanager
+def _uninterrupted():
+    """Hold a stop signal while children are started or stopped (a child spawned but not
+    yet listed would be missed by the stop); raise it when the outermost section ends."""
+    state = _SignalState
+    state.depth += 1
+    try:
+        yield
+    finally:
+        state.depth -= 1
+        if not state.depth and state.pending is not None and not state.raised:
+            signum, state.pending = state.pending, None
+            state.raised = True
+            raise Interrupted(signum)
 
 
 def node_command(spec: NodeSpec, params_files=(), python=None) -> list:
@@ -101,11 +217,11 @@ class ProcessGroup:
         if any(child.name == name for child in self.children):
             raise ValueError(f'a process named {name!r} is already in this group')
         log_path = self.log_dir / f'{name}.log'
-        with open(log_path, 'ab') as log:
+        with _uninterrupted(), open(log_path, 'ab') as log:
             process = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                        stdin=subprocess.DEVNULL, start_new_session=True)
-        child = Child(name, list(argv), log_path, process)
-        self.children.append(child)
+            child = Child(name, list(argv), log_path, process)
+            self.children.append(child)
         if self.rt_priority:
             try:
                 os.sched_setscheduler(process.pid, os.SCHED_FIFO,
@@ -154,7 +270,13 @@ class ProcessGroup:
         return child.process.wait()
 
     def stop(self, timeout_s: float = 5.0) -> dict:
-        """Stop every child (all signalled at once, in reverse start order); {name: exit code}."""
+        """Stop every child (all signalled at once, in reverse start order); {name: exit code}.
+
+        A stop signal arriving meanwhile is held until every child is stopped."""
+        with _uninterrupted():
+            return self._stop(timeout_s)
+
+    def _stop(self, timeout_s):
         running = [c for c in reversed(self.children) if c.process.poll() is None]
         for child in running:
             try:
@@ -183,7 +305,8 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     ``overrides``: {param: value} for every node (e.g. servo_rate_hz) or
     {node name: {param: value}} for one node; both may be mixed.
     """
-    params_file = default_params_file() if params_file is None else params_file
+    params_file = check_params_file(default_params_file() if params_file is None
+                                    else params_file)
     overrides = dict(overrides or {})
     nodes = list(GRAPH_NODES if nodes is None else nodes)
     node_names = {spec.name for spec in nodes}

@@ -18,6 +18,14 @@ from swingfree_ros.rig.hydraulics import make_axis
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.rig.sensors import Potentiometers
 
+# Work bound of one run, so a long request is refused up front rather than running for
+# minutes or exhausting memory.  Measured per tick (default rig, full model, 4 substeps):
+# about 0.6 kB kept for the result and 25-140 us of CPU (quiet to heavily loaded), of
+# which about 27 us per RK4 integration step.  The bounds allow 100 s at 1 kHz: at most
+# about 60 MB and 15 s.
+MAX_TICKS = 100_000
+MAX_INTEGRATION_STEPS = 400_000
+
 
 @dataclass
 class SimResult:
@@ -79,8 +87,21 @@ def simulate_closed_loop(plan, rig=None, controller_gains=None, rate_hz=1000.0, 
         rig = replace(rig, substeps_per_tick=substeps)
     if not 10.0 <= rate_hz <= 1.0e5:
         raise ValueError(f'rate_hz must be in [10, 100000], got {rate_hz}')
-    if not lead_s >= 0.0 or not settle_s >= 0.0:
-        raise ValueError('lead_s and settle_s must be >= 0')
+    for name, value in (('lead_s', lead_s), ('settle_s', settle_s)):
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ValueError(f'{name} must be a finite time >= 0 s, got {value}')
+    simulated = lead_s + plan.duration + settle_s
+    substeps = 1 if model == 'quasi_static' else rig.substeps_per_tick
+    dt = 1.0 / rate_hz
+    # the axis splits a tick longer than 1 ms into more steps (_AxisBase.step in rig.hydraulics)
+    per_tick = substeps if dt <= 1.0e-3 else math.ceil(dt * 1.0e3 * substeps - 1e-9)
+    ticks = simulated * rate_hz + 1.0       # a float: no overflow for any finite request
+    if ticks > MAX_TICKS or ticks * per_tick > MAX_INTEGRATION_STEPS:
+        raise ValueError(f'{simulated:.4g} s at {rate_hz:g} Hz is {ticks:.4g} ticks and '
+                         f'{ticks * per_tick:.4g} integration steps, more than one run may '
+                         f'take ({MAX_TICKS} ticks, {MAX_INTEGRATION_STEPS} steps: 100 s at '
+                         '1 kHz with 4 substeps); shorten the move or the settle time')
+    n = int(math.ceil(simulated * rate_hz)) + 1
     low, high = plan.position_range
     stroke = rig.cylinder.stroke_m
     if low < 0.0 or high > stroke:
@@ -91,8 +112,6 @@ def simulate_closed_loop(plan, rig=None, controller_gains=None, rate_hz=1000.0, 
     pots = Potentiometers(rig, seed=seed)
     controller = PositionController(ControllerGains() if controller_gains is None
                                     else controller_gains)
-    dt = 1.0 / rate_hz
-    n = int(math.ceil((lead_s + plan.duration + settle_s) * rate_hz)) + 1
     t = np.arange(n) * dt
     sp_p, sp_v, sp_a = plan.sample(t - lead_s)
     ref_p, ref_v = sp_p.tolist(), sp_v.tolist()

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from swingfree_ros import ros_env
+from swingfree_ros.cli.common import number
 from swingfree_ros.graph import TOPIC_TYPES
 from swingfree_ros.process_group import cpu_seconds, GRAPH_NODES, NodeSpec, ProcessGroup, \
     start_graph
@@ -38,11 +39,14 @@ SETTLE_S = 2.0  # after each move: compare fits the residual over at least one p
 
 def add_arguments(parser):
     group = parser.add_argument_group('bags')
-    group.add_argument('--bag-rates', type=float, nargs='+', default=[500.0, 1000.0],
+    group.add_argument('--bag-rates', type=number(10.0, 2000.0, 'Hz'), nargs='+',
+                       default=[500.0, 1000.0],
                        metavar='HZ', help='servo rates to measure (default: 500 1000)')
-    group.add_argument('--bag-seconds', type=float, default=30.0, metavar='S',
+    group.add_argument('--bag-seconds', type=number(0.0, 3600.0, 's', low_open=True), default=30.0,
+                       metavar='S',
                        help='recording time per rate (default: 30)')
-    group.add_argument('--bag-rt-priority', type=int, default=0, metavar='P',
+    group.add_argument('--bag-rt-priority', type=number(0, 99, integer=True), default=0,
+                       metavar='P',
                        help='nodes under SCHED_FIFO priority P, recorder P/2 (default 0)')
 
 

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from swingfree_ros.cli.common import number
 from swingfree_ros.identification import estimate_swing, plan_identification_move
 from swingfree_ros.optimal import axis_limits, rigid_time, time_optimal
 from swingfree_ros.rig import Potentiometers, RigParams
@@ -21,7 +22,8 @@ DESCRIPTION = 'identification (fit, closed-loop move) and time-optimal LP solve 
 
 def add_arguments(parser):
     group = parser.add_argument_group('beyond')
-    group.add_argument('--beyond-repeats', type=int, default=5, metavar='N',
+    group.add_argument('--beyond-repeats', type=number(1, 1000, integer=True), default=5,
+                       metavar='N',
                        help='repeats per identification figure (default 5)')
 
 

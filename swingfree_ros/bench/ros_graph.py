@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from swingfree_ros import ros_env
+from swingfree_ros.cli.common import number
 from swingfree_ros.process_group import cpu_seconds, GRAPH_NODES, ProcessGroup, start_graph
 
 DESCRIPTION = 'whole ROS graph for 60 s of moves at 500 Hz and 1 kHz: rate, jitter, CPU, latency'
@@ -37,11 +38,14 @@ SETTLE_S = 0.3
 
 def add_arguments(parser):
     group = parser.add_argument_group('ros_graph')
-    group.add_argument('--ros-rates', type=float, nargs='+', default=[500.0, 1000.0],
+    group.add_argument('--ros-rates', type=number(10.0, 2000.0, 'Hz'), nargs='+',
+                       default=[500.0, 1000.0],
                        metavar='HZ', help='servo rates to measure (default: 500 1000)')
-    group.add_argument('--ros-seconds', type=float, default=60.0, metavar='S',
+    group.add_argument('--ros-seconds', type=number(0.0, 3600.0, 's', low_open=True), default=60.0,
+                       metavar='S',
                        help='measurement time per rate (default: 60)')
-    group.add_argument('--ros-rt-priority', type=int, default=0, metavar='P',
+    group.add_argument('--ros-rt-priority', type=number(0, 99, integer=True), default=0,
+                       metavar='P',
                        help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
 
 

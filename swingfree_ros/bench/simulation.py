@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from swingfree_ros.rig import make_axis, RigParams
+from swingfree_ros.cli.common import number
+from swingfree_ros.rig import make_axis, MODELS, RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.simulation import simulate_closed_loop
 
@@ -21,11 +22,12 @@ DESCRIPTION = 'rig model: us per 1 kHz tick, closed-loop real-time factor, 100-p
 
 def add_arguments(parser):
     group = parser.add_argument_group('bench simulation')
-    group.add_argument('--sim-repeats', type=int, default=5, metavar='N',
+    group.add_argument('--sim-repeats', type=number(1, 1000, integer=True), default=5, metavar='N',
                        help='closed-loop runs per model (median), default 5')
-    group.add_argument('--sweep-points', type=int, default=100, metavar='N',
+    group.add_argument('--sweep-points', type=number(2, 1000, integer=True), default=100,
+                       metavar='N',
                        help='closed-loop robustness sweep size, default 100')
-    group.add_argument('--sweep-model', default='quasi_static',
+    group.add_argument('--sweep-model', default='quasi_static', choices=sorted(MODELS),
                        help='model of the sweep, default quasi_static')
 
 

@@ -5,6 +5,7 @@ from pathlib import Path
 
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import repair
+from swingfree_ros.cli.common import reading_bags
 
 
 def register(subparsers):
@@ -60,7 +61,8 @@ def _size(path):
 
 
 def _info(args):
-    summary = bag_summary(args.bag)
+    with reading_bags([args.bag]):
+        summary = bag_summary(args.bag)
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -90,7 +92,8 @@ def _record(args):
 
 
 def _repair(args):
-    report = repair(args.dir)
+    with reading_bags([args.dir]):
+        report = repair(args.dir)
     if args.json:
         print(json.dumps(report.as_dict(), indent=2))
         return 0

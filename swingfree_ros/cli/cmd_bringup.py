@@ -2,19 +2,24 @@
 
 Each node runs as its own process (``python -m swingfree_ros.nodes.<node> --ros-args
 --params-file ...``) in the loopback ROS environment of swingfree_ros.ros_env, with
-one log file per node.  Ctrl-C or SIGTERM stops every node by PID (SIGINT, then
-SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
+one log file per node.  Ctrl-C, SIGTERM or SIGHUP stops every node by PID (SIGINT,
+then SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
 are stopped too: a graph without its controller or sim is not safe to keep running.
 """
 import json
 import os
 import signal
+import sys
 import time
 from pathlib import Path
 
 from swingfree_ros import ros_env
-from swingfree_ros.process_group import default_params_file, describe_exit, GRAPH_NODES, \
-    ProcessGroup, start_graph
+from swingfree_ros.process_group import check_params_file, default_params_file, \
+    describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, start_graph
+
+
+# Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.
+MAX_DURATION_S = 7 * 24 * 3600.0
 
 
 def register(subparsers):
@@ -65,11 +70,14 @@ def _run(args):
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
     if not 0 <= args.rt_priority <= 99:
         raise ValueError(f'--rt-priority must be in 0..99, got {args.rt_priority}')
-    if args.duration is not None and not args.duration > 0.0:
-        raise ValueError(f'--duration must be > 0 s, got {args.duration:g}')
-    params = default_params_file() if args.params is None else args.params
-    if not Path(params).is_file():
-        raise ValueError(f'--params: no such file {params}')
+    if args.duration is not None and not 0.0 < args.duration <= MAX_DURATION_S:
+        raise ValueError(f'--duration must be in (0, {MAX_DURATION_S:g}] s, got '
+                         f'{args.duration:g} (leave it out to run until stopped)')
+    try:
+        params = check_params_file(default_params_file() if args.params is None
+                                   else args.params)
+    except ValueError as error:
+        raise ValueError(f'--params: {error}') from None
     if args.domain_id is None:
         domain_id = ros_env.allocate_domain_id()
     else:
@@ -77,28 +85,36 @@ def _run(args):
     log_dir = args.log_dir or _default_log_dir()
     overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
 
-    stop = {'signal': None}
-
-    def request_stop(signum, frame):
-        stop['signal'] = signum
-    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
-    failed = None
+    # the `swingfree` entry point turns SIGINT, SIGTERM and SIGHUP into Interrupted
+    # (process_group.unwind_on_signals): here that is the normal way to stop
+    failed, stopped_by = None, None
+    try:
+        group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
+    except BaseException:
+        if args.domain_id is None:
+            ros_env.release_domain_id(domain_id)
+        raise
     try:
         children = start_graph(group, params, nodes, overrides)
         _report_start(args, domain_id, params, log_dir, children)
         deadline = None if args.duration is None else time.monotonic() + args.duration
-        while stop['signal'] is None and (deadline is None or time.monotonic() < deadline):
+        while deadline is None or time.monotonic() < deadline:
             exited = group.exited()
             if exited:
                 failed = exited
                 break
             time.sleep(0.1)
+    except Interrupted as stop:
+        stopped_by = stop.signum
     finally:
         codes = group.stop()
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-    _report_stop(args, codes, failed, stop['signal'])
+        if args.domain_id is None:
+            ros_env.release_domain_id(domain_id)
+    _report_stop(args, codes, failed, stopped_by)
+    if failed:
+        print('swingfree bringup: error: node(s) exited: '
+              + ', '.join(f'{name} ({describe_exit(code)}, log {group.child(name).log_path})'
+                          for name, code in failed), file=sys.stderr)
     return 1 if failed or any(code != 0 for code in codes.values()) else 0
 
 

@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 from swingfree_ros.bags.compare import compare_bags, format_table, plot_rows, public
+from swingfree_ros.cli.common import reading_bags
 
 
 def register(subparsers):
@@ -26,7 +27,8 @@ def register(subparsers):
 
 
 def _run(args):
-    rows = compare_bags(args.bags, progress=True if args.progress else None)
+    with reading_bags(args.bags):
+        rows = compare_bags(args.bags, progress=True if args.progress else None)
     table = [public(r) for r in rows]
     if args.json:
         print(json.dumps(table, indent=2))

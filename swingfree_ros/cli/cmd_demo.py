@@ -6,6 +6,12 @@ from swingfree_ros.live.demo import DEMO_RT_PRIORITY, IDENTIFY_PERIOD_FACTOR, RO
 from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.reports.demo import offline_demo, print_demo_table
 
+# Recording time after each move: one swing period after the fit starts at least; at most
+# a minute, so the demo (six methods and the identification) stays within about ten
+# minutes.
+MIN_SETTLE_S = 1.8
+MAX_SETTLE_S = 60.0
+
 
 def _run(args):
     if args.offline:
@@ -17,9 +23,11 @@ def _run(args):
         return
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
-    if args.settle < 1.8:
-        raise ValueError(f'--settle must be >= 1.8 s (one swing period after the fit start), '
-                         f'got {args.settle:g}')
+    if not MIN_SETTLE_S <= args.settle <= MAX_SETTLE_S:
+        raise ValueError(f'--settle must be >= {MIN_SETTLE_S:g} s (one swing period after the '
+                         f'fit start) and <= {MAX_SETTLE_S:g} s, got {args.settle:g}')
+    if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
+        raise ValueError(f'--rt-priority must be in 0..99, got {args.rt_priority}')
     result = demo.ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
                            log_dir=args.log_dir, record=not args.no_record,
                            identify=not args.no_identify,

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from swingfree_ros.bags.reader import open_bag, TOPIC_JOINT_STATES
+from swingfree_ros.cli.common import reading_bags
 from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import (
     estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
@@ -82,7 +83,7 @@ def _run(args):
 
 
 def _from_bag(args, quantum):
-    with open_bag(args.bag) as bag:
+    with reading_bags([args.bag]), open_bag(args.bag) as bag:
         states = bag.series(TOPIC_JOINT_STATES)
         moves = bag.moves()
     names = list(states.names)

@@ -70,6 +70,15 @@ def spec_from_args(args, method=None):
                     tolerance=args.tolerance, **where, **freq)
 
 
+# Work bounds of the command line's own outputs.  A robustness sweep evaluates every
+# method's transform at every ratio (the LP methods' on a kernel of ratios x intervals:
+# 1e6 ratios took 43 s and several GB for `fastest`), and the table prints one line per
+# ratio; 10000 ratios take well under a second per method.  A CSV row is about 60 bytes:
+# 1e6 rows (over 16 min at 1 kHz) are about 60 MB and take a few seconds to write.
+MAX_RATIO_COUNT = 10_000
+MAX_CSV_ROWS = 1_000_000
+
+
 def limits_from_args(args):
     values = {k: getattr(args, k) for k in ('min_position', 'max_position', 'max_velocity',
                                             'max_acceleration')}
@@ -86,8 +95,8 @@ def parse_ratios(text):
             from None
     if not (math.isfinite(low) and math.isfinite(high) and 0.0 < low < high and count >= 2):
         raise ValueError(f'--ratios needs 0 < LOW < HIGH and COUNT >= 2, got {text!r}')
-    if count > 1_000_000:
-        raise ValueError(f'--ratios COUNT must be at most 1000000, got {count}')
+    if count > MAX_RATIO_COUNT:
+        raise ValueError(f'--ratios COUNT must be at most {MAX_RATIO_COUNT}, got {count}')
     return np.linspace(low, high, count)
 
 
@@ -113,6 +122,10 @@ def _print_summary(summary):
 
 def write_trajectory_csv(plan, path, rate=1000.0):
     """Sampled trajectory: t, position, velocity, acceleration at ``rate`` Hz."""
+    rows = plan.duration * rate + 1.0
+    if rows > MAX_CSV_ROWS:
+        raise ValueError(f'--csv: {plan.duration:.4g} s at {rate:g} Hz is {rows:.4g} rows, '
+                         f'more than {MAX_CSV_ROWS}; lower --rate')
     t = np.arange(0.0, plan.duration + 0.5 / rate, 1.0 / rate)
     pos, vel, acc = plan.sample(t)
     with open(path, 'w', newline='') as handle:
@@ -146,19 +159,24 @@ def _cmd_plan(args):
 
 
 def robustness_table(args, names, ratios):
-    """{method: residuals} and {method: plan}, skipping (with a note) moves that cannot be
-    planned when the user asked for ``all``."""
-    curves, plans = {}, {}
+    """{method: residuals} and {method: plan}, skipping (with a note on stderr) moves that
+    cannot be planned when the user asked for ``all``; if none can, one error line."""
+    curves, plans, skipped = {}, {}, []
     for name in names:
         try:
             plan = plan_move(spec_from_args(args, name), limits_from_args(args))
         except ValueError as error:
             if args.methods != 'all':
                 raise
-            print(f'swingfree robustness: skipping {name}: {error}', file=sys.stderr)
+            skipped.append((name, error))
             continue
         plans[name] = plan
         curves[name] = analysis.residual_vs_ratio(plan, ratios)
+    if not curves:
+        name, error = skipped[0]
+        raise ValueError(f'no method can plan this move (e.g. {name}: {error})')
+    for name, error in skipped:
+        print(f'swingfree robustness: skipping {name}: {error}', file=sys.stderr)
     return curves, plans
 
 

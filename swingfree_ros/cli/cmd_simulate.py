@@ -68,7 +68,7 @@ def _run(args):
     rig = RigParams.from_yaml(args.rig) if args.rig else RigParams.default()
     if args.start is None:
         args.start = rig.cylinder.start_position_m
-    if args.settle < 1.5:
+    if not args.settle >= 1.5:      # (nan too)
         raise ValueError(f'--settle must be at least 1.5 s for the residual fit, '
                          f'got {args.settle}')
     plan = plan_move(spec_from_args(args), limits_from_args(args))

@@ -1,9 +1,11 @@
 """Entry point of the `swingfree` command.
 
 Subcommands live in modules ``swingfree_ros.cli.cmd_*``; each exposes
-``register(subparsers)`` and sets ``func`` on its parser.  Library errors
-(``ValueError`` and its subclasses) become one line on stderr and exit 2,
-never a traceback.
+``register(subparsers)`` and sets ``func`` on its parser.  The command line's promise
+(docs/cli.md): bad input exits 2 with exactly one line on stderr, never a traceback —
+usage errors from argparse as well as library errors (``ValueError`` and its
+subclasses, ``OSError``); SIGINT, SIGTERM and SIGHUP stop a command in an orderly way
+(every node process it started is stopped) and exit 128 + the signal number.
 """
 import argparse
 import importlib
@@ -11,14 +13,22 @@ import pkgutil
 import sys
 
 import swingfree_ros.cli as cli_package
+from swingfree_ros.cli.common import CliError, one_line
+from swingfree_ros.process_group import Interrupted, unwind_on_signals
 
 
-class CliError(Exception):
-    """A user-facing error: printed as one line, exit status 2."""
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line on stderr (exit 2), like every other error.
+
+    Subparsers inherit the class (argparse creates them with ``type(self)``).
+    """
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {one_line(message)} (see: {self.prog} --help)\n')
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog='swingfree',
         description='Swing-free moves of suspended loads: plan, simulate, record, compare.')
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
@@ -32,12 +42,20 @@ def build_parser():
 
 def main(argv=None):
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        status = args.func(args)
+        args = parser.parse_args(argv)
+    except SystemExit as done:      # --help, or a usage error already printed
+        return done.code if isinstance(done.code, int) else 0 if done.code is None else 2
+    prefix = f'swingfree {args.command}'
+    try:
+        with unwind_on_signals():
+            status = args.func(args)
     except (CliError, ValueError, OSError) as error:
-        print(f'swingfree {args.command}: error: {error}', file=sys.stderr)
+        print(f'{prefix}: error: {one_line(error) or type(error).__name__}', file=sys.stderr)
         return 2
+    except Interrupted as stop:
+        print(f'{prefix}: stopped by {stop}', file=sys.stderr)
+        return stop.exit_status
     except KeyboardInterrupt:
         return 130
     return 0 if status is None else int(status)

@@ -8,12 +8,17 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import math
 from pathlib import Path
 
-import yaml
-
 from swingfree_ros import physics
-from swingfree_ros.paths import config_path
+from swingfree_ros.paths import config_path, load_yaml
 
 DEFAULT_FILE = 'rig_default.yaml'
+# Upper ends of the pendulum's parameters: beyond any suspended load, and small enough
+# that eq. 5 (m r^2, m g r) stays far from overflow.
+MAX_PENDULUM_MASS_KG = 1.0e6
+MAX_PENDULUM_LENGTH_M = 1.0e3
+MAX_PENDULUM_INERTIA_KG_M2 = 1.0e12
+#: Longest true pendulum period (s); a simple pendulum with it would be 250 km long.
+MAX_PENDULUM_PERIOD_S = 1.0e3
 
 
 class RigParameterError(ValueError):
@@ -116,9 +121,11 @@ class Pendulum:
     gravity_m_per_s2: float = physics.GRAVITY
 
     def validate(self, prefix):
-        _check(f'{prefix}.mass_kg', self.mass_kg, 0.0, low_open=True)
-        _check(f'{prefix}.cg_distance_m', self.cg_distance_m, 0.0, low_open=True)
-        _check(f'{prefix}.inertia_cg_kg_m2', self.inertia_cg_kg_m2, 0.0)
+        _check(f'{prefix}.mass_kg', self.mass_kg, 0.0, MAX_PENDULUM_MASS_KG, low_open=True)
+        _check(f'{prefix}.cg_distance_m', self.cg_distance_m, 0.0, MAX_PENDULUM_LENGTH_M,
+               low_open=True)
+        _check(f'{prefix}.inertia_cg_kg_m2', self.inertia_cg_kg_m2, 0.0,
+               MAX_PENDULUM_INERTIA_KG_M2)
         _check(f'{prefix}.gravity_m_per_s2', self.gravity_m_per_s2, 0.0, low_open=True)
 
     @property
@@ -142,16 +149,16 @@ class Pendulum:
         A compound pendulum cannot swing faster than a point mass at r (IG = 0):
         ωn² ≤ g / r, so shorter periods are refused naming the limit.
         """
-        _check('true_period_s', period_s, 0.0, low_open=True)
-        omega = 2.0 * math.pi / period_s
+        _check('true_period_s', period_s, 0.0, MAX_PENDULUM_PERIOD_S, low_open=True)
         limit = 2.0 * math.pi * math.sqrt(self.cg_distance_m / self.gravity_m_per_s2)
-        inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
-                                                   self.gravity_m_per_s2)
-        if inertia_cg < 0.0:
+        if period_s < limit:
             raise RigParameterError(
                 f'true_period_s = {period_s} is shorter than the point-mass limit '
                 f'2*pi*sqrt(r/g) = {limit:.4f} s for cg_distance_m = {self.cg_distance_m}')
-        return replace(self, inertia_cg_kg_m2=inertia_cg)
+        omega = 2.0 * math.pi / period_s
+        inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
+                                                   self.gravity_m_per_s2)
+        return replace(self, inertia_cg_kg_m2=max(0.0, inertia_cg))
 
 
 @dataclass(frozen=True)
@@ -219,8 +226,10 @@ class RigParams:
     def from_yaml(cls, path):
         """Load a rig file; unknown or missing keys are errors naming the key."""
         path = Path(path)
-        with path.open(encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
+        try:
+            data = load_yaml(path)
+        except ValueError as error:
+            raise RigParameterError(str(error)) from None
         if not isinstance(data, dict):
             raise RigParameterError(f'{path}: expected a mapping of rig sections')
         return cls.from_dict(data, source=str(path))

@@ -129,7 +129,7 @@ def _ei_solution(kind, zeta, tolerance):
         notches = sorted(notches, key=lambda w: abs(w - 1))[:k_notch]
         humps = sorted(humps, key=lambda w: abs(w - 1))[:k_humps]
         return tuple(np.concatenate([amps0[:-1], times0[1:], sorted(notches), sorted(humps)]))
-    previous = round(_ZETA_STEP * np.floor((zeta - 1e-9) / _ZETA_STEP), 10)
+    previous = max(0.0, round(_ZETA_STEP * np.floor((zeta - 1e-9) / _ZETA_STEP), 10))
     x0 = np.array(_ei_solution(kind, previous, tolerance))
 
     c = complex_frequency(1.0, zeta)

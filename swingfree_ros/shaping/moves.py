@@ -16,7 +16,7 @@ from typing import Callable, Optional, Tuple
 import numpy as np
 
 from swingfree_ros import physics
-from swingfree_ros.analysis import impulse_transform, residual
+from swingfree_ros.analysis import check_evaluable, impulse_transform, residual
 from swingfree_ros.physics import GRAVITY
 from swingfree_ros.shaping.impulse import SHAPERS, shaper
 from swingfree_ros.shaping.profiles import PROFILES
@@ -27,12 +27,29 @@ class MoveRejected(ValueError):
     """A move that cannot be planned as asked (too short, over a limit)."""
 
 
+# Plausible ranges of a move and its limits, checked by MoveSpec and Limits.  They lie far
+# beyond any suspended-load transport (the shaper node's parameters are narrower), yet far
+# enough inside the floating-point range that every derived figure stays finite: a
+# kilometre in a millisecond gives 6e9 m/s^2, and omega_n * duration stays below 1e8 rad.
+MAX_POSITION_M = 1.0e3              # |start|, |target|, |distance|, |Y1|, position limits
+MIN_DISTANCE_M = 1.0e-6             # a micrometre: far below any potentiometer's resolution
+DURATION_RANGE_S = (1.0e-3, 1.0e4)  # one 1 kHz servo period .. almost three hours
+OMEGA_RANGE_RAD_S = (1.0e-3, 1.0e4)  # swing periods from 0.6 ms to 1.7 hours
+MAX_VELOCITY_M_S = 1.0e3
+MAX_ACCELERATION_M_S2 = 1.0e6
+
+
 def natural_frequency(m, r, ig, g=GRAVITY):
     """Swing natural frequency of a compound pendulum, paper eq. 5, with its inputs checked."""
     for name, value in (('mass m', m), ('distance r', r), ('g', g)):
         _positive(name, value)
     _finite_nonnegative('inertia IG', ig)
-    return physics.natural_frequency(m, r, ig, g)
+    omega = physics.natural_frequency(m, r, ig, g)
+    low, high = OMEGA_RANGE_RAD_S
+    if not (math.isfinite(omega) and low <= omega <= high):
+        raise ValueError(f'pendulum (m {m:g} kg, r {r:g} m, IG {ig:g} kg m^2) gives omega_n '
+                         f'{omega:g} rad/s, outside [{low:g}, {high:g}] rad/s')
+    return omega
 
 
 def _finite(name, value):
@@ -57,6 +74,18 @@ def _finite_nonnegative(name, value):
     if value < 0.0:
         raise ValueError(f'{name} must be >= 0, got {value}')
     return value
+
+
+def _within(name, value, low, high, unit):
+    """``value`` as a float if finite and in [low, high], else ValueError naming the range."""
+    value = _finite(name, value)
+    if not low <= value <= high:
+        raise ValueError(f'{name} {value:g} {unit} is outside [{low:g}, {high:g}] {unit}')
+    return value
+
+
+def _position(name, value):
+    return _within(name, value, -MAX_POSITION_M, MAX_POSITION_M, 'm')
 
 
 @dataclass(frozen=True)
@@ -89,26 +118,37 @@ class MoveSpec:
                              f'{", ".join(_METHOD_TABLE)}')
         set_ = object.__setattr__
         # a limits-aware method (fastest) picks its own duration: 0 is allowed there
-        check = _finite_nonnegative if _METHOD_TABLE[self.method].limits_aware else _positive
-        set_(self, 'duration', check('duration', self.duration))
-        set_(self, 'start', _finite('start', self.start))
+        duration = _finite('duration', self.duration)
+        if not (duration == 0.0 and _METHOD_TABLE[self.method].limits_aware):
+            duration = _within('duration', _positive('duration', duration),
+                               *DURATION_RANGE_S, 's')
+        set_(self, 'duration', duration)
+        set_(self, 'start', _position('start', self.start))
         if (self.distance is None) == (self.target is None):
             raise ValueError('give exactly one of distance and target')
         if self.distance is not None:
-            set_(self, 'distance', _finite('distance', self.distance))
-            set_(self, 'target', self.start + self.distance)
+            set_(self, 'distance', _position('distance', self.distance))
+            set_(self, 'target', _position('target', self.start + self.distance))
         else:
-            set_(self, 'target', _finite('target', self.target))
+            set_(self, 'target', _position('target', self.target))
             set_(self, 'distance', self.target - self.start)
         if self.distance == 0.0:
             raise ValueError('distance must be non-zero (target equals start)')
+        if abs(self.distance) < MIN_DISTANCE_M:
+            raise ValueError(f'distance {self.distance:g} m is shorter than the shortest move, '
+                             f'{MIN_DISTANCE_M:g} m')
         given = [n for n in ('omega_n', 'period', 'pendulum') if getattr(self, n) is not None]
         if len(given) != 1:
             raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
+        low, high = OMEGA_RANGE_RAD_S
         if self.omega_n is not None:
-            set_(self, 'omega_n', _positive('natural frequency omega_n', self.omega_n))
+            name = 'natural frequency omega_n'
+            set_(self, 'omega_n', _within(name, _positive(name, self.omega_n), low, high,
+                                          'rad/s'))
         elif self.period is not None:
-            set_(self, 'omega_n', 2 * math.pi / _positive('period', self.period))
+            period = _within('period', _positive('period', self.period), 2 * math.pi / high,
+                             2 * math.pi / low, 's')
+            set_(self, 'omega_n', 2 * math.pi / period)
         else:
             if len(self.pendulum) != 3:
                 raise ValueError('pendulum must be (m, r, IG)')
@@ -117,13 +157,14 @@ class MoveSpec:
         if not 0.0 <= damping < 1.0:
             raise ValueError(f'damping must be in [0, 1), got {damping}')
         set_(self, 'damping', damping)
+        check_evaluable(self.omega_n, damping, duration)   # plan_move checks a chosen one
         set_(self, 'smoothing', _finite_nonnegative('smoothing', self.smoothing))
         if self.base not in PROFILES or PROFILES[self.base].start_jump:
             smooth = [n for n, p in PROFILES.items() if not p.start_jump]
             raise ValueError(f'unknown base profile {self.base!r}; choose one of '
                              f'{", ".join(smooth)}')
         if self.y1 is not None:
-            set_(self, 'y1', _finite('y1', self.y1))
+            set_(self, 'y1', _position('y1', self.y1))
         tolerance = _finite('tolerance', self.tolerance)
         if not 0.0 < tolerance < 0.5:
             raise ValueError(f'tolerance must be in (0, 0.5), got {tolerance}')
@@ -331,10 +372,12 @@ class Limits:
     def __post_init__(self):
         for name in ('min_position', 'max_position'):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _finite(name, getattr(self, name)))
-        for name in ('max_velocity', 'max_acceleration'):
+                object.__setattr__(self, name, _position(name, getattr(self, name)))
+        for name, high in (('max_velocity', MAX_VELOCITY_M_S),
+                           ('max_acceleration', MAX_ACCELERATION_M_S2)):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _positive(name, getattr(self, name)))
+                value = _positive(name, getattr(self, name))
+                object.__setattr__(self, name, _within(name, value, 0.0, high, _UNITS[name]))
         if None not in (self.min_position, self.max_position) \
                 and self.min_position >= self.max_position:
             raise ValueError('min_position must be below max_position')
@@ -451,7 +494,7 @@ def _smallest_passing(spec, limits, name, start):
     def passes(value):
         try:
             return not limits.violations(_plan_unchecked(spec.replace(**{name: value})))
-        except MoveRejected:
+        except ValueError:          # MoveRejected, or a value outside the plausible range
             return False
     high = start
     for _ in range(40):
@@ -473,8 +516,13 @@ def _smallest_passing(spec, limits, name, start):
 
 
 def plan_move(spec, limits=None):
-    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them."""
+    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them, and
+    one whose residual cannot be evaluated (analysis.check_evaluable)."""
     plan = _plan_unchecked(spec, limits)
+    try:
+        check_evaluable(plan.omega_n, plan.damping, plan.duration)
+    except ValueError as error:
+        raise MoveRejected(f'{spec.method} move refused: {error}') from None
     if limits is None:
         return plan
     problems = limits.violations(plan)

@@ -1,0 +1,56 @@
+"""Pieces the subcommands share to keep the command line's promise (docs/cli.md).
+
+Values the library consumes are checked by the library (one source of truth, the nodes
+call the same functions); what is here covers the command line's own numbers and the
+boundary to files the third-party bag readers parse.
+"""
+import argparse
+from contextlib import contextmanager
+import math
+
+
+class CliError(Exception):
+    """A user-facing error: printed as one line, exit status 2."""
+
+
+def one_line(text):
+    """A message on one line: library texts that span lines (YAML errors) are joined."""
+    return ' '.join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+@contextmanager
+def reading_bags(paths):
+    """Turn any failure of the bag readers inside the block into one CliError line.
+
+    The readers (rosbags, mcap) raise what their parsers happen to hit on a damaged file
+    (TypeError, struct.error, KeyError, ...); for a user-given file that means the file
+    is damaged or is not a bag, so it is reported as such, naming the file(s).  Errors
+    that already are one line (ValueError, including BagError, and OSError) pass through.
+    """
+    try:
+        yield
+    except (ValueError, OSError, CliError):
+        raise
+    except Exception as error:      # the parsers' failures cannot be enumerated
+        names = ', '.join(str(p) for p in paths)
+        raise CliError(f'{names}: cannot read the bag (damaged or not a bag): '
+                       f'{type(error).__name__}: {one_line(error) or "no detail"}') from None
+
+
+def number(low, high, unit='', integer=False, low_open=False):
+    """An argparse ``type`` accepting a finite number in [low, high] (``(low, high]`` with
+    ``low_open``); anything else is a usage error naming the flag and the range."""
+    kind = 'an integer' if integer else 'a number'
+    text_range = f'{"(" if low_open else "["}{low:g}, {high:g}]{" " + unit if unit else ""}'
+
+    def parse(text):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'must be {kind} in {text_range}, got {text!r}') \
+                from None
+        inside = low < value if low_open else low <= value
+        if not (math.isfinite(value) and inside and value <= high):
+            raise argparse.ArgumentTypeError(f'must be {kind} in {text_range}, got {text}')
+        return value
+    return parse
