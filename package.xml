@@ -27,6 +27,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosbags (recorder_node, bag tools) has no rosdep key: pip install rosbags (README). -->
+  <!-- mcap (MCAP writing with CRCs, integrity checks, repair) is installed with pip too:
+       pip install mcap==1.6.0 zstandard==0.26.0 lz4==4.4.5 (requirements.txt; README). -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -134,7 +134,7 @@ def test_repair_recovers_a_crashed_mcap_recording(tmp_path):
     bag_dir = tmp_path / 'bag'
     # 1 MiB chunks: the open split (messages 12000..) has complete chunks on disk.
     writer = _write(bag_dir, 20000, close=False, split_messages=24000, split_period=1e3)
-    writer._writer.storage.bio.flush()  # what the OS holds when the process is killed
+    writer._writer._file.flush()  # what the OS holds when the process is killed
     assert (bag_dir / 'bag_1').is_dir()
     first = bag_dir / 'bag_0.mcap'
     os.truncate(first, first.stat().st_size - 3000)  # the summary section is gone

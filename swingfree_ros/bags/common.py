@@ -7,7 +7,7 @@ repair tool both write that file through :func:`write_metadata`.
 """
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
@@ -26,6 +26,10 @@ COMPRESSIONS = ('none', 'zstd')
 
 class BagError(ValueError):
     """A bag that cannot be written, read or repaired; the message is one user-facing line."""
+
+
+class BagIntegrityError(BagError):
+    """A bag whose stored checksums disagree with its bytes: a corrupted chunk or index."""
 
 
 @lru_cache(maxsize=1)
@@ -87,9 +91,43 @@ class FileInfo:
         return sum(self.counts.values())
 
 
+def bag_files(path):
+    """The storage files of a bag: those its metadata.yaml lists, or the file itself."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    try:
+        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        names = [PurePath(str(name)).name for name in info['relative_file_paths']]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
+        raise BagError(f'metadata.yaml does not parse ({type(error).__name__}: {error})') \
+            from None
+    return [path / name for name in names]
+
+
+def qos_text(qos):
+    """Offered QoS profiles as the YAML text rosbag2 keeps in an MCAP channel's metadata."""
+    return yaml.dump(dump_qos_v9(list(qos)), Dumper=_DUMPER, default_flow_style=False).strip()
+
+
+def metadata_text(storage, compression, topics, files, custom_data=None):
+    """The bag information of ``files`` as YAML text (the ``rosbag2`` record of an MCAP)."""
+    info = bag_information(storage, compression, topics, files, custom_data)
+    return yaml.dump(info, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
+
+
 def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None):
     """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename)."""
-    bag_dir = Path(bag_dir)
+    metadata = {'rosbag2_bagfile_information': bag_information(
+        storage, compression, topics, files, custom_data)}
+    tmp = Path(bag_dir) / 'metadata.yaml.tmp'
+    tmp.write_text(yaml.dump(metadata, Dumper=_DUMPER, default_flow_style=False,
+                             sort_keys=False))
+    tmp.replace(Path(bag_dir) / 'metadata.yaml')
+
+
+def bag_information(storage, compression, topics, files, custom_data=None):
+    """The ``rosbag2_bagfile_information`` mapping (version 9) of a bag made of ``files``."""
     mode = check_storage(storage, compression)
     message_mode = mode == CompressionMode.MESSAGE
     totals = {t.name: 0 for t in topics}
@@ -99,7 +137,7 @@ def write_metadata(bag_dir, storage, compression, topics, files, custom_data=Non
     nonempty = [f for f in files if f.message_count]
     start = min((f.start_ns for f in nonempty), default=0)
     end = max((f.end_ns for f in nonempty), default=0)
-    metadata = {'rosbag2_bagfile_information': {
+    return {
         'version': METADATA_VERSION,
         'storage_identifier': storage,
         'relative_file_paths': [f.name for f in files],
@@ -123,8 +161,4 @@ def write_metadata(bag_dir, storage, compression, topics, files, custom_data=Non
             for f in files],
         'custom_data': dict(custom_data) if custom_data else None,
         'ros_distro': 'jazzy',
-    }}
-    tmp = bag_dir / 'metadata.yaml.tmp'
-    tmp.write_text(yaml.dump(metadata, Dumper=_DUMPER, default_flow_style=False,
-                             sort_keys=False))
-    tmp.replace(bag_dir / 'metadata.yaml')
+    }

@@ -31,6 +31,7 @@ COLUMNS = [
     ('max_tracking_error_mm', 'track mm', '{:.2f}'),
     ('final_position_error_mm', 'final mm', '{:.2f}'),
     ('peak_command', 'peak u', '{:.3f}'), ('saturation_time_s', 'sat s', '{:.3f}'),
+    ('integrity', 'integrity', '{}'),
 ]
 
 
@@ -156,7 +157,11 @@ def compare_bags(paths, progress=None):
             for move in found:
                 label = f'{Path(path).name}#{move.move_id}'
                 moves[label] = move.info
-                rows.append(move_row(label, move, recording))
+                row = move_row(label, move, recording)
+                row['integrity'] = bag.integrity.status
+                if bag.integrity.status != 'verified':
+                    row['integrity_detail'] = bag.integrity.describe()
+                rows.append(row)
     _add_unshaped(rows, moves)
     return rows
 
@@ -167,7 +172,7 @@ def public(row):
 
 
 def format_table(rows):
-    """A fixed-width text table of the rows (errors on their own line)."""
+    """A fixed-width text table of the rows (errors and unverified bags on their own line)."""
     header = [title for _, title, _ in COLUMNS]
     lines = []
     body = []
@@ -185,6 +190,10 @@ def format_table(rows):
         lines.append('  '.join(c.ljust(w) for c, w in zip(cells, widths)))
         if 'error' in row:
             lines.append(f'    {row["move"]}: {row["error"]}')
+    unverified = {row['move'].rsplit('#', 1)[0]: row['integrity_detail'] for row in rows
+                  if 'integrity_detail' in row}
+    for bag, detail in unverified.items():
+        lines.append(f'{bag}: {detail}')
     return '\n'.join(lines)
 
 

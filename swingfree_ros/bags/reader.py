@@ -1,11 +1,15 @@
 """Read a recording (a bag directory or one split file) into per-topic numpy arrays.
 
 Every way a bag can be unreadable becomes one :class:`BagError` line that names
-the bag and, where it helps, the fix (``swingfree bag repair``).  Messages are
-decoded with the definitions the bag carries (rosbags' AnyReader), falling back
-to the ROS 2 Jazzy typestore.
+the bag and, where it helps, the fix (``swingfree bag repair``).  Before anything is
+read, every storage file is checked (:mod:`swingfree_ros.bags.integrity`): a chunk or
+summary whose CRC fails raises :class:`BagIntegrityError` naming the file and the
+chunk, and ``Bag.integrity`` says whether the rest was verified or could not be.
+Messages are decoded with the definitions the bag carries (rosbags' AnyReader),
+falling back to the ROS 2 Jazzy typestore.
 """
 import json
+import struct
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,12 +20,17 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import TypesysError
 
-from swingfree_ros.bags.common import SUFFIXES, BagError, jazzy_typestore
+from swingfree_ros.bags.common import SUFFIXES, BagError, BagIntegrityError, bag_files, \
+    jazzy_typestore
+from swingfree_ros.bags.integrity import check_files
 from swingfree_ros.graph import (  # noqa: F401 (re-exported for the bag tools)
     TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE, TOPIC_PLAN,
     TOPIC_SETPOINT, TOPIC_TRUE_STATE, TOPIC_TYPES)
 
 PROGRESS_MIN_MESSAGES = 50_000
+# What damaged message bytes raise in rosbags' reader and deserializer.
+_DECODE_ERRORS = (AnyReaderError, ReaderError, TypesysError, KeyError, ValueError, IndexError,
+                  struct.error, OverflowError, EOFError)
 
 
 def _stamp(header):
@@ -79,6 +88,7 @@ class Bag:
     storage: str
     files: int
     progress: bool = None
+    integrity: object = None   # integrity.BagIntegrity of the storage files
     _decoded: dict = field(default=None, repr=False)
 
     @property
@@ -109,8 +119,11 @@ class Bag:
                 values.append(DECODERS[conn.msgtype](self.reader.deserialize(raw, conn.msgtype)))
                 if bar is not None and i % 2000 == 0:
                     bar.update(i)
-        except (AnyReaderError, ReaderError, TypesysError, KeyError, ValueError) as error:
-            raise BagError(f'{self.path}: cannot decode messages: {error}') from None
+        except _DECODE_ERRORS as error:
+            unverified = '' if self.integrity.status == 'verified' else \
+                ' (the bag is unverified: a damaged chunk?)'
+            raise BagError(f'{self.path}: cannot decode messages: '
+                           f'{error or type(error).__name__}{unverified}') from None
         finally:
             if bar is not None:
                 bar.close(total)
@@ -224,17 +237,25 @@ def open_bag(path, progress=None):
             raise BagError(f'{path}: no metadata.yaml (an interrupted recording?); '
                            f'run: swingfree bag repair {path}')
         raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml and no .mcap/.db3 files)')
-    if path.is_file() and path.suffix not in SUFFIXES.values():
+    if not path.is_dir() and (not path.is_file() or path.suffix not in SUFFIXES.values()):
         raise BagError(f'{path}: not a bag (expected a bag directory, .mcap or .db3 file)')
+    hint = '' if path.is_file() else f'; try: swingfree bag repair {path}'
+    try:
+        integrity = check_files(bag_files(path))
+    except BagIntegrityError as error:
+        fix = '' if path.is_file() else f'; run: swingfree bag repair {path} (keeps what verifies)'
+        raise BagIntegrityError(f'{error}{fix}') from None
+    except BagError as error:
+        raise BagError(f'{path}: cannot read the bag: {error}{hint}') from None
     reader = AnyReader([path], default_typestore=jazzy_typestore())
     try:
         reader.open()
     except (AnyReaderError, ReaderError, TypesysError, KeyError, ValueError, OSError) as error:
         text = ' '.join(str(a) for a in error.args) or type(error).__name__
-        hint = '' if path.is_file() else f'; try: swingfree bag repair {path}'
         raise BagError(f'{path}: cannot read the bag: {text}{hint}') from None
     try:
         bag = _describe(path, reader, progress)
+        bag.integrity = integrity
     except BaseException:
         reader.close()
         raise

@@ -1,39 +1,39 @@
-"""Make an interrupted recording readable again (``swingfree bag repair DIR``).
+"""Make an interrupted or damaged recording readable again (``swingfree bag repair DIR``).
 
 After SIGKILL or power loss a recording from :mod:`swingfree_ros.bags.writer` holds
 complete splits, possibly one split still in its own sub-directory (an MCAP file
 without summary, or a db3 with uncommitted rows) and a ``metadata.yaml`` that may
-lag behind or be missing.  Repair keeps every split that opens, salvages the
-complete chunks of a truncated MCAP stream into a new complete file, rolls back
-a db3's hot journal, and rebuilds ``metadata.yaml`` from what is actually there.
-It also repairs bags written by other tools in the same layout.
+lag behind or be missing.  Repair keeps every split that is intact as it is (an MCAP
+file that opens and whose stored CRCs match, or that stores none; a db3 that opens and
+passes SQLite's quick check, after rolling back a hot journal).  An MCAP split that is
+cut off, or whose chunks, data section or summary fail their CRC, is salvaged: the
+chunks that are complete and verify are copied, message for message, into a new
+complete file and the others are dropped and listed.  ``metadata.yaml`` is rebuilt
+from what is actually there.  Bags written by other tools in the same layout are
+repaired the same way.
+
+:func:`add_crcs` gives the MCAP files of an older recording (no CRCs) the checks new
+recordings carry, every message byte-identical.
 """
 import re
 import sqlite3
 import struct
-import zlib
 from dataclasses import dataclass, field
-from io import BytesIO
 from pathlib import Path
 
 import yaml
-from lz4.frame import decompress as lz4_decompress
 from rosbags.interfaces import MessageDefinitionFormat
-from rosbags.rosbag2 import ReaderError, Writer
+from rosbags.rosbag2 import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.rosbag2.storage_mcap import McapReader
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 
-from swingfree_ros.bags.common import STORAGES, SUFFIXES, BagError, FileInfo, TopicSpec, \
-    write_metadata
+from swingfree_ros.bags.common import STORAGES, SUFFIXES, BagError, BagIntegrityError, \
+    FileInfo, TopicSpec, bag_files, metadata_text, write_metadata
+from swingfree_ros.bags.integrity import check_file, mcap_integrity
+from swingfree_ros.bags.mcap_storage import copy_scan, definitions, scan_mcap
 
-try:
-    from compression import zstd
-except ImportError:
-    from backports import zstd
-
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
 _SPLIT_INDEX = re.compile(r'_(\d+)$')
 
@@ -81,17 +81,17 @@ def repair(path):
             if storage != 'mcap':
                 report.lost.append({'file': candidate.name, 'reason': str(error)})
                 continue
-            info, specs, lost_bytes = _salvage_mcap(candidate, target)
+            info, specs, salvage = _salvage_mcap(candidate, target, old, str(error))
             zstd_messages = False
             if info is None:
-                report.lost.append({'file': candidate.name,
-                                    'reason': f'no complete chunk ({lost_bytes} bytes)'})
+                report.lost.append({'file': candidate.name, 'reason': salvage['reason'],
+                                    'dropped_chunks': salvage['dropped_chunks']})
                 if candidate != target:  # an interrupted split with nothing to keep
                     _remove_split_dir(candidate.parent)
                 continue
             status = 'salvaged'
             report.salvaged.append({'file': candidate.name, 'messages': info.message_count,
-                                    'bytes_discarded': lost_bytes, 'reason': str(error)})
+                                    **salvage})
         if status == 'kept' and candidate != target and not info.message_count:
             report.lost.append({'file': candidate.name, 'reason': 'no committed messages'})
             _remove_split_dir(candidate.parent)  # an interrupted split with nothing to keep
@@ -156,19 +156,25 @@ def _candidates(bag, suffix):
 
 
 def _inspect(path, storage):
-    """Open a storage file with rosbags; returns (FileInfo, [TopicSpec], zstd per message)."""
+    """Check and open a storage file; returns (FileInfo, [TopicSpec], zstd per message).
+
+    Raises when the file is cut off, does not open, or fails its integrity check.
+    """
     if storage == 'sqlite3':
         with sqlite3.connect(path) as conn:  # a normal open rolls back a hot journal
             conn.execute('SELECT count(*) FROM sqlite_master').fetchone()
-        reader = Sqlite3Reader(path)
+        check_file(path)
+        reader, hashes = Sqlite3Reader(path), {}
     else:
-        reader = McapReader(path)
+        scan = scan_mcap(path)
+        mcap_integrity(scan)
+        reader, hashes = McapReader(path), _type_hashes(scan)
     reader.open()
     try:
         counts = {c.topic: c.msgcount for c in reader.connections}
         specs = [TopicSpec(c.topic, c.msgtype, list(c.ext.offered_qos_profiles),
                            c.msgdef.data if c.msgdef.format == MessageDefinitionFormat.MSG
-                           else None, c.digest or None)
+                           else None, c.digest or hashes.get(c.topic))
                  for c in reader.connections]
         meta = reader.metadata
         zstd_messages = False
@@ -184,147 +190,129 @@ def _inspect(path, storage):
     return info, specs, zstd_messages
 
 
+def _type_hashes(scan):
+    """{topic: RIHS01 hash} from the channels' ``topic_type_hash`` metadata (rosbag2 Jazzy)."""
+    return {c.topic: c.metadata['topic_type_hash'] for c in definitions(scan)[1].values()
+            if c.metadata.get('topic_type_hash')}
+
+
 def _remove_split_dir(split_dir):
     for leftover in split_dir.iterdir():
         leftover.unlink()
     split_dir.rmdir()
 
 
-def _salvage_mcap(source, target):
-    """Copy the complete records of a truncated MCAP into a new file at ``target``.
+def _salvage_mcap(source, target, old, why):
+    """Copy the complete, verifying chunks of a damaged MCAP into a new file at ``target``.
 
-    Returns (FileInfo or None, [TopicSpec], bytes discarded).
+    Returns (FileInfo or None, [TopicSpec], what was discarded and why).  The copy
+    stores CRCs only if every chunk it keeps had one that matched: copying must not
+    make unchecked bytes look verified.
     """
-    data = source.read_bytes()
-    schemas, channels, messages, end = _scan_mcap(data)
-    lost = len(data) - end
-    messages = [m for m in messages if m[0] in channels]
-    if not messages:
-        return None, [], lost
-    specs = {}
-    for cid, (schema_id, topic, metadata) in channels.items():
-        name, encoding, msgdef = schemas[schema_id]
-        if encoding != 'ros2msg':
-            return None, [], len(data)
-        specs[cid] = TopicSpec(topic, name, parse_qos(metadata.get('offered_qos_profiles', '')),
-                               msgdef, _digest(name, msgdef))
-    tmp_dir = source.parent / f'{target.stem}.salvage'
-    writer = Writer(tmp_dir, version=9, storage_plugin=STORAGES['mcap'])
-    writer.open()
-    try:
-        connections = {cid: writer.add_connection(s.name, s.msgtype, msgdef=s.msgdef,
-                                                  rihs01=s.digest,
-                                                  offered_qos_profiles=s.qos)
-                       for cid, s in specs.items()}
-        counts = {s.name: 0 for s in specs.values()}
-        for cid, log_time, payload in sorted(messages, key=lambda m: m[1]):
-            writer.write(connections[cid], log_time, payload)
-            counts[specs[cid].name] += 1
-    except BaseException:
-        writer.abort()
-        raise
-    writer.close()
-    (tmp_dir / f'{tmp_dir.name}.mcap').replace(target)
-    _remove_split_dir(tmp_dir)
+    scan = scan_mcap(source, keep=True)
+    schemas, channels = definitions(scan)
+    kept = [m for m in scan.messages() if m.channel_id in channels]
+    dropped = scan.bad_chunks
+    discarded = sum(c.length for c in dropped) + (scan.size - scan.intact_end)
+    outcome = {'bytes_discarded': discarded, 'reason': _damage(scan) or why,
+               'dropped_chunks': [{'chunk': c.index, 'offset': c.offset, 'reason': c.error}
+                                  for c in dropped]}
+    if not kept:
+        outcome['reason'] = (f'no complete chunk verifies ({len(dropped)} dropped)'
+                             if dropped else f'no complete chunk ({discarded} bytes)')
+        return None, [], outcome
+    specs = {cid: _topic_spec(channel, schemas.get(channel.schema_id))
+             for cid, channel in channels.items()}
+    counts = {spec.name: 0 for spec in specs.values()}
+    for message in kept:
+        counts[specs[message.channel_id].name] += 1
+    times = [m.log_time for m in kept]
+    info = FileInfo(target.name, min(times), max(times), counts)
+    topics = list({s.name: s for s in specs.values()}.values())
+    record = metadata_text('mcap', 'none', topics, [info], (old or {}).get('custom_data'))
+    crcs = not scan.loose_messages and all(c.crc for c in scan.chunks if not c.error)
+    tmp = target.with_name(target.name + '.salvage')
+    tmp.unlink(missing_ok=True)
+    copy_scan(scan, tmp, [('rosbag2', {'serialized_metadata': record})], crcs)
+    tmp.replace(target)
     if source != target and source.exists():
         source.unlink()
-    times = [m[1] for m in messages]
-    return FileInfo(target.name, min(times), max(times), counts), list(specs.values()), lost
+    outcome['verified'] = crcs
+    return info, topics, outcome
+
+
+def _damage(scan):
+    """What is wrong with a scanned file, in words (None: nothing the scan saw)."""
+    if scan.bad_chunks:
+        chunk = scan.bad_chunks[0]
+        return f'{chunk.label} is corrupted: {chunk.error}'
+    if scan.stop:
+        return scan.stop
+    if scan.data_crc == 'mismatch':
+        return 'the data-section CRC does not match'
+    if scan.summary_crc == 'mismatch':
+        return 'the summary CRC does not match'
+    return None
+
+
+def _topic_spec(channel, schema):
+    """The TopicSpec of an MCAP channel: QoS and type hash from its metadata."""
+    name = schema.name if schema else ''
+    text = schema.data.decode() if schema and schema.encoding == 'ros2msg' else None
+    digest = channel.metadata.get('topic_type_hash') or (
+        _digest(name, text) if text else None)
+    return TopicSpec(channel.topic, name,
+                     parse_qos(channel.metadata.get('offered_qos_profiles', '')), text, digest)
 
 
 def _digest(msgtype, msgdef):
     store = get_typestore(Stores.EMPTY)
-    store.register(get_types_from_msg(msgdef, msgtype))
-    return store.hash_rihs01(msgtype)
+    try:
+        store.register(get_types_from_msg(msgdef, msgtype))
+        return store.hash_rihs01(msgtype)
+    except (TypesysError, ValueError, KeyError):
+        return None
 
 
-def _scan_mcap(data):
-    """Parse MCAP records up to the first incomplete one.
+def add_crcs(path):
+    """Rewrite the MCAP files of bag ``path`` that carry no CRCs so that they do.
 
-    Returns schemas {id: (name, encoding, text)}, channels {id: (schema, topic, metadata)},
-    messages [(channel, log_time, bytes)] and the offset where intact data ends.
+    Every message record stays byte-identical and every chunk stays one chunk; only
+    files that read completely are rewritten (the CRCs then vouch for the bytes as
+    they are now).  Returns [(file name, what was done)]; metadata.yaml is unchanged.
     """
-    schemas, channels, messages = {}, {}, []
-    if data[:8] != MCAP_MAGIC:
-        return schemas, channels, messages, 0
-    offset = end = 8
-    while offset + 9 <= len(data):
-        op = data[offset]
-        (length,) = struct.unpack_from('<Q', data, offset + 1)
-        body_start = offset + 9
-        if body_start + length > len(data) or op == 0x02:
-            break
-        body = data[body_start:body_start + length]
+    bag = Path(path)
+    if not (bag / 'metadata.yaml').is_file():
+        raise BagError(f'{bag}: not a bag directory with metadata.yaml')
+    done = []
+    for file in bag_files(bag):
+        if file.suffix != '.mcap':
+            done.append((file.name, 'left as it is: sqlite3 stores no checksums'))
+            continue
         try:
-            if op == 0x06:
-                _scan_records(_chunk_records(body), schemas, channels, messages)
-            else:
-                _scan_records(data[offset:body_start + length], schemas, channels, messages)
-        except (struct.error, ValueError, zstd.ZstdError, RuntimeError):
-            break
-        offset = end = body_start + length
-    return schemas, channels, messages, end
+            before = check_file(file)
+        except BagError as error:
+            raise type(error)(f'{error}; run swingfree bag repair {bag} first') from None
+        if before.verified:
+            done.append((file.name, 'already verified'))
+            continue
+        scan = scan_mcap(file, keep=True)
+        tmp = file.with_name(file.name + '.crc')
+        tmp.unlink(missing_ok=True)
+        copy_scan(scan, tmp, [(m.name, m.metadata) for m in scan.metadata], crcs=True)
+        copied = scan_mcap(tmp, keep=True)
+        if _message_keys(copied) != _message_keys(scan):
+            tmp.unlink()
+            raise BagIntegrityError(f'{file}: the copy with CRCs does not hold the same '
+                                    'messages; the file is left as it was')
+        tmp.replace(file)
+        done.append((file.name, f'CRCs added ({len(copied.chunks)} chunk(s), '
+                                f'{sum(c.message_count for c in copied.chunks)} messages)'))
+    return done
 
 
-def _chunk_records(body):
-    """Decompress a chunk record body and check its CRC."""
-    _start, _end, size, crc = struct.unpack_from('<QQQI', body, 0)
-    pos = 28
-    (clen,) = struct.unpack_from('<I', body, pos)
-    compression = body[pos + 4:pos + 4 + clen].decode()
-    pos += 4 + clen
-    (rlen,) = struct.unpack_from('<Q', body, pos)
-    raw = body[pos + 8:pos + 8 + rlen]
-    if compression == 'zstd':
-        raw = zstd.decompress(raw)
-    elif compression == 'lz4':
-        raw = lz4_decompress(raw)
-    elif compression:
-        raise ValueError(f'unknown chunk compression {compression!r}')
-    if len(raw) != size or (crc and zlib.crc32(raw) != crc):
-        raise ValueError('chunk size or CRC mismatch')
-    return raw
-
-
-def _scan_records(raw, schemas, channels, messages):
-    """Collect schema, channel and message records of an uncompressed record stream."""
-    stream = BytesIO(raw)
-    while True:
-        head = stream.read(9)
-        if len(head) < 9:
-            return
-        op, length = head[0], struct.unpack_from('<Q', head, 1)[0]
-        body = stream.read(length)
-        if len(body) != length:
-            raise ValueError('truncated record')
-        if op == 0x03:
-            (sid,) = struct.unpack_from('<H', body, 0)
-            name, pos = _string(body, 2)
-            encoding, pos = _string(body, pos)
-            text, _ = _string(body, pos)
-            schemas[sid] = (name, encoding, text)
-        elif op == 0x04:
-            cid, sid = struct.unpack_from('<HH', body, 0)
-            topic, pos = _string(body, 4)
-            _encoding, pos = _string(body, pos)
-            channels[cid] = (sid, topic, _string_map(body, pos))
-        elif op == 0x05:
-            cid, _seq, log_time, _pub = struct.unpack_from('<HIQQ', body, 0)
-            messages.append((cid, log_time, bytes(body[22:])))
-
-
-def _string(buf, pos):
-    (n,) = struct.unpack_from('<I', buf, pos)
-    if pos + 4 + n > len(buf):
-        raise ValueError('truncated string')
-    return bytes(buf[pos + 4:pos + 4 + n]).decode(), pos + 4 + n
-
-
-def _string_map(buf, pos):
-    (n,) = struct.unpack_from('<I', buf, pos)
-    stop, pos, result = pos + 4 + n, pos + 4, {}
-    while pos < stop:
-        key, pos = _string(buf, pos)
-        value, pos = _string(buf, pos)
-        result[key] = value
-    return result
+def _message_keys(scan):
+    """Every message of a scan as (topic, sequence, log time, publish time, data)."""
+    topics = {cid: c.topic for cid, c in definitions(scan)[1].items()}
+    return [(topics.get(m.channel_id), m.sequence, m.log_time, m.publish_time, m.data)
+            for m in scan.messages()]

@@ -1,7 +1,7 @@
 """Crash-safe rosbag2 recording: a bag written as a sequence of short, complete splits.
 
-rosbags' ``Writer`` keeps the data of an MCAP chunk (up to 1 MiB) in memory and
-sqlite3 commits only on close, so a single long-open file loses everything on
+An MCAP writer keeps the open chunk (up to 1 MiB) in memory and rosbags' sqlite3
+writer commits only on close, so a single long-open file loses everything on
 SIGKILL.  :class:`SplitWriter` therefore closes the current split after
 ``split_period`` seconds (wall clock) or ``split_messages`` messages, whichever
 comes first: each split becomes a complete storage file (``<bag>_<i>.mcap``) and
@@ -9,8 +9,10 @@ comes first: each split becomes a complete storage file (``<bag>_<i>.mcap``) and
 open split (about one period) is missing; ``swingfree bag repair`` recovers the
 rest, including whatever complete MCAP chunks the interrupted split holds.
 
-The split being written lives in its own directory ``<bag>/<bag>_<i>/`` (the
-layout rosbags' writer wants); on close its file moves up beside the others.
+MCAP splits are written by :class:`swingfree_ros.bags.mcap_storage.McapSplitWriter`
+(CRCs of every chunk, of the data section and of the summary); sqlite3 splits by
+rosbags' writer (SQLite stores no checksums).  The split being written lives in its own
+directory ``<bag>/<bag>_<i>/``; on close its file moves up beside the others.
 """
 import time
 from pathlib import Path
@@ -18,7 +20,8 @@ from pathlib import Path
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Writer, WriterError
 
 from swingfree_ros.bags.common import STORAGES, SUFFIXES, BagError, FileInfo, TopicSpec, \
-    check_storage, jazzy_typestore, make_qos, write_metadata
+    check_storage, jazzy_typestore, make_qos, metadata_text, write_metadata
+from swingfree_ros.bags.mcap_storage import McapSplitWriter
 
 DEFAULT_SPLIT_PERIOD = 1.0
 DEFAULT_SPLIT_MESSAGES = 20000
@@ -113,11 +116,12 @@ class SplitWriter:
     def _open_split(self):
         index = len(self.files)
         name = f'{self.path.name}_{index}'
-        writer = Writer(self.path / name, version=9, storage_plugin=STORAGES[self.storage])
-        if self._mode != CompressionMode.NONE:
-            writer.set_compression(self._mode, CompressionFormat.ZSTD)
-        writer.open()
-        self._writer = writer
+        split_dir = self.path / name
+        if self.storage == 'mcap':
+            split_dir.mkdir()
+            self._writer = McapSplitWriter(split_dir / f'{name}.mcap', self.compression)
+        else:  # rosbags' writer makes the directory
+            self._writer = _Sqlite3Split(split_dir, self._mode)
         self._connections = {}
         self._split = FileInfo(name + SUFFIXES[self.storage], 2**63 - 1, 0)
         self._opened_at = self._clock()
@@ -125,25 +129,17 @@ class SplitWriter:
             self._add_connection(spec)
 
     def _add_connection(self, spec):
-        kwargs = {'offered_qos_profiles': spec.qos}
-        if spec.msgdef is None:
-            kwargs['typestore'] = jazzy_typestore()
-        else:
-            kwargs.update(msgdef=spec.msgdef, rihs01=spec.digest)
-        try:
-            self._connections[spec.name] = self._writer.add_connection(
-                spec.name, spec.msgtype, **kwargs)
-        except WriterError as error:
-            raise BagError(f'cannot record {spec.name}: {error}') from None
+        self._connections[spec.name] = self._writer.add_topic(spec)
 
     def _close_split(self):
         if self._writer is None:
             return
         writer, self._writer = self._writer, None
-        writer.close()
-        split_dir = writer.path
-        (split_dir / self._split.name).replace(self.path / self._split.name)
-        (split_dir / 'metadata.yaml').unlink()
+        topics = list(self.topics.values())
+        writer.close([('rosbag2', {'serialized_metadata': metadata_text(
+            self.storage, self.compression, topics, [self._split], self.custom_data)})])
+        split_dir = writer.path.parent
+        writer.path.replace(self.path / self._split.name)
         split_dir.rmdir()
         self.files.append(self._split)
         self._split = None
@@ -152,3 +148,33 @@ class SplitWriter:
     def _write_metadata(self):
         write_metadata(self.path, self.storage, self.compression, list(self.topics.values()),
                        self.files, self.custom_data)
+
+
+class _Sqlite3Split:
+    """One db3 split through rosbags' writer, with the interface of McapSplitWriter."""
+
+    def __init__(self, split_dir, mode):
+        self._writer = Writer(split_dir, version=9, storage_plugin=STORAGES['sqlite3'])
+        if mode != CompressionMode.NONE:
+            self._writer.set_compression(mode, CompressionFormat.ZSTD)
+        self._writer.open()
+        self.path = split_dir / f'{split_dir.name}.db3'
+
+    def add_topic(self, spec):
+        kwargs = {'offered_qos_profiles': spec.qos}
+        if spec.msgdef is None:
+            kwargs['typestore'] = jazzy_typestore()
+        else:
+            kwargs.update(msgdef=spec.msgdef, rihs01=spec.digest)
+        try:
+            return self._writer.add_connection(spec.name, spec.msgtype, **kwargs)
+        except WriterError as error:
+            raise BagError(f'cannot record {spec.name}: {error}') from None
+
+    def write(self, connection, timestamp_ns, data):
+        self._writer.write(connection, timestamp_ns, data)
+
+    def close(self, _metadata):
+        """Commit; the split's own metadata.yaml is dropped (the bag has one)."""
+        self._writer.close()
+        (self.path.parent / 'metadata.yaml').unlink()

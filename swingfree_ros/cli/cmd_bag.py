@@ -1,10 +1,11 @@
-"""`swingfree bag info BAG` and `swingfree bag repair DIR`: what is in a bag, and making an
-interrupted recording readable again (see swingfree_ros.bags)."""
+"""`swingfree bag info BAG`, `swingfree bag repair DIR` and `swingfree bag add-crcs DIR`: what
+is in a bag and whether it verifies, making an interrupted or damaged recording readable
+again, and giving an older recording the CRCs new ones carry (see swingfree_ros.bags)."""
 import json
 from pathlib import Path
 
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.bags.repair import repair
+from swingfree_ros.bags.repair import add_crcs, repair
 
 
 def register(subparsers):
@@ -14,20 +15,32 @@ def register(subparsers):
     commands = parser.add_subparsers(dest='bag_command', metavar='ACTION')
     commands.required = True
     info = commands.add_parser(
-        'info', help='topics, counts, duration and moves of a bag',
-        description='Topics with types and message counts, duration, storage, and the moves '
-                    'found (from /shaper/move).')
+        'info', help='topics, counts, duration, moves and integrity of a bag',
+        description='Topics with types and message counts, duration, storage, the moves '
+                    'found (from /shaper/move), and whether every stored CRC matches '
+                    '(verified) or the files carry none (unverified). A corrupted chunk is '
+                    'an error (exit 2).')
     info.add_argument('bag', type=Path, help='bag directory (or a single .mcap/.db3 split)')
     info.add_argument('--json', action='store_true', help='print JSON instead of text')
     info.set_defaults(func=_info)
     fix = commands.add_parser(
-        'repair', help='make an interrupted recording readable (rebuild metadata.yaml)',
-        description='Keep every readable split, salvage the complete chunks of a truncated '
-                    'MCAP split, roll back a db3 hot journal, and rebuild metadata.yaml. '
-                    'Prints what was kept, salvaged and lost.')
+        'repair', help='make an interrupted or damaged recording readable',
+        description='Keep every intact split, salvage the complete chunks that verify from '
+                    'a truncated or corrupted MCAP split (chunks whose CRC fails are '
+                    'dropped), roll back a db3 hot journal, and rebuild metadata.yaml. '
+                    'Prints what was kept, salvaged, dropped and lost.')
     fix.add_argument('dir', type=Path, help='bag directory')
     fix.add_argument('--json', action='store_true', help='print JSON instead of text')
     fix.set_defaults(func=_repair)
+    seal = commands.add_parser(
+        'add-crcs', help='give the MCAP files of an older recording CRCs',
+        description='Rewrite every MCAP file of the bag that carries no CRCs with chunk, '
+                    'data-section and summary CRCs; every message stays byte-identical. '
+                    'The CRCs vouch for the bytes as they are now, so run it on a bag that '
+                    'reads correctly. Files that are cut off or corrupted are refused '
+                    '(repair them first).')
+    seal.add_argument('dir', type=Path, help='bag directory')
+    seal.set_defaults(func=_add_crcs)
     record = commands.add_parser(
         'record-test-data', help='re-record the small bags of test/data with the system',
         description='Start the whole graph on a private loopback domain, run the paper move '
@@ -50,7 +63,7 @@ def bag_summary(path):
                 'duration_s': bag.duration_s, 'message_count': bag.message_count,
                 'topics': [{'name': name, 'type': bag.types[name], 'count': count}
                            for name, count in sorted(bag.counts.items())],
-                'moves': moves}
+                'moves': moves, 'integrity': bag.integrity.as_dict()}
 
 
 def _size(path):
@@ -68,6 +81,7 @@ def _info(args):
     print(f'storage:   {summary["storage"]}, {summary["files"]} file(s), '
           f'{summary["size_bytes"] / 1e6:.2f} MB')
     print(f'duration:  {summary["duration_s"]:.3f} s, {summary["message_count"]} messages')
+    print(f'integrity: {summary["integrity"]["summary"]}')
     width = max(len(t['name']) for t in summary['topics'])
     print('topics:')
     for topic in summary['topics']:
@@ -99,10 +113,21 @@ def _repair(args):
     for name in report.kept:
         print(f'  kept      {name}')
     for item in report.salvaged:
+        unverified = '' if item.get('verified', True) else ', unverified (no CRCs to copy)'
         print(f'  salvaged  {item["file"]}: {item["messages"]} messages, '
-              f'{item["bytes_discarded"]} bytes discarded ({item["reason"]})')
+              f'{item["bytes_discarded"]} bytes discarded{unverified} ({item["reason"]})')
+    for item in report.salvaged + report.lost:
+        for chunk in item.get('dropped_chunks', ()):
+            print(f'  dropped   {item["file"]} chunk {chunk["chunk"]} at byte '
+                  f'{chunk["offset"]}: {chunk["reason"]}')
     for item in report.lost:
         print(f'  lost      {item["file"]}: {item["reason"]}')
     for name, count in sorted(report.counts.items()):
         print(f'  {name}: {count}')
+    return 0
+
+
+def _add_crcs(args):
+    for name, outcome in add_crcs(args.dir):
+        print(f'{name}: {outcome}')
     return 0

@@ -85,6 +85,7 @@ def _from_bag(args, quantum):
     with open_bag(args.bag) as bag:
         states = bag.series(TOPIC_JOINT_STATES)
         moves = bag.moves()
+        integrity = bag.integrity.describe()
     names = list(states.names)
     if 'swing' not in names or 'link' not in names:
         raise ValueError(f'{args.bag}: {TOPIC_JOINT_STATES} has joints {names}, '
@@ -92,7 +93,7 @@ def _from_bag(args, quantum):
     t = states.stamp if np.all(np.diff(states.stamp) > 0) else states.t
     swing = states.position[:, names.index('swing')]
     link = states.position[:, names.index('link')]
-    info = {'bag': str(args.bag)}
+    info = {'bag': str(args.bag), 'integrity': integrity}
     if moves:
         if args.move is None:
             move = moves[-1]

@@ -1,0 +1,121 @@
+"""Integrity of the storage files of a bag: verified, unverified, or corrupted.
+
+An MCAP file is *verified* when every chunk carries a CRC-32 of its records that
+matches, its summary CRC (chunk index, statistics, definitions) matches and, when the
+file stores one, so does the data-section CRC.  It is *unverified* when some of these
+checks are missing (rosbags' writer, older recordings): what it holds reads as it is,
+and a damaged byte inside a chunk could read as data.  It is *corrupted* when a stored
+CRC disagrees, a chunk does not decompress, or the file is cut off:
+:func:`check_file` raises a one-line :class:`BagIntegrityError` / :class:`BagError`
+naming the file and the chunk.  sqlite3 files store no checksum of their messages;
+they pass SQLite's ``PRAGMA quick_check`` (page and record structure) and stay
+unverified.
+"""
+import sqlite3
+from contextlib import closing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from swingfree_ros.bags.common import BagError, BagIntegrityError
+from swingfree_ros.bags.mcap_storage import scan_mcap
+
+
+@dataclass
+class FileIntegrity:
+    """The outcome of checking one storage file that is not corrupted."""
+
+    name: str
+    verified: bool
+    chunks: int
+    detail: str
+
+    def as_dict(self):
+        return {'file': self.name, 'verified': self.verified, 'chunks': self.chunks,
+                'detail': self.detail}
+
+
+@dataclass
+class BagIntegrity:
+    """The outcome for all files of a bag."""
+
+    files: list = field(default_factory=list)
+
+    @property
+    def status(self):
+        return 'verified' if self.files and all(f.verified for f in self.files) \
+            else 'unverified'
+
+    def describe(self):
+        """One line: what was verified, or which files could not be and why."""
+        chunks = sum(f.chunks for f in self.files)
+        if self.status == 'verified':
+            return (f'verified: {len(self.files)} file(s), {chunks} chunk(s), every stored '
+                    'CRC matches')
+        unchecked = [f for f in self.files if not f.verified]
+        return (f'unverified: {len(unchecked)} of {len(self.files)} file(s) cannot be '
+                f'checked ({unchecked[0].name}: {unchecked[0].detail}); damage inside them '
+                'would read as data')
+
+    def as_dict(self):
+        return {'status': self.status, 'summary': self.describe(),
+                'files': [f.as_dict() for f in self.files]}
+
+
+def check_files(paths):
+    """Check every storage file; raises on the first corrupted one."""
+    return BagIntegrity([check_file(p) for p in paths])
+
+
+def check_file(path):
+    """Check one .mcap or .db3 file; raises BagIntegrityError when it is corrupted."""
+    path = Path(path)
+    if not path.is_file():
+        raise BagError(f'{path}: the storage file is missing')
+    if path.suffix == '.db3':
+        return _check_db3(path)
+    return mcap_integrity(scan_mcap(path))
+
+
+def mcap_integrity(scan):
+    """The verdict on a scanned MCAP file; raises when it is cut off or corrupted."""
+    path = scan.path
+    if scan.stop:
+        raise BagError(f'{path}: {scan.stop}')
+    bad = scan.bad_chunks
+    if bad:
+        more = f' (and {len(bad) - 1} more chunk(s))' if len(bad) > 1 else ''
+        raise BagIntegrityError(f'{path}: {bad[0].label} is corrupted: {bad[0].error}{more}')
+    if scan.data_crc == 'mismatch':
+        raise BagIntegrityError(f'{path}: the data-section CRC does not match although every '
+                                'chunk verifies (a message index or metadata record is '
+                                'corrupted)')
+    if scan.summary_crc == 'mismatch':
+        raise BagIntegrityError(f'{path}: the summary (chunk index and statistics at the end '
+                                'of the file) is corrupted: its CRC does not match')
+    missing = []
+    unchecked = sum(not c.crc for c in scan.chunks)
+    if unchecked:
+        missing.append(f'{unchecked} of {len(scan.chunks)} chunk(s) without CRC')
+    if scan.summary_crc != 'ok':
+        missing.append('no summary CRC')
+    if scan.loose_messages:
+        missing.append(f'{scan.loose_messages} message(s) outside chunks')
+    if missing:
+        written = f', written by {scan.library}' if scan.library else ''
+        return FileIntegrity(path.name, False, len(scan.chunks),
+                             '; '.join(missing) + written)
+    checked = f'{len(scan.chunks)} chunk CRC(s), summary CRC' + (
+        ', data-section CRC' if scan.data_crc == 'ok' else '')
+    return FileIntegrity(path.name, True, len(scan.chunks), f'{checked} match')
+
+
+def _check_db3(path):
+    try:
+        with closing(sqlite3.connect(f'file:{path}?mode=ro', uri=True)) as conn:
+            problems = [row[0] for row in conn.execute('PRAGMA quick_check').fetchall()]
+    except sqlite3.Error as error:
+        raise BagError(f'{path}: SQLite cannot check the file: {error}') from None
+    if problems != ['ok']:
+        raise BagIntegrityError(f'{path}: SQLite finds the file damaged: {problems[0]}')
+    return FileIntegrity(path.name, False, 0,
+                         'sqlite3 stores no checksums of its messages (SQLite structure ok)')
