@@ -26,7 +26,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags (recorder_node, bag tools) has no rosdep key: pip install rosbags (README). -->
+  <!-- rosbags (recorder_node, bag tools) has no rosdep key: pip install rosbags (docs/ros.md). -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

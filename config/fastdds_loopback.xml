@@ -6,7 +6,7 @@
   interface) are off, and discovery starts from loopback unicast peers.
   Used with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private
   ROS_DOMAIN_ID (see swingfree_ros/ros_env.py).  On a real rig spread over
-  several computers, do not use this profile (README, section ROS).
+  several computers, do not use this profile (docs/ros.md, Networking).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>

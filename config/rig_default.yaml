@@ -1,4 +1,4 @@
-# Default simulated rig: the coherent parameter set of DESIGN.md section 4 (a stand-in
+# Default simulated rig: the coherent parameter set of docs/design.md §4 (a stand-in
 # for the paper's Bosch-valve axis; the paper gives no hydraulic numbers). SI units,
 # the unit is part of every key name.
 supply:

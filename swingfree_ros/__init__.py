@@ -2,7 +2,7 @@
 
 Layout (the math never imports rclpy):
   shaping/      reference profiles and shapers (paper section 3)
-  analysis.py   residual swing, the project's single definition (DESIGN.md section 2)
+  analysis.py   residual swing, the project's single definition (docs/design.md §2)
   rig/          simulated hydraulic axis, pendulum and potentiometers
   control.py    closed-loop position controller (paper Fig. 12)
   simulation.py offline closed loop; metrics.py move metrics from time series

@@ -1,4 +1,4 @@
-"""Residual swing of a planned reference: the project's one definition (DESIGN.md section 2).
+"""Residual swing of a planned reference: the project's one definition (docs/design.md §2).
 
 The analogous system of the paper (eq. 6) gives the swing through ``e = xe - y``:
 
@@ -13,10 +13,10 @@ distance ``Y`` ending at ``T``.  Solving by convolution and integrating by parts
     p = -zeta w + i wd,
 
 where ``V`` is the Laplace transform of the reference velocity, velocity steps included
-(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` of DESIGN.md
-and equals the input-shaping literature's "percentage residual vibration" (Singer &
-Seering 1990; Singhose, Seering & Singer 1994), also for zeta > 0.  Swing amplitude in
-rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
+(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` of
+docs/design.md §2 and equals the input-shaping literature's "percentage residual
+vibration" (Singer & Seering 1990; Singhose, Seering & Singer 1994), also for zeta > 0.
+Swing amplitude in rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
 (``Plan.velocity_transform``), so a sweep over 1000 frequency ratios is one numpy call.
 """
 import numpy as np
@@ -119,5 +119,6 @@ def plan_band_width(plan, tolerance=0.05, zeta=None):
 
 
 def swing_amplitude_deg(residual_value, distance, omega, g=GRAVITY):
-    """Swing angle amplitude (degrees) of a residual (DESIGN.md: theta = res |Y| w^2 / g)."""
+    """Swing angle amplitude (degrees) of a residual (docs/design.md §2:
+    theta = res |Y| w^2 / g)."""
     return np.degrees(np.asarray(residual_value) * abs(distance) * swing_per_deflection(omega, g))

@@ -1,4 +1,4 @@
-"""Closed-loop position controller of the link (paper Fig. 12; DESIGN.md §5).
+"""Closed-loop position controller of the link (paper Fig. 12; docs/design.md §5).
 
     u = sat( ramp · dz( Kp e + Kff± v_ref + Ki ∫e ), ±1 ),   e = x_ref − x_meas
 
@@ -13,7 +13,7 @@
 * Enable/disable ramp the output linearly instead of stepping the valve.
 
 :func:`loop_margins` linearises rig + controller and gives the bandwidth and margins,
-which is how the README says to retune.
+which is how docs/rig.md says to retune.
 """
 from dataclasses import dataclass
 import math

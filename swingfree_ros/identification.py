@@ -315,7 +315,7 @@ def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDEN
 
     Its duration is 0.4 of the guessed period: the cycloid's residual stays large (> 0.8
     of a step) even if the guess is 30 % off, so the excitation does not depend on the
-    guess being right.  Distance from the residual definition (DESIGN.md §2: swing
+    guess being right.  Distance from the residual definition (docs/design.md §2: swing
     amplitude = residual · Y · ωn²/g), direction toward the larger free stroke.  The
     move is planned with ``limits`` (shaping Limits, positions = stroke); if they refuse
     it, the cycloid is lengthened, then the amplitude lowered down to ``min_amplitude_deg``.
@@ -352,7 +352,7 @@ def plan_swing_cancel(estimate, t_start, position, limits=None):
     """A move from rest at ``position`` that removes the measured free swing.
 
     The fitted swing is extrapolated to ``t_start`` and turned into the analogous
-    system's state e = θ g/ωn², e' = θ' g/ωn² (θ = (ωn²/g)(xe − y), DESIGN.md §2), whose
+    system's state e = θ g/ωn², e' = θ' g/ωn² (θ = (ωn²/g)(xe − y), docs/design.md §1), whose
     phasor the shaping library's swing-free stop cancels (shaping.stop.plan_stop,
     e = −Im(Q)/ωd, e' = −Im(pQ)/ωd) at the identified ωn and ζ.  Returns a StopPlan.
     """

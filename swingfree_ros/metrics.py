@@ -1,6 +1,6 @@
 """Metrics of one move from plain time series (simulation, bags, ROS tests alike).
 
-The residual swing is the project's one definition (DESIGN.md §2) applied to a
+The residual swing is the project's one definition (docs/design.md §2) applied to a
 swing *signal* instead of a planned reference: after the move ends the swing is a
 free oscillation, so its amplitude is found by a linear least-squares fit of
 

@@ -1,6 +1,6 @@
 """The shortest swing-free move under the axis' velocity and acceleration limits.
 
-Yardsticks (DESIGN.md §3, "the physical limit"):
+Yardsticks (docs/design.md §3, "The physical limit"):
 
 * the rigid optimum ``Tr`` — bang-bang (or trapezoid when the velocity limit is hit),
   the fastest move of all, swing-free only by accident;
@@ -430,7 +430,7 @@ class AxisLimits:
 def axis_limits(rig, velocity_fraction=0.5):
     """Velocity and acceleration limits of a rig (RigParams).
 
-    Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow, DESIGN.md §5,
+    Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow, docs/design.md §5,
     rig.hydraulics.full_spool_speeds); the default half leaves the position loop the
     other half of the valve for corrections (at 0.8 the closed-loop residual of the
     time-optimal move grows from 0.25 % to 1.6 % on the default rig).  Acceleration: the
@@ -450,7 +450,7 @@ def axis_limits(rig, velocity_fraction=0.5):
                       (1.0 - velocity_fraction ** 2) * force / mass, 0.0, cyl.stroke_m)
 
 
-#: ratios ω'/ωn of the comparison tables (README, ``swingfree fastest``).
+#: ratios ω'/ωn of the comparison tables (docs/beyond.md, ``swingfree fastest``).
 RATIOS = (0.9, 1.0, 1.1)
 #: impulse shapers compared, each convolved with the cycloid at its shortest feasible length.
 SHAPED = ('zv', 'mzv', 'zvd', 'ei', 'zvdd', 'ei2', 'ei3')

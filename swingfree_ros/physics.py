@@ -1,4 +1,4 @@
-"""The pendulum facts every layer shares (paper section 2, DESIGN.md section 2).
+"""The pendulum facts every layer shares (paper section 2, docs/design.md §1).
 
 One definition each: gravity, the compound pendulum's natural frequency (eq. 5) and
 its inverse, and the link between the swing angle and the analogous system's

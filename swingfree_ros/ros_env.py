@@ -1,6 +1,6 @@
 """The environment of every ROS process this project starts (no rclpy import).
 
-All DDS traffic must stay on loopback (DESIGN.md section 7): discovery range
+All DDS traffic must stay on loopback (docs/design.md §7): discovery range
 LOCALHOST, Fast DDS with the loopback/shared-memory profile, and a private
 ROS_DOMAIN_ID so that parallel test runs and bring-ups never see each other.
 """

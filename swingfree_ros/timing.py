@@ -6,7 +6,7 @@ resolution) and a preallocated ring (recent rate), nothing is allocated.
 The percentiles are computed only when somebody asks (diagnostics at 1 Hz),
 from cumulative sums of already-sorted bins (about 0.1 ms).
 
-Definitions (used in diagnostics, the README and the benchmark):
+Definitions (used in diagnostics, docs/benchmarks.md and the benchmark):
 - period: time between the starts of two consecutive callbacks;
 - jitter: |period - nominal period|;
 - overrun: a callback whose own execution took longer than one nominal period;

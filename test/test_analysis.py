@@ -1,4 +1,4 @@
-"""Residual swing (DESIGN.md section 2) against direct integration of the analogous system."""
+"""Residual swing (docs/design.md §2) against direct integration of the analogous system."""
 import math
 
 import numpy as np

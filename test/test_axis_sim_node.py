@@ -11,7 +11,7 @@ from swingfree_ros.nodes.common import OK, TOPIC_COMMANDS, WARN, TOPIC_JOINT_STA
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES
 
 SIM = [n for n in GRAPH_NODES if n.name == 'axis_sim_node'][0]
-RATE = 200.0  # keeps the test light on a shared 2-core machine
+RATE = 200.0  # keeps the test light while other tests share the CPUs
 
 
 def _start(group, name=None, **overrides):
@@ -31,7 +31,7 @@ def test_publishes_pots_and_truth_and_follows_a_held_spool_command(process_group
     # At rest the holding spool keeps the link at its start position (0.15 m).
     assert abs(measured[-1].position[0] - 0.15) < 1e-3
     assert abs(truth[-1].position[0] - 0.15) < 1e-4
-    # The chamber pressures balance (P1 A1 = P2 A2, DESIGN.md section 4: about 26.5 / 43.5 bar).
+    # The chamber pressures balance (P1 A1 = P2 A2, docs/design.md §4: about 26.5 / 43.5 bar).
     p1, p2 = truth[-1].position[3:5]
     assert 20e5 < p1 < p2 < 50e5
     assert abs(truth[-1].effort[0]) < 0.01 * p1 * 8.04e-4

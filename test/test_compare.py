@@ -48,7 +48,7 @@ def test_metrics_match_the_live_recording(rows):
 def test_metrics_show_the_papers_result(rows):
     by_method = {r['method']: r for r in rows}
     unshaped = by_method['cycloid']
-    # The unshaped 1.8 s cycloid leaves about 30 % (DESIGN.md section 3), as analysed.
+    # The unshaped 1.8 s cycloid leaves about 30 % (docs/design.md §3), as analysed.
     predicted = analysis.residual(plan_move(MoveSpec('cycloid', 1.8, distance=0.3,
                                                      period=1.4)), 2 * math.pi / 1.4)
     assert unshaped['residual_relative'] == pytest.approx(predicted, abs=0.03)

@@ -84,7 +84,7 @@ def test_bad_gains_are_refused_by_name():
 
 
 def test_default_gain_gives_design_bandwidth_and_margins(rig):
-    """DESIGN.md §5: ≈ 3.7 Hz, 14.7 dB, 86° (this linearisation: 3.9 Hz, 17 dB, 85°)."""
+    """docs/design.md §5: ≈ 3.7 Hz, 14.7 dB, 86° (this linearisation: 3.9 Hz, 17 dB, 85°)."""
     margins = loop_margins(rig, rate_hz=1000.0)
     assert 3.4 < margins['bandwidth_hz'] < 4.3
     assert 13.0 < margins['gain_margin_db'] < 20.0

@@ -50,7 +50,7 @@ def test_the_link_reaches_the_target(runs, method):
 
 
 def test_unshaped_cycloid_leaves_the_expected_swing(runs):
-    # DESIGN.md section 3: about 30 % for the 1.8 s cycloid at tn = 1.4 s.
+    # docs/design.md §3: about 30 % for the 1.8 s cycloid at tn = 1.4 s.
     residual = runs[0]['cycloid'][1]['residual_relative']
     assert 0.2 < residual < 0.4, f'{residual:.4f} ({runs[0]["cycloid"][1]["health"]})'
 

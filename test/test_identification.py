@@ -4,7 +4,7 @@ import pytest
 
 from swingfree_ros.identification import estimate_swing, free_swing_start, TrustPolicy
 
-COUNT = np.radians(0.08)  # DESIGN.md §4: swing potentiometer ≈ 0.08°/count
+COUNT = np.radians(0.08)  # docs/design.md §4: swing potentiometer ≈ 0.08°/count
 
 
 def quantised_swing(period, zeta, amplitude_deg=3.0, duration=3.0, rate=1000.0, offset=0.01,

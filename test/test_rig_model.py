@@ -106,7 +106,7 @@ def test_linear_and_nonlinear_mechanics_agree_at_small_angles(rig):
 def test_quasi_static_model_tracks_the_compressible_one(rig):
     x_full, th_full = _closed_loop_small_move(rig, 'full')
     x_qs, th_qs = _closed_loop_small_move(rig, 'quasi_static')
-    # DESIGN.md §4: ~0.1 mm while moving; at rest both creep towards the holding spool
+    # docs/design.md §4: ~0.1 mm while moving; at rest both creep towards the holding spool
     # position at a leakage-set pace, and there the sharp-root quasi-static model drifts
     # faster (0.2 mm apart after 0.5 s)
     assert np.max(np.abs(x_full - x_qs)[:1000]) < 1e-4

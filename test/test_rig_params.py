@@ -1,4 +1,4 @@
-"""Rig parameters: the default file matches DESIGN.md §4; bad sets are refused by name."""
+"""Rig parameters: the default file matches docs/design.md §4; bad sets are refused by name."""
 from dataclasses import replace
 import math
 

@@ -58,7 +58,7 @@ def test_profile_laplace_matches_quadrature(name, s):
 
 
 def test_cycloid_spectrum_zeros_at_whole_periods_from_two_on():
-    # DESIGN.md section 3: a cycloid lasting k periods (k >= 2) is swing-free.
+    # docs/design.md §3: a cycloid lasting k periods (k >= 2) is swing-free.
     omega = 2 * math.pi / 1.4
     for k, swing_free in ((1, False), (2, True), (3, True)):
         plan = plan_move(MoveSpec('cycloid', k * 1.4, distance=0.3, omega_n=omega))
@@ -105,7 +105,7 @@ def test_zv_matches_paper_section_3_2_with_damping():
     assert times == pytest.approx([0.0, math.pi / (omega * math.sqrt(1 - zeta ** 2))])
 
 
-# DESIGN.md section 3: duration in periods, 5 % band (low %, high %).
+# docs/design.md §3: duration in periods, 5 % band (low %, high %).
 DESIGN_TABLE = {
     'zv': (0.5, -3.2, 3.2), 'mzv': (0.75, -4.9, 5.5), 'zvd': (1.0, -14.4, 14.4),
     'ei': (1.0, -20.0, 20.0), 'zvdd': (1.5, -24.0, 24.0), 'ei2': (1.5, -36.0, 36.0),

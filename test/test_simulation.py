@@ -1,4 +1,4 @@
-"""Closed loop on the nonlinear model: the paper's numbers (issue 3) and the run's plumbing."""
+"""Closed loop on the nonlinear model: the paper's numbers and the run's plumbing."""
 import numpy as np
 import pytest
 
@@ -30,7 +30,7 @@ def paper_runs(rig):
 def test_shaped_moves_leave_20_times_less_residual_swing(paper_runs):
     metrics = {name: run.metrics() for name, run in paper_runs.items()}
     unshaped = metrics['cycloid']
-    # DESIGN.md §3: the unshaped 1.8 s cycloid leaves about 30 % (≈ 10.5 degrees here)
+    # docs/design.md §3: the unshaped 1.8 s cycloid leaves about 30 % (≈ 10.5 degrees here)
     assert unshaped['residual_relative_true'] == pytest.approx(0.30, abs=0.03)
     for name in ('ramp_cycloid', 'zv'):
         for key in ('residual_swing_true_deg', 'residual_swing_deg'):
@@ -87,7 +87,7 @@ def test_a_different_true_pendulum_leaves_residual_swing(rig):
     off = simulate_closed_loop(plan, rig, model='quasi_static', true_period=1.4 * 1.1)
     assert off.omega_true == pytest.approx(4.488 / 1.1, rel=0.01)
     metrics = off.metrics()
-    # ZV is the least robust shaper: 10 % period error leaves ~15 % (DESIGN.md §3 table)
+    # ZV is the least robust shaper: 10 % period error leaves ~15 % (docs/design.md §3)
     assert metrics['residual_relative_true'] > 0.1
     assert metrics['residual_relative_true'] > 20.0 * exact['residual_relative_true']
 

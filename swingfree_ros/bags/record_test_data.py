@@ -31,7 +31,7 @@ SESSIONS = {
 }
 SETTLE_S = 3.0
 MAX_GAP_S = 0.02        # 10 periods at 500 Hz
-MAX_TRACKING_M = 5e-3   # the loop tracks the 0.3 m / 1.8 s moves within ~2 mm (DESIGN §5)
+MAX_TRACKING_M = 5e-3   # the loop tracks the 0.3 m / 1.8 s moves within ~2 mm (docs/design.md §5)
 RT_PRIORITY = 20
 
 

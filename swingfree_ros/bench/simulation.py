@@ -2,7 +2,7 @@
 
 The axis runs inside the 1 kHz ROS node in real time, and offline sweeps run many
 closed-loop moves; the target is a real-time factor of at least 20 for the full model
-at 1 kHz with 4 RK4 substeps (issue 3).  Medians over repeats; nothing is asserted.
+at 1 kHz with 4 RK4 substeps.  Medians over repeats; nothing is asserted.
 On a shared machine the wall-clock figures fall when other processes run, so the
 closed-loop factor is also given per CPU second of this process (``time.process_time``).
 """

@@ -2,7 +2,7 @@
 
 ``offline_demo`` (plan, compare, plot) and ``print_demo_table`` are the offline path,
 ``swingfree demo --offline``; ``ros_demo`` runs the real nodes and measures on the live topics,
-then (issue 6) a ZV move planned with a swing period 20 % off, /shaper/identify and the move
+then a ZV move planned with a swing period 20 % off, /shaper/identify and the move
 re-planned with the identified values.
 """
 import json
@@ -190,15 +190,16 @@ def _demo_move(client, method, distance, duration, period, settle):
             **{k: v - before[k] for k, v in client.health().items()}, **figures}
 
 
-# Issue 6: the shaper is told a swing period this many times the demo's before identifying,
-# and the re-planned move must leave less than this share of the unshaped cycloid's residual.
+# Identification part: the shaper is told a swing period this many times the demo's before
+# identifying, and the re-planned move must leave less than this share of the unshaped
+# cycloid's residual.
 IDENTIFY_PERIOD_FACTOR = 1.2
 IDENTIFY_TARGET_SHARE = 0.05
 _IDENTIFICATION = 'identification'     # the item of the demo's queue after the methods
 
 
 def _demo_identification(client, rows, distance, duration, period, settle, progress):
-    """Issue 6's check on the live graph: ZV with a wrong period, /shaper/identify, ZV
+    """The identification check on the live graph: ZV with a wrong period, /shaper/identify, ZV
     re-planned with the identified values; residuals as shares of the unshaped cycloid's
     (the table's, else a cycloid move run here last)."""
     from swingfree_ros.nodes.client import identify_and_replan, share_of_unshaped
@@ -363,7 +364,7 @@ def print_ros_table(result):
 
 def print_identification(ident):
     """The identification part: the service's answer and the residuals before/after."""
-    print(f"\nIdentification (issue 6): the shaper is told a swing period of "
+    print(f"\nIdentification: the shaper is told a swing period of "
           f"{ident['assumed_period_s']:.3f} s, the rig's is {ident['rig_period_s']:.3f} s "
           f"({100 * (ident['assumed_period_s'] / ident['rig_period_s'] - 1):+.1f} %).")
     if ident['omega_n_rad_s'] is not None:

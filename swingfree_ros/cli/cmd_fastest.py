@@ -8,7 +8,7 @@ from swingfree_ros.optimal import (
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import Limits
 
-#: the paper's move (DESIGN.md §2) and the sweep of the README table.
+#: the paper's move (docs/design.md §1) and the sweep of the tables in docs/beyond.md.
 PAPER_DISTANCE = 0.3
 SWEEP = (0.05, 0.1, 0.3, 0.6, 1.0, 2.0)
 
@@ -41,7 +41,7 @@ def register(subparsers):
     parser.add_argument('--grid', type=int, default=GRID, metavar='N',
                         help=f'LP intervals at the ZV-shaped rigid duration, default {GRID}')
     parser.add_argument('--table', action='store_true',
-                        help=f'the README table: the paper\'s move and {SWEEP[0]:g}-'
+                        help=f'the comparison tables: the paper\'s move and {SWEEP[0]:g}-'
                              f'{SWEEP[-1]:g} m moves')
     parser.add_argument('--json', action='store_true', help='print JSON')
     parser.set_defaults(func=_run)

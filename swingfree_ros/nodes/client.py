@@ -61,7 +61,7 @@ def share_of_unshaped(figures: dict, unshaped: dict) -> float:
 
 def identify_and_replan(client, move: dict, distance: float, settle: float,
                         attempts: int = 2) -> dict:
-    """Issue 6's sequence on the live graph: ``move`` (shaper parameters without a target,
+    """The identification sequence on the live graph: ``move`` (shaper parameters without a target,
     e.g. ZV with a wrong period) over ``distance`` m from the held position, then
     /shaper/identify, then the same move again with use_identified true.
 

@@ -1,4 +1,4 @@
-"""shaper_node: streams the preshaped link setpoint at the servo rate (DESIGN.md section 6).
+"""shaper_node: streams the preshaped link setpoint at the servo rate (docs/ros.md).
 
 - ``/shaper/setpoint`` (JointTrajectory, joint ``link``, one point with position,
   velocity and acceleration, stamped): every servo period, also when idle (the last

@@ -8,7 +8,7 @@ The time-response figures (4, 5, 7, 8) follow the paper's layout (shaped input y
 swing theta).  Here the link follows y exactly and the swing comes from the nonlinear
 pendulum, paper eq. 2, integrated with scipy (a ramp's velocity steps applied as the
 impulses they are: I0 d(theta') = -m r cos(theta) dv).  The pendulum is the rig's
-(m = 2 kg, r = 0.40 m, DESIGN.md section 4) with IG set so that its period is the paper's
+(m = 2 kg, r = 0.40 m, docs/design.md §4) with IG set so that its period is the paper's
 1.4 s.  Robustness figures (6, 9, 10) use ``analysis.residual_vs_ratio``.
 """
 from dataclasses import dataclass
@@ -409,14 +409,15 @@ def _residual_numbers(case):
                       case.plan('ramp_custom', y1=0.15)),
         _residual_row(case, 'residual, cycloid * ZV (Fig. 7)', 'no swing', case.plan('zv')),
         _residual_row(case, 'residual, unshaped cycloid 1.8 s (Fig. 8)',
-                      'keeps swinging (DESIGN.md: ≈ 30 %)', case.plan('cycloid')),
+                      'keeps swinging (≈ 30 %, docs/design.md §3)', case.plan('cycloid')),
     ]
 
 
 @numbers
 def _robustness_numbers(case):
     rows = []
-    for method, paper in (('ramp_cycloid', '≈ 7 % (DESIGN.md)'), ('zv', '≈ 11 % (DESIGN.md)')):
+    for method, paper in (('ramp_cycloid', '≈ 7 % (docs/design.md §3)'),
+                          ('zv', '≈ 11 % (docs/design.md §3)')):
         rows.append((f"residual at ω'/ωn = 0.9, {method}, 1.8 s", paper,
                      f'{100 * case.plan(method).residual(0.9):.2f} %'))
     ramp, zv = _tau14_plans(case)

@@ -4,7 +4,7 @@ Three variants, chosen by name with :func:`make_axis`:
 
 ``full``
     Paper eqs. 1–2 (no small-angle approximation) driven by ``Fa = P1 A1 − P2 A2``
-    from the valve/chamber model of DESIGN.md §4: four-edge valve with overlap and
+    from the valve/chamber model of docs/design.md §4: four-edge valve with overlap and
     leakage opening, smooth signed root, compressible chambers with leakage, pressure
     clamping, second-order spool with saturation, end stops.
 ``linear``
@@ -117,7 +117,7 @@ class _AxisBase:
 
     def _make_flows(self):
         """Kv times the openings as a closure for the inner loop (``s`` already within ±1):
-        the one definition of the valve's opening law (DESIGN.md section 4)."""
+        the one definition of the valve's opening law (docs/design.md §4)."""
         kv, o, alk = self._kv, self._o, self._alk
         leak = kv * alk
 

@@ -1,4 +1,4 @@
-"""Parameters of the simulated rig (DESIGN.md §4), loaded from YAML and validated.
+"""Parameters of the simulated rig (docs/design.md §4), loaded from YAML and validated.
 
 Every field carries its unit in its name, exactly as in ``config/rig_default.yaml``.
 Validation happens at construction so a bad set is refused before any simulation
