@@ -10,7 +10,7 @@
     with a compound pendulum, a closed-loop position controller, rosbag2 recording
     and offline comparison.
   </description>
-  <maintainer email="swingfree@example.com">swingfree_ros developers</maintainer>
+  <maintainer email="swingfree-ros@users.noreply.github.com">swingfree_ros developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>

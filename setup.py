@@ -23,7 +23,7 @@ setup(
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml'],
     zip_safe=True,
     maintainer='swingfree_ros developers',
-    maintainer_email='swingfree@example.com',
+    maintainer_email='swingfree-ros@users.noreply.github.com',
     description='Swing-free transport of suspended loads with a hydraulic link (ROS 2 Jazzy).',
     license='Apache-2.0',
     tests_require=['pytest'],
