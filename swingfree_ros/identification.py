@@ -11,11 +11,13 @@ by nonlinear least squares (scipy.optimize.least_squares).  The offset ``c`` abs
 potentiometer zero error.  The start values come from the peak of a Hann-windowed,
 zero-padded spectrum refined by a small variable-projection grid (for each trial
 (ωd, σ) the linear parameters A, B, c are solved exactly), so one cycle of data is
-enough to converge.  Uncertainty: the Gauss-Newton covariance s²(JᵀJ)⁻¹, inflated by
-the residual's autocorrelation (12-bit quantisation makes the residual far from white),
-propagated to (ωn, ζ).  A real pendulum swings slower at large amplitude
-(T ≈ T0 (1 + θ0²/16), the first term of the elliptic-integral series); the fit's
-frequency is corrected by that term (0.07 % at 6°), and
+enough to converge.  A recording with gaps in its stamps (a paused simulation, lost
+samples) is fitted per gap-free segment with shared ωn, ζ and c and a phase of its own
+(metrics.segments), so a gap never shifts the phase of what follows.  Uncertainty: the
+Gauss-Newton covariance s²(JᵀJ)⁻¹, inflated by the residual's autocorrelation (12-bit
+quantisation makes the residual far from white), propagated to (ωn, ζ).  A real pendulum
+swings slower at large amplitude (T ≈ T0 (1 + θ0²/16), the first term of the
+elliptic-integral series); the fit's frequency is corrected by that term (0.07 % at 6°), and
 :func:`plan_identification_move` aims at a few degrees so the higher terms vanish.
 """
 from dataclasses import dataclass, field
@@ -24,8 +26,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from swingfree_ros.analysis import complex_frequency, residual
-from swingfree_ros.metrics import swing_basis
+from swingfree_ros.metrics import longest_segment, segments, swing_basis
 from swingfree_ros.physics import swing_per_deflection
+from swingfree_ros.procedure import Compute, Plan, Record, Start, TooLate, WaitIdle
 from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
 from swingfree_ros.shaping.stop import plan_stop
 
@@ -66,8 +69,9 @@ class SwingEstimate:
     t_to: float
     samples: int
     reasons: tuple = field(default_factory=tuple)
-    #: the fitted free swing θ − c = e^{−σ s}(A cos ωd s + B sin ωd s), s = t − t_from:
-    #: (A, B, ωd, σ), to extrapolate the swing's phase (:func:`plan_swing_cancel`).
+    #: the fitted free swing θ − c = e^{−σ s}(A cos ωd s + B sin ωd s), s = t − t_from,
+    #: of the last gap-free segment: (A, B, ωd, σ), to extrapolate the swing's phase
+    #: (:func:`plan_swing_cancel`).
     fit: tuple = (0.0, 0.0, 0.0, 0.0)
 
     @property
@@ -161,24 +165,23 @@ def _spectral_peak(s, x, omega_range):
     return float(omega[k])
 
 
-def _seed(s, x, omega_peak):
-    """Variable-projection grid around the spectral peak: best (A, B, ωd, σ, c)."""
+def _seed(s, x, omega_peak, segment):
+    """Variable-projection grid around the spectral peak: best (ωd, σ, A_0, B_0, ..., c)."""
     best = None
     for omega_d in omega_peak * np.geomspace(0.6, 1.6, 41):
         for zeta in (0.0, 0.02, 0.05, 0.1, 0.2):
             sigma = zeta * omega_d
-            basis = swing_basis(s, omega_d, sigma)
+            basis = swing_basis(s, omega_d, sigma, segment)
             coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
             cost = float(np.sum((basis @ coef - x) ** 2))
             if best is None or cost < best[0]:
-                best = (cost, np.array([coef[0], coef[1], omega_d, sigma, coef[2]]))
+                best = (cost, np.concatenate(([omega_d, sigma], coef)))
     return best[1]
 
 
-def _model(p, s):
-    a, b, omega_d, sigma, c = p
-    decay = np.exp(-sigma * s)
-    return c + decay * (a * np.cos(omega_d * s) + b * np.sin(omega_d * s))
+def _model(p, s, segment):
+    """θ(s) for p = (ωd, σ, A_0, B_0, ..., c): the linear coefficients of swing_basis."""
+    return swing_basis(s, p[0], p[1], segment) @ p[2:]
 
 
 def _effective_samples(r):
@@ -216,6 +219,12 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
     if np.count_nonzero(keep) < 20:
         raise ValueError(f'need at least 20 samples in the window [{lo:.3f}, {hi:.3f}] s, '
                          f'got {np.count_nonzero(keep)}')
+    segment = segments(t[keep])
+    keep[keep] = segment >= 0
+    segment = segment[segment >= 0]
+    if segment.size < 20:
+        raise ValueError('need at least 20 samples in gap-free stretches of the window, got '
+                         f'{segment.size}')
     s = t[keep] - t[keep][0]
     x = theta[keep]
     q = _quantum(x) if quantum is None else float(quantum)
@@ -223,15 +232,19 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
         raise ValueError(f'quantum must be >= 0 rad, got {q}')
     if np.ptp(x) == 0.0:
         raise ValueError('swing signal is constant in the window: nothing to identify')
-    omega_peak = _spectral_peak(s, x, policy.omega_range)
-    p0 = _seed(s, x, omega_peak)
-    scale = np.array([np.ptp(x), np.ptp(x), p0[2], p0[2], np.ptp(x)])
-    fit = least_squares(lambda p: _model(p, s) - x, p0, x_scale=scale, method='lm')
-    a, b, omega_d, sigma, c = fit.x
-    omega_d = abs(omega_d)
+    longest = segment == longest_segment(segment)
+    omega_peak = _spectral_peak(s[longest] - s[longest][0], x[longest], policy.omega_range)
+    p0 = _seed(s, x, omega_peak, segment)
+    scale = np.concatenate(([p0[0], p0[0]], np.full(p0.size - 2, np.ptp(x))))
+    fit = least_squares(lambda p: _model(p, s, segment) - x, p0, x_scale=scale, method='lm')
+    omega_d, sigma = abs(fit.x[0]), fit.x[1]
+    c = fit.x[-1]
+    k = longest_segment(segment)
+    a, b = fit.x[2 + 2 * k], fit.x[3 + 2 * k]
+    a_last, b_last = fit.x[-3], fit.x[-2]
     residual = fit.fun
     n = s.size
-    dof = max(1, n - 5)
+    dof = max(1, n - fit.x.size)
     ssr = float(np.dot(residual, residual))
     sst = float(np.sum((x - np.mean(x)) ** 2))
     r2 = 1.0 - ssr / sst if sst > 0 else 0.0
@@ -239,7 +252,7 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
     try:
         cov = np.linalg.inv(jac.T @ jac) * ssr / dof * (n / _effective_samples(residual))
     except np.linalg.LinAlgError:
-        cov = np.full((5, 5), np.inf)
+        cov = np.full((fit.x.size, fit.x.size), np.inf)
     amplitude = float(np.hypot(a, b))
     omega_n = float(np.hypot(omega_d, sigma))
     zeta = float(sigma / omega_n)
@@ -250,10 +263,10 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
         omega_n *= 1.0 + mean_amplitude ** 2 / 16.0
     grad_w = np.array([omega_d / omega_n, sigma / omega_n])
     grad_z = np.array([-sigma * omega_d / omega_n ** 3, omega_d ** 2 / omega_n ** 3])
-    sub = cov[2:4, 2:4]
+    sub = cov[0:2, 0:2]
     omega_std = float(np.sqrt(max(0.0, grad_w @ sub @ grad_w)))
     zeta_std = float(np.sqrt(max(0.0, grad_z @ sub @ grad_z)))
-    span = s[-1] + float(np.median(np.diff(s)))
+    span = float(np.sum(np.diff(s)[np.diff(segment) == 0])) + float(np.median(np.diff(s)))
     cycles = float(omega_d * span / (2.0 * np.pi))
     reasons = _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, q)
     return SwingEstimate(
@@ -261,7 +274,7 @@ def estimate_swing(t, theta, t_from=None, t_to=None, quantum=None, policy=None,
         amplitude=amplitude, offset=float(c), cycles=cycles, r2=float(r2),
         rms_residual=float(np.sqrt(ssr / n)), quantum=q, t_from=float(t[keep][0]),
         t_to=float(t[keep][-1]), samples=int(n), reasons=tuple(reasons),
-        fit=(float(a), float(b), float(omega_d), float(sigma)))
+        fit=(float(a_last), float(b_last), float(omega_d), float(sigma)))
 
 
 def _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, quantum):
@@ -477,17 +490,22 @@ def measure_swing(t, theta, omega, zeta=0.0, quantum=None):
     same frequency without search.
     """
     t, theta = _validate_signal(t, theta)
+    segment = segments(t)
+    t, theta, segment = t[segment >= 0], theta[segment >= 0], segment[segment >= 0]
     if t.size < 20:
-        raise ValueError(f'need at least 20 swing samples, got {t.size}')
+        raise ValueError(f'need at least 20 swing samples (in gap-free stretches), got '
+                         f'{t.size}')
     pole = complex_frequency(omega, zeta)
     omega_d, sigma = float(pole.imag), float(-pole.real)
     s = t - t[0]
-    basis = swing_basis(s, omega_d, sigma)
-    (a, b, c), *_ = np.linalg.lstsq(basis, theta, rcond=None)
-    error = basis @ np.array([a, b, c]) - theta
+    basis = swing_basis(s, omega_d, sigma, segment)
+    coef, *_ = np.linalg.lstsq(basis, theta, rcond=None)
+    error = basis @ coef - theta
     ssr = float(error @ error)
     sst = float(np.sum((theta - np.mean(theta)) ** 2))
-    span = s[-1] + float(np.median(np.diff(s)))
+    span = float(np.sum(np.diff(s)[np.diff(segment) == 0])) + float(np.median(np.diff(s)))
+    k = longest_segment(segment)
+    a, b, c = coef[2 * k], coef[2 * k + 1], coef[-1]
     return SwingEstimate(
         omega_n=float(omega), zeta=float(zeta), omega_n_std=0.0, zeta_std=0.0,
         amplitude=float(np.hypot(a, b)), offset=float(c),
@@ -495,7 +513,7 @@ def measure_swing(t, theta, omega, zeta=0.0, quantum=None):
         rms_residual=float(np.sqrt(ssr / t.size)),
         quantum=_quantum(theta) if quantum is None else float(quantum),
         t_from=float(t[0]), t_to=float(t[-1]), samples=int(t.size),
-        fit=(float(a), float(b), omega_d, sigma))
+        fit=(float(coef[-3]), float(coef[-2]), omega_d, sigma))
 
 
 @dataclass(frozen=True)
@@ -555,24 +573,41 @@ class SwingCanceller:
 
     def plan(self, t_start, position):
         """The next cancelling move from rest at ``position``, started at ``t_start``."""
+        cancel = plan_swing_cancel(*self.cancel_arguments(t_start, position))
+        self.started(cancel, t_start)
+        return cancel
+
+    def cancel_arguments(self, t_start, position):
+        """Arguments of :func:`plan_swing_cancel` for the next pass (the planning itself may
+        run elsewhere, e.g. in a worker process; then call :meth:`started`)."""
         if self.window is not None and self.left is None:
             raise ValueError('measure the swing left by the previous pass first')
-        cancel = plan_swing_cancel(self.swing, t_start + self.lag, position, self.limits)
+        return self.swing, t_start + self.lag, position, self.limits
+
+    def started(self, cancel, t_start):
+        """Book a cancelling pass that starts at ``t_start``: the window of its free swing."""
         self.cancelled = self.swing.amplitude
         self.passes += 1
         t_from = t_start + cancel.duration + self.lag + self.policy.settle
         self.window = SwingWindow(t_from, t_from + self.policy.record_periods
                                   * self.identified.period)
         self.left = None
-        return cancel
 
     def measure(self):
         """SwingEstimate of the swing left after the last pass (from :attr:`window`)."""
+        return self.measured(measure_swing(*self.measure_arguments()))
+
+    def measure_arguments(self):
+        """Arguments of :func:`measure_swing` for the window of the last pass."""
         t, theta = self.window.series()
-        self.left = measure_swing(t, theta, self.identified.omega_n,
-                                  self.identified.zeta_for_shaping, self.identified.quantum)
-        self.swing = self.left
-        return self.left
+        return (t, theta, self.identified.omega_n, self.identified.zeta_for_shaping,
+                self.identified.quantum)
+
+    def measured(self, left):
+        """Book the swing measured after the last pass (a :func:`measure_swing` result)."""
+        self.left = left
+        self.swing = left
+        return left
 
     @property
     def left_deg(self):
@@ -599,3 +634,99 @@ class SwingCanceller:
     def again(self):
         """True when the last measurement calls for another pass (see :attr:`outcome`)."""
         return self.left is not None and self.outcome is None
+
+
+@dataclass(frozen=True)
+class IdentifySettings:
+    """What one identification does (the shaper node's identification_* parameters)."""
+
+    amplitude_deg: float = IDENT_AMPLITUDE_DEG
+    record_s: float = 3.0
+    settle_s: float = 0.3
+    compensate_lag: bool = True
+    cancel: CancelPolicy = field(default_factory=CancelPolicy)
+    #: extra wait for swing samples before what has arrived is estimated.
+    grace_s: float = 2.0
+    #: the cancelling move is planned to start this long after it is asked for.
+    lead_s: float = 0.05
+
+
+def _estimate(session):
+    return session.estimate()
+
+
+def _lag(session):
+    return session.lag()
+
+
+def identification_procedure(omega_guess, position, limits, settings=None, on_estimate=None):
+    """The shaper's identify service as a procedure (swingfree_ros.procedure steps).
+
+    An identification move from ``position`` excites a free swing, which is recorded
+    and fitted (:func:`estimate_swing`); a trusted estimate is kept (``on_estimate`` is
+    called with every estimate) and the swing cancelled in passes (:class:`SwingCanceller`,
+    lag-compensated if asked).  Returns (success, text for the answer); every plan and
+    fit runs as a Plan/Compute step, off the servo loop.
+    """
+    settings = settings or IdentifySettings()
+    prepared = yield Plan(plan_identification_move, omega_guess, position, limits,
+                          settings.amplitude_deg)
+    start = yield Start(prepared, description={'purpose': 'identification'})
+    session = IdentificationSession(prepared.plan, start, settle=settings.settle_s,
+                                    record=settings.record_s)
+    yield Record(session, session.t_to + settings.grace_s)
+    try:
+        estimate = yield Compute(_estimate, session)
+    except ValueError as error:
+        return False, f'identification failed: {error}'
+    if on_estimate is not None:
+        on_estimate(estimate, None)
+    text = (f'omega_n = {estimate.omega_n:.4f} ± {estimate.omega_n_std:.4f} rad/s '
+            f'(period {estimate.period:.4f} s), zeta = {estimate.zeta:.4f} ± '
+            f'{estimate.zeta_std:.4f}, amplitude {np.degrees(estimate.amplitude):.2f} '
+            f'deg over {estimate.cycles:.1f} cycles')
+    if not estimate.trusted:
+        return False, (f'estimate not trusted ({text}): {"; ".join(estimate.reasons)}; '
+                       'parameters unchanged')
+    lag, lag_text = 0.0, 'lag not compensated'
+    if settings.compensate_lag:
+        try:
+            lag = yield Compute(_lag, session)
+            lag_text = f'link lag {1e3 * lag:.1f} ms compensated'
+        except ValueError as error:
+            lag_text = f'lag not compensated: {error}'
+    canceller = SwingCanceller(estimate, limits, settings.cancel, lag)
+    if on_estimate is not None:
+        on_estimate(estimate, canceller)
+    moves, problem, position = [], '', prepared.plan.target
+    while True:
+        now = yield WaitIdle()
+        t_start = now + settings.lead_s
+        try:
+            arguments = canceller.cancel_arguments(t_start, position)
+            cancel = yield Plan(plan_swing_cancel, *arguments)
+        except ValueError as error:
+            problem = f'; no cancelling move within the limits: {error}'
+            break
+        try:
+            started = yield Start(cancel, t_start, {'purpose': 'swing cancel',
+                                                    'pass': canceller.passes + 1})
+        except TooLate:
+            continue                # planned too slowly: again from the new time
+        canceller.started(cancel.plan, started)
+        if cancel.plan.duration > 0.0:
+            moves.append(started)
+        position = cancel.plan.target
+        yield Record(canceller.window, canceller.window.t_to + settings.grace_s)
+        try:
+            canceller.measured((yield Compute(measure_swing, *canceller.measure_arguments())))
+        except ValueError as error:
+            problem = f'; the swing left was not measured: {error}'
+            break
+        if not canceller.again:
+            break
+    left = ('unknown' if canceller.left_deg is None else
+            f'{canceller.left_deg:.3f} deg left (threshold {settings.cancel.threshold_deg:g} '
+            f'deg: {canceller.outcome})')
+    return True, (f'identified: {text}; cancelling the excited swing: {canceller.passes} '
+                  f'pass(es), {left}, {lag_text}{problem}')

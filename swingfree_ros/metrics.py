@@ -11,45 +11,92 @@ differ from the shaper's model; a held link also shifts it slightly).  Fitting t
 whole tail averages out potentiometer quantisation and noise, and ``c`` absorbs an
 offset.  The amplitude converts to the relative residual through
 θ = (ωn²/g)(xe − y) (paper eq. 6): ``residual = amplitude · g / (ωn² |Y|)``.
+
+Gaps in the stamps (a simulated axis that fell behind and paused its model, lost
+samples) split the signal into segments: each segment gets its own A, B (amplitude
+and phase), so the time lost in a gap cannot shift the phase of what follows it.
 """
 import math
 
 import numpy as np
 
 from swingfree_ros.physics import GRAVITY, swing_per_deflection
+from swingfree_ros.timing import GAP_PERIODS
 
 #: samples of the coarse frequency search on each side of the expected ω (2.5 % apart
 #: at the default search: far finer than the width of the fit's minimum).
 _SEARCH_POINTS = 12
 
 
-def swing_basis(s, omega_d, sigma):
-    """Columns of the free-swing model θ(s) = e^{−σs}(A cos ωd s + B sin ωd s) + c.
+#: segments with fewer samples than this are left out of a fit (a few samples between
+#: two gaps cannot fix their own amplitude and phase).
+MIN_SEGMENT_SAMPLES = 8
 
-    Shape (N, 3) for scalar ``omega_d``/``sigma``, (F, N, 3) for arrays of F; shared by
-    this module's amplitude fit and the identification's frequency fit.
+
+def segments(t):
+    """Segment index of every sample: a new segment after each gap in the stamps.
+
+    A gap is a step over GAP_PERIODS times the median sample interval (the same
+    definition as the loop statistics of swingfree_ros.timing).  Segments shorter
+    than MIN_SEGMENT_SAMPLES get index -1 (left out).
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return np.zeros(t.size, dtype=int)
+    steps = np.diff(t)
+    labels = np.concatenate(([0], np.cumsum(steps > GAP_PERIODS * np.median(steps))))
+    counts = np.bincount(labels)
+    keep = np.flatnonzero(counts >= MIN_SEGMENT_SAMPLES)
+    index = np.full(counts.size, -1)
+    index[keep] = np.arange(keep.size)
+    return index[labels]
+
+
+def swing_basis(s, omega_d, sigma, segment=None):
+    """Columns of the free-swing model θ(s) = e^{−σs}(A_k cos ωd s + B_k sin ωd s) + c.
+
+    ``segment`` (from :func:`segments`; default: one segment) gives each gap-free
+    segment k its own A_k, B_k: columns (A_0, B_0, A_1, B_1, ..., c).  Shape (N, 2K+1)
+    for scalar ``omega_d``/``sigma``, (F, N, 2K+1) for arrays of F; shared by this
+    module's amplitude fit and the identification's frequency fit.  Samples with
+    segment -1 get all-zero rows (drop them before fitting).
     """
     omega_d = np.asarray(omega_d, dtype=float)[..., None]
     decay = np.exp(-np.asarray(sigma, dtype=float)[..., None] * s)
     phase = omega_d * s
-    return np.stack((decay * np.cos(phase), decay * np.sin(phase),
-                     np.ones_like(phase)), axis=-1)
+    cos, sin = decay * np.cos(phase), decay * np.sin(phase)
+    if segment is None:
+        return np.stack((cos, sin, np.ones_like(phase)), axis=-1)
+    segment = np.asarray(segment)
+    columns = []
+    for k in range(int(segment.max()) + 1):
+        mask = segment == k
+        columns += [cos * mask, sin * mask]
+    return np.stack(columns + [np.ones_like(phase)], axis=-1)
 
 
-def _fit(s, theta, omegas, zeta):
+def longest_segment(segment):
+    """Index of the segment with the most samples (its A, B are the best determined)."""
+    counts = np.bincount(segment[segment >= 0])
+    return int(np.argmax(counts))
+
+
+def _fit(s, theta, omegas, zeta, segment):
     """Amplitudes at s = 0 and sums of squared residuals of the fit at each frequency.
 
-    Vectorised over ``omegas`` through the 3×3 normal equations (the basis is well
-    conditioned over a window of a period or more).
+    Vectorised over ``omegas`` through the normal equations (the basis is well
+    conditioned over a window of a period or more); the amplitude is that of the
+    longest gap-free segment.
     """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     wd = omegas * math.sqrt(1.0 - zeta * zeta)
-    basis = swing_basis(s, wd, zeta * omegas).transpose(0, 2, 1)  # (F, 3, N)
-    gram = basis @ basis.transpose(0, 2, 1)                       # (F, 3, 3)
-    rhs = basis @ theta                                           # (F, 3)
+    basis = swing_basis(s, wd, zeta * omegas, segment).transpose(0, 2, 1)  # (F, M, N)
+    gram = basis @ basis.transpose(0, 2, 1)                                # (F, M, M)
+    rhs = basis @ theta                                                    # (F, M)
     coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
     sse = float(theta @ theta) - np.einsum('fi,fi->f', coef, rhs)
-    return np.hypot(coef[:, 0], coef[:, 1]), sse
+    k = longest_segment(segment)
+    return np.hypot(coef[:, 2 * k], coef[:, 2 * k + 1]), sse
 
 
 def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
@@ -70,17 +117,20 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
     if not 0.0 <= search < 0.9:
         raise ValueError(f'search must be in [0, 0.9), got {search!r}')
     keep = t >= t_from
+    segment = segments(t[keep])
+    keep[keep] = segment >= 0
+    segment = segment[segment >= 0]
     s = t[keep] - t_from
-    if s.size < 8 or s[-1] < 2.0 * math.pi / (omega * (1.0 + search)):
+    if s.size < 8 or s[-1] - s[0] < 2.0 * math.pi / (omega * (1.0 + search)):
         raise ValueError(f'need at least one swing period of data after t_from = {t_from} s '
-                         f'(have {s[-1] if s.size else 0.0:.3f} s)')
+                         f'(have {s[-1] - s[0] if s.size else 0.0:.3f} s)')
     values = theta[keep]
     if search == 0.0:
-        return float(_fit(s, values, omega, zeta)[0][0])
+        return float(_fit(s, values, omega, zeta, segment)[0][0])
     grid = omega * np.linspace(1.0 - search, 1.0 + search, 2 * _SEARCH_POINTS + 1)
     for _ in range(3):
         # parabola through the three best grid points, then a finer grid around it
-        errors = _fit(s, values, grid, zeta)[1]
+        errors = _fit(s, values, grid, zeta, segment)[1]
         best = min(max(int(np.argmin(errors)), 1), grid.size - 2)
         e0, e1, e2 = errors[best - 1], errors[best], errors[best + 1]
         spacing = grid[1] - grid[0]
@@ -88,7 +138,7 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
         shift = 0.5 * (e0 - e2) / curvature if curvature > 0.0 else 0.0
         w = grid[best] + min(max(shift, -1.0), 1.0) * spacing
         grid = w + 0.25 * spacing * np.linspace(-2.0, 2.0, 5)
-    return float(_fit(s, values, w, zeta)[0][0])
+    return float(_fit(s, values, w, zeta, segment)[0][0])
 
 
 def residual_from_amplitude(amp_rad, distance, omega_n, g=GRAVITY):

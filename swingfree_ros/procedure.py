@@ -1,0 +1,59 @@
+"""Steps of a procedure that a servo loop runs without ever waiting (no rclpy import).
+
+A procedure that needs planning, moves and recordings in sequence (the
+identification and its swing-cancelling passes, the measurement of the swing a
+move left) is written as a plain generator that yields these steps; the loop that
+drives it (swingfree_ros.shaper_core) resumes it only when the step is complete:
+
+- ``Compute(function, *args)``: run a pure function off the servo loop (a worker
+  process); resumes with its result, or raises its exception in the generator;
+- ``Plan(function, *args)``: the same for a function that returns a plan; resumes
+  with it prepared for the servo loop (sampled at the servo period);
+- ``Start(prepared, at=None, description=None)``: make a prepared trajectory the
+  setpoint source at time ``at`` (or at once), ``description`` going with it into the
+  move's published description; resumes with the start time, or raises ``TooLate``
+  if ``at`` has already passed;
+- ``Record(window, deadline)``: feed measurements to ``window.add(t, swing, link)``
+  until it reports complete; resumes with True, or False at ``deadline``;
+- ``WaitIdle()``: until no trajectory runs; resumes with the time.
+
+The generator's return value is the procedure's outcome.
+"""
+from dataclasses import dataclass
+from typing import Any, Callable, Optional, Tuple
+
+
+class TooLate(Exception):
+    """A trajectory meant to start at a given time was ready only after it."""
+
+
+@dataclass(frozen=True)
+class Compute:
+    function: Callable
+    args: Tuple[Any, ...] = ()
+
+    def __init__(self, function, *args):
+        object.__setattr__(self, 'function', function)
+        object.__setattr__(self, 'args', args)
+
+
+class Plan(Compute):
+    pass
+
+
+@dataclass(frozen=True)
+class Start:
+    prepared: Any
+    at: Optional[float] = None
+    description: Optional[dict] = None
+
+
+@dataclass(frozen=True)
+class Record:
+    window: Any
+    deadline: float
+
+
+@dataclass(frozen=True)
+class WaitIdle:
+    pass

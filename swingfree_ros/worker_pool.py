@@ -1,0 +1,98 @@
+"""Worker processes for the work a servo loop must never wait for (no rclpy import).
+
+Planning a move takes from a fraction of a millisecond (a shaper) to more than a
+second (the LP of ``fastest``), a stop a few milliseconds, an identification fit
+tens of milliseconds.  A thread would not keep that off the servo loop: the
+planner's Python code holds the GIL in bursts of up to the interpreter's switch
+interval (5 ms), and the loop would wait for it.  So the work runs in separate
+processes, and the loop only polls ``Future.done()`` and unpickles the (small) result.
+
+The workers run at normal scheduling priority (niceness +10) even when the node
+runs under SCHED_FIFO, so a long plan can never take a CPU from a servo loop, and
+they die with the node (PR_SET_PDEATHSIG), also when the node is killed.
+"""
+import concurrent.futures
+import ctypes
+import multiprocessing
+import os
+import signal
+
+#: worker processes: one may be busy with a long plan while another plans a stop.
+DEFAULT_WORKERS = 2
+_PR_SET_PDEATHSIG = 1
+_WORKER_NICENESS = 10
+
+
+def _init_worker():
+    """In each worker: die with the parent, never run at real-time priority."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass        # not Linux: the pool's own shutdown still ends the workers
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (AttributeError, OSError):
+        pass
+    os.nice(_WORKER_NICENESS)
+    # Ctrl-C in a terminal reaches the whole process group: the parent decides.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _ready():
+    return os.getpid()
+
+
+class WorkerPool:
+    """A small pool of spawned worker processes; ``submit`` returns a concurrent Future.
+
+    ``warm_up`` starts every worker and imports ``modules`` there, so the first real
+    job does not pay for the interpreter start (about a second with numpy and scipy).
+    """
+
+    def __init__(self, workers=DEFAULT_WORKERS):
+        if not isinstance(workers, int) or not 1 <= workers <= 8:
+            raise ValueError(f'workers must be an integer in 1..8, got {workers!r}')
+        self.workers = workers
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=workers, mp_context=multiprocessing.get_context('spawn'),
+            initializer=_init_worker)
+
+    def submit(self, function, *args, **kwargs) -> concurrent.futures.Future:
+        """Run ``function(*args, **kwargs)`` in a worker (picklable function and arguments)."""
+        return self._pool.submit(function, *args, **kwargs)
+
+    def warm_up(self, *modules):
+        """Start all workers and import ``modules`` in them; returns the futures."""
+        return [self._pool.submit(_import_and_report, modules) for _ in range(self.workers)]
+
+    def close(self):
+        """Cancel what has not started and stop the workers (a running job is abandoned)."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _import_and_report(modules):
+    import importlib
+    for name in modules:
+        importlib.import_module(name)
+    return _ready()
+
+
+class InlineRunner:
+    """The same interface, but every job runs at once in the caller (tests, offline use)."""
+
+    workers = 1
+
+    @staticmethod
+    def submit(function, *args, **kwargs) -> concurrent.futures.Future:
+        future = concurrent.futures.Future()
+        try:
+            future.set_result(function(*args, **kwargs))
+        except Exception as error:      # the caller sees it through future.exception()
+            future.set_exception(error)
+        return future
+
+    def warm_up(self, *modules):
+        return []
+
+    def close(self):
+        pass
