@@ -72,9 +72,10 @@ def impulse_residual(amplitudes, times, omega, zeta=0.0):
 
 
 def residual(plan, omega, zeta=0.0):
-    """Residual swing (fraction of an unshaped step) of ``plan`` for swing frequency omega."""
-    return residual_from_transform(plan.velocity_transform, plan.duration, plan.distance,
-                                   omega, zeta)
+    """Residual swing of ``plan`` for swing frequency omega, as a fraction of an unshaped
+    step of ``plan.reference_distance`` (a point-to-point move's distance)."""
+    return residual_from_transform(plan.velocity_transform, plan.duration,
+                                   plan.reference_distance, omega, zeta)
 
 
 def residual_vs_ratio(plan, ratios, zeta=None):

@@ -53,7 +53,7 @@ class SimResult:
         return move_metrics(
             self.t, self.setpoint_position, self.x_measured, self.theta_measured,
             move_start=self.move_start, duration=self.plan.duration,
-            distance=self.plan.distance, target=self.plan.target,
+            distance=self.plan.reference_distance, target=self.plan.target,
             omega_n=self.omega_true if omega is None else omega, command=self.command,
             swing_true=self.theta, position_true=self.x)
 

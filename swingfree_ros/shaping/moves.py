@@ -59,6 +59,34 @@ def _finite_nonnegative(name, value):
     return value
 
 
+def swing_frequency(omega_n=None, period=None, pendulum=None):
+    """The model's swing frequency (rad/s) from exactly one of omega_n, period, pendulum."""
+    given = [v for v in (omega_n, period, pendulum) if v is not None]
+    if len(given) != 1:
+        raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
+    if omega_n is not None:
+        return _positive('natural frequency omega_n', omega_n)
+    if period is not None:
+        return 2 * math.pi / _positive('period', period)
+    if len(pendulum) != 3:
+        raise ValueError('pendulum must be (m, r, IG)')
+    return natural_frequency(*pendulum)
+
+
+def _damping(value):
+    value = _finite('damping', value)
+    if not 0.0 <= value < 1.0:
+        raise ValueError(f'damping must be in [0, 1), got {value}')
+    return value
+
+
+def _tolerance(value):
+    value = _finite('tolerance', value)
+    if not 0.0 < value < 0.5:
+        raise ValueError(f'tolerance must be in (0, 0.5), got {value}')
+    return value
+
+
 @dataclass(frozen=True)
 class MoveSpec:
     """A requested move; validated on construction (ValueError names the parameter).
@@ -102,21 +130,8 @@ class MoveSpec:
             set_(self, 'distance', self.target - self.start)
         if self.distance == 0.0:
             raise ValueError('distance must be non-zero (target equals start)')
-        given = [n for n in ('omega_n', 'period', 'pendulum') if getattr(self, n) is not None]
-        if len(given) != 1:
-            raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
-        if self.omega_n is not None:
-            set_(self, 'omega_n', _positive('natural frequency omega_n', self.omega_n))
-        elif self.period is not None:
-            set_(self, 'omega_n', 2 * math.pi / _positive('period', self.period))
-        else:
-            if len(self.pendulum) != 3:
-                raise ValueError('pendulum must be (m, r, IG)')
-            set_(self, 'omega_n', natural_frequency(*self.pendulum))
-        damping = _finite('damping', self.damping)
-        if not 0.0 <= damping < 1.0:
-            raise ValueError(f'damping must be in [0, 1), got {damping}')
-        set_(self, 'damping', damping)
+        set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum))
+        set_(self, 'damping', _damping(self.damping))
         set_(self, 'smoothing', _finite_nonnegative('smoothing', self.smoothing))
         if self.base not in PROFILES or PROFILES[self.base].start_jump:
             smooth = [n for n, p in PROFILES.items() if not p.start_jump]
@@ -124,10 +139,7 @@ class MoveSpec:
                              f'{", ".join(smooth)}')
         if self.y1 is not None:
             set_(self, 'y1', _finite('y1', self.y1))
-        tolerance = _finite('tolerance', self.tolerance)
-        if not 0.0 < tolerance < 0.5:
-            raise ValueError(f'tolerance must be in (0, 0.5), got {tolerance}')
-        set_(self, 'tolerance', tolerance)
+        set_(self, 'tolerance', _tolerance(self.tolerance))
 
     @property
     def period_n(self):
@@ -176,10 +188,17 @@ class PlanParts:
     impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
     info: dict = field(default_factory=dict)
     smoothing: Optional[float] = None     # a builder's own smoothing, overrides the spec's
+    # the step the residual is relative to (m); None: |distance|
+    reference_distance: Optional[float] = None
 
 
 class Plan:
-    """A planned move: sampling, transform of its velocity, peaks, summary."""
+    """A planned move: sampling, transform of its velocity, peaks, summary.
+
+    ``reference_distance`` (m) is the unshaped step its residual is relative to: the
+    distance of a point-to-point move, a trajectory's largest excursion from its start
+    (a trajectory may end where it started).
+    """
 
     _PEAK_SAMPLES = 2001
 
@@ -193,6 +212,8 @@ class Plan:
         self.start, self.target, self.distance = spec.start, spec.target, spec.distance
         self.omega_n, self.damping = spec.omega_n, spec.damping
         self.method = spec.method
+        self.reference_distance = abs(self.distance) if parts.reference_distance is None \
+            else float(parts.reference_distance)
         end = float(max(p.t0 + p.tau for p in self.pieces) + self.smoothing)
         # Shaped moves end at the requested total up to rounding: report that total.
         self.duration = spec.duration if abs(end - spec.duration) < 1e-9 else end
@@ -266,7 +287,7 @@ class Plan:
 
     def _compute_peaks(self):
         if self._peaks is None:
-            edges = [p.t0 for p in self.pieces] + [p.t0 + p.tau for p in self.pieces]
+            edges = [p.t0 + p.tau * b for p in self.pieces for b in p.shape.breakpoints]
             edges += [e + self.smoothing for e in edges]
             t = np.union1d(np.linspace(0.0, self.duration, self._PEAK_SAMPLES), edges)
             t = np.union1d(t, np.maximum(np.asarray(edges) - 1e-12, 0.0))

@@ -36,6 +36,11 @@ class Profile:
     # Velocity jump (unit distance per unit time) at x = 0 and at x = 1.
     start_jump = 0.0
     end_jump = 0.0
+    # Position fraction held after the profile: 1 for a rest-to-rest move of the distance;
+    # a profile normalised by another length (a trajectory's largest excursion) ends elsewhere.
+    end = 1.0
+    # Normalised times where the acceleration may jump: a plan samples its peaks there.
+    breakpoints = (0.0, 1.0)
 
     def position(self, x):
         raise NotImplementedError
@@ -68,20 +73,20 @@ class Profile:
         return out
 
     def sample(self, x):
-        """(position, velocity, acceleration) for any x: 0 before, 1 after the move."""
+        """(position, velocity, acceleration) for any x: 0 before, ``end`` after the move."""
         x = np.asarray(x, dtype=float)
         inside = (x >= 0.0) & (x < 1.0)
         xc = np.clip(x, 0.0, 1.0)
-        pos = np.where(x < 0.0, 0.0, np.where(x >= 1.0, 1.0, self.position(xc)))
+        pos = np.where(x < 0.0, 0.0, np.where(x >= 1.0, self.end, self.position(xc)))
         vel = np.where(inside, self.velocity(xc), 0.0)
         acc = np.where(inside, self.acceleration(xc), 0.0)
         return pos, vel, acc
 
     def running_integral(self, x):
-        """int_{-inf}^x position for any x (0 before the move, grows by 1 per unit after)."""
+        """int_{-inf}^x position for any x (0 before the move, grows by ``end`` per unit after)."""
         x = np.asarray(x, dtype=float)
         xc = np.clip(x, 0.0, 1.0)
-        return np.where(x <= 0.0, 0.0, self.integral(xc) + np.maximum(x - 1.0, 0.0))
+        return np.where(x <= 0.0, 0.0, self.integral(xc) + self.end * np.maximum(x - 1.0, 0.0))
 
 
 class Cycloid(Profile):
