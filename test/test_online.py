@@ -91,8 +91,9 @@ def operator_runs():
 def test_shaped_operator_leaves_ten_times_less_swing_after_release(operator_runs):
     swing = {}
     for method, (setpoints, run) in operator_runs.items():
-        # from the release on, once the shaper has let go of the last command
-        swing[method] = swing_after(run, 2.7 + setpoints.info['shaper_duration'] + 0.3)
+        # after the release: the command ramps to 0, then the shaper lets go of it
+        ramp = 0.15 / LIMITS.max_acceleration
+        swing[method] = swing_after(run, 2.7 + ramp + setpoints.info['shaper_duration'] + 0.3)
         assert 0.0 <= run.x.min() and run.x.max() <= RIG.cylinder.stroke_m
     assert math.degrees(swing['cycloid']) > 2.0
     assert swing['zv'] * 10.0 <= swing['cycloid']

@@ -102,7 +102,7 @@ def test_shaped_residual_vanishes_at_the_design_frequency(zeta):
             continue            # the damped EI solves are covered by the shaper tests
         shaped = plan(name, damping=zeta)
         assert shaped.duration == pytest.approx(
-            REVERSAL[-1][0] + shaped.info['shaper_duration'])
+            REVERSAL[-1][0] + shaped.impulses[0][-1])
         if exact:
             assert shaped.residual() <= 1e-6, name
     # the transform-based residual agrees with a direct integration of the swing

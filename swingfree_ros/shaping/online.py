@@ -93,7 +93,7 @@ class OnlineShaper:
         if self.shaper is None:
             times, amplitudes = np.zeros(1), np.ones(1)
         else:
-            amplitudes, times = shaper(self.shaper, self.omega_n, self.damping, tolerance)
+            amplitudes, times = shaper(self.shaper, self.omega_n, self.damping, self.tolerance)
         self.impulses = (times, amplitudes)
         self.shaper_duration = float(times[-1])
         self.taps = delay_taps(times, amplitudes, self.period)
@@ -273,4 +273,5 @@ def run_commands(online, commands, until, now=0.0):
                    if shaped else 'operator commands, limited, unshaped')
     return segments_plan(spec, times, coefficients, None,
                          {'kind': 'online', 'description': description,
-                          'shaper': online.shaper, 'rate_hz': 1.0 / online.period})
+                          'shaper': online.shaper, 'shaper_duration': online.shaper_duration,
+                          'rate_hz': 1.0 / online.period})

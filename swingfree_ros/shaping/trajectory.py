@@ -36,7 +36,8 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from swingfree_ros.shaping.impulse import SHAPERS, shaper
+from swingfree_ros.shaping import impulse
+from swingfree_ros.shaping.impulse import SHAPERS
 from swingfree_ros.shaping.moves import (
     METHODS, MoveRejected, Piece, Plan, PlanParts, _damping, _finite, _tolerance,
     swing_frequency)
@@ -122,7 +123,8 @@ class TrajectorySpec:
         """(times, amplitudes) of the shaper; a single impulse at 0 when unshaped."""
         if self.shaper is None:
             return np.zeros(1), np.ones(1)
-        amplitudes, times = shaper(self.shaper, self.omega_n, self.damping, self.tolerance)
+        amplitudes, times = impulse.shaper(self.shaper, self.omega_n, self.damping,
+                                           self.tolerance)
         return times, amplitudes
 
 
@@ -174,6 +176,13 @@ def _checked_points(points, start):
     return tuple(out)
 
 
+def _derivative(rows):
+    """Rows of monomial coefficients differentiated, in the same layout (last column 0)."""
+    out = np.zeros_like(rows)
+    out[:, :-1] = rows[:, 1:] * np.arange(1, rows.shape[1])
+    return out
+
+
 class PiecewisePolynomial(Profile):
     """A normalised profile made of polynomial segments (a trajectory's interpolated path).
 
@@ -193,13 +202,9 @@ class PiecewisePolynomial(Profile):
         self.widths = np.diff(self.knots)
         self.end = float(np.sum(self.coefficients[-1]))
         self.breakpoints = tuple(float(k) for k in self.knots)
-        degree = self.coefficients.shape[1] - 1
-        powers = np.arange(1, degree + 1)
-        # derivatives w.r.t. the local u, as coefficient arrays of the same layout
-        self._d1 = np.zeros_like(self.coefficients)
-        self._d1[:, :-1] = self.coefficients[:, 1:] * powers
-        self._d2 = np.zeros_like(self.coefficients)
-        self._d2[:, :-1] = self._d1[:, 1:] * powers
+        self._d1 = _derivative(self.coefficients)
+        self._d2 = _derivative(self._d1)
+        self._exponents = np.arange(self.coefficients.shape[1])
 
     def _local(self, x):
         x = np.asarray(x, dtype=float)
@@ -224,6 +229,22 @@ class PiecewisePolynomial(Profile):
     def acceleration(self, x):
         j, u = self._local(x)
         return self._horner(self._d2[j], u) / self.widths[j] ** 2
+
+    def sample(self, x):
+        """(position, velocity, acceleration) for any x: 0 before, ``end`` after.
+
+        The segment is located once for all three (a plan samples every servo tick).
+        """
+        x = np.asarray(x, dtype=float)
+        j, u = self._local(np.clip(x, 0.0, 1.0))
+        powers = u[..., None] ** self._exponents
+        width = self.widths[j]
+        inside = (x >= 0.0) & (x < 1.0)
+        pos = (self.coefficients[j] * powers).sum(axis=-1)
+        vel = (self._d1[j] * powers).sum(axis=-1) / width
+        acc = (self._d2[j] * powers).sum(axis=-1) / width ** 2
+        return (np.where(x < 0.0, 0.0, np.where(x >= 1.0, self.end, pos)),
+                np.where(inside, vel, 0.0), np.where(inside, acc, 0.0))
 
     def laplace(self, s):
         """int_0^1 p'(x) exp(-s x) dx: per segment ``exp(-s x_j) int_0^1 P_j'(u) e^{-q u} du``
@@ -292,7 +313,7 @@ class _Path:
     chosen_velocities: bool
 
 
-def interpolate(spec):
+def _interpolate(spec):
     """The interpolated path of ``spec`` (the module docstring gives the rules)."""
     # a point at t = 0 is the start itself (checked to be within START_TOLERANCE of it)
     first = 1 if spec.points[0].time == 0.0 else 0
@@ -328,7 +349,7 @@ def _extremes(rows):
     """
     rows = np.asarray(rows, dtype=float)
     count, size = rows.shape
-    slope = rows[:, 1:] * np.arange(1, size)
+    slope = _derivative(rows)[:, :-1]
     candidates = np.full((count, size + 1), np.nan)
     candidates[:, 0], candidates[:, 1] = 0.0, 1.0
     significant = np.abs(slope) > 1e-12 * np.abs(slope).max(axis=1, keepdims=True)
@@ -361,11 +382,8 @@ _UNITS = {'position': 'm', 'velocity': 'm/s', 'acceleration': 'm/s^2'}
 def _path_peaks(path):
     """Per quantity: (lowest, time, highest, time) of each segment at its exact extremes."""
     t0, h = path.times[:-1, None], np.diff(path.times)[:, None]
-    size = path.coefficients.shape[1]
-    d1 = np.zeros_like(path.coefficients)
-    d1[:, :-1] = path.coefficients[:, 1:] * np.arange(1, size)
-    d2 = np.zeros_like(d1)
-    d2[:, :-1] = d1[:, 1:] * np.arange(1, size)
+    d1 = _derivative(path.coefficients)
+    d2 = _derivative(d1)
     out = {}
     for name, rows in (('position', path.coefficients), ('velocity', d1 / h),
                        ('acceleration', d2 / h ** 2)):
@@ -425,25 +443,26 @@ def plan_trajectory(spec, limits=None):
     line naming the limit, the segment and the value); the shaped trajectory keeps every
     limit its path keeps.
     """
-    path = interpolate(spec)
+    path = _interpolate(spec)
     if limits is not None:
         reason = _refusal(spec, path, limits)
         if reason is not None:
             raise MoveRejected(reason)
     shaped = spec.shaper is not None
+    impulses = spec.impulses()
     info = {
         'kind': 'trajectory',
         'description': (f'{SHAPERS[spec.shaper][1]}, convolved with the interpolated path'
                         if shaped else 'interpolated path, unshaped'),
         'shaper': spec.shaper, 'interpolation': path.interpolation,
-        'base_duration': spec.base_duration,
+        'base_duration': spec.base_duration, 'shaper_duration': float(impulses[0][-1]),
         'knots': [[float(t), float(q), float(v)] for t, q, v in
                   zip(path.times, path.positions, path.velocities)],
     }
     if shaped and SHAPERS[spec.shaper][3]:
         info['tolerance'] = spec.tolerance
-    return segments_plan(spec, path.times, path.coefficients, spec.impulses() if shaped
-                         else None, info)
+    return segments_plan(spec, path.times, path.coefficients, impulses if shaped else None,
+                         info)
 
 
 def segments_plan(spec, times, coefficients, impulses=None, info=None):
@@ -463,6 +482,6 @@ def segments_plan(spec, times, coefficients, impulses=None, info=None):
     delays, amplitudes = (np.zeros(1), np.ones(1)) if impulses is None else impulses
     pieces = [Piece(profile, scale * float(a), float(t), duration)
               for a, t in zip(amplitudes, delays)]
-    info = dict(info or {}, shaper_duration=float(delays[-1]), reference_distance=scale)
+    info = dict(info or {}, reference_distance=scale)
     return Plan(spec, PlanParts(pieces, impulses=impulses, info=info, smoothing=0.0,
                                 reference_distance=scale))
