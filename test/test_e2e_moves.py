@@ -7,8 +7,9 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 """
 import pytest
 
-from swingfree_ros.cli.cmd_demo import CONTROL_NODES, DEMO_RT_PRIORITY, rt_priority_if_permitted
-from swingfree_ros.nodes.client import recording_metrics, ShaperClient
+from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.process_group import rt_priority_if_permitted
+from swingfree_ros.live.client import recording_metrics, ShaperClient
 from swingfree_ros.process_group import ProcessGroup, start_graph
 
 DISTANCE = 0.3
@@ -50,7 +51,7 @@ def test_the_link_reaches_the_target(runs, method):
 
 
 def test_unshaped_cycloid_leaves_the_expected_swing(runs):
-    # DESIGN.md section 3: about 30 % for the 1.8 s cycloid at tn = 1.4 s.
+    # docs/design.md §3: about 30 % for the 1.8 s cycloid at tn = 1.4 s.
     residual = runs[0]['cycloid'][1]['residual_relative']
     assert 0.2 < residual < 0.4, f'{residual:.4f} ({runs[0]["cycloid"][1]["health"]})'
 
