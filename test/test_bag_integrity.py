@@ -264,6 +264,22 @@ def test_repair_of_a_bag_without_crcs_keeps_its_chunks_unverified(tmp_path, sour
         assert repaired.integrity.status == 'unverified'
 
 
+def test_sqlite3_bags_are_unverified_and_structural_damage_is_an_error(tmp_path, capsys):
+    bag = tmp_path / 'db'
+    with SplitWriter(bag, storage='sqlite3', split_period=3600.0) as writer:
+        for topic, msgtype, qos in _connections(BAG):
+            writer.add_topic(topic, msgtype, qos)
+        for topic, timestamp, raw in _messages(BAG)[:2000]:
+            writer.write(topic, timestamp, raw)
+    with open_bag(bag) as opened:
+        assert opened.integrity.status == 'unverified'
+        assert 'sqlite3 stores no checksums' in opened.integrity.describe()
+    _flip(bag / 'db_0.db3', 4096 + 8, 64)  # the header of the second page, a b-tree page
+    assert main(['bag', 'info', str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'db_0.db3: SQLite finds the file damaged' in err
+
+
 @pytest.mark.parametrize('content', [b'', b'\x89MCAP0\r\n', b'not an mcap file at all'])
 def test_a_split_that_is_not_mcap_is_one_error_line(tmp_path, capsys, content):
     bag = shutil.copytree(BAG, tmp_path / 'bag')

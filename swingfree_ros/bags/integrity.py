@@ -116,6 +116,7 @@ def _check_db3(path):
     except sqlite3.Error as error:
         raise BagError(f'{path}: SQLite cannot check the file: {error}') from None
     if problems != ['ok']:
-        raise BagIntegrityError(f'{path}: SQLite finds the file damaged: {problems[0]}')
+        first = ' '.join(problems[0].replace('*', ' ').split())
+        raise BagIntegrityError(f'{path}: SQLite finds the file damaged: {first}')
     return FileIntegrity(path.name, False, 0,
                          'sqlite3 stores no checksums of its messages (SQLite structure ok)')

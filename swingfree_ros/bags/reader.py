@@ -22,7 +22,7 @@ from rosbags.typesys import TypesysError
 
 from swingfree_ros.bags.common import SUFFIXES, BagError, BagIntegrityError, bag_files, \
     jazzy_typestore
-from swingfree_ros.bags.integrity import check_files
+from swingfree_ros.bags.integrity import BagIntegrity, check_files
 from swingfree_ros.graph import (  # noqa: F401 (re-exported for the bag tools)
     TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE, TOPIC_PLAN,
     TOPIC_SETPOINT, TOPIC_TRUE_STATE, TOPIC_TYPES)
@@ -88,7 +88,7 @@ class Bag:
     storage: str
     files: int
     progress: bool = None
-    integrity: object = None   # integrity.BagIntegrity of the storage files
+    integrity: BagIntegrity = None   # the verdict on the storage files (open_bag)
     _decoded: dict = field(default=None, repr=False)
 
     @property
@@ -120,8 +120,8 @@ class Bag:
                 if bar is not None and i % 2000 == 0:
                     bar.update(i)
         except _DECODE_ERRORS as error:
-            unverified = '' if self.integrity.status == 'verified' else \
-                ' (the bag is unverified: a damaged chunk?)'
+            verified = self.integrity is not None and self.integrity.status == 'verified'
+            unverified = '' if verified else ' (the bag is unverified: a damaged chunk?)'
             raise BagError(f'{self.path}: cannot decode messages: '
                            f'{error or type(error).__name__}{unverified}') from None
         finally:
