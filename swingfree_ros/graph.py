@@ -1,30 +1,101 @@
-"""Names and message types of the ROS graph (docs/architecture.md), ROS-free.
+"""Names and message types of the ROS graph (docs/ros.md), ROS-free.
 
 One definition for the nodes, the recorder, the bag reader, the client and the
 benchmarks: a topic renamed here is renamed everywhere.
+
+Names follow the ros2_controllers habit, so a whole rig runs under a namespace
+(``--ros-args -r __ns:=/crane_a``, the launch file's ``namespace:=``) and two rigs
+share a domain without remapping: what nodes share is relative (``setpoint``,
+``joint_states``, ``valve_command``), a node's own interface is private (``~/...``,
+under the node's name), and ``/diagnostics`` stays global as diagnostic
+aggregators expect.
 """
-TOPIC_SETPOINT = '/shaper/setpoint'
-TOPIC_PLAN = '/shaper/plan'
-TOPIC_MOVE = '/shaper/move'
-TOPIC_JOINT_STATES = '/axis/joint_states'
-TOPIC_TRUE_STATE = '/axis/true_state'
-TOPIC_COMMANDS = '/controller/commands'
+# Node names (also the console scripts): the private names below live under them.
+SHAPER_NODE = 'shaper_node'
+CONTROLLER_NODE = 'controller_node'
+AXIS_SIM_NODE = 'axis_sim_node'
+RECORDER_NODE = 'recorder_node'
+
+# Shared between nodes: resolved in the nodes' namespace.
+TOPIC_SETPOINT = 'setpoint'
+TOPIC_JOINT_STATES = 'joint_states'
+TOPIC_VALVE_COMMAND = 'valve_command'
+# The shaper's own interface.
+TOPIC_GOAL = '~/joint_trajectory'
+TOPIC_VELOCITY_COMMAND = '~/velocity_command'
+TOPIC_PLAN = '~/plan'
+TOPIC_MOVE = '~/move'
+TOPIC_STATE = '~/state'
+SERVICE_START_MOVE = '~/start_move'
+SERVICE_STOP = '~/stop'
+SERVICE_IDENTIFY = '~/identify'
+# The controller's and the simulated axis's own interfaces.
+SERVICE_ENABLE = '~/enable'
+TOPIC_TRUE_STATE = '~/true_state'
+TOPIC_PRESSURE_A = '~/pressure_a'
+TOPIC_PRESSURE_B = '~/pressure_b'
+SERVICE_RESET = '~/reset'
+# Global.
 TOPIC_DIAGNOSTICS = '/diagnostics'
-SERVICE_START_MOVE = '/shaper/start_move'
-SERVICE_STOP = '/shaper/stop'
-SERVICE_IDENTIFY = '/shaper/identify'
-SERVICE_ENABLE = '/controller/enable'
+
 JOINT_NAMES = ['link', 'swing']
 SETPOINT_JOINT = 'link'
 
-#: The graph's topics with their message types: what the recorder records by default
-#: and what the bag reader expects to find.
-TOPIC_TYPES = {
-    TOPIC_SETPOINT: 'trajectory_msgs/msg/JointTrajectory',
-    TOPIC_PLAN: 'trajectory_msgs/msg/JointTrajectory',
-    TOPIC_MOVE: 'std_msgs/msg/String',
-    TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
-    TOPIC_TRUE_STATE: 'sensor_msgs/msg/JointState',
-    TOPIC_COMMANDS: 'std_msgs/msg/Float64MultiArray',
-    TOPIC_DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+#: The recorded topics: (name as a node declares it, the node whose private names it
+#: uses, message type).  What the recorder records by default and the bag reader reads.
+RECORDED = {
+    'setpoint': (TOPIC_SETPOINT, None, 'trajectory_msgs/msg/JointTrajectory'),
+    'joint_states': (TOPIC_JOINT_STATES, None, 'sensor_msgs/msg/JointState'),
+    'valve_command': (TOPIC_VALVE_COMMAND, None, 'std_msgs/msg/Float64MultiArray'),
+    'plan': (TOPIC_PLAN, SHAPER_NODE, 'trajectory_msgs/msg/JointTrajectory'),
+    'move': (TOPIC_MOVE, SHAPER_NODE, 'std_msgs/msg/String'),
+    'state': (TOPIC_STATE, SHAPER_NODE, 'diagnostic_msgs/msg/DiagnosticStatus'),
+    'true_state': (TOPIC_TRUE_STATE, AXIS_SIM_NODE, 'sensor_msgs/msg/JointState'),
+    'pressure_a': (TOPIC_PRESSURE_A, AXIS_SIM_NODE, 'sensor_msgs/msg/FluidPressure'),
+    'pressure_b': (TOPIC_PRESSURE_B, AXIS_SIM_NODE, 'sensor_msgs/msg/FluidPressure'),
+    'diagnostics': (TOPIC_DIAGNOSTICS, None, 'diagnostic_msgs/msg/DiagnosticArray'),
 }
+#: Recorded topics that are transient-local (a late recorder still gets the current move).
+LATCHED = ('plan', 'move')
+
+
+def normalize_namespace(namespace):
+    """'/crane_a' from 'crane_a', '/crane_a/' or '/crane_a'; '/' for the root.
+
+    ValueError for a name ROS would refuse (characters other than letters, digits,
+    '_' and '/', a token starting with a digit, '//').
+    """
+    text = '/' + str(namespace).strip('/')
+    tokens = text.strip('/').split('/') if text != '/' else []
+    for token in tokens:
+        if not token or not all(c.isalnum() or c == '_' for c in token) or token[0].isdigit():
+            raise ValueError(f'invalid namespace {namespace!r}: use tokens of letters, digits '
+                             "and '_' separated by '/', not starting with a digit")
+    return text
+
+
+def resolve(name, namespace='/', node=None):
+    """The fully qualified name of ``name`` as ``node`` in ``namespace`` resolves it."""
+    namespace = normalize_namespace(namespace)
+    prefix = '' if namespace == '/' else namespace
+    if name.startswith('/'):
+        return name
+    if name.startswith('~/'):
+        if node is None:
+            raise ValueError(f'{name} is a private name: the node it belongs to is needed')
+        return f'{prefix}/{node}/{name[2:]}'
+    return f'{prefix}/{name}'
+
+
+def recorded_names():
+    """The recorded topics as names relative to the rig's namespace (a node's private
+    names under its node name), e.g. for the recorder's ``topics`` parameter."""
+    return [name if name.startswith('/') else
+            (f'{node}/{name[2:]}' if name.startswith('~/') else name)
+            for name, node, _ in RECORDED.values()]
+
+
+def recorded_topics(namespace='/'):
+    """{role: (fully qualified topic, message type)} of one rig in ``namespace``."""
+    return {role: (resolve(name, namespace, node), msgtype)
+            for role, (name, node, msgtype) in RECORDED.items()}

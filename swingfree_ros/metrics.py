@@ -211,7 +211,7 @@ def align_recording(recording):
 
     ``recording`` is per topic ``{'t': s, field: array}``: ``joint_states`` (link,
     swing: what the potentiometers read, stamped by the simulator), ``setpoint``
-    (position) and, when recorded, ``true_state`` (link, swing) and ``commands`` (u).
+    (position) and, when recorded, ``true_state`` (link, swing) and ``valve_command`` (u).
     The potentiometer samples are what a real rig would give, so the other series are
     interpolated onto their times.  Returns ``t``, ``link``, ``swing``, ``setpoint`` and,
     for non-empty optional topics, ``link_true``, ``swing_true``, ``command``.
@@ -227,7 +227,7 @@ def align_recording(recording):
     if true is not None and np.asarray(true['t']).size:
         out['link_true'] = np.interp(t, true['t'], true['link'])
         out['swing_true'] = np.interp(t, true['t'], true['swing'])
-    commands = recording.get('commands')
+    commands = recording.get('valve_command')
     if commands is not None and np.asarray(commands['t']).size:
         out['command'] = np.interp(t, commands['t'], commands['u'])
     return out

@@ -19,20 +19,24 @@ Safety rules kept here, so every front-end gets them:
   never sees a distant setpoint;
 - a trajectory that replaces another (a stop, a new goal) starts from the running
   trajectory's own state at a chosen time ``PLAN_LEAD_S`` ahead, so the switch is
-  continuous in position and velocity, and swing-free (shaping.stop).
+  continuous in position and velocity, and swing-free (shaping.stop);
+- operator velocity commands drive an online shaper (shaping.online) only from rest;
+  when they stop (deadman) or a stop is asked for, it comes to a swing-free stop.
 """
 from array import array
 from dataclasses import dataclass, field
 import math
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
 from swingfree_ros.identification import measure_swing, SwingWindow
 from swingfree_ros.metrics import residual_from_amplitude
 from swingfree_ros.procedure import Compute, Plan, Record, Start, TooLate, WaitIdle
-from swingfree_ros.shaping import plan_move
+from swingfree_ros.shaping import MoveSpec, plan_move
+from swingfree_ros.shaping.online import IDLE, OnlineShaper
 from swingfree_ros.shaping.stop import history_phasor, plan_stop
+from swingfree_ros.shaping.trajectory import plan_trajectory, TrajectorySpec
 
 #: a replacing trajectory (stop, new goal) is planned for this long after the request:
 #: the worker answers within a few ms; the rest is margin for a busy machine.
@@ -106,11 +110,54 @@ def plan_stop_at(plan, t, limits):
                      limits)
 
 
-def prepare_replacement(plan, t, limits, spec, rate_hz, message_builder=None):
-    """Stop ``plan`` from ``t`` (swing-free), then ``spec`` from where the stop ends."""
+@dataclass(frozen=True)
+class Goal:
+    """A requested move, planned from wherever the link is when it starts.
+
+    Point-to-point (``target``, ``duration``: any method of the method table) or
+    multi-point (``points``: shaping.trajectory Waypoints, times from the start; an
+    impulse shaper or an unshaped method).  The start is only known when the move is
+    planned (the held position, or where a stop it follows comes to rest).
+    """
+
+    method: str
+    omega_n: float
+    target: Optional[float] = None
+    duration: float = 0.0
+    points: Tuple = ()
+    damping: float = 0.0
+    tolerance: float = 0.05
+    smoothing: float = 0.0
+    base: str = 'cycloid'
+    y1: Optional[float] = None
+
+    def plan(self, start, limits):
+        """The shaping library's plan from ``start`` (MoveRejected/ValueError: why not)."""
+        if self.points:
+            return plan_trajectory(TrajectorySpec(
+                self.method, self.points, start=start, omega_n=self.omega_n,
+                damping=self.damping, tolerance=self.tolerance), limits)
+        return plan_move(MoveSpec(
+            self.method, self.duration, start=start, target=self.target,
+            omega_n=self.omega_n, damping=self.damping, smoothing=self.smoothing,
+            base=self.base, y1=self.y1, tolerance=self.tolerance), limits)
+
+
+def _plan_goal(goal, start, limits):
+    return goal.plan(start, limits)
+
+
+def make_online_shaper(method, omega_n, limits, rate_hz, position, damping, tolerance,
+                       timeout_s):
+    """An OnlineShaper at rest at ``position`` (its shaper may take milliseconds to solve)."""
+    return OnlineShaper(method, omega_n, limits, rate_hz, position, damping, tolerance,
+                        timeout_s)
+
+
+def prepare_replacement(plan, t, limits, goal, rate_hz, message_builder=None):
+    """Stop ``plan`` from ``t`` (swing-free), then ``goal`` from where the stop ends."""
     stop = prepare(plan_stop_at, (plan, t, limits), rate_hz, message_builder)
-    move = prepare(plan_move, (spec.replace(start=stop.plan.target), limits), rate_hz,
-                   message_builder)
+    move = prepare(_plan_goal, (goal, stop.plan.target, limits), rate_hz, message_builder)
     return stop, move
 
 
@@ -198,6 +245,8 @@ class ShaperCore:
         self.pending = None
         self.procedure = None       # foreground procedure (identification)
         self.background = None      # the residual measurement after a move
+        self.operator = None        # OnlineShaper while operator commands drive the link
+        self._command = None        # (velocity, time) received while the shaper is made
         self.move_id = 0
         self.refusals = 0
         self.last_refusal = ''
@@ -218,6 +267,8 @@ class ShaperCore:
             return 'waiting'
         if self.procedure is not None:
             return 'identifying'
+        if self.operator is not None or (self.pending and self.pending.kind == 'operator'):
+            return 'operating'
         running = self.switch[1][0] if self.switch else (
             self.active.prepared if self.active else None)
         if running is not None:
@@ -250,22 +301,24 @@ class ShaperCore:
                     self._resume(running, True)
         self._watch_tracking(link, now)
 
-    def request_move(self, spec, limits, reply, now, description=None):
-        """Plan ``spec`` from the held position and start it when planned."""
+    def request_move(self, goal, limits, reply, now, description=None):
+        """Plan ``goal`` (a :class:`Goal`) from the held position; start it when planned."""
         self._now = now
         problem = self._not_idle() or self._outside(limits)
         if problem:
             return self._refuse(reply, problem)
-        self._plan_move(spec.replace(start=self.hold), limits, reply, description)
+        self._plan_move(goal, self.hold, limits, reply, description)
 
-    def request_goal(self, spec, limits, reply, now, description=None):
+    def request_goal(self, goal, limits, reply, now, description=None):
         """A goal (the joint_trajectory_controller convention): like :meth:`request_move`
         when idle; a running move is replaced (its swing-free stop from ``PLAN_LEAD_S``
-        ahead, then ``spec`` from where the stop ends); a goal still being planned, or
+        ahead, then ``goal`` from where the stop ends); a goal still being planned, or
         one queued behind a stop, is superseded."""
         self._now = now
         if self.hold is None and self.active is None:
             return self._refuse(reply, 'no measurement of the link yet')
+        if self.operator is not None or (self.pending and self.pending.kind == 'operator'):
+            return self._refuse(reply, self._not_idle())
         if self.procedure is not None:
             return self._refuse(reply, f'{self.procedure.name} is running; wait for its '
                                        'answer or stop it')
@@ -277,17 +330,19 @@ class ShaperCore:
         self.queue = []
         stop_running = self.active is not None and self.active.plan.method == 'stop'
         if self.active is None and self.switch is None:
-            return self.request_move(spec, limits, reply, now, description)
+            return self.request_move(goal, limits, reply, now, description)
         if stop_running or self.switch is not None:
             # A stop is (about to be) running: the goal follows it from its rest position.
             stop = self.switch[1][0] if self.switch else self.active.prepared
-            return self._plan_move(spec.replace(start=stop.plan.target), limits, reply,
-                                   description)
-        self._plan_replacement('replace', limits, reply, description, spec)
+            return self._plan_move(goal, stop.plan.target, limits, reply, description)
+        self._plan_replacement('replace', limits, reply, description, goal)
 
     def request_stop(self, limits, reply, now):
         """Stop whatever moves, swing-free; ``reply`` once the stop is planned."""
         self._now = now
+        if self.operator is not None:
+            self.operator.command(0.0, now)
+            return reply(True, 'operator commands zeroed: coming to a swing-free stop')
         if self.procedure is not None:
             self._finish_procedure(False, 'stopped by a stop request')
         if self.pending is not None:
@@ -309,6 +364,33 @@ class ShaperCore:
         if self.active.plan.method == 'stop':
             return reply(True, 'a stop is already in progress')
         self._plan_replacement('stop', limits, reply, {})
+
+    def on_velocity_command(self, velocity, now, shaper_arguments):
+        """An operator's velocity command (m/s, validated).  From rest it starts the online
+        shaper (``shaper_arguments``: those of :func:`make_online_shaper` but the
+        position); while it drives, the command is handed on.  Returns None if taken,
+        else why not (a move or an identification is running)."""
+        self._now = now
+        if self.operator is not None:
+            self.operator.command(velocity, now)
+            return None
+        if self.pending is not None and self.pending.kind == 'operator':
+            self._command = (velocity, now)
+            return None
+        problem = self._not_idle()
+        if problem:
+            return problem
+        self._cancel_background()
+        method, omega_n, limits, rate_hz, damping, tolerance, timeout_s = shaper_arguments
+        future = self.runner.submit(make_online_shaper, method, omega_n, limits, rate_hz,
+                                    self.hold, damping, tolerance, timeout_s)
+        self.pending = _Pending('operator', future, self._operator_refused)
+        self._command = (velocity, now)
+        return None
+
+    def _operator_refused(self, success, message):
+        if not success:
+            self.events.log('warn', f'operator commands not taken: {message}')
 
     def request_procedure(self, name, generator, reply, now):
         """Run a procedure (a generator of procedure steps) when the shaper is idle."""
@@ -335,6 +417,15 @@ class ShaperCore:
         for running in (self.procedure, self.background):
             if running is not None:
                 self._poll(running, now)
+        if self.operator is not None:
+            setpoint = self.operator.tick(now)
+            if self.operator.state == IDLE:
+                self.hold = self.operator.position
+                self.operator = None
+                self.events.log('info', f'operator commands ended: at rest at '
+                                        f'{self.hold:.4f} m')
+            self.setpoint = setpoint
+            return setpoint
         setpoint = self._sample(now)
         self.setpoint = setpoint
         return setpoint
@@ -357,14 +448,14 @@ class ShaperCore:
         return active.prepared.sampled.at(now - active.start)
 
     # -- planning ---------------------------------------------------------------------------
-    def _plan_move(self, spec, limits, reply, description):
+    def _plan_move(self, goal, start, limits, reply, description):
         self._cancel_background()
-        future = self.runner.submit(prepare, plan_move, (spec, limits), self.rate_hz,
+        future = self.runner.submit(prepare, _plan_goal, (goal, start, limits), self.rate_hz,
                                     self.message_builder)
         self.pending = _Pending('move', future, reply, dict(description or {}))
 
-    def _plan_replacement(self, kind, limits, reply, description, spec=None):
-        """Plan the running move's stop (and ``spec`` after it) from ``PLAN_LEAD_S`` ahead."""
+    def _plan_replacement(self, kind, limits, reply, description, goal=None):
+        """Plan the running move's stop (and ``goal`` after it) from ``PLAN_LEAD_S`` ahead."""
         active = self.active
         plan, start = active.plan, active.start
         if kind == 'stop':
@@ -373,7 +464,7 @@ class ShaperCore:
                                           self.rate_hz, self.message_builder)
         else:
             def resubmit(at):
-                return self.runner.submit(prepare_replacement, plan, at - start, limits, spec,
+                return self.runner.submit(prepare_replacement, plan, at - start, limits, goal,
                                           self.rate_hz, self.message_builder)
         at = self._now + PLAN_LEAD_S
         self.pending = _Pending(kind, resubmit(at), reply, dict(description or {}), at,
@@ -388,6 +479,13 @@ class ShaperCore:
                 return self._refuse(pending.reply, str(error))
             return self._refuse(pending.reply, f'{error}; the move continues to its target')
         result = pending.future.result()
+        if pending.kind == 'operator':
+            self.operator = result
+            result.reset(self.hold, now)
+            velocity, at = self._command
+            result.command(velocity, at)
+            return self.events.log('info', f'operator commands drive the link from '
+                                           f'{self.hold:.4f} m ({result.method})')
         if pending.kind == 'move':
             if self.active is not None:         # behind a running stop
                 self.queue = [result]
@@ -510,7 +608,7 @@ class ShaperCore:
             self.background = None
 
     def _measure_residual(self, active, end):
-        if not active.plan.distance:
+        if not active.plan.duration:
             return
         self.background = _Running(_residual_procedure(active, end), self._residual_done,
                                    'residual measurement')
@@ -544,7 +642,8 @@ class ShaperCore:
             self._finish_procedure(False, f'abandoned: {reason}')
         self._cancel_background()
         self.switch, self.queue = None, []
-        moving = self.active is not None
+        moving = self.active is not None or self.operator is not None
+        self.operator = None
         self._end_active('aborted', self._now)
         self.hold = hold
         self.setpoint = None if hold is None else (hold, 0.0, 0.0)
@@ -559,6 +658,9 @@ class ShaperCore:
             return 'no measurement of the link yet (is the axis publishing joint states?)'
         if self.procedure is not None:
             return f'{self.procedure.name} is running; wait for its answer or stop it'
+        if self.operator is not None or (self.pending and self.pending.kind == 'operator'):
+            return 'operator velocity commands drive the link; stop them (or let the deadman ' \
+                'stop it) first'
         if self.pending is not None:
             return 'a move is being planned; wait for its answer'
         if self.active is not None or self.switch is not None:
@@ -593,7 +695,7 @@ def _residual_procedure(active, end):
         return False, 'the free swing after the move was not recorded'
     t, theta = window.series()
     swing = yield Compute(measure_swing, t, theta, omega, zeta)
-    distance = abs(plan.distance) if plan.distance else None
+    distance = getattr(plan, 'reference_distance', abs(plan.distance)) or None
     measured = residual_from_amplitude(swing.amplitude, distance, omega) if distance else None
     return True, {'move_id': active.move['move_id'], 'swing_deg': math.degrees(swing.amplitude),
                   'measured': measured, 'planned': active.move.get('residual_at_design')}

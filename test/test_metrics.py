@@ -108,7 +108,7 @@ def _recording(zeta=0.0):
         'setpoint': {'t': t_sp, 'position': setpoint(t_sp)},
         'true_state': {'t': t_js + 2e-4, 'link': setpoint(t_js + 2e-4),
                        'swing': swing(t_js + 2e-4)},
-        'commands': {'t': t_cmd, 'u': 0.5 * np.sin(t_cmd)},
+        'valve_command': {'t': t_cmd, 'u': 0.5 * np.sin(t_cmd)},
     }
     move = {'start_time': start, 'duration': duration, 'distance': 0.3, 'target': 0.4,
             'omega_n': OMEGA, 'damping': zeta, 'method': 'cycloid'}
@@ -131,7 +131,7 @@ def test_recording_is_put_on_the_potentiometer_time_base():
     assert np.max(np.abs(series['command'] - 0.5 * np.sin(t))) < 1e-5
     # topics not recorded (or recorded empty) add no series
     partial = {k: recording[k] for k in ('joint_states', 'setpoint')}
-    partial['commands'] = {'t': np.empty(0), 'u': np.empty(0)}
+    partial['valve_command'] = {'t': np.empty(0), 'u': np.empty(0)}
     assert set(align_recording(partial)) == {'t', 'link', 'swing', 'setpoint'}
     with pytest.raises(ValueError, match='setpoint'):
         align_recording({**partial, 'setpoint': {'t': np.empty(0), 'position': np.empty(0)}})

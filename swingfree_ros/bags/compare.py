@@ -15,8 +15,7 @@ import numpy as np
 
 from swingfree_ros import analysis, metrics
 from swingfree_ros.bags.common import BagError
-from swingfree_ros.bags.reader import TOPIC_COMMANDS, TOPIC_JOINT_STATES, TOPIC_SETPOINT, \
-    TOPIC_TRUE_STATE, open_bag
+from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
@@ -44,22 +43,25 @@ def _link_swing(series):
 
 
 def bag_recording(bag):
-    """The bag's series as {topic: {'t', field: array}} (seconds, m, rad), time-sorted."""
-    if TOPIC_JOINT_STATES not in bag.counts or TOPIC_SETPOINT not in bag.counts:
-        raise BagError(f'{bag.path}: compare needs {TOPIC_JOINT_STATES} and {TOPIC_SETPOINT}')
-    bag.load([TOPIC_JOINT_STATES, TOPIC_SETPOINT, TOPIC_TRUE_STATE, TOPIC_COMMANDS])
-    js = bag.series(TOPIC_JOINT_STATES)
+    """The bag's series as {role: {'t', field: array}} (seconds, m, rad), time-sorted."""
+    topics = bag.topics
+    if not (bag.has('joint_states') and bag.has('setpoint')):
+        raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
+                       f'{topics["setpoint"]}')
+    bag.load([topics[role] for role in ('joint_states', 'setpoint', 'true_state',
+                                        'valve_command')])
+    js = bag.series(topics['joint_states'])
     link, swing = _link_swing(js)
     out = {'joint_states': _sorted({'t': js.stamp, 'link': link, 'swing': swing})}
-    sp = bag.series(TOPIC_SETPOINT)
+    sp = bag.series(topics['setpoint'])
     out['setpoint'] = _sorted({'t': sp.stamp, 'position': sp.position})
-    if bag.counts.get(TOPIC_TRUE_STATE):
-        true = bag.series(TOPIC_TRUE_STATE)
+    if bag.has('true_state'):
+        true = bag.series(topics['true_state'])
         link, swing = _link_swing(true)
         out['true_state'] = _sorted({'t': true.stamp, 'link': link, 'swing': swing})
-    if bag.counts.get(TOPIC_COMMANDS):
-        cmd = bag.series(TOPIC_COMMANDS)
-        out['commands'] = _sorted({'t': cmd.t, 'u': cmd.data[:, 0]})
+    if bag.has('valve_command'):
+        cmd = bag.series(topics['valve_command'])
+        out['valve_command'] = _sorted({'t': cmd.t, 'u': cmd.data[:, 0]})
     return out
 
 

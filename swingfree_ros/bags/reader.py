@@ -6,7 +6,9 @@ read, every storage file is checked (:mod:`swingfree_ros.bags.integrity`): a chu
 summary whose CRC fails raises :class:`BagIntegrityError` naming the file and the
 chunk, and ``Bag.integrity`` says whether the rest was verified or could not be.
 Messages are decoded with the definitions the bag carries (rosbags' AnyReader),
-falling back to the ROS 2 Jazzy typestore.
+falling back to the ROS 2 Jazzy typestore.  The graph's topics are found by their
+role (swingfree_ros.graph.RECORDED) in the namespace the rig ran under, which the
+bag's topic names show (``Bag.topics``).
 """
 import json
 import struct
@@ -23,9 +25,7 @@ from rosbags.typesys import TypesysError
 from swingfree_ros.bags.common import SUFFIXES, BagError, BagIntegrityError, bag_files, \
     jazzy_typestore
 from swingfree_ros.bags.integrity import BagIntegrity, check_files
-from swingfree_ros.graph import (  # noqa: F401 (re-exported for the bag tools)
-    TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE, TOPIC_PLAN,
-    TOPIC_SETPOINT, TOPIC_TRUE_STATE, TOPIC_TYPES)
+from swingfree_ros.graph import recorded_topics, TOPIC_JOINT_STATES
 
 PROGRESS_MIN_MESSAGES = 50_000
 # What damaged message bytes raise in rosbags' reader and deserializer.
@@ -89,7 +89,17 @@ class Bag:
     files: int
     progress: bool = None
     integrity: BagIntegrity = None   # the verdict on the storage files (open_bag)
+    namespace: str = '/'             # the rig's namespace, from the topic names
     _decoded: dict = field(default=None, repr=False)
+
+    @property
+    def topics(self):
+        """{role: topic name} of the graph's recorded topics in this bag's namespace."""
+        return {role: name for role, (name, _) in recorded_topics(self.namespace).items()}
+
+    def has(self, role):
+        """True if the bag holds messages of the graph topic ``role`` (e.g. 'joint_states')."""
+        return bool(self.counts.get(self.topics[role]))
 
     @property
     def duration_s(self):
@@ -166,13 +176,15 @@ class Bag:
         return SimpleNamespace(t=t, data=list(values))
 
     def moves(self):
-        """Moves in start order, from /shaper/move (JSON) joined with /shaper/plan by stamp."""
-        decoded = self._decode({TOPIC_MOVE, TOPIC_PLAN})
-        if TOPIC_MOVE not in decoded:
+        """Moves in start order, from the shaper's move descriptions (JSON) joined with its
+        plans by stamp."""
+        move_topic, plan_topic = self.topics['move'], self.topics['plan']
+        decoded = self._decode({move_topic, plan_topic})
+        if move_topic not in decoded:
             return []
         plans = []
-        if TOPIC_PLAN in decoded:
-            for stamp, joints, points in decoded[TOPIC_PLAN][1]:
+        if plan_topic in decoded:
+            for stamp, joints, points in decoded[plan_topic][1]:
                 plans.append((stamp, {'joint_names': joints,
                                       't': np.array([p[0] for p in points]),
                                       'position': np.array([_first(p[1]) for p in points]),
@@ -180,11 +192,11 @@ class Bag:
                                       'acceleration': np.array([_first(p[3])
                                                                 for p in points])}))
         moves, seen = [], set()
-        for text in decoded[TOPIC_MOVE][1]:
+        for text in decoded[move_topic][1]:
             try:
                 info = json.loads(text)
             except json.JSONDecodeError:
-                raise BagError(f'{self.path}: a {TOPIC_MOVE} message is not JSON: '
+                raise BagError(f'{self.path}: a {move_topic} message is not JSON: '
                                f'{text[:60]!r}') from None
             key = json.dumps(info, sort_keys=True)
             if key in seen:  # a transient-local re-delivery (recorder restarted)
@@ -262,14 +274,26 @@ def open_bag(path, progress=None):
     return bag
 
 
+def _namespace(path, topics):
+    """The rig's namespace: where its joint_states topic is (one rig per bag)."""
+    suffix = '/' + TOPIC_JOINT_STATES
+    found = sorted({t[:-len(suffix)] or '/' for t in topics if t.endswith(suffix)})
+    if len(found) > 1:
+        raise BagError(f'{path}: the bag holds several rigs ({", ".join(found)}); '
+                       'compare them one bag per rig')
+    return found[0] if found else '/'
+
+
 def _describe(path, reader, progress):
     counts, types = {}, {}
     known = reader.typestore.fielddefs
+    namespace = _namespace(path, [conn.topic for conn in reader.connections])
+    expected_types = dict(recorded_topics(namespace).values())
     for conn in reader.connections:
         if conn.msgtype not in known:
             raise BagError(f'{path}: topic {conn.topic} has unknown type {conn.msgtype} '
                            '(no definition in the bag)')
-        expected = TOPIC_TYPES.get(conn.topic)
+        expected = expected_types.get(conn.topic)
         if expected and conn.msgtype != expected:
             raise BagError(f'{path}: topic {conn.topic} has type {conn.msgtype}, '
                            f'expected {expected}')
@@ -281,7 +305,8 @@ def _describe(path, reader, progress):
     files = len(getattr(storage, 'storages', [storage]))
     plugin = type(getattr(storage, 'storages', [storage])[0]).__name__
     return Bag(path, reader, counts, types, reader.start_time, reader.end_time - 1,
-               'sqlite3' if 'Sqlite3' in plugin else 'mcap', files, progress)
+               'sqlite3' if 'Sqlite3' in plugin else 'mcap', files, progress,
+               namespace=namespace)
 
 
 class _Progress:

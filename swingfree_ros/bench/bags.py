@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from swingfree_ros import ros_env
-from swingfree_ros.graph import TOPIC_TYPES
+from swingfree_ros.graph import recorded_names
 from swingfree_ros.process_group import cpu_seconds, GRAPH_NODES, NodeSpec, ProcessGroup, \
     start_graph
 
@@ -69,7 +69,7 @@ def measure(rate_hz, seconds, rt_priority=0):
     from swingfree_ros.bench.ros_graph import _Driver
     work = Path(tempfile.mkdtemp(prefix=f'swingfree_bench_bags_{int(rate_hz)}_'))
     bag_dir = work / 'bag'
-    topics = [*TOPIC_TYPES, COUNTER_TOPIC]
+    topics = [*recorded_names(), COUNTER_TOPIC]
     env = dict(os.environ)
     with ProcessGroup(env, work / 'logs', rt_priority) as group, \
             ProcessGroup(env, work / 'recorder_logs', rt_priority // 2) as recorder_group:

@@ -130,8 +130,8 @@ class _Driver:
         from rclpy.parameter_client import AsyncParameterClient
         from std_srvs.srv import Trigger
 
-        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
-            SERVICE_START_MOVE, TOPIC_DIAGNOSTICS
+        from swingfree_ros import graph
+        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
 
         self._parse = parse_diagnostic_values
         self._request = Trigger.Request
@@ -139,10 +139,11 @@ class _Driver:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.diagnostics = {}
-        self.node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, self._store,
+        self.node.create_subscription(DiagnosticArray, graph.TOPIC_DIAGNOSTICS, self._store,
                                       DIAGNOSTICS_QOS)
-        self.parameters = AsyncParameterClient(self.node, 'shaper_node')
-        self.start = self.node.create_client(Trigger, SERVICE_START_MOVE)
+        self.parameters = AsyncParameterClient(self.node, graph.SHAPER_NODE)
+        self.start = self.node.create_client(
+            Trigger, graph.resolve(graph.SERVICE_START_MOVE, '/', graph.SHAPER_NODE))
 
     def _store(self, message):
         for status in message.status:

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from swingfree_ros.bags.reader import open_bag, TOPIC_JOINT_STATES
+from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import (
     estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
@@ -83,12 +83,13 @@ def _run(args):
 
 def _from_bag(args, quantum):
     with open_bag(args.bag) as bag:
-        states = bag.series(TOPIC_JOINT_STATES)
+        topic = bag.topics['joint_states']
+        states = bag.series(topic)
         moves = bag.moves()
         integrity = bag.integrity.describe()
     names = list(states.names)
     if 'swing' not in names or 'link' not in names:
-        raise ValueError(f'{args.bag}: {TOPIC_JOINT_STATES} has joints {names}, '
+        raise ValueError(f'{args.bag}: {topic} has joints {names}, '
                          "needs 'link' and 'swing'")
     t = states.stamp if np.all(np.diff(states.stamp) > 0) else states.t
     swing = states.position[:, names.index('swing')]

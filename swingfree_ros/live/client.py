@@ -1,40 +1,49 @@
-"""An rclpy helper that drives the shaper and records the graph's topics.
+"""An rclpy helper that drives one rig's shaper and records the graph's topics.
 
 Used by the ROS demo, the end-to-end tests and the benchmarks, so that they
-set move parameters, start and stop moves and collect data in one way.  The
-helper owns its own rclpy context and spins it in a background thread; the
-caller's environment (ROS_DOMAIN_ID, the loopback profile of
-swingfree_ros.ros_env) must be set before it is created.
+set move parameters, send goals and operator commands, start and stop moves and
+collect data in one way.  The helper owns its own rclpy context and spins it in a
+background thread; the caller's environment (ROS_DOMAIN_ID, the loopback profile
+of swingfree_ros.ros_env) must be set before it is created.  ``namespace`` picks
+the rig (swingfree_ros.graph: every name is relative to it).
+
+Every callback checks what it is given: a malformed message on a topic the client
+watches is counted in ``rejected`` and never stops its spin thread.
 """
+import collections
 import json
 import threading
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
-from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
+from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from swingfree_ros import graph
 # Re-exported: callers apply it to run_move() results (demo, ROS tests); ROS-free.
 from swingfree_ros.metrics import recording_metrics  # noqa: F401
 from swingfree_ros.nodes import common
 
-SHAPER_NODE = '/shaper_node'
 # Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
 FIELDS = {
     'joint_states': ('link', 'swing'),
     'true_state': ('link', 'swing', 'link_velocity', 'swing_velocity'),
     'setpoint': ('position', 'velocity', 'acceleration'),
-    'commands': ('u',),
+    'valve_command': ('u',),
 }
+_SPIN_SLICE_S = 3600.0
 
 
 def _stamp(msg) -> float:
@@ -42,10 +51,15 @@ def _stamp(msg) -> float:
 
 
 def _joint_values(msg, with_velocity):
-    index = {name: i for i, name in enumerate(msg.name)}
-    link, swing = index['link'], index['swing']
+    """(link, swing[, their velocities]) of a JointState, or None if it lacks them."""
+    names = list(msg.name)
+    if 'link' not in names or 'swing' not in names or len(msg.position) != len(names):
+        return None
+    link, swing = names.index('link'), names.index('swing')
     values = [msg.position[link], msg.position[swing]]
     if with_velocity:
+        if len(msg.velocity) != len(names):
+            return None
         values += [msg.velocity[link], msg.velocity[swing]]
     return values
 
@@ -59,27 +73,17 @@ def share_of_unshaped(figures: dict, unshaped: dict) -> float:
     return figures['residual_swing_deg'] / unshaped['residual_swing_deg']
 
 
-def identify_and_replan(client, move: dict, distance: float, settle: float,
-                        attempts: int = 2) -> dict:
-    """The identification sequence on the live graph: ``move`` (shaper parameters without a target,
-    e.g. ZV with a wrong period) over ``distance`` m from the held position, then
-    /shaper/identify, then the same move again with use_identified true.
+def identify_and_replan(client, move: dict, distance: float, settle: float) -> dict:
+    """The identification sequence on the live graph: ``move`` (shaper parameters without a
+    target, e.g. ZV with a wrong period) over ``distance`` m from the held position, then
+    the shaper's identify service, then the same move again with use_identified true.
 
-    An identification whose estimate the shaper does not trust (a recording disturbed,
-    e.g. by a loop stall) changes nothing; it is repeated up to ``attempts`` times in all.
-
-    Returns {'wrong': (move dict, figures), 'identify': (success, message) of the last call,
-    'refused': messages of the untrusted attempts before it,
+    Returns {'wrong': (move dict, figures), 'identify': (success, message),
     'diagnostics': the shaper's /diagnostics values after the answer,
     'identified': (move dict, figures) or None if the identification was refused}.
     """
-    out = {'wrong': _measured_move(client, move, distance, settle), 'refused': []}
+    out = {'wrong': _measured_move(client, move, distance, settle)}
     out['identify'] = client.identify()
-    while not out['identify'][0] and 'not trusted' in out['identify'][1] \
-            and len(out['refused']) + 1 < attempts:
-        out['refused'].append(out['identify'][1])
-        client.wait_until_idle(settle=0.5)
-        out['identify'] = client.identify()
     try:            # diagnostics come at 1 Hz; a refused identification publishes none
         client.wait_for(lambda: 'identified_omega_n_rad_s' in client.shaper_status(), 5.0,
                         'the identification on /diagnostics')
@@ -91,7 +95,7 @@ def identify_and_replan(client, move: dict, distance: float, settle: float,
         client.wait_until_idle(settle=0.5)      # the swing-cancelling move
         ok, reason = client.set_parameters({'use_identified': True})
         if not ok:
-            raise ValueError(f'use_identified refused by {SHAPER_NODE}: {reason}')
+            raise ValueError(f'use_identified refused by {client.shaper}: {reason}')
         out['identified'] = _measured_move(client, move, distance, settle)
     return out
 
@@ -103,58 +107,87 @@ def _measured_move(client, move, distance, settle):
 
 
 class ShaperClient:
-    """Move requests to /shaper_node and recordings of the graph's topics.
+    """Move requests to one rig's shaper and recordings of its topics.
 
     ``record``: the topics (keys of FIELDS) subscribed to and stored while a recording
     runs (the setpoint is always subscribed); the latest message of each is kept.
     """
 
-    def __init__(self, name: str = 'swingfree_client', record=tuple(FIELDS)):
+    def __init__(self, name: str = 'swingfree_client', record=tuple(FIELDS), namespace='/'):
         unknown = set(record) - set(FIELDS)
         if unknown:
             raise ValueError(f'record: unknown topics {sorted(unknown)}, allowed {list(FIELDS)}')
+        self.namespace = graph.normalize_namespace(namespace)
+        self.shaper = graph.resolve(graph.SHAPER_NODE, self.namespace)
+        self.controller = graph.resolve(graph.CONTROLLER_NODE, self.namespace)
+        self.axis = graph.resolve(graph.AXIS_SIM_NODE, self.namespace)
         self._context = Context()
-        rclpy.init(context=self._context, args=[])
+        rclpy.init(context=self._context, args=[],
+                   signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.node = Node(name, context=self._context)
         self._lock = threading.Lock()
         self._record = set(record)
         self._buffers = None
         self.latest = {}
         self.moves = []
-        self.diagnostics = {}     # node name -> {'level', 'message', **values}
+        self.state = {}           # the shaper's ~/state values (with 'level', 'message')
+        self.diagnostics = {}     # this rig's node name -> {'level', 'message', **values}
+        self.rejected = collections.Counter()
+        topics = graph.recorded_topics(self.namespace)
         node = self.node
         streams = {
-            'joint_states': (JointState, common.TOPIC_JOINT_STATES, self._on_joint_states),
-            'true_state': (JointState, common.TOPIC_TRUE_STATE, self._on_true_state),
-            'setpoint': (JointTrajectory, common.TOPIC_SETPOINT, self._on_setpoint),
-            'commands': (Float64MultiArray, common.TOPIC_COMMANDS, self._on_commands),
+            'joint_states': (JointState, self._on_joint_states),
+            'true_state': (JointState, self._on_true_state),
+            'setpoint': (JointTrajectory, self._on_setpoint),
+            'valve_command': (Float64MultiArray, self._on_valve_command),
         }
-        # Each servo-rate subscription costs this process ~10 % of a core: only the
-        # recorded ones, plus the setpoint (start position, end of a move).
+        # Each servo-rate subscription costs this process CPU: only the recorded ones,
+        # plus the setpoint (start position, end of a move).
         self.subscribed = self._record | {'setpoint'}
         for topic in self.subscribed:
-            message_type, name, callback = streams[topic]
-            node.create_subscription(message_type, name, callback, common.STREAM_QOS)
-        node.create_subscription(String, common.TOPIC_MOVE, self._on_move, common.LATCHED_QOS)
-        node.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS,
+            message_type, callback = streams[topic]
+            node.create_subscription(message_type, topics[topic][0], callback,
+                                     common.STREAM_QOS)
+        node.create_subscription(String, topics['move'][0], self._on_move, common.LATCHED_QOS)
+        node.create_subscription(DiagnosticStatus, topics['state'][0], self._on_state,
+                                 common.STREAM_QOS)
+        node.create_subscription(DiagnosticArray, graph.TOPIC_DIAGNOSTICS,
                                  self._on_diagnostics, common.DIAGNOSTICS_QOS)
-        self._parameters = AsyncParameterClient(node, SHAPER_NODE)
-        self._triggers = {'start_move': node.create_client(Trigger, common.SERVICE_START_MOVE),
-                          'stop': node.create_client(Trigger, common.SERVICE_STOP),
-                          'identify': node.create_client(Trigger, common.SERVICE_IDENTIFY)}
-        self._executor = SingleThreadedExecutor(context=self._context)
+        self._goal_pub = node.create_publisher(
+            JointTrajectory, graph.resolve(graph.TOPIC_GOAL, self.namespace, graph.SHAPER_NODE),
+            common.STREAM_QOS)
+        self._velocity_pub = node.create_publisher(
+            Float64MultiArray,
+            graph.resolve(graph.TOPIC_VELOCITY_COMMAND, self.namespace, graph.SHAPER_NODE),
+            common.STREAM_QOS)
+        self._parameters = AsyncParameterClient(node, self.shaper)
+        self._triggers = {
+            name: node.create_client(Trigger, graph.resolve(service, self.namespace, owner))
+            for name, service, owner in (
+                ('start_move', graph.SERVICE_START_MOVE, graph.SHAPER_NODE),
+                ('stop', graph.SERVICE_STOP, graph.SHAPER_NODE),
+                ('identify', graph.SERVICE_IDENTIFY, graph.SHAPER_NODE),
+                ('reset', graph.SERVICE_RESET, graph.AXIS_SIM_NODE))}
+        self._enable = node.create_client(
+            SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE))
+        self._executor = EventsExecutor(context=self._context)
         self._executor.add_node(node)
+        self._stop = Future()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self):
         try:
-            self._executor.spin()
+            while not self._stop.done() and self._context.ok():
+                self._executor.spin_until_future_complete(self._stop, timeout_sec=_SPIN_SLICE_S)
         except ExternalShutdownException:
             pass
 
     # -- subscriptions -------------------------------------------------------------------
     def _store(self, topic, t, values):
+        if values is None or not all(np.isfinite(values)) or not np.isfinite(t):
+            self.rejected[topic] += 1
+            return
         with self._lock:
             self.latest[topic] = (t, *values)
             if self._buffers is not None and topic in self._record:
@@ -167,39 +200,65 @@ class ShaperClient:
         self._store('true_state', _stamp(msg), _joint_values(msg, True))
 
     def _on_setpoint(self, msg):
+        if not msg.points or list(msg.joint_names) != [graph.SETPOINT_JOINT]:
+            self.rejected['setpoint'] += 1
+            return
         point = msg.points[0]
+        if not (len(point.positions) == len(point.velocities) == len(point.accelerations) == 1):
+            self.rejected['setpoint'] += 1
+            return
         self._store('setpoint', _stamp(msg),
                     (point.positions[0], point.velocities[0], point.accelerations[0]))
 
-    def _on_commands(self, msg):
-        self._store('commands', self.now(), (msg.data[0],))
+    def _on_valve_command(self, msg):
+        self._store('valve_command', self.now(), tuple(msg.data[:1]) if len(msg.data) == 1
+                    else None)
 
     def _on_move(self, msg):
-        move = json.loads(msg.data)
+        try:
+            move = json.loads(msg.data)
+            move_id = move['move_id']
+        except (ValueError, TypeError, KeyError):
+            self.rejected['move'] += 1
+            return
         with self._lock:
-            if not self.moves or self.moves[-1]['move_id'] != move['move_id']:
+            if not self.moves or self.moves[-1]['move_id'] != move_id:
                 self.moves.append(move)
+
+    def _on_state(self, msg):
+        values = common.parse_diagnostic_values(msg)
+        with self._lock:
+            self.state = {'level': ord(msg.level), 'message': msg.message,
+                          'received': time.monotonic(), **values}
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
+            if status.name not in (self.shaper, self.controller, self.axis) and \
+                    not status.name.startswith(self.namespace.rstrip('/') + '/'):
+                continue
             values = common.parse_diagnostic_values(status)
             with self._lock:
                 self.diagnostics[status.name] = {'level': ord(status.level),
                                                  'message': status.message, **values}
 
     def health(self) -> dict:
-        """Counters that tell an overloaded machine (from /diagnostics, 1 Hz): wall time
-        the simulated axis dropped and trips of the controller's watchdog, so far."""
+        """Counters that tell an overloaded machine (from /diagnostics, 1 Hz): model time
+        the simulated axis paused and trips of the controller's watchdog, so far."""
         with self._lock:
-            sim = self.diagnostics.get('/axis_sim_node', {})
-            controller = self.diagnostics.get('/controller_node', {})
+            sim = self.diagnostics.get(self.axis, {})
+            controller = self.diagnostics.get(self.controller, {})
         return {'sim_dropped_s': float(sim.get('dropped_time_s', 0.0)),
                 'watchdog_trips': int(controller.get('watchdog_trips', 0))}
 
     def shaper_status(self) -> dict:
-        """The latest /diagnostics values of shaper_node (empty before the first)."""
+        """The latest /diagnostics values of the shaper (empty before the first)."""
         with self._lock:
-            return dict(self.diagnostics.get(SHAPER_NODE, {}))
+            return dict(self.diagnostics.get(self.shaper, {}))
+
+    def shaper_state(self) -> dict:
+        """The latest values of the shaper's ~/state (empty before the first)."""
+        with self._lock:
+            return dict(self.state)
 
     # -- time and waiting ----------------------------------------------------------------
     def now(self) -> float:
@@ -216,8 +275,9 @@ class ShaperClient:
 
     def wait_for_graph(self, timeout: float = 30.0, topics=None, controller=True) -> None:
         """Block until the shaper's services answer, ``topics`` (default: the subscribed
-        ones) flow and, with ``controller``, the controller reports (diagnostics, 1 Hz) its
-        loop closed and its output fully ramped in, so a move started now is tracked."""
+        ones) flow and, with ``controller``, the controller reports (diagnostics, 1 Hz) that
+        it tracks the setpoint with its output fully ramped in, so a move started now is
+        tracked."""
         topics = self.subscribed if topics is None else set(topics)
         if not topics <= self.subscribed:
             raise ValueError(f'topics {sorted(topics - self.subscribed)} are not subscribed')
@@ -225,19 +285,23 @@ class ShaperClient:
 
         def left():
             return max(0.0, deadline - time.monotonic())
-        for client in self._triggers.values():
+        for name in ('start_move', 'stop', 'identify'):
+            client = self._triggers[name]
             if not client.wait_for_service(timeout_sec=left()):
                 raise TimeoutError(f'service {client.srv_name} not available')
         if not self._parameters.wait_for_services(left()):
-            raise TimeoutError(f'parameter services of {SHAPER_NODE} not available')
+            raise TimeoutError(f'parameter services of {self.shaper} not available')
         self.wait_for(lambda: set(topics) <= set(self.latest), left(), ', '.join(topics))
+        self.wait_for(lambda: self.shaper_state().get('state') not in (None, 'waiting'),
+                      left(), f'{self.shaper} holding a position')
         if controller:
-            self.wait_for(self._controller_ready, left(), 'controller_node tracking')
+            self.wait_for(self._controller_ready, left(), f'{self.controller} tracking')
 
     def _controller_ready(self):
         with self._lock:
-            status = self.diagnostics.get('/controller_node', {})
-        return status.get('watchdog_active') is False and status.get('output_ramp', 0) >= 1
+            status = self.diagnostics.get(self.controller, {})
+        return status.get('watchdog_active') is False and status.get('output_ramp', 0) >= 1 \
+            and status.get('mode') == 'tracking'
 
     def _result(self, future, timeout, what):
         self.wait_for(future.done, timeout, what)
@@ -273,15 +337,16 @@ class ShaperClient:
         response = self._result(future, timeout, self._triggers[name].srv_name)
         return response.success, response.message
 
-    def start_move(self, timeout: float = 5.0):
-        """Call /shaper/start_move; returns (success, message) and, on success, the move dict."""
+    def start_move(self, timeout: float = 10.0):
+        """Call the shaper's start_move; returns (success, message) and, on success, the move
+        dict.  It answers once the move is planned (a time-optimal plan takes a second)."""
         known = len(self.moves)
         success, message = self._trigger('start_move', timeout)
         move = self._wait_new_move(known, timeout) if success else None
         return success, message, move
 
     def stop(self, timeout: float = 5.0):
-        """Call /shaper/stop; returns (success, message) and the stop's move dict, if any.
+        """Call the shaper's stop; returns (success, message) and the stop's move dict, if any.
 
         A stop while nothing moves only keeps the shaper holding: no move dict then.
         """
@@ -289,17 +354,40 @@ class ShaperClient:
         moving = not self._ended()
         success, message = self._trigger('stop', timeout)
         move = None
-        if success and moving:
-            try:
-                move = self._wait_new_move(known, timeout)
-            except TimeoutError:
-                pass        # the move ended just before the call: nothing to stop
+        if success and moving and 'stopping' in message:
+            move = self._wait_new_move(known, timeout)
         return success, message, move
 
-    def identify(self, timeout: float = 30.0):
-        """Call /shaper/identify; returns (success, message), the message with ωn ± σ and
-        ζ ± σ.  It answers after the identification move and the free-swing recording."""
+    def identify(self, timeout: float = 60.0):
+        """Call the shaper's identify; returns (success, message), the message with ωn ± σ
+        and ζ ± σ.  It answers after the identification move, the free-swing recording and
+        the swing-cancelling passes."""
         return self._trigger('identify', timeout)
+
+    def reset_axis(self, timeout: float = 5.0):
+        """Call the simulated axis's reset (load at rest); returns (success, message)."""
+        return self._trigger('reset', timeout)
+
+    def enable(self, on: bool, timeout: float = 5.0):
+        """Ramp the controller's output in (True) or out; returns (success, message)."""
+        future = self._enable.call_async(SetBool.Request(data=bool(on)))
+        response = self._result(future, timeout, self._enable.srv_name)
+        return response.success, response.message
+
+    def send_goal(self, points):
+        """Publish a goal on the shaper's ~/joint_trajectory: ``points`` are (time s,
+        position m[, velocity m/s]) from now; the last point is the target."""
+        message = JointTrajectory(joint_names=[graph.SETPOINT_JOINT])
+        for point in points:
+            time_s, position, *velocity = point
+            message.points.append(JointTrajectoryPoint(
+                positions=[float(position)], velocities=[float(v) for v in velocity],
+                time_from_start=Duration(seconds=float(time_s)).to_msg()))
+        self._goal_pub.publish(message)
+
+    def send_velocity(self, velocity):
+        """Publish one operator command (m/s) on the shaper's ~/velocity_command."""
+        self._velocity_pub.publish(Float64MultiArray(data=[float(velocity)]))
 
     def target_for(self, distance: float, timeout: float = 5.0) -> float:
         """A target ``distance`` m from the held position: up if the stroke
@@ -311,12 +399,13 @@ class ShaperClient:
         return start + distance if start + distance <= top else start - distance
 
     def _wait_new_move(self, known, timeout):
-        self.wait_for(lambda: len(self.moves) > known, timeout, f'the move on {common.TOPIC_MOVE}')
+        self.wait_for(lambda: len(self.moves) > known, timeout, f'the move on {self.shaper}/move')
         with self._lock:
             return self.moves[-1]
 
     def _ended(self, settle=0.0):
-        """True once the setpoint stream is past the latest move's end (plus settle s)."""
+        """True once the shaper is idle and the setpoint stream is past the latest move's end
+        (plus settle s)."""
         with self._lock:
             if not self.moves:
                 return True
@@ -324,13 +413,12 @@ class ShaperClient:
                 return False
             move = self.moves[-1]
             stamp = self.latest['setpoint'][0]
-        return stamp >= move['start_time'] + move['duration'] + settle
+            idle = self.state.get('state') in ('idle', 'waiting')
+        return idle and stamp >= move['start_time'] + move['duration'] + settle
 
     def wait_until_idle(self, settle: float = 0.0, timeout: float = 60.0) -> None:
-        """Block until the latest move (or stop) has ended on the setpoint stream, plus settle s.
-
-        A stop published while waiting supersedes the move being waited for.
-        """
+        """Block until the shaper is idle and the latest move (a stop, the goal after it) has
+        ended on the setpoint stream, plus settle s."""
         self.wait_for(lambda: self._ended(settle), timeout, 'the end of the move')
 
     # -- recording -----------------------------------------------------------------------
@@ -353,26 +441,28 @@ class ShaperClient:
     def run_move(self, parameters: dict, settle: float, timeout: float = 60.0):
         """Set ``parameters``, start a move, record it until ``settle`` s after its end.
 
-        Returns (move dict from /shaper/move, recording); raises ValueError with
+        Returns (move dict from the shaper's ~/move, recording); raises ValueError with
         the node's reason if the parameters or the move are refused.
         """
         ok, reason = self.set_parameters(parameters)
         if not ok:
-            raise ValueError(f'parameters refused by {SHAPER_NODE}: {reason}')
+            raise ValueError(f'parameters refused by {self.shaper}: {reason}')
         self.start_recording()
         success, message, move = self.start_move()
         if not success:
             self.take_recording()
-            raise ValueError(f'move refused by {SHAPER_NODE}: {message}')
+            raise ValueError(f'move refused by {self.shaper}: {message}')
         self.wait_until_idle(settle=settle, timeout=timeout)
         return move, self.take_recording()
 
     def close(self) -> None:
         """Stop spinning and release the node and the context."""
-        self._executor.shutdown()
+        if not self._stop.done():
+            self._stop.set_result(True)
+        self._thread.join(timeout=5.0)
+        self._executor.shutdown(timeout_sec=5.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self._context)
-        self._thread.join(timeout=5.0)
 
     def __enter__(self):
         return self

@@ -1,18 +1,28 @@
 """axis_sim_node: the simulated hydraulic axis in real time (stand-in for the rig).
 
 A steady-clock timer at the servo rate advances the rig model (swingfree_ros.rig)
-by the wall time elapsed since the start, in fixed steps of one servo period, with
+to the wall time elapsed since the start, in fixed steps of one servo period, with
 the latest spool command held (zero-order hold).  After each tick it publishes
 
-- ``/axis/joint_states``: the potentiometer readings, joints ``link`` (m) and ``swing`` (rad);
-- ``/axis/true_state``: ground truth; joints ``link`` (position m, velocity m/s, effort =
-  actuator force P1 A1 - P2 A2 in N), ``swing`` (rad, rad/s), ``spool`` (fraction of full
-  stroke, 1/s), ``pressure_a`` and ``pressure_b`` (position = chamber pressure in Pa).
+- ``joint_states``: the potentiometer readings, joints ``link`` (m) and ``swing`` (rad);
+- ``~/true_state``: ground truth; joints ``link`` (position m, velocity m/s, effort =
+  actuator force P1 A1 - P2 A2 in N), ``swing`` (rad, rad/s), ``spool`` (fraction of
+  full stroke, 1/s);
+- ``~/pressure_a``, ``~/pressure_b`` (sensor_msgs/FluidPressure, Pa) at
+  ``pressure_rate_hz``.
 
-If the loop falls behind by more than ``max_catch_up_s`` the excess wall time is
-dropped (reported in the diagnostics) instead of integrating a burst that would make
-it fall further behind.  With ``publish_clock`` the node publishes ``/clock`` with the
-model time, and stamps its messages with it, for nodes run with ``use_sim_time``.
+One clock: every message is stamped with the time of the model state it carries
+(the start's wall time plus the model time).  If the loop falls behind by more than
+``max_catch_up_s`` the model pauses for the excess instead of integrating a burst
+that would make it fall further behind; the stamps then jump by the paused time, so
+a recording shows a gap there (never a stretched signal), and the pause is counted
+and reported.  With ``publish_clock`` the same time goes out on ``/clock``.
+
+Fail-safe valve (a proportional-valve amplifier's behaviour): when no valid spool
+command arrived for ``failsafe_timeout_s`` the spool goes to ``failsafe_command``
+(0: centred, the cylinder holds) and stays there until a fresh command arrives.
+``~/reset`` (std_srvs/Trigger) puts the load at rest, the link where it is (or at
+``reset_position_m`` when that is not negative), without restarting the node.
 """
 import dataclasses
 import math
@@ -23,20 +33,32 @@ from rclpy.node import Node
 from rclpy.time import Time
 from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
+from swingfree_ros import graph
 from swingfree_ros.nodes import common
+from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import make_axis, MODELS, Potentiometers, RigParams
 
-TRUE_STATE_JOINTS = ['link', 'swing', 'spool', 'pressure_a', 'pressure_b']
+TRUE_STATE_JOINTS = ['link', 'swing', 'spool']
+HARDWARE_ID = 'swingfree simulated hydraulic axis'
+
+
+def _templates():
+    measured = Template(lambda m: JointState(name=graph.JOINT_NAMES, position=m), 2)
+    truth = Template(lambda m: JointState(name=TRUE_STATE_JOINTS, position=m[0:3],
+                                          velocity=m[3:6], effort=[m[6], 0.0, 0.0]), 7)
+    pressure = Template(lambda m: FluidPressure(fluid_pressure=m[0], variance=0.0), 1)
+    return measured, truth, pressure
 
 
 class AxisSimNode(Node):
     """Publishes the simulated potentiometers and ground truth; consumes spool commands."""
 
     def __init__(self):
-        super().__init__('axis_sim_node')
+        super().__init__(graph.AXIS_SIM_NODE)
         self.add_on_set_parameters_callback(self._validate)
         self._declare()
         p = self._values()
@@ -57,74 +79,108 @@ class AxisSimNode(Node):
         if any(v is not None for v in overrides.values()):
             rig = rig.with_pendulum(**overrides)
         self.rig = rig
+        self.stroke = rig.cylinder.stroke_m
+        start = p['initial_position_m']
+        if start >= 0.0 and not start <= self.stroke:
+            raise ValueError(f'initial_position_m {start:g} m is outside the stroke '
+                             f'[0, {self.stroke:g}] m')
         self.axis = make_axis(rig, p['model'])
+        self.axis.reset(x=start if start >= 0.0 else None)
         self.model = p['model']
         self.pots = Potentiometers(rig, seed=p['seed'])
         self.publish_clock = p['publish_clock']
-        self.command = self.axis.state.spool
+        self.failsafe_timeout = p['failsafe_timeout_s']
+        self.failsafe_command = p['failsafe_command']
+        self.pressure_every = max(1, int(round(self.rate_hz / p['pressure_rate_hz'])))
+        self.command = self.failsafe_command
         self.commands_received = 0
-        self.bad_commands = 0
         self.last_command_time = None
+        self.failsafe_active = True     # until the first command arrives
+        self.failsafe_engagements = 0
         self.steps = 0
+        self.ticks = 0
         self.dropped_s = 0.0
+        self.drops = 0
+        self.resets = 0
         self.stats = common.loop_stats(self.rate_hz)
+        self.rejections = common.Rejections(self.get_logger())
+        self._measured, self._truth, self._pressure = _templates()
 
-        self.measured_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES,
+        self.measured_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
                                                   common.STREAM_QOS)
-        self.true_pub = self.create_publisher(JointState, common.TOPIC_TRUE_STATE,
+        self.true_pub = self.create_publisher(JointState, graph.TOPIC_TRUE_STATE,
                                               common.STREAM_QOS)
+        self.pressure_pubs = [self.create_publisher(FluidPressure, name, common.STREAM_QOS)
+                              for name in (graph.TOPIC_PRESSURE_A, graph.TOPIC_PRESSURE_B)]
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) \
             if self.publish_clock else None
-        self.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS, self._on_command,
-                                 common.STREAM_QOS)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status)
+        self.create_subscription(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
+                                 self._on_command, common.STREAM_QOS)
+        self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset)
+        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                              self.rejections)
         self._start = None
         self.timer = self.create_timer(self.dt, self._tick,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'axis model {self.model} at {self.rate_hz:g} Hz, omega_n '
-            f'{rig.pendulum.omega_n:.3f} rad/s, start x {self.axis.state.x:.3f} m')
+            f'{rig.pendulum.omega_n:.3f} rad/s, start x {self.axis.state.x:.3f} m; spool '
+            f'{self.failsafe_command:g} until commands arrive and after '
+            f'{1e3 * self.failsafe_timeout:g} ms without one')
 
     def _declare(self):
+        f = common.float_param
         params = [
             ('rig_file', '', common.plain_param(
                 'Rig YAML (swingfree_ros.rig layout); empty = config/rig_default.yaml.',
                 read_only=True)),
             ('model', 'full', common.plain_param('Axis model variant.', read_only=True,
                                                  choices=sorted(MODELS))),
-            ('servo_rate_hz', 500.0, common.float_param(
-                'Simulation/publication rate (Hz).', 10.0, 2000.0, read_only=True)),
-            ('max_catch_up_s', 0.05, common.float_param(
-                'Largest wall-time backlog integrated in one tick (s); more is dropped.',
+            ('servo_rate_hz', 500.0, f('Simulation/publication rate (Hz).', 10.0, 2000.0,
+                                       read_only=True)),
+            ('initial_position_m', -1.0, f(
+                'Where the link starts (m); negative = the rig file\'s start position.',
+                -1.0, 10.0, read_only=True)),
+            ('max_catch_up_s', 0.05, f(
+                'Largest backlog integrated in one tick (s); beyond it the model pauses.',
                 0.001, 1.0, read_only=True)),
-            ('pendulum_period_s', 0.0, common.float_param(
+            ('failsafe_timeout_s', 0.02, f(
+                'No valid spool command for this long: the spool goes to failsafe_command '
+                '(s).', 0.001, 10.0, read_only=True)),
+            ('failsafe_command', 0.0, f(
+                'Fail-safe spool position (fraction of full stroke; 0 = centred).', -1.0, 1.0,
+                read_only=True)),
+            ('pressure_rate_hz', 50.0, f('Rate of the chamber pressure topics (Hz).', 1.0,
+                                         2000.0, read_only=True)),
+            ('reset_position_m', -1.0, f(
+                '~/reset puts the link here (m); negative = where it is.', -1.0, 10.0)),
+            ('pendulum_period_s', 0.0, f(
                 'True pendulum period (s) for robustness runs; 0 = from the rig file.',
                 0.0, 20.0, read_only=True)),
-            ('pendulum_mass_kg', 0.0, common.float_param(
+            ('pendulum_mass_kg', 0.0, f(
                 'True object mass (kg); 0 = from the rig file.', 0.0, 1000.0,
                 read_only=True)),
-            ('pendulum_cg_distance_m', 0.0, common.float_param(
+            ('pendulum_cg_distance_m', 0.0, f(
                 'True hook-to-CG distance (m); 0 = from the rig file.', 0.0, 10.0,
                 read_only=True)),
-            ('pendulum_inertia_cg_kg_m2', -1.0, common.float_param(
+            ('pendulum_inertia_cg_kg_m2', -1.0, f(
                 'True inertia about the CG (kg m^2); negative = from the rig file.', -1.0,
                 100.0, read_only=True)),
             ('seed', 0, common.int_param('Seed of the potentiometer noise.', 0, 2 ** 31 - 1,
                                          read_only=True)),
             ('publish_clock', False, common.plain_param(
-                'Publish /clock with the model time and stamp messages with it.',
-                read_only=True)),
+                'Publish /clock with the time of the model state.', read_only=True)),
         ]
         self.declare_parameters('', params)
 
     def _values(self):
-        names = ('rig_file', 'model', 'servo_rate_hz', 'max_catch_up_s', 'pendulum_period_s',
-                 'pendulum_mass_kg', 'pendulum_cg_distance_m', 'pendulum_inertia_cg_kg_m2', 'seed',
-                 'publish_clock')
+        names = ('rig_file', 'model', 'servo_rate_hz', 'initial_position_m', 'max_catch_up_s',
+                 'failsafe_timeout_s', 'failsafe_command', 'pressure_rate_hz',
+                 'pendulum_period_s', 'pendulum_mass_kg', 'pendulum_cg_distance_m',
+                 'pendulum_inertia_cg_kg_m2', 'seed', 'publish_clock')
         return {name: self.get_parameter(name).value for name in names}
 
-    @staticmethod
-    def _validate(parameters):
+    def _validate(self, parameters):
         for param in parameters:
             if param.name == 'model' and param.value not in MODELS:
                 return SetParametersResult(
@@ -134,51 +190,94 @@ class AxisSimNode(Node):
             if isinstance(param.value, float) and not math.isfinite(param.value):
                 return SetParametersResult(successful=False,
                                            reason=f'{param.name} must be finite')
+            if param.name == 'reset_position_m' and hasattr(self, 'stroke') \
+                    and param.value > self.stroke:
+                return SetParametersResult(
+                    successful=False, reason=f'reset_position_m {param.value:g} m is beyond '
+                                             f'the stroke [0, {self.stroke:g}] m')
         return SetParametersResult(successful=True)
 
+    # -- inputs ---------------------------------------------------------------------------
     def _on_command(self, message):
-        if len(message.data) < 1 or not math.isfinite(message.data[0]):
-            self.bad_commands += 1
-            return
-        self.command = message.data[0]
+        if len(message.data) != 1:
+            return self.rejections.reject('valve_command', f'{len(message.data)} values, '
+                                                           'expected [u]')
+        value = message.data[0]
+        if not math.isfinite(value) or abs(value) > 1.0:
+            return self.rejections.reject('valve_command', 'not a spool command in [-1, 1]')
+        self.command = value
         self.commands_received += 1
         self.last_command_time = common.monotonic()
+        if self.failsafe_active:
+            self.failsafe_active = False
+            if self.failsafe_engagements:
+                self.get_logger().info('fresh spool commands: fail-safe released')
 
+    def _on_reset(self, request, response):
+        state = self.axis.state
+        target = self.get_parameter('reset_position_m').value
+        x = state.x if target < 0.0 else target
+        if not 0.0 <= x <= self.stroke:
+            response.success = False
+            response.message = f'the link ({x:.4f} m) is outside the stroke [0, {self.stroke}] m'
+            return response
+        self.axis.reset(x=x)
+        self.axis.t = state.t           # the model's clock goes on (stamps stay monotonic)
+        self.resets += 1
+        response.success = True
+        response.message = (f'load at rest, link at {x:.4f} m (was {state.x:.4f} m, swing '
+                            f'{math.degrees(state.theta):.3f} deg)')
+        self.get_logger().info(f'reset: {response.message}')
+        return response
+
+    # -- the model ------------------------------------------------------------------------
     def _tick(self):
         now = common.monotonic()
         self.stats.tick(now)
         if self._start is None:
             self._start = now
+            self._epoch_ns = self.get_clock().now().nanoseconds - int(self.axis.state.t * 1e9)
+        if not self.failsafe_active and now - self.last_command_time > self.failsafe_timeout:
+            self.failsafe_active = True
+            self.failsafe_engagements += 1
+            self.command = self.failsafe_command
+            self.get_logger().warning(
+                f'no spool command for {1e3 * self.failsafe_timeout:g} ms: spool to the '
+                f'fail-safe position {self.failsafe_command:g}', throttle_duration_sec=1.0)
         due = int((now - self._start) / self.dt + 1e-6) - self.steps
         if due > self.max_catch_up_steps:
             skipped = due - self.max_catch_up_steps
             self._start += skipped * self.dt
+            self._epoch_ns += int(round(skipped * self.dt * 1e9))
             self.dropped_s += skipped * self.dt
+            self.drops += 1
+            self.get_logger().warning(
+                f'fell {1e3 * due * self.dt:.0f} ms behind real time: the model paused for '
+                f'{1e3 * skipped * self.dt:.0f} ms (the stamps show the gap)',
+                throttle_duration_sec=1.0)
             due = self.max_catch_up_steps
+        step, command, dt = self.axis.step, self.command, self.dt
         for _ in range(due):
-            self.axis.step(self.command, self.dt)
+            step(command, dt)
         self.steps += due
         self._publish(self.axis.state)
         self.stats.done(common.monotonic())
 
     def _publish(self, state):
+        stamp_ns = self._epoch_ns + int(round(state.t * 1e9))
         if self.publish_clock:
-            stamp = Time(seconds=state.t).to_msg()
-            self.clock_pub.publish(ClockMsg(clock=stamp))
-        else:
-            stamp = self.get_clock().now().to_msg()
+            self.clock_pub.publish(ClockMsg(clock=Time(nanoseconds=stamp_ns).to_msg()))
         x_meas, theta_meas = self.pots.measure(state.x, state.theta)
-        measured = JointState(name=common.JOINT_NAMES, position=[x_meas, theta_meas])
-        measured.header.stamp = stamp
-        self.measured_pub.publish(measured)
-        cyl = self.rig.cylinder
-        force = state.p1 * cyl.piston_area_m2 - state.p2 * cyl.annulus_area_m2
-        truth = JointState(name=TRUE_STATE_JOINTS,
-                           position=[state.x, state.theta, state.spool, state.p1, state.p2],
-                           velocity=[state.v, state.omega, state.spool_velocity, 0.0, 0.0],
-                           effort=[force, 0.0, 0.0, 0.0, 0.0])
-        truth.header.stamp = stamp
-        self.true_pub.publish(truth)
+        self.measured_pub.publish(self._measured.bytes_for(stamp_ns, (x_meas, theta_meas)))
+        cylinder = self.rig.cylinder
+        force = state.p1 * cylinder.piston_area_m2 - state.p2 * cylinder.annulus_area_m2
+        self.true_pub.publish(self._truth.bytes_for(stamp_ns, (
+            state.x, state.theta, state.spool, state.v, state.omega, state.spool_velocity,
+            force)))
+        self.ticks += 1
+        if self.ticks % self.pressure_every == 0:
+            for publisher, pressure in zip(self.pressure_pubs, (state.p1, state.p2)):
+                publisher.publish(self._pressure.bytes_for(stamp_ns, (pressure,)))
 
     def _status(self):
         state = self.axis.state
@@ -187,16 +286,23 @@ class AxisSimNode(Node):
         level, message = common.OK, 'running'
         if self.commands_received == 0:
             level, message = common.WARN, 'no spool command received yet'
-        at_end_stop = not 0.0 < state.x < self.rig.cylinder.stroke_m
+        elif self.failsafe_active:
+            level, message = common.ERROR, (f'fail-safe: no spool command for {age:.3f} s, '
+                                            f'spool at {self.failsafe_command:g}')
+        at_end_stop = not 0.0 < state.x < self.stroke
         if at_end_stop:
             level, message = common.WARN, f'link at an end stop (x = {state.x:.4f} m)'
+        if self.drops and level == common.OK:
+            level, message = common.WARN, (f'model paused {self.drops} times '
+                                           f'({self.dropped_s:.3f} s) behind real time')
         values = {'model': self.model, 'model_time_s': state.t, 'link_m': state.x,
                   'at_end_stop': at_end_stop,
                   'swing_rad': state.theta, 'spool_command': self.command,
                   'commands_received': self.commands_received,
-                  'bad_commands': self.bad_commands, 'command_age_s': age,
-                  'dropped_time_s': self.dropped_s,
-                  'omega_n_rad_s': self.rig.pendulum.omega_n}
+                  'command_age_s': age, 'failsafe_active': self.failsafe_active,
+                  'failsafe_engagements': self.failsafe_engagements,
+                  'dropped_time_s': self.dropped_s, 'drops': self.drops,
+                  'resets': self.resets, 'omega_n_rad_s': self.rig.pendulum.omega_n}
         return level, message, values
 
 

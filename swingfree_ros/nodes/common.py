@@ -1,11 +1,13 @@
-"""What every swingfree node shares: topic names, QoS, parameter descriptors,
-the 1 Hz diagnostics and the Jazzy run/shutdown idiom.
+"""What every swingfree node shares: QoS, parameter descriptors, the 1 Hz diagnostics,
+counted rejection of bad messages, answers that come later than their request, and the
+run/shutdown idiom on rclpy's EventsExecutor.
 
-QoS follows docs/architecture.md: reliable everywhere (whatever reaches a bag
-must be reliable, and a best-effort publisher never meets a reliable
-subscriber); the plan and the move description are transient-local depth 1,
-so a recorder or tool that starts late still gets the current move.
+QoS follows docs/ros.md: reliable everywhere (whatever reaches a bag must be
+reliable, and a best-effort publisher never meets a reliable subscriber); the plan
+and the move description are transient-local depth 1, so a recorder or tool that
+starts late still gets the current move.
 """
+import collections
 import signal
 import sys
 import time
@@ -14,13 +16,12 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 
-from swingfree_ros.graph import (  # noqa: F401 (the nodes use them as common.<NAME>)
-    JOINT_NAMES, SERVICE_ENABLE, SERVICE_IDENTIFY, SERVICE_START_MOVE, SERVICE_STOP,
-    SETPOINT_JOINT, TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE,
-    TOPIC_PLAN, TOPIC_SETPOINT, TOPIC_TRUE_STATE)
+from swingfree_ros import graph
 from swingfree_ros.timing import LoopStats
 
 
@@ -35,6 +36,12 @@ DIAGNOSTICS_QOS = STREAM_QOS
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
+
+#: Signals that stop a node cleanly (SIGHUP: the terminal it ran in went away).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: EventsExecutor.spin() without a timeout never dispatches in rclpy 7.1 (measured); the
+#: spin loop therefore waits in long finite slices.
+_SPIN_SLICE_S = 3600.0
 
 
 def float_param(description: str, low: float, high: float, read_only=False):
@@ -66,25 +73,62 @@ def loop_stats(rate_hz: float) -> LoopStats:
 
 
 def monotonic() -> float:
-    """The clock loop statistics use: steady, independent of sim time."""
+    """The clock loop statistics and watchdogs use: steady, independent of sim time."""
     return time.monotonic()
+
+
+def stamp_seconds(stamp) -> float:
+    """builtin_interfaces/Time as float seconds."""
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class Rejections:
+    """Messages refused by a node, counted per reason (shown in /diagnostics).
+
+    A rejected message never acts; the first of each reason is logged, later ones
+    only counted, so a flood of bad input cannot flood the log.
+    """
+
+    def __init__(self, logger):
+        self._logger = logger
+        self.counts = collections.Counter()
+        self.last = ''
+
+    def reject(self, topic, reason):
+        key = f'{topic}: {reason}'
+        if not self.counts[key]:
+            self._logger.warning(f'rejected a message on {topic}: {reason} '
+                                 '(further ones are counted in /diagnostics)')
+        self.counts[key] += 1
+        self.last = key
+        return None
+
+    def values(self):
+        out = {'rejected_messages': sum(self.counts.values())}
+        out.update({f'rejected {key}': count for key, count in self.counts.items()})
+        if self.last:
+            out['last_rejection'] = self.last
+        return out
 
 
 class Diagnostics:
     """Publishes one DiagnosticStatus for the node on /diagnostics at 1 Hz.
 
     ``status_fn()`` returns ``(level, message, {key: value})`` with the node's own
-    state (watchdog, limits, ...); the loop-timing figures of ``stats`` are added.
-    The timer runs on the steady clock so diagnostics keep coming under sim time.
+    state (watchdog, limits, ...); the loop-timing figures of ``stats`` and the
+    rejected-message counts of ``rejections`` are added.  The timer runs on the steady
+    clock so diagnostics keep coming under sim time.  ``hardware_id`` names what the
+    node stands for (the simulated axis, the valve's controller, ...).
     """
 
-    def __init__(self, node, stats: LoopStats, status_fn, hardware_id='swingfree_sim',
+    def __init__(self, node, stats: LoopStats, status_fn, hardware_id, rejections=None,
                  period_s=1.0):
         self._node = node
         self.stats = stats
         self._status_fn = status_fn
         self._hardware_id = hardware_id
-        self._publisher = node.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS,
+        self.rejections = rejections
+        self._publisher = node.create_publisher(DiagnosticArray, graph.TOPIC_DIAGNOSTICS,
                                                 DIAGNOSTICS_QOS)
         self._timer = node.create_timer(period_s, self.publish,
                                         clock=rclpy.clock.Clock(
@@ -96,12 +140,11 @@ class Diagnostics:
         figures = self.stats.snapshot()
         if figures['gaps'] and level == OK:
             level, message = WARN, f'{message}; {figures["gaps"]} loop gaps'
-        values = {**{k: _format(v) for k, v in figures.items()},
-                  **{k: _format(v) for k, v in values.items()}}
-        return DiagnosticStatus(
-            level=level, name=self._node.get_fully_qualified_name(), message=message,
-            hardware_id=self._hardware_id,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        extra = self.rejections.values() if self.rejections is not None else {}
+        if extra.get('rejected_messages') and level == OK:
+            level, message = WARN, f'{message}; {extra["rejected_messages"]} messages rejected'
+        return make_status(self._node.get_fully_qualified_name(), level, message,
+                           self._hardware_id, {**figures, **extra, **values})
 
     def publish(self):
         message = DiagnosticArray()
@@ -110,7 +153,14 @@ class Diagnostics:
         self._publisher.publish(message)
 
 
-def _format(value) -> str:
+def make_status(name, level, message, hardware_id, values) -> DiagnosticStatus:
+    """A DiagnosticStatus with ``values`` as key/value strings."""
+    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
+                            values=[KeyValue(key=k, value=format_value(v))
+                                    for k, v in values.items()])
+
+
+def format_value(value) -> str:
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
@@ -136,47 +186,103 @@ def parse_diagnostic_values(status: DiagnosticStatus) -> dict:
     return out
 
 
-class _StopRequest:
-    """Set by SIGINT/SIGTERM; the spin loop checks it between callbacks."""
+class LaterAnswers:
+    """Services whose answer may come after the request returns.
 
-    def __init__(self):
-        self.signal = None
+    The EventsExecutor answers a service with whatever its callback returns, at once,
+    and a callback must not wait (it would stop the servo loop).  So these services
+    live on a companion node that no executor spins (same namespace; names resolved
+    by the owning node, remappings included); :meth:`take` hands over the requests
+    waiting, each with an ``answer(success, message)`` to call when the outcome is
+    known.  The owning node calls :meth:`take` from a timer.
+    """
 
-    def __call__(self, signum, frame):
-        self.signal = signum
+    def __init__(self, node, suffix='_requests'):
+        self._owner = node
+        self._inbox = rclpy.create_node(
+            f'{node.get_name()}{suffix}', namespace=node.get_namespace(), context=node.context,
+            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+        self._services = []
+
+    def add(self, srv_type, name, handler):
+        """Serve ``name`` (resolved as the owning node would); ``handler(request, answer)``."""
+        full_name = self._owner.resolve_service_name(name)
+        service = self._inbox.create_service(srv_type, full_name, _never_called)
+        self._services.append((service, handler))
+        return full_name
+
+    def take(self):
+        """Hand every waiting request to its handler (cheap when none waits)."""
+        for service, handler in self._services:
+            while True:
+                with service.handle:
+                    taken = service.handle.service_take_request(service.srv_type.Request)
+                if taken is None or taken[0] is None:
+                    break
+                request, header = taken
+                handler(request, _Answer(service, header))
+
+    def destroy(self):
+        self._inbox.destroy_node()
+
+
+class _Answer:
+    """Sends the response of one request, once."""
+
+    __slots__ = ('_service', '_header', 'sent')
+
+    def __init__(self, service, header):
+        self._service, self._header, self.sent = service, header, False
+
+    def __call__(self, success, message):
+        if self.sent:
+            return
+        self.sent = True
+        response = self._service.srv_type.Response(success=bool(success), message=str(message))
+        self._service.send_response(response, self._header)
+
+
+def _never_called(request, response):
+    raise AssertionError('the companion node is never spun')
 
 
 def run_node(node_factory, args=None) -> int:
-    """Create the node, spin it, and shut down cleanly on Ctrl-C or SIGTERM.
+    """Create the node, spin it on the EventsExecutor, shut down cleanly on a signal.
 
-    rclpy's own signal handlers are not installed: with them the context is shut
-    down from a signal thread while the executor builds its next wait set, which
-    here ended in RCLError tracebacks, 'Exception ignored in Future.__del__' and
-    occasionally a hang.  Instead SIGINT/SIGTERM set a flag that the spin loop
-    checks at least every 0.1 s; then the node is destroyed and rclpy shut down.
-    The Jazzy idiom still covers a shutdown from elsewhere (KeyboardInterrupt,
-    ExternalShutdownException).  A bad parameter or file at start-up is reported
-    in one line and exits with 2.
+    rclpy's own signal handlers are not installed (with them a signal shuts the
+    context down under the executor's feet; with the EventsExecutor the spin then
+    never returns).  Instead SIGINT/SIGTERM/SIGHUP complete a Future that the spin
+    waits for: the handler runs between two callbacks (every node has timers), the
+    executor returns after the callback in progress, and the node is destroyed in
+    order (a recorder closes its bag, a shaper stops its workers).  A bad parameter
+    or file at start-up is reported in one line and exits with 2.
     """
-    stop = _StopRequest()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, stop)
+    stop = Future()
+
+    def request_stop(signum, frame):
+        if not stop.done():
+            stop.set_result(signum)
+    previous = {signum: signal.signal(signum, request_stop) for signum in STOP_SIGNALS}
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
-    node = None
+    node = executor = None
     status = 0
     try:
         node = node_factory()
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
-        while stop.signal is None and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        while not stop.done() and rclpy.ok():
+            executor.spin_until_future_complete(stop, timeout_sec=_SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ParameterException, ValueError, OSError) as error:
         print(f'{getattr(node_factory, "__name__", "node")}: error: {error}', file=sys.stderr)
         status = 2
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     return status

@@ -1,23 +1,28 @@
-"""controller_node: closes the link position loop at the servo rate (paper Fig. 12).
+"""controller_node: closes the link position loop (paper Fig. 12) on every measurement.
 
-Each tick it takes the latest setpoint (``/shaper/setpoint``, joint ``link``: position
-and velocity) and the latest potentiometer reading (``/axis/joint_states``), runs
-swingfree_ros.control.PositionController and publishes the spool command on
-``/controller/commands`` (Float64MultiArray ``[u]``, u in -1..1; the ros2_control
-forward-command convention).
+Each ``joint_states`` measurement (the potentiometers) is answered at once with a
+spool command on ``valve_command`` (Float64MultiArray ``[u]``, u in -1..1, the
+ros2_control forward-command convention), computed by
+swingfree_ros.control.PositionController from the latest ``setpoint`` (joint
+``link``: position and velocity).  Computing on the measurement instead of on a
+timer of its own takes one callback instead of two per period and answers with
+the least delay; the step dt comes from the measurements' stamps (the sensor's
+clock), so the loop is as deterministic as the sensor.  ``compute_on: timer``
+computes on a timer at the servo rate instead.
 
 Safety behaviour:
+- the reference is the setpoint only while the controller *tracks*: it starts
+  (and comes back from a watchdog trip) *holding* the measured position, its output
+  ramped in, and tracks a setpoint only once one arrives within ``capture_band_m``
+  of the measured link (a restarted controller never chases a distant setpoint);
+- a setpoint that jumps farther than the rig could move since the last one, lies
+  outside the stroke or is not finite is rejected (counted); a jump also returns
+  the controller to holding the measured position;
 - watchdog: no measurement for ``watchdog_timeout_s`` → the command goes to 0 (spool
-  centred, the cylinder holds), the controller is reset and the state is reported in
-  the log and the diagnostics; when measurements return the output ramps back in;
-- no setpoint yet → hold the first measured position; a setpoint stream that stops
-  → hold its last position with zero velocity feed-forward;
-- ``/controller/enable`` (std_srvs/SetBool) ramps the output in or out over
-  ``enable_ramp_s`` (the controller's own ramp), never a step on the valve.
-
-Gains are parameters; their defaults are ControllerGains.for_rig(the default rig)
-(feed-forward = inverse full-spool speeds, overlap compensated) and they can be
-changed at run time (validated by ControllerGains).
+  centred, the cylinder holds), repeated while it lasts, reported in the log and the
+  diagnostics; a setpoint stream that stops → hold its last position with zero
+  velocity feed-forward;
+- ``~/enable`` (std_srvs/SetBool) ramps the output in or out over ``enable_ramp_s``.
 """
 import dataclasses
 import math
@@ -30,9 +35,12 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
+from swingfree_ros import graph
 from swingfree_ros.control import ControllerGains, PositionController
 from swingfree_ros.nodes import common
+from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
+from swingfree_ros.rig.limits import hard_limits
 
 GAIN_RANGES = {  # parameter: (description, low, high); ControllerGains validates too
     'kp_per_m': ('Proportional gain (1/m: spool fraction per m of error).', 0.0, 1e4),
@@ -45,61 +53,97 @@ GAIN_RANGES = {  # parameter: (description, low, high); ControllerGains validate
     'overlap_band': ('Command band scaled linearly around zero (fraction).', 1e-6, 0.5),
     'enable_ramp_s': ('Ramp time of enable/disable (s).', 0.0, 60.0),
 }
+HARDWARE_ID = 'swingfree valve controller'
+#: a setpoint may move this much faster than the rig can (m/s per m/s), plus one
+#: sensor count of slack, before it counts as a jump.
+JUMP_SPEED_FACTOR = 2.0
+JUMP_SLACK_M = 1e-3
+HOLDING, TRACKING = 'holding', 'tracking'
+
+
+def _command_template():
+    return Template(lambda markers: Float64MultiArray(data=[markers[0]]), 1, stamped=False)
 
 
 class ControllerNode(Node):
-    """Setpoint + measurement in, spool command out, at the servo rate."""
+    """Measurement in, spool command out; setpoints tracked once captured."""
 
     def __init__(self):
-        super().__init__('controller_node')
+        super().__init__(graph.CONTROLLER_NODE)
         self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._declare()
-        self.rate_hz = self.get_parameter('servo_rate_hz').value
+        p = self.get_parameter
+        self.rate_hz = p('servo_rate_hz').value
         self.period = 1.0 / self.rate_hz
-        self.watchdog_timeout = self.get_parameter('watchdog_timeout_s').value
-        self.controller = PositionController(self._gains_from_parameters(),
-                                             enabled=self.get_parameter('enabled').value)
-        self.user_enabled = self.controller.enabled
-        self.x_ref = None
+        self.watchdog_timeout = p('watchdog_timeout_s').value
+        self.capture_band = p('capture_band_m').value
+        rig_file = p('rig_file').value
+        self.hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
+                                else RigParams.default())
+        self.controller = PositionController(self._gains_from_parameters(), enabled=False)
+        self.user_enabled = p('enabled').value
+        self.mode = HOLDING
+        self.x_hold = None
+        self.x_ref = None               # the latest accepted setpoint (position, velocity)
         self.v_ref = 0.0
         self.setpoint_time = None
         self.x_meas = None
         self.measurement_time = None
-        self.watchdog_active = True   # until the first measurement arrives
+        self.measurement_stamp = None
+        self.watchdog_active = True     # until the first measurement arrives
         self.watchdog_trips = 0
+        self.captures = 0
         self.u = 0.0
-        self._last_tick_clock = None
         self.stats = common.loop_stats(self.rate_hz)
+        self.rejections = common.Rejections(self.get_logger())
+        self._command = _command_template()
 
-        self.command_pub = self.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS,
+        self.command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
                                                  common.STREAM_QOS)
-        self.create_subscription(JointTrajectory, common.TOPIC_SETPOINT, self._on_setpoint,
+        self.create_subscription(JointTrajectory, graph.TOPIC_SETPOINT, self._on_setpoint,
                                  common.STREAM_QOS)
-        self.create_subscription(JointState, common.TOPIC_JOINT_STATES, self._on_measurement,
+        self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_measurement,
                                  common.STREAM_QOS)
-        self.create_service(SetBool, common.SERVICE_ENABLE, self._on_enable)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status)
-        self.timer = self.create_timer(self.period, self._tick)
+        self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable)
+        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                              self.rejections)
+        self.compute_on_timer = p('compute_on').value == 'timer'
+        if self.compute_on_timer:
+            self.create_timer(self.period, self._on_timer)
+        self.create_timer(self.watchdog_timeout / 4.0, self._watchdog)
         self.get_logger().info(
-            f'position controller at {self.rate_hz:g} Hz, kp {self.controller.gains.kp_per_m:g}'
-            f' 1/m, watchdog {self.watchdog_timeout:g} s, '
-            f'{"enabled" if self.user_enabled else "disabled"}')
+            f'position controller on every {"tick" if self.compute_on_timer else "measurement"}'
+            f' ({self.rate_hz:g} Hz), kp {self.controller.gains.kp_per_m:g} 1/m, watchdog '
+            f'{self.watchdog_timeout:g} s, {"enabled" if self.user_enabled else "disabled"};'
+            ' holding the measured position until a setpoint within '
+            f'{1e3 * self.capture_band:g} mm arrives')
 
     def _declare(self):
+        f = common.float_param
         params = [
-            ('servo_rate_hz', 500.0, common.float_param('Control loop rate (Hz).', 10.0, 2000.0,
-                                                        read_only=True)),
-            ('watchdog_timeout_s', 0.1, common.float_param(
+            ('servo_rate_hz', 500.0, f('Control loop rate (Hz): the measurements\' rate, or '
+                                       'the timer\'s with compute_on timer.', 10.0, 2000.0,
+                                       read_only=True)),
+            ('compute_on', 'measurement', common.plain_param(
+                'What triggers a control step.', read_only=True,
+                choices=['measurement', 'timer'])),
+            ('watchdog_timeout_s', 0.1, f(
                 'No measurement for this long centres the valve (s).', 0.001, 10.0,
                 read_only=True)),
+            ('capture_band_m', 0.01, f(
+                'A setpoint is tracked only once it comes this close to the measured link '
+                '(m); until then the measured position is held.', 1e-4, 1.0, read_only=True)),
+            ('rig_file', '', common.plain_param(
+                'Rig YAML whose stroke and speed bound a plausible setpoint; empty = the '
+                "package's config/rig_default.yaml.", read_only=True)),
             ('enabled', True, common.plain_param('Start with the output enabled.',
                                                  read_only=True)),
         ]
         for name, (description, low, high) in GAIN_RANGES.items():
             default = float(getattr(self._gain_defaults, name))
-            params.append((name, default, common.float_param(description, low, high)))
+            params.append((name, default, f(description, low, high)))
         self.declare_parameters('', params)
 
     def _gains_from_parameters(self, changed=()):
@@ -112,6 +156,9 @@ class ControllerNode(Node):
             if isinstance(param.value, float) and not math.isfinite(param.value):
                 return SetParametersResult(successful=False,
                                            reason=f'{param.name} must be finite')
+            if param.name == 'compute_on' and param.value not in ('measurement', 'timer'):
+                return SetParametersResult(successful=False, reason='compute_on must be '
+                                           f'measurement or timer, got {param.value!r}')
         gains = [p for p in parameters if p.name in GAIN_RANGES]
         if gains and hasattr(self, 'controller'):
             try:
@@ -121,38 +168,79 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply(self, parameters):
-        """After a successful set: the controller uses the new gains from the next tick."""
+        """After a successful set: the controller uses the new gains from the next step."""
         gains = [p for p in parameters if p.name in GAIN_RANGES]
         if gains and hasattr(self, 'controller'):
             self.controller.gains = self._gains_from_parameters()
             self.get_logger().info('gains changed: ' + ', '.join(
                 f'{p.name}={p.value:g}' for p in gains))
 
+    # -- inputs ---------------------------------------------------------------------------
     def _on_setpoint(self, message):
+        names = message.joint_names
+        if graph.SETPOINT_JOINT not in names:
+            return self.rejections.reject('setpoint', f'no joint {graph.SETPOINT_JOINT!r} in '
+                                                      f'{list(names)}')
         if not message.points:
-            return
-        names = list(message.joint_names)
-        index = names.index(common.SETPOINT_JOINT) if common.SETPOINT_JOINT in names else 0
+            return self.rejections.reject('setpoint', 'no point')
+        index = names.index(graph.SETPOINT_JOINT)
         point = message.points[0]
-        if len(point.positions) <= index or not math.isfinite(point.positions[index]):
-            return
-        self.x_ref = point.positions[index]
-        velocity = point.velocities[index] if len(point.velocities) > index else 0.0
-        self.v_ref = velocity if math.isfinite(velocity) else 0.0
-        self.setpoint_time = common.monotonic()
+        if len(point.positions) != len(names) or len(point.velocities) not in (0, len(names)):
+            return self.rejections.reject('setpoint', 'values do not match the joints')
+        position = point.positions[index]
+        velocity = point.velocities[index] if len(point.velocities) else 0.0
+        if not (math.isfinite(position) and math.isfinite(velocity)):
+            return self.rejections.reject('setpoint', 'not finite')
+        hard = self.hard
+        if not hard.min_position <= position <= hard.max_position:
+            return self.rejections.reject('setpoint', 'outside the stroke')
+        if abs(velocity) > JUMP_SPEED_FACTOR * hard.max_velocity:
+            return self.rejections.reject('setpoint', 'faster than the rig can move')
+        now = common.monotonic()
+        if self.mode == TRACKING and self.x_ref is not None:
+            allowed = JUMP_SPEED_FACTOR * hard.max_velocity * (now - self.setpoint_time) \
+                + JUMP_SLACK_M
+            if abs(position - self.x_ref) > allowed:
+                self._hold_measured(f'the setpoint jumped by {position - self.x_ref:+.4f} m')
+                return self.rejections.reject('setpoint', 'jumped farther than the rig moves')
+        self.x_ref, self.v_ref, self.setpoint_time = position, velocity, now
+        if self.mode == HOLDING and self.x_meas is not None and not self.watchdog_active \
+                and abs(position - self.x_meas) <= self.capture_band:
+            self.mode = TRACKING
+            self.captures += 1
+            self.get_logger().info(f'tracking the setpoint from {position:.4f} m (measured '
+                                   f'{self.x_meas:.4f} m)')
 
     def _on_measurement(self, message):
-        names = list(message.name)
-        index = names.index('link') if 'link' in names else 0
-        if len(message.position) <= index or not math.isfinite(message.position[index]):
-            return
-        self.x_meas = message.position[index]
+        names = message.name
+        if 'link' not in names:
+            return self.rejections.reject('joint_states', f'no joint link in {list(names)}')
+        if len(message.position) != len(names):
+            return self.rejections.reject('joint_states', 'positions do not match the joints')
+        position = message.position[names.index('link')]
+        hard = self.hard
+        margin = 0.1 * (hard.max_position - hard.min_position)
+        if not math.isfinite(position) or not \
+                hard.min_position - margin <= position <= hard.max_position + margin:
+            return self.rejections.reject('joint_states', 'link position not finite or '
+                                                          'outside the sensor range')
+        stamp = common.stamp_seconds(message.header.stamp)
+        dt = self.period if self.measurement_stamp is None else stamp - self.measurement_stamp
+        self.measurement_stamp = stamp
+        self.x_meas = position
         self.measurement_time = common.monotonic()
+        if not self.compute_on_timer:
+            self._step(dt)
+
+    def _on_timer(self):
+        if self.x_meas is not None and not self._stale(common.monotonic()):
+            self._step(self.period)
 
     def _on_enable(self, request, response):
         self.user_enabled = bool(request.data)
         if self.user_enabled:
-            self.controller.enable()
+            if not self.watchdog_active:
+                self.controller.enable()
         else:
             self.controller.disable()
         ramp = self.controller.gains.enable_ramp_s
@@ -162,59 +250,76 @@ class ControllerNode(Node):
         self.get_logger().info(response.message)
         return response
 
-    def _tick(self):
-        now = common.monotonic()
-        self.stats.tick(now)
-        clock_now = self.get_clock().now().nanoseconds * 1e-9
-        dt = self.period if self._last_tick_clock is None else clock_now - self._last_tick_clock
-        self._last_tick_clock = clock_now
+    # -- the loop -------------------------------------------------------------------------
+    def _step(self, dt):
+        """One control step on the latest measurement; publishes the command."""
+        self.stats.tick(common.monotonic())
+        now = self.measurement_time
+        if self.watchdog_active:
+            self.watchdog_active = False
+            self._hold_measured('measurements arrived' if not self.watchdog_trips else
+                                'measurements back after the watchdog')
+            if self.user_enabled:
+                self.controller.enable()
         dt = min(max(dt, 0.1 * self.period), 10.0 * self.period)
-        stale = self.measurement_time is None or now - self.measurement_time > \
-            self.watchdog_timeout
-        if stale:
-            if not self.watchdog_active:
-                self.watchdog_active = True
-                self.watchdog_trips += 1
-                self.get_logger().warning(
-                    f'watchdog: no measurement for {self.watchdog_timeout:g} s, '
-                    'valve centred (command 0)')
-            self.controller.reset(enabled=False)
-            self.u = 0.0
+        if self.mode == TRACKING and now - self.setpoint_time > self.watchdog_timeout:
+            self.mode = HOLDING
+            self.x_hold = self.x_ref
+            self.get_logger().warning('the setpoint stream stopped: holding its last '
+                                      f'position {self.x_hold:.4f} m')
+        if self.mode == TRACKING:
+            x_ref, v_ref = self.x_ref, self.v_ref
         else:
-            if self.watchdog_active:
-                self.watchdog_active = False
-                if self.watchdog_trips:
-                    self.get_logger().info('watchdog: measurements back, output ramping in')
-                if self.user_enabled:
-                    self.controller.enable()
-            if self.x_ref is None:
-                self.x_ref, self.v_ref = self.x_meas, 0.0
-            v_ref = self.v_ref if not self._setpoint_stale(now) else 0.0
-            self.u = self.controller.update(self.x_ref, v_ref, self.x_meas, dt)
-        self.command_pub.publish(Float64MultiArray(data=[self.u]))
+            x_ref, v_ref = self.x_hold, 0.0
+        self.u = self.controller.update(x_ref, v_ref, self.x_meas, dt)
+        self.command_pub.publish(self._command.bytes_for(0, (self.u,)))
         self.stats.done(common.monotonic())
 
-    def _setpoint_stale(self, now):
-        return self.setpoint_time is None or now - self.setpoint_time > self.watchdog_timeout
+    def _hold_measured(self, why):
+        self.mode = HOLDING
+        self.x_hold = self.x_meas
+        self.get_logger().info(f'{why}: holding the measured position {self.x_meas:.4f} m')
+
+    def _stale(self, now):
+        return self.measurement_time is None or now - self.measurement_time > \
+            self.watchdog_timeout
+
+    def _watchdog(self):
+        """Centre the valve while measurements are missing (and say so once)."""
+        if not self._stale(common.monotonic()):
+            return
+        if not self.watchdog_active:
+            self.watchdog_active = True
+            self.watchdog_trips += 1
+            self.get_logger().warning(f'watchdog: no measurement for {self.watchdog_timeout:g}'
+                                      ' s, valve centred (command 0)')
+        self.controller.reset(enabled=False)
+        self.u = 0.0
+        self.command_pub.publish(self._command.bytes_for(0, (0.0,)))
 
     def _status(self):
         now = common.monotonic()
-        age = (lambda t: now - t if t is not None else -1.0)
+
+        def age(t):
+            return now - t if t is not None else -1.0
         if self.watchdog_active:
             level = common.ERROR if self.watchdog_trips else common.WARN
             message = (f'watchdog: no measurement for {self.watchdog_timeout:g} s, '
                        'valve centred' if self.watchdog_trips else 'waiting for measurements')
         elif not self.user_enabled:
             level, message = common.OK, 'disabled (output ramped to 0)'
-        elif self._setpoint_stale(now):
-            level, message = common.WARN, 'no setpoint stream, holding the last position'
+        elif self.mode == HOLDING:
+            level, message = common.WARN, (f'holding {self.x_hold:.4f} m: no setpoint within '
+                                           f'{1e3 * self.capture_band:g} mm of the link')
         else:
             level, message = common.OK, 'tracking'
-        values = {'enabled': self.user_enabled, 'watchdog_active': self.watchdog_active,
-                  'watchdog_trips': self.watchdog_trips,
+        values = {'enabled': self.user_enabled, 'mode': self.mode,
+                  'watchdog_active': self.watchdog_active,
+                  'watchdog_trips': self.watchdog_trips, 'captures': self.captures,
                   'measurement_age_s': age(self.measurement_time),
                   'setpoint_age_s': age(self.setpoint_time),
                   'x_ref_m': self.x_ref if self.x_ref is not None else math.nan,
+                  'x_hold_m': self.x_hold if self.x_hold is not None else math.nan,
                   'x_meas_m': self.x_meas if self.x_meas is not None else math.nan,
                   'command': self.u, 'saturated': self.controller.saturated,
                   'output_ramp': self.controller.ramp}

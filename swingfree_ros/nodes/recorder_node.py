@@ -28,13 +28,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, jazzy_typestore, \
     make_qos
-from swingfree_ros.graph import TOPIC_TYPES
+from swingfree_ros import graph
 from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SplitWriter
 from swingfree_ros.nodes import common
 
-# Topic -> type of the graph (docs/architecture.md); the plan and move are transient-local.
-KNOWN_TOPICS = TOPIC_TYPES
-LATCHED_TOPICS = {common.TOPIC_PLAN, common.TOPIC_MOVE}
+HARDWARE_ID = 'swingfree recorder'
 QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at worst
 DRAIN_RATE_HZ = 100.0
 ROTATE_RATE_HZ = 10.0
@@ -63,12 +61,13 @@ def message_class(msgtype):
 
 class RecorderNode(Node):
     def __init__(self):
-        super().__init__('recorder_node')
+        super().__init__(graph.RECORDER_NODE)
         self.declare_parameter('bag_dir', '', common.plain_param(
             'Directory of the new bag (must not exist); empty: bags/swingfree_<UTC time>.',
             read_only=True))
-        self.declare_parameter('topics', list(KNOWN_TOPICS), common.plain_param(
-            'Topics to record.', read_only=True))
+        self.declare_parameter('topics', graph.recorded_names(), common.plain_param(
+            'Topics to record; relative names are in the recorder\'s namespace (the rig\'s).',
+            read_only=True))
         self.declare_parameter('storage', 'mcap', common.plain_param(
             'Storage plugin.', read_only=True, choices=sorted(STORAGES)))
         self.declare_parameter('compression', 'none', common.plain_param(
@@ -81,15 +80,22 @@ class RecorderNode(Node):
             'Messages per split at most.', 1, 10_000_000, read_only=True))
         value = self.get_parameter
         bag_dir = value('bag_dir').value or default_bag_dir()
-        self.topics = list(dict.fromkeys(value('topics').value))
-        if not self.topics or any(not t.startswith('/') for t in self.topics):
-            raise ValueError(f'topics must be a non-empty list of absolute names, '
-                             f'got {self.topics}')
+        namespace = self.get_namespace()
+        try:
+            self.topics = list(dict.fromkeys(graph.resolve(name, namespace)
+                                             for name in value('topics').value))
+        except ValueError as error:
+            raise ValueError(f'topics: {error}') from None
+        if not self.topics:
+            raise ValueError('topics must name at least one topic')
+        known = dict(graph.recorded_topics(namespace).values())
+        latched = {graph.recorded_topics(namespace)[role][0] for role in graph.LATCHED}
         try:
             self.writer = SplitWriter(bag_dir, value('storage').value,
                                       value('compression').value, value('split_period').value,
                                       value('split_messages').value,
-                                      custom_data={'recorder': 'swingfree_ros recorder_node'})
+                                      custom_data={'recorder': 'swingfree_ros recorder_node',
+                                                   'namespace': namespace})
         except BagError as error:
             raise ValueError(f'bag_dir: {error}') from None
         self.received = {t: 0 for t in self.topics}
@@ -101,19 +107,20 @@ class RecorderNode(Node):
         self._raw_subs = {}
         # The subscriptions live on a node no executor spins: a timer drains them, so the
         # cost per message is one take, not one executor wake-up (wait-set rebuild).
-        self._inbox = rclpy.create_node('recorder_node_inbox', context=self.context,
-                                        start_parameter_services=False)
+        self._inbox = rclpy.create_node(
+            f'{graph.RECORDER_NODE}_inbox', namespace=namespace, context=self.context,
+            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
         self._sim_time = self.get_parameter('use_sim_time').value
         for topic in self.topics:
-            if topic in KNOWN_TOPICS:
-                self._subscribe(topic, KNOWN_TOPICS[topic], reliable=True,
-                                latched=topic in LATCHED_TOPICS)
+            if topic in known:
+                self._subscribe(topic, known[topic], reliable=True, latched=topic in latched)
         self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
         self._rotate_stats = common.loop_stats(ROTATE_RATE_HZ)
         self.create_timer(1.0 / ROTATE_RATE_HZ, self._rotate)
         if len(self._raw_subs) < len(self.topics):
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
-        self.diagnostics = common.Diagnostics(self, self._rotate_stats, self._status)
+        self.diagnostics = common.Diagnostics(self, self._rotate_stats, self._status,
+                                              HARDWARE_ID)
         self.get_logger().info(f'recording {len(self.topics)} topics to {self.writer.path} '
                                f'({self.writer.storage}, compression {self.writer.compression}, '
                                f'splits of {self.writer.split_period:g} s)')

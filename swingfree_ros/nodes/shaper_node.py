@@ -1,71 +1,79 @@
 """shaper_node: streams the preshaped link setpoint at the servo rate (docs/ros.md).
 
-- ``/shaper/setpoint`` (JointTrajectory, joint ``link``, one point with position,
-  velocity and acceleration, stamped): every servo period, also when idle (the last
-  position is held).  The point is the Plan sampled at the node-clock time since the
-  move started, so a late or missed tick never shifts the trajectory.
-- ``/shaper/plan`` (transient-local): the whole planned move sampled at the servo
-  period, ``header.stamp`` = move start; ``/shaper/move`` (transient-local, JSON
-  String): move_id, method, every move parameter, start/target, start_time, duration
-  and the plan summary.  A stop is published the same way with method ``stop``.
-- ``/shaper/start_move`` (std_srvs/Trigger) plans a move from the held position with
-  the current parameters through ``shaping.plan_move``; the library's refusal text is
-  returned as ``message`` with ``success=false`` and the node keeps streaming.
-- ``/shaper/stop`` (Trigger) replaces the running move by ``shaping.stop.plan_stop``:
-  brought to rest, with the swing the move has excited so far (model frequency)
-  cancelled as well.
+A thin wrapper over swingfree_ros.shaper_core.ShaperCore, which decides everything
+(see there); this node turns messages into its inputs and its outputs into messages.
+Names are relative (swingfree_ros.graph), so a rig runs under any namespace.
 
-- ``/shaper/identify`` (Trigger) makes a small identification move, collects the swing
-  potentiometer from ``/axis/joint_states`` during the free swing after it, estimates
-  ωn and ζ (``identification.estimate_swing``) and answers with them and their
-  uncertainty (also on ``/diagnostics``).  Only a trusted estimate is kept (otherwise
-  the response says why); then the excited swing is cancelled with the identified
-  frequency in passes (``identification.SwingCanceller``: cancel, measure the swing
-  left, again while above the threshold) and, while ``use_identified`` is true, later
-  moves use the identified ωn and ζ instead of the configured ones.
-
-Move parameters are ROS parameters with descriptors; ``0`` means "not given" for the
-three ways to state the swing frequency (omega_n_rad_s, period_s, pendulum_*) and for
-the velocity/acceleration limits.
+- ``setpoint`` (JointTrajectory, joint ``link``, one point: position, velocity,
+  acceleration, stamped): every servo period once the first ``joint_states``
+  measurement has arrived (the stream starts by holding the measured position).
+- ``~/joint_trajectory`` (JointTrajectory, joint ``link``): a goal, the
+  joint_trajectory_controller convention: the last point is the target,
+  ``time_from_start`` of the last point the duration; several points are a path,
+  interpolated and shaped.  Planned and started atomically with the node's current
+  method and limits; a goal during a move replaces it (swing-free stop first).
+- ``~/velocity_command`` (Float64MultiArray ``[v]``, m/s): an operator drives the link;
+  shaped online, limited, and brought to a swing-free stop when the commands stop.
+- ``~/start_move``, ``~/stop``, ``~/identify`` (std_srvs/Trigger): the move of the
+  move parameters, a swing-free stop, an identification of the swing; each answers
+  when its plan is ready (planning runs in worker processes, never in the stream).
+- ``~/plan`` and ``~/move`` (transient-local): each trajectory sampled at the servo
+  period, and its JSON description; ``~/state`` (DiagnosticStatus, 10 Hz): the move
+  state for clients; ``/diagnostics`` (1 Hz).
 """
 import json
 import math
 import sys
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.task import Future
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from swingfree_ros import graph
 from swingfree_ros.identification import (
-    CancelPolicy, IDENT_AMPLITUDE_DEG, IdentificationSession, plan_identification_move,
-    SwingCanceller)
+    CancelPolicy, IDENT_AMPLITUDE_DEG, identification_procedure, IdentifySettings)
 from swingfree_ros.nodes import common
-from swingfree_ros.shaping import Limits, METHODS, MoveSpec, PROFILES, plan_move
-from swingfree_ros.shaping.stop import history_phasor, plan_stop
+from swingfree_ros.nodes.wire import Template
+from swingfree_ros.rig import RigParams
+from swingfree_ros.rig.limits import hard_limits
+from swingfree_ros.shaper_core import Events, Goal, ShaperCore
+from swingfree_ros.shaping import Limits, METHODS, PROFILES, SHAPERS
+from swingfree_ros.shaping.moves import swing_frequency
+from swingfree_ros.shaping.online import TIMEOUT_S
+from swingfree_ros.shaping.trajectory import Waypoint
+from swingfree_ros.worker_pool import WorkerPool
 
 BASES = [name for name, profile in PROFILES.items() if not profile.start_jump]
-IDENTIFY_GRACE_S = 2.0      # extra wait for swing samples before the service gives up
 MAX_PLAN_POINTS = 20000
-# Parameters that describe a move (published with it on /shaper/move).
+#: the shaper's requests are taken (and answered) every this many servo ticks.
+REQUEST_POLL_TICKS = 5
+STATE_RATE_HZ = 10.0
+#: a goal longer than this (points) is refused: it would not be a path but a stream.
+MAX_GOAL_POINTS = 1000
+# Parameters that describe a move (published with it on ~/move).
 MOVE_PARAMETERS = (
     'method', 'target_m', 'duration_s', 'omega_n_rad_s', 'period_s', 'pendulum_mass_kg',
     'pendulum_cg_distance_m', 'pendulum_inertia_cg_kg_m2', 'damping', 'ei_tolerance',
     'y1_m', 'base_profile', 'smoothing_s', 'min_position_m', 'max_position_m',
     'max_velocity_m_s', 'max_acceleration_m_s2')
+LIMIT_PARAMETERS = ('min_position_m', 'max_position_m', 'max_velocity_m_s',
+                    'max_acceleration_m_s2')
+HARDWARE_ID = 'swingfree shaper'
 
 
 def _declarations():
     f = common.float_param
     return [
         ('servo_rate_hz', 500.0, f('Setpoint stream rate (Hz).', 10.0, 2000.0, read_only=True)),
-        ('initial_position_m', 0.15, f('Position held from start-up until the first move (m).',
-                                       -10.0, 10.0, read_only=True)),
+        ('rig_file', '', common.plain_param(
+            'Rig YAML whose stroke, speed and force are the hard limits; empty = the '
+            "package's config/rig_default.yaml.", read_only=True)),
         ('method', 'ramp_cycloid', common.plain_param('Shaping method of the next move.',
                                                       choices=list(METHODS))),
         ('target_m', 0.45, f('Absolute link target of the next move (m); must lie in '
@@ -87,15 +95,30 @@ def _declarations():
         ('base_profile', 'cycloid', common.plain_param(
             'Base profile convolved with the impulse shapers.', choices=BASES)),
         ('smoothing_s', 0.0, f('Corner-smoothing filter length (s).', 0.0, 10.0)),
-        ('min_position_m', 0.0, f('Lower end of the usable stroke (m).', -10.0, 10.0)),
-        ('max_position_m', 0.6, f('Upper end of the usable stroke (m).', -10.0, 10.0)),
-        ('max_velocity_m_s', 0.45, f('Velocity limit (m/s); 0 = not checked.', 0.0, 100.0)),
+        ('min_position_m', 0.0, f('Lower end of the usable stroke (m), inside the rig\'s.',
+                                  -10.0, 10.0)),
+        ('max_position_m', 0.6, f('Upper end of the usable stroke (m), inside the rig\'s.',
+                                  -10.0, 10.0)),
+        ('max_velocity_m_s', 0.45, f('Velocity limit (m/s); 0 = the rig\'s speed.',
+                                     0.0, 100.0)),
         ('max_acceleration_m_s2', 0.0, f('Acceleration limit (m/s^2); 0 = not checked (the '
                                          'ramp methods need smoothing_s > 0 to pass one).',
                                          0.0, 1e4)),
+        ('velocity_shaper', 'zv', common.plain_param(
+            'Impulse shaper of the operator commands on ~/velocity_command (or cycloid: '
+            'limited, unshaped).', choices=list(SHAPERS) + ['cycloid'])),
+        ('velocity_command_timeout_s', TIMEOUT_S, f(
+            'Deadman: no velocity command for this long stops the link (s).', 0.01, 10.0)),
+        ('measurement_timeout_s', 0.2, f(
+            'No joint_states for this long: the move is abandoned and no setpoint is '
+            'published until measurements return (s).', 0.005, 10.0, read_only=True)),
+        ('tracking_fault_m', 0.03, f(
+            'The link this far from the setpoint (m) for tracking_fault_s: the move is '
+            'abandoned and the measured position held.', 0.001, 1.0, read_only=True)),
+        ('tracking_fault_s', 0.1, f('See tracking_fault_m (s).', 0.0, 10.0, read_only=True)),
         ('use_identified', True, common.plain_param(
-            'Later moves use the omega_n and damping found by /shaper/identify (once a '
-            'trusted estimate exists) instead of the configured frequency.')),
+            'Later moves use the omega_n and damping found by ~/identify (once a trusted '
+            'estimate exists) instead of the configured frequency.')),
         ('identification_amplitude_deg', IDENT_AMPLITUDE_DEG, f(
             'Swing the identification move aims at (deg).', 1.0, 15.0)),
         ('identification_record_s', 3.0, f('Free swing recorded for identification (s).',
@@ -113,48 +136,101 @@ def _declarations():
     ]
 
 
-class ShaperNode(Node):
-    """Setpoint stream, move and stop services."""
+def plan_message(prepared):
+    """The whole trajectory (decimated to MAX_PLAN_POINTS) as serialized JointTrajectory
+    bytes, stamp 0 (set at publication); runs in the planning worker."""
+    sampled = prepared.sampled
+    count = len(sampled.positions)
+    stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
+    message = JointTrajectory(joint_names=[graph.SETPOINT_JOINT])
+    points = []
+    for i in list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else []):
+        t = min(i / sampled.rate_hz, sampled.duration)
+        points.append(JointTrajectoryPoint(
+            positions=[sampled.positions[i]], velocities=[sampled.velocities[i]],
+            accelerations=[sampled.accelerations[i]],
+            time_from_start=Duration(seconds=t).to_msg()))
+    message.points = points
+    return serialize_message(message)
+
+
+def _setpoint_template():
+    def build(markers):
+        point = JointTrajectoryPoint(positions=[markers[0]], velocities=[markers[1]],
+                                     accelerations=[markers[2]])
+        return JointTrajectory(joint_names=[graph.SETPOINT_JOINT], points=[point])
+    return Template(build, 3)
+
+
+class ShaperNode(Node, Events):
+    """The setpoint stream, goals, operator commands and services of the shaper."""
 
     def __init__(self):
-        super().__init__('shaper_node')
+        super().__init__(graph.SHAPER_NODE)
+        p = self.get_parameter
+        # the rig file comes first: its hard limits check the (start-up) soft limits
+        declarations = _declarations()
+        self._hard = None
         self.add_on_set_parameters_callback(self._validate)
-        self.declare_parameters('', _declarations())
-        self.rate_hz = self.get_parameter('servo_rate_hz').value
-        self.period = 1.0 / self.rate_hz
-        self.hold = self.get_parameter('initial_position_m').value
-        self.active = None          # (plan, start time in ns, move dict) while moving
-        self.state = 'idle'
-        self.move_id = 0
-        self.refusals = 0
-        self.last_refusal = ''
+        self.declare_parameters('', [d for d in declarations if d[0] == 'rig_file'])
+        rig_file = p('rig_file').value
+        self._hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
+                                 else RigParams.default())
+        self.declare_parameters('', [d for d in declarations if d[0] != 'rig_file'])
+        self.rate_hz = p('servo_rate_hz').value
         self.stats = common.loop_stats(self.rate_hz)
-        self.identifying = None     # (SwingWindow, Future) from /shaper/identify to its answer
-        self.identified = None      # the last trusted SwingEstimate
+        self.rejections = common.Rejections(self.get_logger())
+        self.identified = None          # the last trusted SwingEstimate
         self.last_identification = None
-        self.last_cancel = None     # SwingCanceller of the last identification
+        self.last_cancel = None         # SwingCanceller of the last identification
+        self.last_goal = ''             # the outcome of the last goal, for ~/state
+        self.pool = WorkerPool()
+        self.pool.warm_up('swingfree_ros.shaper_core', 'swingfree_ros.nodes.shaper_node',
+                          'swingfree_ros.optimal')
+        self.core = ShaperCore(
+            self.rate_hz, self.pool, events=self, message_builder=plan_message,
+            measurement_timeout_s=p('measurement_timeout_s').value,
+            tracking_fault_m=p('tracking_fault_m').value,
+            tracking_fault_s=p('tracking_fault_s').value)
 
-        self.setpoint_pub = self.create_publisher(JointTrajectory, common.TOPIC_SETPOINT,
+        self._setpoint = _setpoint_template()
+        self._clock = self.get_clock()
+        self.setpoint_pub = self.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
                                                   common.STREAM_QOS)
-        self.plan_pub = self.create_publisher(JointTrajectory, common.TOPIC_PLAN,
+        self.plan_pub = self.create_publisher(JointTrajectory, graph.TOPIC_PLAN,
                                               common.LATCHED_QOS)
-        self.move_pub = self.create_publisher(String, common.TOPIC_MOVE, common.LATCHED_QOS)
-        self.create_service(Trigger, common.SERVICE_START_MOVE, self._on_start_move)
-        self.create_service(Trigger, common.SERVICE_STOP, self._on_stop)
-        # own group: the handler awaits the recording while the stream keeps ticking
-        self.create_service(Trigger, common.SERVICE_IDENTIFY, self._on_identify,
-                            callback_group=MutuallyExclusiveCallbackGroup())
-        self._point = JointTrajectoryPoint()
-        self._message = JointTrajectory(joint_names=[common.SETPOINT_JOINT],
-                                        points=[self._point])
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status)
-        self.timer = self.create_timer(self.period, self._tick)
-        self.get_logger().info(f'setpoint stream at {self.rate_hz:g} Hz, holding '
-                               f'{self.hold:.4f} m')
+        self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, common.LATCHED_QOS)
+        self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
+                                               common.STREAM_QOS)
+        self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_joint_states,
+                                 common.STREAM_QOS)
+        self.create_subscription(JointTrajectory, graph.TOPIC_GOAL, self._on_goal,
+                                 common.STREAM_QOS)
+        self.create_subscription(Float64MultiArray, graph.TOPIC_VELOCITY_COMMAND,
+                                 self._on_velocity_command, common.STREAM_QOS)
+        self.answers = common.LaterAnswers(self)
+        self.answers.add(Trigger, graph.SERVICE_START_MOVE, self._on_start_move)
+        self.answers.add(Trigger, graph.SERVICE_STOP, self._on_stop)
+        self.answers.add(Trigger, graph.SERVICE_IDENTIFY, self._on_identify)
+        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                              self.rejections)
+        self._ticks = 0
+        self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
+        self.create_timer(1.0 / STATE_RATE_HZ, self._publish_state)
+        self.get_logger().info(
+            f'setpoint stream at {self.rate_hz:g} Hz once joint_states arrive; hard limits '
+            f'[{self._hard.min_position:g}, {self._hard.max_position:g}] m, '
+            f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2')
+
+    def destroy_node(self):
+        self.pool.close()
+        self.answers.destroy()
+        return super().destroy_node()
 
     # -- parameters -----------------------------------------------------------------------
     def _validate(self, parameters):
-        """Choices of the string parameters (ranges and types: the descriptors)."""
+        """Choices of the string parameters and soft limits inside the hard ones (ranges
+        and types: the descriptors)."""
         for param in parameters:
             if param.name == 'method' and param.value not in METHODS:
                 return SetParametersResult(
@@ -164,7 +240,35 @@ class ShaperNode(Node):
                 return SetParametersResult(
                     successful=False, reason=f'unknown base profile {param.value!r}; choose '
                                              f'one of {", ".join(BASES)}')
+        if self._hard is not None and any(p.name in LIMIT_PARAMETERS for p in parameters):
+            values = {name: self.get_parameter(name).value if self.has_parameter(name)
+                      else None for name in LIMIT_PARAMETERS}
+            values.update({p.name: p.value for p in parameters if p.name in LIMIT_PARAMETERS})
+            problem = self._outside_hard(values)
+            if problem:
+                return SetParametersResult(successful=False, reason=problem)
         return SetParametersResult(successful=True)
+
+    def _outside_hard(self, values):
+        hard = self._hard
+        low, high = values['min_position_m'], values['max_position_m']
+        if low is not None and low < hard.min_position:
+            return (f'min_position_m {low:g} m is below the rig\'s stroke '
+                    f'[{hard.min_position:g}, {hard.max_position:g}] m (a hard limit)')
+        if high is not None and high > hard.max_position:
+            return (f'max_position_m {high:g} m is beyond the rig\'s stroke '
+                    f'[{hard.min_position:g}, {hard.max_position:g}] m (a hard limit)')
+        if low is not None and high is not None and not low < high:
+            return f'min_position_m ({low:g}) must be below max_position_m ({high:g})'
+        speed = values['max_velocity_m_s']
+        if speed and speed > hard.max_velocity:
+            return (f'max_velocity_m_s {speed:g} m/s is beyond what the rig can do '
+                    f'({hard.max_velocity:.4g} m/s at full spool, a hard limit)')
+        acceleration = values['max_acceleration_m_s2']
+        if acceleration and acceleration > hard.max_acceleration:
+            return (f'max_acceleration_m_s2 {acceleration:g} m/s^2 is beyond what the rig can '
+                    f'do ({hard.max_acceleration:.4g} m/s^2 at stall force, a hard limit)')
+        return None
 
     def _values(self):
         values = {name: self.get_parameter(name).value for name in MOVE_PARAMETERS}
@@ -175,269 +279,254 @@ class ShaperNode(Node):
                           damping=self.identified.zeta_for_shaping)
         return values
 
-    @staticmethod
-    def _limits(values):
-        """Limits from the parameters (ValueError if inconsistent)."""
+    def _limits(self, values=None):
+        """The soft limits (a speed of 0: the rig's; an acceleration of 0: not checked)."""
+        values = values or self._values()
         return Limits(min_position=values['min_position_m'],
                       max_position=values['max_position_m'],
-                      max_velocity=values['max_velocity_m_s'] or None,
+                      max_velocity=values['max_velocity_m_s'] or self._hard.max_velocity,
                       max_acceleration=values['max_acceleration_m_s2'] or None)
 
-    def _spec(self, values):
-        """MoveSpec of the next move from the parameters; the library validates it."""
+    @staticmethod
+    def _omega(values):
         pendulum = (values['pendulum_mass_kg'], values['pendulum_cg_distance_m'],
                     values['pendulum_inertia_cg_kg_m2'])
-        return MoveSpec(
-            method=values['method'], duration=values['duration_s'], start=self.hold,
-            target=values['target_m'], omega_n=values['omega_n_rad_s'] or None,
-            period=values['period_s'] or None,
-            pendulum=pendulum if any(pendulum) else None, damping=values['damping'],
-            smoothing=values['smoothing_s'], base=values['base_profile'],
-            y1=values['y1_m'] if values['method'] == 'ramp_custom' else None,
-            tolerance=values['ei_tolerance'])
+        return swing_frequency(values['omega_n_rad_s'] or None, values['period_s'] or None,
+                               pendulum if any(pendulum) else None)
 
-    # -- services -------------------------------------------------------------------------
-    def _refuse(self, response, message):
-        self.refusals += 1
-        self.last_refusal = message
-        self.get_logger().warning(f'refused: {message}')
-        response.success = False
-        response.message = message
-        return response
+    def _goal(self, values, target=None, duration=None, points=()):
+        """A Goal with the current method, frequency and shaping parameters."""
+        return Goal(values['method'], self._omega(values),
+                    target=values['target_m'] if target is None else target,
+                    duration=values['duration_s'] if duration is None else duration,
+                    points=tuple(points), damping=values['damping'],
+                    tolerance=values['ei_tolerance'], smoothing=values['smoothing_s'],
+                    base=values['base_profile'],
+                    y1=values['y1_m'] if values['method'] == 'ramp_custom' else None)
 
-    def _on_start_move(self, request, response):
-        now = self.get_clock().now().nanoseconds
-        if self.active is not None:
-            plan, start, move = self.active
-            left = plan.duration - (now - start) * 1e-9
-            return self._refuse(response, f'a move is already running (move {move["move_id"]}, '
-                                          f'{move["method"]}, {left:.3f} s left); wait for '
-                                          f'its end or call {common.SERVICE_STOP}')
-        if self.identifying is not None:
-            return self._refuse(response, 'an identification is recording the free swing; '
-                                          f'wait for {common.SERVICE_IDENTIFY} to answer')
-        values = self._values()
-        try:
-            spec, limits = self._spec(values), self._limits(values)
-            if not limits.min_position <= self.hold <= limits.max_position:
-                raise ValueError(f'the held position {self.hold:.4g} m is outside the stroke '
-                                 f'[{limits.min_position:.4g}, {limits.max_position:.4g}] m')
-            plan = plan_move(spec, limits)
-        except ValueError as error:
-            return self._refuse(response, str(error))
-        move = self._begin(plan, {'parameters': values, **plan.summary()})
-        response.success = True
-        response.message = (f'move {move["move_id"]} started: {plan.method} from '
-                            f'{plan.start:.4f} m to {plan.target:.4f} m in '
-                            f'{plan.duration:.3f} s')
-        self.get_logger().info(response.message)
-        return response
-
-    def _on_stop(self, request, response):
-        clock_now = self.get_clock().now()
-        now = clock_now.nanoseconds
-        if self.active is None:
-            response.success = True
-            response.message = f'no move running; holding {self.hold:.4f} m'
-            return response
-        plan, start, move = self.active
-        if self.state == 'stopping':
-            left = plan.duration - (now - start) * 1e-9
-            return self._refuse(response, f'a stop is already in progress ({left:.3f} s left)')
-        t = (now - start) * 1e-9
-        position, velocity, _ = (float(v) for v in plan.sample(t))
-        try:
-            stop = plan_stop(position, velocity, plan.omega_n, plan.damping,
-                             history_phasor(plan, t), self._limits(self._values()))
-        except ValueError as error:
-            return self._refuse(response, f'{error}; move {move["move_id"]} continues to its '
-                                          'target (which is swing-free for the shaped methods)')
-        stopped = self._begin(stop, {'stopped_move_id': move['move_id'],
-                                     'stopped_at_s': t, **stop.summary()}, start=clock_now)
-        response.success = True
-        response.message = (f'move {move["move_id"]} stopping (move {stopped["move_id"]}): '
-                            f'at rest at {stop.target:.4f} m in {stop.duration:.3f} s')
-        self.get_logger().info(response.message)
-        return response
-
-    async def _on_identify(self, request, response):
-        """Identification move, free-swing recording, estimate, cancel; answers when done."""
-        if self.active is not None or self.identifying is not None:
-            return self._refuse(response, 'a move or an identification is running; call '
-                                          f'{common.SERVICE_IDENTIFY} when the shaper is idle')
-        values = self._values()
-        try:
-            limits = self._limits(values)
-            # only the swing frequency of this spec is used (same parameter mapping)
-            omega = self._spec({**values, 'method': 'cycloid',
-                                'target_m': self.hold + 1.0}).omega_n
-            plan = plan_identification_move(
-                omega, self.hold, limits, self.get_parameter('identification_amplitude_deg').value)
-        except ValueError as error:
-            return self._refuse(response, f'identification move refused: {error}')
-        # subscribed before the move: its link samples give the loop's lag
-        subscription = self.create_subscription(JointState, common.TOPIC_JOINT_STATES,
-                                                self._on_joint_states, common.STREAM_QOS)
-        try:
-            move = self._begin(plan, {'purpose': 'identification', **plan.summary()})
-            record = self.get_parameter('identification_record_s').value
-            session = IdentificationSession(plan, move['start_time'], record=record)
-            await self._record(session)
-            return await self._identified(session, limits, response)
-        finally:
-            self.destroy_subscription(subscription)
-            self.identifying = None
-
-    async def _record(self, window):
-        """Collect /axis/joint_states swing samples into ``window`` until it is over."""
-        done = Future()
-        self.identifying = (window, done)
-        await done
-
-    async def _identified(self, session, limits, response):
-        """Estimate of the recorded swing; a trusted one is kept and its swing cancelled."""
-        try:
-            estimate = session.estimate()
-        except ValueError as error:
-            return self._refuse(response, f'identification failed: {error}')
-        self.last_identification = estimate
-        self.last_cancel = None
-        text = (f'omega_n = {estimate.omega_n:.4f} ± {estimate.omega_n_std:.4f} rad/s '
-                f'(period {estimate.period:.4f} s), zeta = {estimate.zeta:.4f} ± '
-                f'{estimate.zeta_std:.4f}, amplitude {math.degrees(estimate.amplitude):.2f} '
-                f'deg over {estimate.cycles:.1f} cycles')
-        if not estimate.trusted:
-            return self._refuse(response, f'estimate not trusted ({text}): '
-                                          f'{"; ".join(estimate.reasons)}; parameters '
-                                          'unchanged')
-        self.identified = estimate
-        text += ('; later moves use it' if self.get_parameter('use_identified').value else
-                 '; kept, but later moves use the configured frequency (use_identified false)')
-        text += await self._cancel(session, estimate, limits)
-        response.success = True
-        response.message = f'identified: {text}'
-        self.get_logger().info(response.message)
-        return response
-
-    async def _cancel(self, session, estimate, limits):
-        """Swing-cancelling passes (identification.SwingCanceller); text for the response."""
-        lag, lag_text = 0.0, 'lag not compensated'
-        if self.get_parameter('identification_compensate_lag').value:
-            try:
-                lag = session.lag()
-                lag_text = f'link lag {1e3 * lag:.1f} ms compensated'
-            except ValueError as error:
-                lag_text = f'lag not compensated: {error}'
-        policy = CancelPolicy(
-            threshold_deg=self.get_parameter('identification_cancel_threshold_deg').value,
-            max_passes=self.get_parameter('identification_cancel_passes').value,
-            record_periods=self.get_parameter('identification_cancel_record_periods').value)
-        canceller = SwingCanceller(estimate, limits, policy, lag)
-        self.last_cancel = canceller
-        moves, problem = [], ''
-        while True:
-            now = self.get_clock().now()
-            try:
-                cancel = canceller.plan(now.nanoseconds * 1e-9, self.hold)
-            except ValueError as error:
-                problem = f'; no cancelling move within the limits: {error}'
-                break
-            if cancel.duration > 0.0:
-                moves.append(self._begin(cancel, {'purpose': 'swing cancel', 'pass':
-                                                  canceller.passes, **cancel.summary()},
-                                         start=now)['move_id'])
-            await self._record(canceller.window)
-            try:
-                canceller.measure()
-            except ValueError as error:
-                problem = f'; the swing left was not measured: {error}'
-                break
-            if not canceller.again:
-                break
-        left = ('unknown' if canceller.left_deg is None else
-                f'{canceller.left_deg:.3f} deg left (threshold {policy.threshold_deg:g} deg: '
-                f'{canceller.outcome})')
-        return (f'; cancelling the excited swing: {canceller.passes} pass(es) '
-                f'(moves {", ".join(map(str, moves)) or "none"}), {left}, {lag_text}{problem}')
+    # -- inputs ---------------------------------------------------------------------------
+    def _now(self):
+        return self._clock.now().nanoseconds * 1e-9
 
     def _on_joint_states(self, msg):
-        swing = common.JOINT_NAMES[1]
-        if self.identifying is None or swing not in msg.name:
-            return
-        session, done = self.identifying
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        names = list(msg.name)
-        link = msg.position[names.index(common.JOINT_NAMES[0])] \
-            if common.JOINT_NAMES[0] in names else None
-        if session.add(t, msg.position[names.index(swing)], link) and not done.done():
-            done.set_result(True)
+        names = msg.name
+        if 'link' not in names or 'swing' not in names:
+            return self.rejections.reject('joint_states', f'joints {list(names)} lack link '
+                                                          'and swing')
+        if len(msg.position) != len(names):
+            return self.rejections.reject('joint_states', 'positions do not match the joints')
+        link = msg.position[names.index('link')]
+        swing = msg.position[names.index('swing')]
+        hard = self._hard
+        if not (math.isfinite(link) and math.isfinite(swing)):
+            return self.rejections.reject('joint_states', 'a position is not finite')
+        margin = 0.1 * (hard.max_position - hard.min_position)
+        if not hard.min_position - margin <= link <= hard.max_position + margin \
+                or abs(swing) > math.pi:
+            return self.rejections.reject('joint_states', 'a position is outside the sensor '
+                                                          'range')
+        self.core.on_measurement(common.stamp_seconds(msg.header.stamp), link, swing,
+                                 self._now())
 
-    def _begin(self, plan, description, start=None):
-        """Make ``plan`` the active trajectory (from ``start``, default now) and publish it."""
-        start = self.get_clock().now() if start is None else start
-        self.move_id += 1
-        move = {'move_id': self.move_id, **description, 'start': plan.start,
-                'target': plan.target, 'start_time': start.nanoseconds * 1e-9,
-                'duration': plan.duration, 'servo_rate_hz': self.rate_hz}
-        self.active = (plan, start.nanoseconds, move)
-        self.state = 'stopping' if plan.method == 'stop' else 'moving'
-        self.plan_pub.publish(self._plan_message(plan, start))
-        self.move_pub.publish(String(data=json.dumps(move)))
-        return move
+    def _on_goal(self, msg):
+        try:
+            points = _goal_points(msg)
+        except ValueError as error:
+            return self._goal_refused(str(error), counted=True)
+        values = self._values()
+        last = points[-1]
+        try:
+            goal = self._goal(values, target=last.position, duration=last.time,
+                              points=points if len(points) > 1 else ())
+        except ValueError as error:
+            return self._goal_refused(str(error))
+        shaping = {k: v for k, v in values.items() if k not in ('target_m', 'duration_s')}
+        description = {'parameters': shaping, 'source': 'goal', 'goal_points': len(points)}
+        self.core.request_goal(goal, self._limits(values), self._goal_reply, self._now(),
+                               description)
 
-    def _plan_message(self, plan, start):
-        count = min(MAX_PLAN_POINTS, int(math.ceil(plan.duration * self.rate_hz)) + 1)
-        step = plan.duration / max(count - 1, 1)
-        times = [i * step for i in range(count)]
-        pos, vel, acc = plan.sample(times)
-        message = JointTrajectory(joint_names=[common.SETPOINT_JOINT])
-        message.header.stamp = start.to_msg()
-        message.points = [
-            JointTrajectoryPoint(positions=[float(p)], velocities=[float(v)],
-                                 accelerations=[float(a)],
-                                 time_from_start=Duration(seconds=t).to_msg())
-            for t, p, v, a in zip(times, pos, vel, acc)]
-        return message
+    def _goal_reply(self, success, message):
+        self.last_goal = message if success else f'refused: {message}'
+        if success:
+            self.get_logger().info(f'goal: {message}')
+
+    def _goal_refused(self, reason, counted=False):
+        if counted:
+            self.rejections.reject('joint_trajectory', reason)
+        else:
+            self.core.refusals += 1
+            self.core.last_refusal = reason
+            self.get_logger().warning(f'goal refused: {reason}')
+        self.last_goal = f'refused: {reason}'
+
+    def _on_velocity_command(self, msg):
+        if len(msg.data) != 1:
+            return self.rejections.reject('velocity_command', f'{len(msg.data)} values, '
+                                                              'expected [v]')
+        velocity = msg.data[0]
+        if not math.isfinite(velocity) or abs(velocity) > 10.0 * self._hard.max_velocity:
+            return self.rejections.reject('velocity_command', 'not a plausible velocity')
+        values = self._values()
+        limits = self._limits(values)
+        limits = Limits(limits.min_position, limits.max_position, limits.max_velocity,
+                        limits.max_acceleration or self._hard.max_acceleration)
+        arguments = (self.get_parameter('velocity_shaper').value, self._omega(values), limits,
+                     self.rate_hz, values['damping'], values['ei_tolerance'],
+                     self.get_parameter('velocity_command_timeout_s').value)
+        problem = self.core.on_velocity_command(velocity, self._now(), arguments)
+        if problem:
+            self.rejections.reject('velocity_command', problem)
+
+    # -- services -------------------------------------------------------------------------
+    def _on_start_move(self, request, answer):
+        values = self._values()
+        try:
+            goal, limits = self._goal(values), self._limits(values)
+        except ValueError as error:
+            return self._refuse(answer, str(error))
+        self.core.request_move(goal, limits, self._logged(answer), self._now(),
+                               {'parameters': values})
+
+    def _on_stop(self, request, answer):
+        try:
+            limits = self._limits()
+        except ValueError as error:
+            return self._refuse(answer, str(error))
+        self.core.request_stop(limits, self._logged(answer), self._now())
+
+    def _on_identify(self, request, answer):
+        values = self._values()
+        try:
+            omega, limits = self._omega(values), self._limits(values)
+        except ValueError as error:
+            return self._refuse(answer, f'identification move refused: {error}')
+        if self.core.hold is None:
+            return self._refuse(answer, 'no measurement of the link yet')
+        p = self.get_parameter
+        settings = IdentifySettings(
+            amplitude_deg=p('identification_amplitude_deg').value,
+            record_s=p('identification_record_s').value,
+            compensate_lag=p('identification_compensate_lag').value,
+            cancel=CancelPolicy(
+                threshold_deg=p('identification_cancel_threshold_deg').value,
+                max_passes=p('identification_cancel_passes').value,
+                record_periods=p('identification_cancel_record_periods').value))
+        procedure = identification_procedure(omega, self.core.hold, limits, settings,
+                                             self._on_estimate)
+        self.core.request_procedure('an identification', procedure,
+                                    self._identified(self._logged(answer)), self._now())
+
+    def _on_estimate(self, estimate, canceller):
+        self.last_identification = estimate
+        self.last_cancel = canceller
+        if estimate.trusted and canceller is not None:
+            self.identified = estimate
+
+    def _identified(self, answer):
+        def reply(success, message):
+            if success:
+                keep = ('later moves use it' if self.get_parameter('use_identified').value
+                        else 'kept, but later moves use the configured frequency '
+                             '(use_identified false)')
+                message = f'{message}; {keep}'
+            answer(success, message)
+        return reply
+
+    def _refuse(self, answer, message):
+        self.core.refusals += 1
+        self.core.last_refusal = message
+        self.get_logger().warning(f'refused: {message}')
+        answer(False, message)
+
+    def _logged(self, answer):
+        def reply(success, message):
+            if success:
+                self.get_logger().info(message)
+            answer(success, message)
+        return reply
+
+    # -- core events ----------------------------------------------------------------------
+    def trajectory_started(self, active):
+        prepared = active.prepared
+        stamp_ns = int(active.start * 1e9)
+        if prepared.message is not None:
+            buffer = bytearray(prepared.message)
+            buffer[4:12] = _stamp_bytes(stamp_ns)
+            self.plan_pub.publish(bytes(buffer))
+        self.move_pub.publish(String(data=json.dumps(active.move)))
+
+    def trajectory_ended(self, active, reason):
+        self.get_logger().info(f'move {active.move["move_id"]} ({active.plan.method}) '
+                               f'{reason} at {self.core.hold if reason == "completed" else ""}'
+                               .rstrip())
+
+    def residual_measured(self, result):
+        measured = result.get('measured')
+        self.get_logger().info(
+            f'move {result["move_id"]} left {result["swing_deg"]:.3f} deg of swing'
+            + (f' ({100 * measured:.2f} % of an unshaped step)' if measured is not None
+               else ''))
+
+    def log(self, level, text):
+        {'info': self.get_logger().info, 'warn': self.get_logger().warning,
+         'error': self.get_logger().error}[level](text)
 
     # -- the stream -----------------------------------------------------------------------
     def _tick(self):
         self.stats.tick(common.monotonic())
-        now = self.get_clock().now()
-        if self.identifying is not None:
-            session, done = self.identifying
-            if now.nanoseconds * 1e-9 > session.t_to + IDENTIFY_GRACE_S and not done.done():
-                done.set_result(False)      # samples stopped arriving: estimate what came
-        position, velocity, acceleration = self.hold, 0.0, 0.0
-        if self.active is not None:
-            plan, start, move = self.active
-            t = (now.nanoseconds - start) * 1e-9
-            if t >= plan.duration:
-                self.hold = float(plan.target)
-                position = self.hold
-                self.active = None
-                self.state = 'idle'
-                self.get_logger().info(f'move {move["move_id"]} ended at {self.hold:.4f} m')
-            else:
-                position, velocity, acceleration = (float(v) for v in plan.sample(t))
-        point = self._point
-        point.positions = [position]
-        point.velocities = [velocity]
-        point.accelerations = [acceleration]
-        self._message.header.stamp = now.to_msg()
-        self.setpoint_pub.publish(self._message)
+        now_ns = self._clock.now().nanoseconds
+        setpoint = self.core.tick(now_ns * 1e-9)
+        if setpoint is not None:
+            self.setpoint_pub.publish(self._setpoint.bytes_for(now_ns, setpoint))
+        self._ticks += 1
+        if self._ticks % REQUEST_POLL_TICKS == 0:
+            self.answers.take()
         self.stats.done(common.monotonic())
 
-    def _status(self):
-        values = {'state': self.state, 'held_position_m': self.hold, 'moves': self.move_id,
-                  'refusals': self.refusals, 'last_refusal': self.last_refusal}
-        if self.active is not None:
-            plan, _, move = self.active
-            values.update(move_id=move['move_id'], method=plan.method,
-                          target_m=float(plan.target))
+    def _state_values(self):
+        core = self.core
+        values = {'state': core.state, 'moves': core.move_id,
+                  'held_position_m': math.nan if core.hold is None else core.hold,
+                  'refusals': core.refusals, 'last_refusal': core.last_refusal,
+                  'faults': core.faults, 'last_fault': core.last_fault,
+                  'last_goal': self.last_goal}
+        progress = core.progress(self._now())
+        if progress is not None:
+            move = core.active.move
+            values.update(move_id=progress[0], progress=progress[1], time_left_s=progress[2],
+                          method=move['method'], target_m=move['target'],
+                          planned_residual=move.get('residual_at_design', math.nan))
+        if core.operator is not None:
+            values.update(operator=core.operator.reason(),
+                          operator_velocity_m_s=core.operator.velocity)
+        residual = core.last_residual
+        if residual is not None:
+            values.update(residual_move_id=residual['move_id'],
+                          measured_swing_deg=residual['swing_deg'],
+                          measured_residual=math.nan if residual['measured'] is None
+                          else residual['measured'],
+                          planned_residual_of_measured=math.nan
+                          if residual['planned'] is None else residual['planned'])
+        return values
+
+    def _publish_state(self):
+        core = self.core
         level = common.OK
-        message = self.state if not self.last_refusal else \
-            f'{self.state}; last refusal: {self.last_refusal}'
-        if self.identifying is not None:
+        if core.state == 'waiting' or core.last_fault:
+            level = common.WARN
+        self.state_pub.publish(common.make_status(
+            self.get_fully_qualified_name(), level, core.state, HARDWARE_ID,
+            self._state_values()))
+
+    def _status(self):
+        core = self.core
+        values = self._state_values()
+        level = common.OK
+        message = core.state if not core.last_refusal else \
+            f'{core.state}; last refusal: {core.last_refusal}'
+        if core.state == 'waiting':
+            level, message = common.WARN, 'waiting for joint_states: no setpoint published'
+        if core.procedure is not None:
             values['identification'] = 'recording' if self.last_cancel is None else \
                 f'cancelling the swing, pass {self.last_cancel.passes}'
         estimate = self.last_identification
@@ -459,6 +548,37 @@ class ShaperNode(Node):
             if canceller.left_deg is not None:
                 values['identification_swing_left_deg'] = canceller.left_deg
         return level, message, values
+
+
+def _stamp_bytes(stamp_ns):
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return sec.to_bytes(4, 'little', signed=True) + nanosec.to_bytes(4, 'little')
+
+
+def _goal_points(msg):
+    """Waypoints of a JointTrajectory goal for joint ``link`` (ValueError: why not)."""
+    names = list(msg.joint_names)
+    if names != [graph.SETPOINT_JOINT]:
+        raise ValueError(f'joint_names must be [{graph.SETPOINT_JOINT!r}], got {names}')
+    if not msg.points:
+        raise ValueError('a goal needs at least one point')
+    if len(msg.points) > MAX_GOAL_POINTS:
+        raise ValueError(f'{len(msg.points)} points: at most {MAX_GOAL_POINTS}')
+    points = []
+    for index, point in enumerate(msg.points):
+        if len(point.positions) != 1:
+            raise ValueError(f'point {index}: {len(point.positions)} positions for one joint')
+        for field in ('velocities', 'accelerations'):
+            if len(getattr(point, field)) not in (0, 1):
+                raise ValueError(f'point {index}: {field} must be empty or one value')
+        values = [point.positions[0], *point.velocities, *point.accelerations]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f'point {index}: a value is not finite')
+        time = point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec
+        points.append(Waypoint(time, point.positions[0],
+                               point.velocities[0] if len(point.velocities) else None,
+                               point.accelerations[0] if len(point.accelerations) else None))
+    return points
 
 
 def main(args=None):
