@@ -403,7 +403,7 @@ class SwingWindow:
         """(t, θ) arrays of the window (ValueError if too few samples arrived)."""
         if len(self._t) < 20:
             raise ValueError(f'only {len(self._t)} swing samples arrived in the '
-                             f'{self.t_to - self.t_from:.2f} s window (is /axis/joint_states '
+                             f'{self.t_to - self.t_from:.2f} s window (are joint_states '
                              'published?)')
         return np.array(self._t), np.array(self._theta)
 

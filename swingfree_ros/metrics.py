@@ -236,7 +236,7 @@ def align_recording(recording):
 def recording_metrics(move, recording):
     """:func:`move_metrics` of one recorded move (live topics or a bag alike).
 
-    ``move``: the /shaper/move fields ``start_time``, ``duration``, ``distance``,
+    ``move``: the shaper's move description fields ``start_time``, ``duration``, ``distance``,
     ``target``, ``omega_n`` and ``damping`` (the shaper's model: the fit searches
     around its frequency); ``recording``: as for :func:`align_recording`.
     """

@@ -154,7 +154,8 @@ def compare_bags(paths, progress=None):
         with open_bag(path, progress=progress) as bag:
             found = bag.moves()
             if not found:
-                raise BagError(f'{bag.path}: no moves in the bag (no /shaper/move messages)')
+                raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
+                               'the shaper)')
             recording = bag_recording(bag)
             for move in found:
                 label = f'{Path(path).name}#{move.move_id}'

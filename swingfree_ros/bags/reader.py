@@ -63,7 +63,7 @@ DECODERS = {
 
 @dataclass
 class Move:
-    """One move found in a bag: the /shaper/move description and its /shaper/plan."""
+    """One move found in a bag: the shaper's move description and its plan."""
 
     info: dict
     start_time: float

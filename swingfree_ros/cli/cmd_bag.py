@@ -17,7 +17,8 @@ def register(subparsers):
     info = commands.add_parser(
         'info', help='topics, counts, duration, moves and integrity of a bag',
         description='Topics with types and message counts, duration, storage, the moves '
-                    'found (from /shaper/move), and whether every stored CRC matches '
+                    'found (from the shaper\'s move descriptions), and whether every stored '
+                    'CRC matches '
                     '(verified) or the files carry none (unverified). A corrupted chunk is '
                     'an error (exit 2).')
     info.add_argument('bag', type=Path, help='bag directory (or a single .mcap/.db3 split)')

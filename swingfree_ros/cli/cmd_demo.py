@@ -38,9 +38,9 @@ def register(subparsers):
         'demo', help='run the paper\'s move with each method on the ROS graph and compare',
         description='ROS demo: starts the shaper, simulated axis and controller nodes on a '
                     'private loopback DDS domain, runs the paper\'s 0.3 m / 1.8 s move '
-                    '(swing period 1.4 s) once per method through /shaper/start_move, and '
+                    '(swing period 1.4 s) once per method through the shaper\'s start_move, and '
                     'prints the residual swing measured on the live topics; then a zv move '
-                    'planned with a period 20 % too long, /shaper/identify and the zv move '
+                    'planned with a period 20 % too long, the shaper\'s identify and the zv move '
                     're-planned with the identified values (--no-identify: skip). --offline: '
                     'plan every method without ROS, print the table and write plots.')
     parser.add_argument('--offline', action='store_true',
@@ -63,7 +63,7 @@ def register(subparsers):
                              'config/swingfree.yaml says: bags/swingfree_<UTC time>)')
     parser.add_argument('--no-identify', action='store_true',
                         help='ROS demo: skip the identification part (zv with a swing period '
-                             f'{IDENTIFY_PERIOD_FACTOR:g} x too long, /shaper/identify, zv '
+                             f'{IDENTIFY_PERIOD_FACTOR:g} x too long, the shaper\'s identify, zv '
                              're-planned with the identified values)')
     parser.add_argument('--out', default='out/demo', metavar='DIR',
                         help='--offline: plot directory, default out/demo')

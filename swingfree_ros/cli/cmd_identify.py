@@ -1,8 +1,8 @@
 """`swingfree identify`: the swing's ωn and ζ from a bag or a simulated identification move.
 
 The estimator is :func:`swingfree_ros.identification.estimate_swing` (the same one the
-shaper node's /shaper/identify service uses); this command only picks the free-swing
-window: after a move of the bag (``/shaper/move``) until the next move starts, or after
+shaper node's identify service uses); this command only picks the free-swing
+window: after a move of the bag (the shaper's ``~/move``) until the next move starts, or after
 the link stops when the bag has no move descriptions.
 """
 import json
@@ -110,7 +110,7 @@ def _from_bag(args, quantum):
                     planned_omega_n=move.info.get('omega_n'))
     else:
         if args.move is not None:
-            raise ValueError(f'{args.bag}: no /shaper/move descriptions, cannot pick move '
+            raise ValueError(f'{args.bag}: no move descriptions of the shaper, cannot pick move '
                              f'{args.move}')
         t_from = free_swing_start(t, link, settle=args.settle)
         t_to = t[-1]

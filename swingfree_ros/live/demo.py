@@ -71,25 +71,23 @@ _IDENTIFICATION = 'identification'     # the item of the demo's queue after the 
 
 
 def _demo_identification(client, rows, distance, duration, period, settle, progress):
-    """The identification check on the live graph: ZV with a wrong period, /shaper/identify, ZV
-    re-planned with the identified values; residuals as shares of the unshaped cycloid's
-    (the table's, else a cycloid move run here last)."""
+    """The identification check on the live graph: ZV with a wrong period, the shaper's
+    identify service, ZV re-planned with the identified values; residuals as shares of the
+    unshaped cycloid's (the table's, else a cycloid move run here last)."""
     from swingfree_ros.live.client import identify_and_replan, share_of_unshaped
 
     wrong_period = IDENTIFY_PERIOD_FACTOR * period
     rig_period = RigParams.default().pendulum.period_s
     progress(f'identification: zv planned with period {wrong_period:.3f} s '
              f'({100 * (wrong_period / rig_period - 1):+.0f} % vs the rig\'s {rig_period:.3f} s),'
-             ' then /shaper/identify, then zv re-planned with the identified values')
+             ' then the shaper\'s identify, then zv re-planned with the identified values')
     before = client.health()
     seq = identify_and_replan(
         client, {'method': 'zv', 'period_s': wrong_period, 'omega_n_rad_s': 0.0,
                  'duration_s': ros_move_duration('zv', duration, wrong_period)},
         distance, settle)
-    for refused in seq['refused']:
-        progress(f'  /shaper/identify (repeated): {refused}')
     success, message = seq['identify']
-    progress(f'  /shaper/identify: {message}')
+    progress(f'  identify: {message}')
     unshaped = next((r for r in rows if r['method'] == 'cycloid' and 'error' not in r), None)
     source = 'table'
     if unshaped is None:
@@ -108,7 +106,7 @@ def _demo_identification(client, rows, distance, duration, period, settle, progr
                 'max_tracking_error_m': figures['max_tracking_error_m']}
     result = {
         'assumed_period_s': wrong_period, 'rig_period_s': rig_period,
-        'success': success, 'message': message, 'attempts': 1 + len(seq['refused']),
+        'success': success, 'message': message,
         'omega_n_rad_s': status.get('identified_omega_n_rad_s'),
         'omega_n_std_rad_s': status.get('identified_omega_n_std_rad_s'),
         'damping': status.get('identified_damping'),
@@ -241,14 +239,11 @@ def print_identification(ident):
           f"({100 * (ident['assumed_period_s'] / ident['rig_period_s'] - 1):+.1f} %).")
     if ident['omega_n_rad_s'] is not None:
         rig_omega = 2 * math.pi / ident['rig_period_s']
-        print(f"/shaper/identify: ωn = {ident['omega_n_rad_s']:.4f} ± "
+        print(f"identify: ωn = {ident['omega_n_rad_s']:.4f} ± "
               f"{ident['omega_n_std_rad_s']:.4f} rad/s (rig {rig_omega:.4f}), "
               f"ζ = {ident['damping']:.4f} ± {ident['damping_std']:.4f}")
-    if ident['attempts'] > 1:
-        print(f"(identification moves: {ident['attempts']}; the shaper did not trust the "
-              f"recording of the first {ident['attempts'] - 1})")
     if not ident['success']:
-        print(f"/shaper/identify refused: {ident['message']}")
+        print(f"identify refused: {ident['message']}")
     unshaped = ident['unshaped']
     print(f"{'move':<37} {'ωn':>7} {'residual':>9} {'share of':>9}")
     print(f"{'':<37} {'rad/s':>7} {'deg':>9} {'unshaped':>9}")

@@ -84,9 +84,11 @@ def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
     """
     import time
     from diagnostic_msgs.msg import DiagnosticArray
+    from swingfree_ros import graph
     from swingfree_ros.nodes import common
-    streams = (common.TOPIC_SETPOINT, common.TOPIC_JOINT_STATES, common.TOPIC_TRUE_STATE,
-               common.TOPIC_COMMANDS)
+    topics = graph.recorded_topics(client.namespace)
+    streams = [topics[role][0] for role in ('setpoint', 'joint_states', 'true_state',
+                                            'valve_command')]
     received = {}
 
     def on_diagnostics(message):
@@ -94,7 +96,7 @@ def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
             if status.name == '/recorder_node':
                 received.update(common.parse_diagnostic_values(status))
     subscription = client.node.create_subscription(
-        DiagnosticArray, common.TOPIC_DIAGNOSTICS, on_diagnostics, common.DIAGNOSTICS_QOS)
+        DiagnosticArray, graph.TOPIC_DIAGNOSTICS, on_diagnostics, common.DIAGNOSTICS_QOS)
     deadline = time.monotonic() + timeout_s
     try:
         while not all(received.get(f'received {t}', 0) > 0 for t in streams):
@@ -113,10 +115,10 @@ def stream_gaps(bag_dir):
     it would show a scheduling accident, not the system.
     """
     import numpy as np
-    from swingfree_ros.bags.reader import TOPIC_JOINT_STATES, TOPIC_SETPOINT, open_bag
+    from swingfree_ros.bags.reader import open_bag
     with open_bag(bag_dir) as bag:
-        return max(float(np.max(np.diff(bag.series(t).stamp)))
-                   for t in (TOPIC_SETPOINT, TOPIC_JOINT_STATES))
+        return max(float(np.max(np.diff(bag.series(bag.topics[role]).stamp)))
+                   for role in ('setpoint', 'joint_states'))
 
 
 def record_test_data(out_dir, attempts=5, max_gap_s=MAX_GAP_S, rt_priority=RT_PRIORITY):

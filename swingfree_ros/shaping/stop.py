@@ -108,7 +108,7 @@ class StopPlan:
         return complex(self.phasor + own)
 
     def summary(self):
-        """JSON-ready description (the shaper node publishes it on /shaper/move)."""
+        """JSON-ready description (the shaper node publishes it on its ~/move)."""
         e, e_dot = swing_state(self.phasor, self.omega_n, self.damping)
         return {
             'method': self.method, 'start': self.start, 'target': self.target,
