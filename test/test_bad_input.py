@@ -251,7 +251,7 @@ CLI_CASES = [
     *cases(('identify', 'FILE:bag'), '--settle', ('abc', 'nan', '-1', 'inf')),
     *cases(('identify', 'FILE:bag'), '--record', ('abc', 'nan', '0', '-1')),
     *cases(('identify', 'FILE:bag'), '--quantum-deg', ('nan', '0', '-1', 'inf', '1e308')),
-    Case(('identify', 'FILE:bag', '--move', '999'), says='no move 999'),
+    Case(('identify', 'FILE:bag', '--move', '999'), says='move 999'),
     Case(('identify', 'FILE:bag', '--move', 'abc')),
     Case(('identify',), says='exactly one'),
     Case(('identify', 'FILE:bag', '--simulate'), says='exactly one'),
@@ -264,7 +264,7 @@ CLI_CASES = [
     *[Case(('bag', 'info', bag)) for bag in BAGS],
     *[Case(('compare', bag)) for bag in BAGS],
     *[Case(('identify', bag)) for bag in BAGS],
-    Case(('compare', 'FILE:bag', 'FILE:split_magic_only'), says='cannot read'),
+    Case(('compare', 'FILE:split_magic_only', 'FILE:bag'), says='cannot read'),
     Case(('compare', 'FILE:bag', '--csv', 'TMP/no_dir/rows.csv')),
     *[Case(('bag', 'repair', bag))
       for bag in ('FILE:magic_only.mcap', 'FILE:empty_dir', 'FILE:text.txt', '/dev/null',

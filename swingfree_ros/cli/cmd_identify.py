@@ -1,8 +1,8 @@
 """`swingfree identify`: the swing's ωn and ζ from a bag or a simulated identification move.
 
 The estimator is :func:`swingfree_ros.identification.estimate_swing` (the same one the
-shaper node's /shaper/identify service uses); this command only picks the free-swing
-window: after a move of the bag (``/shaper/move``) until the next move starts, or after
+shaper node's identify service uses); this command only picks the free-swing
+window: after a move of the bag (the shaper's ``~/move``) until the next move starts, or after
 the link stops when the bag has no move descriptions.
 """
 import json
@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from swingfree_ros.bags.reader import open_bag, TOPIC_JOINT_STATES
+from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.cli.common import reading_bags
 from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import (
@@ -84,16 +84,18 @@ def _run(args):
 
 def _from_bag(args, quantum):
     with reading_bags([args.bag]), open_bag(args.bag) as bag:
-        states = bag.series(TOPIC_JOINT_STATES)
+        topic = bag.topics['joint_states']
+        states = bag.series(topic)
         moves = bag.moves()
+        integrity = bag.integrity.describe()
     names = list(states.names)
     if 'swing' not in names or 'link' not in names:
-        raise ValueError(f'{args.bag}: {TOPIC_JOINT_STATES} has joints {names}, '
+        raise ValueError(f'{args.bag}: {topic} has joints {names}, '
                          "needs 'link' and 'swing'")
     t = states.stamp if np.all(np.diff(states.stamp) > 0) else states.t
     swing = states.position[:, names.index('swing')]
     link = states.position[:, names.index('link')]
-    info = {'bag': str(args.bag)}
+    info = {'bag': str(args.bag), 'integrity': integrity}
     if moves:
         if args.move is None:
             move = moves[-1]
@@ -109,7 +111,7 @@ def _from_bag(args, quantum):
                     planned_omega_n=move.info.get('omega_n'))
     else:
         if args.move is not None:
-            raise ValueError(f'{args.bag}: no /shaper/move descriptions, cannot pick move '
+            raise ValueError(f'{args.bag}: no move descriptions of the shaper, cannot pick move '
                              f'{args.move}')
         t_from = free_swing_start(t, link, settle=args.settle)
         t_to = t[-1]
