@@ -41,9 +41,13 @@ def bringup(tmp_path):
     try:
         yield process
     finally:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
+        if process.poll() is None:      # SIGTERM: bringup stops its nodes before it exits
+            process.send_signal(signal.SIGTERM)
+            try:
+                process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
 
 
 def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):

@@ -37,7 +37,18 @@ def build_parser():
         if info.name.startswith('cmd_'):
             module = importlib.import_module(f'{cli_package.__name__}.{info.name}')
             module.register(subparsers)
+    _name_commands(parser)
     return parser
+
+
+def _name_commands(parser):
+    """Every (sub)command's parser sets ``command_prog`` to its own name ('swingfree bag
+    info'), which prefixes the command's error line."""
+    parser.set_defaults(command_prog=parser.prog)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _name_commands(sub)
 
 
 def main(argv=None):
@@ -46,7 +57,7 @@ def main(argv=None):
         args = parser.parse_args(argv)
     except SystemExit as done:      # --help, or a usage error already printed
         return done.code if isinstance(done.code, int) else 0 if done.code is None else 2
-    prefix = f'swingfree {args.command}'
+    prefix = args.command_prog
     try:
         with unwind_on_signals():
             status = args.func(args)
