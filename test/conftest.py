@@ -9,6 +9,15 @@ from swingfree_ros import ros_env
 from swingfree_ros.process_group import ProcessGroup
 
 
+def alive(pid):
+    """Whether process ``pid`` still exists (tests that check a command stopped its nodes)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 @pytest.fixture(scope='session', autouse=True)
 def ros_environment():
     """The loopback environment with a domain id reserved for this test run.

@@ -26,6 +26,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from conftest import alive
 from swingfree_ros.cli.main import main
 from swingfree_ros.paths import config_path
 
@@ -371,14 +372,6 @@ def _swingfree(*argv):
     return [sys.executable, '-m', 'swingfree_ros.cli.main', *argv]
 
 
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
 @pytest.mark.parametrize('case', FORMER_HANGS, ids=str)
 def test_former_hang(case, tmp_path):
     start = time.monotonic()
@@ -405,13 +398,13 @@ def _stop_and_check(process, pids, signum):
     try:
         process.send_signal(signum)
         deadline = time.monotonic() + STOPPED_WITHIN_S
-        while time.monotonic() < deadline and any(_alive(pid) for pid in pids):
+        while time.monotonic() < deadline and any(alive(pid) for pid in pids):
             time.sleep(0.05)
-        left = [pid for pid in pids if _alive(pid)]
+        left = [pid for pid in pids if alive(pid)]
         out, err = process.communicate(timeout=30)
     finally:
         for pid in pids:            # never leave a node behind, whatever failed above
-            if _alive(pid):
+            if alive(pid):
                 os.kill(pid, signal.SIGKILL)
         if process.poll() is None:
             process.kill()
@@ -431,7 +424,7 @@ def test_bringup_stops_every_node_on_a_stop_signal(signum, tmp_path):
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         started = json.loads(process.stdout.readline())
         pids = [node['pid'] for node in started['nodes'].values()]
-        assert len(pids) == 2 and all(_alive(pid) for pid in pids)
+        assert len(pids) == 2 and all(alive(pid) for pid in pids)
         time.sleep(0.5 * attempt)       # at once, while the nodes start, once they run
         status, out, err = _stop_and_check(process, pids, signum)
         stopped = json.loads(out.splitlines()[-1])

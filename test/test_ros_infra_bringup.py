@@ -8,6 +8,8 @@ import time
 
 import pytest
 
+from conftest import alive
+
 NODES = 'axis_sim_node,controller_node'
 
 
@@ -15,14 +17,6 @@ def _bringup(tmp_path, *extra):
     argv = [sys.executable, '-m', 'swingfree_ros.cli.main', 'bringup', '--json', '--nodes', NODES,
             '--rate', '200', '--log-dir', str(tmp_path), *extra]
     return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def _wait_up(log_dir, name, marker):
@@ -56,7 +50,7 @@ def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):
     assert 1 <= started['domain_id'] <= 232
     pids = {name: info['pid'] for name, info in started['nodes'].items()}
     assert sorted(pids) == sorted(NODES.split(','))
-    assert all(_alive(pid) for pid in pids.values())
+    assert all(alive(pid) for pid in pids.values())
     overrides = (tmp_path / 'axis_sim_node.overrides.yaml').read_text()
     assert 'servo_rate_hz: 200.0' in overrides
     assert 'at 200 Hz' in _wait_up(tmp_path, 'axis_sim_node', 'axis model')
@@ -67,7 +61,7 @@ def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):
     assert bringup.wait(timeout=30) == 0, (stopped, logs, bringup.stderr.read())
     assert stopped['reason'] == 'SIGINT received'
     assert stopped['exit_codes'] == {name: 0 for name in pids}, (stopped, logs)
-    assert not any(_alive(pid) for pid in pids.values())
+    assert not any(alive(pid) for pid in pids.values())
     assert 'Traceback' not in (tmp_path / 'axis_sim_node.log').read_text()
 
 
