@@ -27,9 +27,7 @@ import sys
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
@@ -39,7 +37,7 @@ from swingfree_ros import graph
 from swingfree_ros.identification import (
     CancelPolicy, IDENT_AMPLITUDE_DEG, identification_procedure, IdentifySettings)
 from swingfree_ros.nodes import common
-from swingfree_ros.nodes.wire import Template
+from swingfree_ros.nodes.wire import Template, trajectory_bytes
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 from swingfree_ros.shaper_core import Events, Goal, ShaperCore
@@ -142,16 +140,12 @@ def plan_message(prepared):
     sampled = prepared.sampled
     count = len(sampled.positions)
     stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
-    message = JointTrajectory(joint_names=[graph.SETPOINT_JOINT])
-    points = []
-    for i in list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else []):
-        t = min(i / sampled.rate_hz, sampled.duration)
-        points.append(JointTrajectoryPoint(
-            positions=[sampled.positions[i]], velocities=[sampled.velocities[i]],
-            accelerations=[sampled.accelerations[i]],
-            time_from_start=Duration(seconds=t).to_msg()))
-    message.points = points
-    return serialize_message(message)
+    index = list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else [])
+    return trajectory_bytes(graph.SETPOINT_JOINT,
+                            [min(i / sampled.rate_hz, sampled.duration) for i in index],
+                            [sampled.positions[i] for i in index],
+                            [sampled.velocities[i] for i in index],
+                            [sampled.accelerations[i] for i in index])
 
 
 def _setpoint_template():
@@ -468,8 +462,13 @@ class ShaperNode(Node, Events):
                else ''))
 
     def log(self, level, text):
-        {'info': self.get_logger().info, 'warn': self.get_logger().warning,
-         'error': self.get_logger().error}[level](text)
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        if level == 'error':
+            self.get_logger().error(text)
+        elif level == 'warn':
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
 
     # -- the stream -----------------------------------------------------------------------
     def _tick(self):

@@ -5,19 +5,90 @@ several times more than publishing bytes (rclpy's ``Publisher.publish`` takes
 serialized bytes as they are).  A :class:`Template` serializes the message once
 with distinct marker values in the fields that change and finds their byte
 offsets; a publication then writes the header stamp and those doubles in place.
-The layout is the one rclpy's own serializer produced, so it is exactly what the
-subscribers expect; ``swingfree_ros`` tests deserialize patched templates with
-rclpy to prove it.
+The bytes are those a publication of the message object would put on the wire,
+serialized by rosbags' CDR serializer (the one the bag tools read with): rclpy's own
+``serialize_message`` lays out sequences of nested messages with extra padding that
+strict CDR readers refuse.
 """
 import struct
 
-from rclpy.serialization import serialize_message
+import numpy as np
+
+from swingfree_ros.bags.common import jazzy_typestore
 
 _DOUBLE = struct.Struct('<d')
 _STAMP = struct.Struct('<iI')
 # CDR: 4 bytes of encapsulation header, then the message; a Header is its first field.
 _STAMP_OFFSET = 4
 _MARKER_SEC, _MARKER_NANOSEC = 0x5A5A5A5A, 0x3C3C3C3C
+
+
+_NUMERIC = {'double': 'float64', 'float': 'float32', 'int8': 'int8', 'uint8': 'uint8',
+            'int16': 'int16', 'uint16': 'uint16', 'int32': 'int32', 'uint32': 'uint32',
+            'int64': 'int64', 'uint64': 'uint64', 'octet': 'uint8', 'boolean': 'bool'}
+
+
+def message_type_name(message):
+    """'trajectory_msgs/msg/JointTrajectory' of an rclpy message."""
+    module = type(message).__module__.split('.')
+    return f'{module[0]}/{module[1]}/{type(message).__name__}'
+
+
+def _inner(kind):
+    """The element type of 'sequence<T>', 'sequence<T, N>', 'T[N]' (else None)."""
+    if kind.startswith('sequence<'):
+        return kind[len('sequence<'):-1].split(',')[0]
+    if kind.endswith(']'):
+        return kind[:kind.index('[')]
+    return None
+
+
+def _converted(value, kind, typestore):
+    element = _inner(kind)
+    if element is not None:
+        if '/' in element:
+            return [_converted(item, element, typestore) for item in value]
+        if element in _NUMERIC:
+            return np.asarray(value, dtype=_NUMERIC[element])
+        return list(value)
+    if '/' in kind:
+        return _rosbags_message(value, typestore)
+    return value
+
+
+def _rosbags_message(message, typestore):
+    package, name = message_type_name(message).split('/msg/')
+    cls = typestore.types[f'{package}/msg/{name}']
+    return cls(**{field: _converted(getattr(message, field), kind, typestore)
+                  for field, kind in message.get_fields_and_field_types().items()})
+
+
+def serialized(message) -> bytes:
+    """The CDR bytes of an rclpy ``message``, as a publication sends them."""
+    typestore = jazzy_typestore()
+    return bytes(typestore.serialize_cdr(_rosbags_message(message, typestore),
+                                         message_type_name(message)))
+
+
+def trajectory_bytes(joint, times, positions, velocities, accelerations) -> bytes:
+    """A JointTrajectory of one joint (stamp 0) as CDR bytes, built without rclpy objects
+    (thousands of rclpy points cost several times more than the serialization)."""
+    typestore = jazzy_typestore()
+    types = typestore.types
+    point, duration = types['trajectory_msgs/msg/JointTrajectoryPoint'], \
+        types['builtin_interfaces/msg/Duration']
+    empty = np.zeros(0)
+    points = []
+    for t, p, v, a in zip(times, positions, velocities, accelerations):
+        sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+        points.append(point(positions=np.array([p]), velocities=np.array([v]),
+                            accelerations=np.array([a]), effort=empty,
+                            time_from_start=duration(sec=sec, nanosec=nanosec)))
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='')
+    message = types['trajectory_msgs/msg/JointTrajectory'](
+        header=header, joint_names=[joint], points=points)
+    return bytes(typestore.serialize_cdr(message, 'trajectory_msgs/msg/JointTrajectory'))
 
 
 def _marker(index):
@@ -39,7 +110,7 @@ class Template:
         if stamped:
             message.header.stamp.sec = _MARKER_SEC
             message.header.stamp.nanosec = _MARKER_NANOSEC
-        self._buffer = bytearray(serialize_message(message))
+        self._buffer = bytearray(serialized(message))
         if stamped and _STAMP.unpack_from(self._buffer, _STAMP_OFFSET) != (
                 _MARKER_SEC, _MARKER_NANOSEC):
             raise ValueError('the message does not start with a header stamp')
