@@ -57,8 +57,8 @@ class Probe:
         """Keep the latest status per node in ``self.diagnostics``: name -> (level, msg, dict)."""
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values, \
-            TOPIC_DIAGNOSTICS
+        from swingfree_ros.graph import TOPIC_DIAGNOSTICS
+        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
 
         self.diagnostics = {}
 

@@ -1,5 +1,8 @@
-"""controller_node against axis_sim_node, separate processes over DDS: holding a setpoint,
-enable/disable, gain validation, and the watchdog when the sim stops."""
+"""controller_node against axis_sim_node, separate processes over DDS: capturing and holding
+a setpoint, enable/disable, gain validation, refusing bad or distant setpoints, and the
+watchdog when the sim stops."""
+import math
+
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
@@ -7,13 +10,14 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from swingfree_ros.nodes.common import ERROR, SERVICE_ENABLE, STREAM_QOS, TOPIC_COMMANDS, \
-    TOPIC_SETPOINT, TOPIC_TRUE_STATE
+from swingfree_ros import graph
+from swingfree_ros.nodes.common import ERROR, STREAM_QOS, WARN
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES
 
 NODES = {n.name: n for n in GRAPH_NODES}
 RATE = 250.0
-TARGET = 0.20
+TRUE_STATE = graph.resolve(graph.TOPIC_TRUE_STATE, '/', graph.AXIS_SIM_NODE)
+ENABLE = graph.resolve(graph.SERVICE_ENABLE, '/', graph.CONTROLLER_NODE)
 
 
 def _call(probe, client, request, timeout_s=10.0):
@@ -30,52 +34,133 @@ def _set_double(probe, name, value):
     return _call(probe, client, request).results[0]
 
 
-def test_holds_setpoint_ramps_on_enable_and_centres_valve_on_watchdog(process_group, probe):
+class SetpointSource:
+    """A setpoint stream from the probe: ``position`` is published at 100 Hz; it moves
+    toward ``goal`` at ``speed`` (m/s) so the controller sees a continuous stream."""
+
+    def __init__(self, probe, position, goal=None, speed=0.05, joint='link'):
+        self.position, self.goal, self.speed, self.joint = position, goal, speed, joint
+        self._publisher = probe.node.create_publisher(
+            JointTrajectory, graph.resolve(graph.TOPIC_SETPOINT), STREAM_QOS)
+        self.timer = probe.node.create_timer(0.01, self._publish)
+
+    def _publish(self):
+        if self.goal is not None and self.position != self.goal:
+            step = math.copysign(min(self.speed * 0.01, abs(self.goal - self.position)),
+                                 self.goal - self.position)
+            self.position += step
+        point = JointTrajectoryPoint(positions=[self.position], velocities=[0.0],
+                                     accelerations=[0.0])
+        self._publisher.publish(JointTrajectory(joint_names=[self.joint], points=[point]))
+
+
+def _start(process_group, **controller):
     sim = process_group.start_node(NODES['axis_sim_node'], default_params_file(),
                                    {'servo_rate_hz': RATE})
     process_group.start_node(NODES['controller_node'], default_params_file(),
-                             {'servo_rate_hz': RATE, 'watchdog_timeout_s': 0.1})
-    truth = probe.collect(JointState, TOPIC_TRUE_STATE)
-    commands = probe.collect(Float64MultiArray, TOPIC_COMMANDS)
+                             {'servo_rate_hz': RATE, **controller})
+    return sim
+
+
+def _status(probe):
+    return probe.diagnostics.get('/controller_node', (None, '', {}))
+
+
+def test_tracks_a_captured_setpoint_ramps_on_enable_and_centres_valve_on_watchdog(
+        process_group, probe):
+    sim = _start(process_group, watchdog_timeout_s=0.1)
+    truth = probe.collect(JointState, TRUE_STATE)
+    commands = probe.collect(Float64MultiArray, graph.resolve(graph.TOPIC_VALVE_COMMAND))
     probe.watch_diagnostics()
-    setpoint = probe.node.create_publisher(JointTrajectory, TOPIC_SETPOINT, STREAM_QOS)
+    source = SetpointSource(probe, 0.15)
+    assert probe.spin_until(lambda: _status(probe)[2].get('mode') == 'tracking', 30.0), \
+        process_group.log_text('controller_node')
+    source.goal = 0.20
 
-    def publish_setpoint():
-        point = JointTrajectoryPoint(positions=[TARGET], velocities=[0.0], accelerations=[0.0])
-        setpoint.publish(JointTrajectory(joint_names=['link'], points=[point]))
-    probe.node.create_timer(0.02, publish_setpoint)
-
-    def near_target():
-        return truth and abs(truth[-1].position[0] - TARGET) < 1e-3
-    assert probe.spin_until(near_target, 30.0), (process_group.log_text('controller_node'),
-                                                 truth[-1].position[0] if truth else None)
+    def near(target):
+        return truth and abs(truth[-1].position[0] - target) < 1e-3
+    assert probe.spin_until(lambda: source.position == 0.20 and near(0.20), 30.0), \
+        (process_group.log_text('controller_node'), truth[-1].position[0] if truth else None)
     probe.spin_for(0.5)
-    assert near_target()
+    assert near(0.20)
 
     # Disabling ramps the command to exactly 0 (enable_ramp_s 0.2 s), enabling brings it back.
-    enable = probe.node.create_client(SetBool, SERVICE_ENABLE)
+    enable = probe.node.create_client(SetBool, ENABLE)
     reply = _call(probe, enable, SetBool.Request(data=False))
     assert reply.success and 'disabled' in reply.message
     assert probe.spin_until(lambda: commands[-1].data[0] == 0.0, 5.0)
     assert _call(probe, enable, SetBool.Request(data=True)).success
-    assert probe.spin_until(lambda: '/controller_node' in probe.diagnostics
-                            and probe.diagnostics['/controller_node'][2]['enabled'], 5.0)
+    assert probe.spin_until(lambda: _status(probe)[2].get('enabled'), 5.0)
 
     # Gains are validated: an out-of-range value is refused, a valid one is applied.
     assert not _set_double(probe, 'kp_per_m', -1.0).successful
     assert _set_double(probe, 'kp_per_m', 30.0).successful
-    assert probe.spin_until(
-        lambda: probe.diagnostics['/controller_node'][2]['gain_kp_per_m'] == 30.0, 5.0)
+    assert probe.spin_until(lambda: _status(probe)[2]['gain_kp_per_m'] == 30.0, 5.0)
 
     # Stopping the sim: no more measurements, the watchdog centres the valve.
     assert process_group.stop_child(sim) == 0
-    assert probe.spin_until(lambda: probe.diagnostics['/controller_node'][2]['watchdog_active'],
-                            10.0)
+    assert probe.spin_until(lambda: _status(probe)[2]['watchdog_active'], 10.0)
     count = len(commands)
     assert probe.spin_until(lambda: len(commands) > count + 10, 5.0)
     assert all(c.data[0] == 0.0 for c in commands[count:])
-    level, message, values = probe.diagnostics['/controller_node']
+    level, message, values = _status(probe)
     assert level == ERROR and 'watchdog' in message and 'valve centred' in message
     # >= 1: on a loaded machine a loop gap of the sim can trip it briefly before the stop.
     assert values['watchdog_trips'] >= 1 and values['command'] == 0.0
     assert 'watchdog: no measurement' in process_group.log_text('controller_node')
+
+
+def test_a_distant_setpoint_is_never_chased(process_group, probe):
+    # A controller that starts while the setpoint stream says 0.45 m and the link is at
+    # 0.15 m (a restarted controller, a stale shaper): it holds the measured position.
+    _start(process_group)
+    truth = probe.collect(JointState, TRUE_STATE)
+    probe.watch_diagnostics()
+    source = SetpointSource(probe, 0.45)
+    assert probe.spin_until(lambda: _status(probe)[2].get('output_ramp') == 1.0, 30.0)
+    probe.spin_for(1.0)
+    assert abs(truth[-1].position[0] - 0.15) < 1e-3
+    level, message, values = _status(probe)
+    assert level == WARN and values['mode'] == 'holding' and 'no setpoint within' in message
+    # once the stream comes to where the link is, it is captured and followed
+    source.position, source.goal = 0.151, 0.2
+    assert probe.spin_until(lambda: abs(truth[-1].position[0] - 0.2) < 1e-3, 20.0)
+    assert _status(probe)[2]['captures'] >= 1
+
+
+def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group, probe):
+    _start(process_group)
+    truth = probe.collect(JointState, TRUE_STATE)
+    probe.watch_diagnostics()
+    source = SetpointSource(probe, 0.15)
+    assert probe.spin_until(lambda: _status(probe)[2].get('mode') == 'tracking', 30.0)
+    publisher = probe.node.create_publisher(JointTrajectory, graph.resolve(
+        graph.TOPIC_SETPOINT), STREAM_QOS)
+    measurement = probe.node.create_publisher(JointState, graph.resolve(
+        graph.TOPIC_JOINT_STATES), STREAM_QOS)
+    assert probe.spin_until(lambda: publisher.get_subscription_count() >= 1
+                            and measurement.get_subscription_count() >= 1, 10.0)
+
+    def setpoint(joints, positions, velocities=()):
+        point = JointTrajectoryPoint(positions=positions, velocities=list(velocities))
+        return JointTrajectory(joint_names=joints, points=[point])
+    bad = [setpoint(['arm'], [0.3]), setpoint(['link'], [math.nan]), setpoint(['link'], [-5.0]),
+           setpoint(['link'], [1e300]), setpoint(['link'], [0.3], [1e3]),
+           setpoint(['link'], [0.5]), JointTrajectory(joint_names=['link'])]
+    for message in bad * 4:
+        publisher.publish(message)
+        measurement.publish(JointState(name=['link', 'swing'], position=[math.inf, 0.0]))
+        probe.spin_for(0.02)
+    probe.spin_for(0.5)
+    assert abs(truth[-1].position[0] - 0.15) < 2e-3
+    assert probe.spin_until(lambda: _status(probe)[2].get('rejected_messages', 0) >= 28, 10.0)
+    values = _status(probe)[2]
+    for reason in ("setpoint: no joint 'link' in ['arm']", 'setpoint: not finite',
+                   'setpoint: outside the stroke', 'setpoint: faster than the rig can move',
+                   'setpoint: no point',
+                   'joint_states: link position not finite or outside the sensor range'):
+        assert values[f'rejected {reason}'] >= 4, (reason, values)
+    # the 0.5 m setpoint between the stream's 0.15 m ones is a jump: the controller went
+    # back to holding the link, and captured the stream again once it was back
+    assert values['rejected setpoint: jumped farther than the rig moves'] >= 1
+    assert values['captures'] >= 2

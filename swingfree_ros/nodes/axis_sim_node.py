@@ -19,8 +19,10 @@ a recording shows a gap there (never a stretched signal), and the pause is count
 and reported.  With ``publish_clock`` the same time goes out on ``/clock``.
 
 Fail-safe valve (a proportional-valve amplifier's behaviour): when no valid spool
-command arrived for ``failsafe_timeout_s`` the spool goes to ``failsafe_command``
-(0: centred, the cylinder holds) and stays there until a fresh command arrives.
+command arrived for ``failsafe_timeout_s`` the spool goes to ``failsafe_command`` and
+stays there until a fresh command arrives.  Its default (``.nan``) is the valve's
+hydraulic null, the spool position at which the asymmetric cylinder holds the link
+at rest (with the spool mechanically centred, 0, the leakage flows creep it).
 ``~/reset`` (std_srvs/Trigger) puts the load at rest, the link where it is (or at
 ``reset_position_m`` when that is not negative), without restarting the node.
 """
@@ -90,7 +92,8 @@ class AxisSimNode(Node):
         self.pots = Potentiometers(rig, seed=p['seed'])
         self.publish_clock = p['publish_clock']
         self.failsafe_timeout = p['failsafe_timeout_s']
-        self.failsafe_command = p['failsafe_command']
+        self.failsafe_command = self.axis.equilibrium_command \
+            if math.isnan(p['failsafe_command']) else p['failsafe_command']
         self.pressure_every = max(1, int(round(self.rate_hz / p['pressure_rate_hz'])))
         self.command = self.failsafe_command
         self.commands_received = 0
@@ -125,7 +128,7 @@ class AxisSimNode(Node):
         self.get_logger().info(
             f'axis model {self.model} at {self.rate_hz:g} Hz, omega_n '
             f'{rig.pendulum.omega_n:.3f} rad/s, start x {self.axis.state.x:.3f} m; spool '
-            f'{self.failsafe_command:g} until commands arrive and after '
+            f'{self.failsafe_command:.4g} (fail-safe) until commands arrive and after '
             f'{1e3 * self.failsafe_timeout:g} ms without one')
 
     def _declare(self):
@@ -147,9 +150,9 @@ class AxisSimNode(Node):
             ('failsafe_timeout_s', 0.02, f(
                 'No valid spool command for this long: the spool goes to failsafe_command '
                 '(s).', 0.001, 10.0, read_only=True)),
-            ('failsafe_command', 0.0, f(
-                'Fail-safe spool position (fraction of full stroke; 0 = centred).', -1.0, 1.0,
-                read_only=True)),
+            ('failsafe_command', math.nan, common.plain_param(
+                'Fail-safe spool position (fraction of full stroke, -1..1); .nan = the '
+                'hydraulic null, where the cylinder holds.', read_only=True)),
             ('pressure_rate_hz', 50.0, f('Rate of the chamber pressure topics (Hz).', 1.0,
                                          2000.0, read_only=True)),
             ('reset_position_m', -1.0, f(
@@ -187,7 +190,12 @@ class AxisSimNode(Node):
                     successful=False,
                     reason=f'model must be one of {", ".join(sorted(MODELS))}, '
                            f'got {param.value!r}')
-            if isinstance(param.value, float) and not math.isfinite(param.value):
+            if param.name == 'failsafe_command':
+                if not isinstance(param.value, float) or abs(param.value) > 1.0:
+                    return SetParametersResult(
+                        successful=False, reason='failsafe_command must be a spool position '
+                                                 f'in [-1, 1] or .nan, got {param.value!r}')
+            elif isinstance(param.value, float) and not math.isfinite(param.value):
                 return SetParametersResult(successful=False,
                                            reason=f'{param.name} must be finite')
             if param.name == 'reset_position_m' and hasattr(self, 'stroke') \
@@ -243,7 +251,7 @@ class AxisSimNode(Node):
             self.command = self.failsafe_command
             self.get_logger().warning(
                 f'no spool command for {1e3 * self.failsafe_timeout:g} ms: spool to the '
-                f'fail-safe position {self.failsafe_command:g}', throttle_duration_sec=1.0)
+                f'fail-safe position {self.failsafe_command:.4g}', throttle_duration_sec=1.0)
         due = int((now - self._start) / self.dt + 1e-6) - self.steps
         if due > self.max_catch_up_steps:
             skipped = due - self.max_catch_up_steps
@@ -260,7 +268,8 @@ class AxisSimNode(Node):
         for _ in range(due):
             step(command, dt)
         self.steps += due
-        self._publish(self.axis.state)
+        if due:                 # one message per model state: a tick that came early waits
+            self._publish(self.axis.state)
         self.stats.done(common.monotonic())
 
     def _publish(self, state):
@@ -288,7 +297,7 @@ class AxisSimNode(Node):
             level, message = common.WARN, 'no spool command received yet'
         elif self.failsafe_active:
             level, message = common.ERROR, (f'fail-safe: no spool command for {age:.3f} s, '
-                                            f'spool at {self.failsafe_command:g}')
+                                            f'spool at {self.failsafe_command:.4g}')
         at_end_stop = not 0.0 < state.x < self.stroke
         if at_end_stop:
             level, message = common.WARN, f'link at an end stop (x = {state.x:.4f} m)'
