@@ -1,80 +1,15 @@
-"""Residual swing of a planned reference: the project's one definition (DESIGN.md section 2).
+"""Residual swing of a planned reference across frequencies: sweeps and band widths.
 
-The analogous system of the paper (eq. 6) gives the swing through ``e = xe - y``:
-
-    e'' + 2 zeta w e' + w^2 e = -y''          (zeta = 0: the paper's eq. 4/6)
-
-With ``y'' = 0`` after the move ends at ``T``, ``e`` is a free (decaying) oscillation
-``C exp(-zeta w (t - T)) sin(wd (t - T) + phi)``, ``wd = w sqrt(1 - zeta^2)``.  The
-residual is the envelope ``C`` at ``T`` divided by that of an unshaped step of the same
-distance ``Y`` ending at ``T``.  Solving by convolution and integrating by parts gives
-
-    residual = exp(-zeta w T) |V(p)| / |Y|,   V(p) = int y'(t) exp(-p t) dt,
-    p = -zeta w + i wd,
-
-where ``V`` is the Laplace transform of the reference velocity, velocity steps included
-(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` of DESIGN.md
-and equals the input-shaping literature's "percentage residual vibration" (Singer &
-Seering 1990; Singhose, Seering & Singer 1994), also for zeta > 0.  Swing amplitude in
-rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
-(``Plan.velocity_transform``), so a sweep over 1000 frequency ratios is one numpy call.
+Built on the one residual definition, :mod:`swingfree_ros.shaping.residual` (derivation
+there); ``residual``, ``impulse_residual``, ``impulse_transform`` and
+``complex_frequency`` are that module's functions, offered here with the sweeps.
 """
 import numpy as np
 from scipy.optimize import brentq
 
 from swingfree_ros.physics import GRAVITY, swing_per_deflection
-
-
-def complex_frequency(omega, zeta=0.0):
-    """p = -zeta w + i w sqrt(1 - zeta^2): the free-oscillation pole of the swing."""
-    omega = np.asarray(omega, dtype=float)
-    return omega * (-zeta + 1j * np.sqrt(1.0 - zeta * zeta))
-
-
-def _check_zeta(zeta):
-    if not (np.isfinite(zeta) and 0.0 <= zeta < 1.0):
-        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
-
-
-def residual_from_transform(transform, duration, distance, omega, zeta=0.0):
-    """Residual from a velocity transform ``transform(p)`` of a move ending at ``duration``."""
-    _check_zeta(zeta)
-    omega = np.asarray(omega, dtype=float)
-    p = complex_frequency(omega, zeta)
-    return np.abs(transform(p)) * np.exp(-zeta * omega * duration) / abs(distance)
-
-
-def impulse_transform(amplitudes, times, p):
-    """sum_k A_k exp(-p t_k): the transform of an impulse sequence, vectorised over p.
-
-    Long, evenly spaced sequences (grid-based profiles) use Horner's rule in
-    z = exp(-p dt): one multiply-add per impulse instead of one complex exponential.
-    """
-    p = np.asarray(p, dtype=complex)
-    times = np.asarray(times, dtype=float)
-    amplitudes = np.asarray(amplitudes)  # may be complex (derivatives of a transform)
-    if times.size > 16:
-        steps = np.diff(times)
-        if np.ptp(steps) <= 1e-12 * max(abs(steps[0]), 1e-300):
-            z = np.exp(-p * steps[0])
-            total = np.zeros_like(p)
-            for amplitude in amplitudes[::-1]:
-                total = total * z + amplitude
-            return total * np.exp(-p * times[0])
-    return (np.exp(-p[..., None] * times) * amplitudes).sum(axis=-1)
-
-
-def impulse_residual(amplitudes, times, omega, zeta=0.0):
-    """Residual of an impulse sequence alone (a shaped unit step): Singhose's V(w, zeta)."""
-    times = np.asarray(times, dtype=float)
-    return residual_from_transform(lambda p: impulse_transform(amplitudes, times, p),
-                                   times[-1], 1.0, omega, zeta)
-
-
-def residual(plan, omega, zeta=0.0):
-    """Residual swing (fraction of an unshaped step) of ``plan`` for swing frequency omega."""
-    return residual_from_transform(plan.velocity_transform, plan.duration, plan.distance,
-                                   omega, zeta)
+from swingfree_ros.shaping.residual import (  # noqa: F401 (the residual API, one definition)
+    complex_frequency, impulse_residual, impulse_transform, residual)
 
 
 def residual_vs_ratio(plan, ratios, zeta=None):
@@ -119,5 +54,5 @@ def plan_band_width(plan, tolerance=0.05, zeta=None):
 
 
 def swing_amplitude_deg(residual_value, distance, omega, g=GRAVITY):
-    """Swing angle amplitude (degrees) of a residual (DESIGN.md: theta = res |Y| w^2 / g)."""
+    """Swing angle amplitude (degrees) of a residual: theta = residual |Y| w^2 / g."""
     return np.degrees(np.asarray(residual_value) * abs(distance) * swing_per_deflection(omega, g))

@@ -1,6 +1,6 @@
 """Which shaping method to use for a move when the swing frequency is only roughly known.
 
-Every method of the shaping library's table is planned for the requested move; each is
+Every method of the shaping library's registry is planned for the requested move; each is
 scored by its worst-case residual (analysis.residual_vs_ratio, the project's one
 definition) over the stated frequency uncertainty ω'/ωn ∈ [1 − u, 1 + u], the move time
 it needs beyond the requested one under the limits, and its peak velocity and
@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from swingfree_ros.analysis import residual_vs_ratio
-from swingfree_ros.optimal import FASTEST_METHODS, shortest_plan
-from swingfree_ros.shaping import Limits, METHODS, MoveRejected, plan_move
+from swingfree_ros.optimal import shortest_plan
+from swingfree_ros.shaping import Limits, MoveRejected, method, plan_move, select_methods
 
 #: methods needing inputs a recommendation cannot choose (ramp_custom needs Y1).
 SKIP = ('ramp_custom',)
@@ -88,9 +88,7 @@ def _has_steps(spec):
 def _plan_within(spec, limits):
     """(plan, note): the requested plan; else with the least corner smoothing that passes
     (velocity steps); else the shortest longer one that passes the limits."""
-    if spec.method in FASTEST_METHODS:
-        if limits is None:
-            raise MoveRejected(f'{spec.method} needs velocity and acceleration limits')
+    if method(spec.method).limits_aware:
         return plan_move(spec, limits), 'duration chosen by the LP'
     checked = Limits() if limits is None else limits
     plan = _passes(spec, checked)
@@ -131,11 +129,7 @@ def recommend(spec, limits=None, uncertainty=0.1, tolerance=0.05, methods=None):
         raise ValueError(f'uncertainty must be in [0, 50) %, got {100 * uncertainty:g} %')
     if not 0.0 < tolerance < 1.0:
         raise ValueError(f'tolerance must be in (0, 100) %, got {100 * tolerance:g} %')
-    names = [m for m in (methods or METHODS) if m not in SKIP]
-    unknown = [m for m in names if m not in METHODS]
-    if unknown:
-        raise ValueError(f'unknown method(s) {", ".join(unknown)}; choose from '
-                         f'{", ".join(METHODS)}')
+    names = [m for m in select_methods(methods) if m not in SKIP]
     scored, refused = [], []
     for name in names:
         try:

@@ -42,6 +42,8 @@ def test_recommend_json_with_rig_limits(capsys):
     (['recommend', '--methods', 'zv,nope'], 'unknown method'),
     (['fastest', '--robustness', 'maybe'], 'robustness'),
     (['fastest', '--vmax', '-1'], 'max_velocity'),
+    (['fastest', '--period', '1.4'], 'max_velocity and max_acceleration are not given'),
+    (['plan', '--method', 'fastest', '--max-velocity', '0.3'], '--rig FILE'),
     (['fastest', '--period', '0'], '--period'),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
@@ -72,12 +74,35 @@ def test_fastest_json_bounds(capsys):
 
 def test_fastest_table_sweeps_the_distances(capsys, monkeypatch):
     monkeypatch.setattr(cmd_fastest, 'SWEEP', (0.1, 0.3))
-    status, out, _ = run(capsys, 'fastest', '--table', '--json')
+    status, out, _ = run(capsys, 'fastest', '--table', '--rig', '--json')
     assert status == 0
     data = json.loads(out)
     assert [d['distance'] for d in data] == [0.1, 0.3]
     for move in data:
         assert move['rigid_bound_s'] <= move['time_optimal_s'] <= move['zv_shaped_rigid_s']
+
+
+def test_fastest_takes_its_limits_from_an_explicitly_chosen_rig_file(capsys):
+    status, out, _ = run(capsys, 'fastest', '--period', '1.4', '--rig', '--json')
+    assert status == 0
+    data = json.loads(out)
+    assert data['max_velocity'] == pytest.approx(0.2979, abs=1e-3)      # half full spool
+    status, out, _ = run(capsys, 'fastest', '--period', '1.4', '--rig', '--max-velocity',
+                         '0.2', '--json')
+    assert status == 0 and json.loads(out)['max_velocity'] == 0.2      # explicit wins
+    assert json.loads(out)['max_acceleration'] == pytest.approx(data['max_acceleration'])
+
+
+def test_plan_fastest_with_explicit_limits_or_a_rig_file(capsys):
+    move = ('plan', '--method', 'fastest', '--duration', '0', '--start', '0.15',
+            '--distance', '0.3', '--period', '1.4', '--json')
+    status, out, _ = run(capsys, *move, '--max-velocity', '0.3', '--max-acceleration', '2')
+    assert status == 0
+    plan = json.loads(out)
+    assert plan['peak_velocity'] <= 0.3 and plan['peak_acceleration'] <= 2.0
+    status, out, _ = run(capsys, *move, '--rig')
+    assert status == 0
+    assert json.loads(out)['peak_acceleration'] > 2.0                  # the rig's 95 m/s²
 
 
 def test_identify_simulate_meets_the_target(capsys):

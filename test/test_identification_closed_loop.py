@@ -4,8 +4,7 @@ import pytest
 
 from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import estimate_swing, plan_identification_move
-from swingfree_ros.optimal import axis_limits
-from swingfree_ros.rig import RigParams
+from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.simulation import simulate_closed_loop
 

@@ -15,13 +15,16 @@ from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.live.client import (
     identify_and_replan, recording_metrics, share_of_unshaped, ShaperClient)
 from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
-from swingfree_ros.rig import RigParams
+from swingfree_ros.rig import axis_limits, RigParams
 
 TRUE_OMEGA = RigParams.default().pendulum.omega_n
 WRONG_PERIOD = 1.2 * 2 * 3.141592653589793 / TRUE_OMEGA
 MOVE = {'duration_s': 2.0, 'period_s': WRONG_PERIOD}
 SETTLE_S = 3.0
 DISTANCE = 0.3
+# the time-optimal move plans only within explicit limits: the simulated rig's acceleration
+# (its velocity limit is the node's max_velocity_m_s)
+MAX_ACCELERATION = axis_limits(RigParams.default()).max_acceleration
 
 
 @pytest.fixture(scope='module')
@@ -49,8 +52,9 @@ def session(ros_environment, tmp_path_factory):
                 settle=SETTLE_S)
             out['unshaped'] = recording_metrics(move, recording)
             target = client.target_for(DISTANCE)
-            move, recording = client.run_move({'method': 'fastest', 'duration_s': 0.0,
-                                               'target_m': target}, settle=0.5)
+            move, recording = client.run_move(
+                {'method': 'fastest', 'duration_s': 0.0, 'target_m': target,
+                 'max_acceleration_m_s2': MAX_ACCELERATION}, settle=0.5)
             out['fastest'] = (move, recording['setpoint'], target)
         out['codes'] = group.stop()
     out['log_dir'] = log_dir
@@ -93,11 +97,9 @@ def test_nodes_shut_down_cleanly(session):
 
 
 def test_fastest_with_duration_zero_streams_within_the_limits(session):
-    from swingfree_ros.optimal import axis_limits
     move, setpoints, target = session['fastest']
-    rig = axis_limits(RigParams.default()).for_move(move['distance'])
     assert move['method'] == 'fastest' and move['target'] == pytest.approx(target)
     assert move['duration'] < 2.0
     assert abs(setpoints['velocity']).max() <= 0.45            # the node's max_velocity_m_s
-    assert abs(setpoints['acceleration']).max() <= rig.max_acceleration
+    assert abs(setpoints['acceleration']).max() <= MAX_ACCELERATION
     assert setpoints['position'][-1] == pytest.approx(target)

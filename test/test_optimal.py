@@ -3,12 +3,12 @@ import numpy as np
 import pytest
 
 from swingfree_ros.analysis import residual, residual_vs_ratio
-from swingfree_ros.optimal import (
-    axis_limits, candidates, optimal_plan, parse_fraction, rigid_time, Robustness,
-    shaped_rigid_time, time_optimal)
-from swingfree_ros.rig import RigParams
+from swingfree_ros.optimal import candidates
+from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.rig.hydraulics import full_spool_speeds
 from swingfree_ros.shaping import Limits, METHODS, MoveRejected, MoveSpec, plan_move
+from swingfree_ros.shaping.time_optimal import (
+    optimal_plan, parse_fraction, rigid_time, Robustness, shaped_rigid_time, time_optimal)
 
 W = 2 * np.pi / 1.4   # the paper's pendulum
 
@@ -47,7 +47,7 @@ def test_lp_is_optimal_to_one_grid_step():
     profile = time_optimal(0.3, W, 0.0, 0.5, 2.0, 'zv')
     assert profile.lp_solves >= 3
     # one interval fewer on the same grid is infeasible
-    from swingfree_ros.optimal import _solve
+    from swingfree_ros.shaping.time_optimal import _solve
     n = profile.accel.size
     assert _solve(n - 1, profile.step, 0.3, W, 0.0, 0.5, 2.0, Robustness('zv'), 0.05) is None
     assert _solve(n, profile.step, 0.3, W, 0.0, 0.5, 2.0, Robustness('zv'), 0.05) is not None
@@ -75,11 +75,16 @@ def test_band_requirement_holds_over_the_whole_band():
     assert not limits.violations(plan)
 
 
-def test_fastest_is_registered_and_defaults_to_the_rig_limits():
+def test_fastest_is_registered_and_plans_only_within_explicit_limits():
     assert 'fastest' in METHODS and 'fastest_zvd' in METHODS
     spec = MoveSpec('fastest', duration=0.0, start=0.3, distance=-0.2, omega_n=W)
+    with pytest.raises(MoveRejected, match='max_velocity and max_acceleration are not given.*'
+                                           '--max-velocity.*--rig'):
+        plan_move(spec)
+    with pytest.raises(MoveRejected, match='fastest_zvd .*max_acceleration is not given'):
+        plan_move(spec.replace(method='fastest_zvd'), Limits(0.0, 0.6, max_velocity=0.3))
     rig_limits = axis_limits(RigParams.default()).for_move(-0.2)
-    plan = plan_move(spec)
+    plan = plan_move(spec, rig_limits)
     assert rig_limits.violations(plan) == []
     assert plan.peak_velocity == pytest.approx(rig_limits.max_velocity, rel=1e-3)
     with pytest.raises(MoveRejected, match='max_velocity'):
@@ -174,17 +179,17 @@ def test_lp_plan_transform_matches_its_sampled_velocity():
     assert abs(v_end) < 1e-6        # comes to rest continuously
 
 
-def test_fastest_fills_a_missing_limit_from_the_rig():
+def test_fastest_uses_the_acceleration_limit_it_is_given():
     rig_limits = axis_limits(RigParams.default()).for_move(0.2)
     spec = MoveSpec('fastest', duration=0.0, start=0.15, distance=0.2, omega_n=W)
-    plan = plan_move(spec, Limits(0.0, 0.6, max_velocity=0.2))     # as the shaper node gives
+    plan = plan_move(spec, Limits(0.0, 0.6, 0.2, rig_limits.max_acceleration))
     assert plan.peak_velocity <= 0.2
     assert plan.peak_acceleration <= rig_limits.max_acceleration
     assert plan.peak_acceleration > 0.5 * rig_limits.max_acceleration   # it is used
 
 
 def test_piecewise_acceleration_profile_is_consistent():
-    from swingfree_ros.optimal import PiecewiseAcceleration
+    from swingfree_ros.shaping.time_optimal import PiecewiseAcceleration
     shape = PiecewiseAcceleration([3.0, 1.0, -2.0, -2.0])
     x = np.linspace(0.0, 1.0, 40001)
     pos, vel = shape.position(x), shape.velocity(x)

@@ -190,7 +190,7 @@ def format_table(rows):
 
 def plot_rows(rows, out_dir):
     """Per-move figures in the layout of the paper's Figs 13-16 and a method overlay."""
-    from swingfree_ros.reports.plots import pyplot
+    from swingfree_ros.plots import pyplot
     plt = pyplot()
 
     out = Path(out_dir)

@@ -13,8 +13,8 @@ import time
 import numpy as np
 
 from swingfree_ros.identification import estimate_swing, plan_identification_move
-from swingfree_ros.optimal import axis_limits, rigid_time, time_optimal
-from swingfree_ros.rig import Potentiometers, RigParams
+from swingfree_ros.rig import axis_limits, Potentiometers, RigParams
+from swingfree_ros.shaping.time_optimal import rigid_time, time_optimal
 
 DESCRIPTION = 'identification (fit, closed-loop move) and time-optimal LP solve times'
 

@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 from swingfree_ros import analysis
-from swingfree_ros.reports.demo import paper_move_plan
+from swingfree_ros.reports.demo import demo_limits, paper_move_plan
 from swingfree_ros.shaping import METHODS
 
 DESCRIPTION = 'plan one move per method; 1000-ratio residual sweep over all methods'
@@ -25,7 +25,7 @@ def _median_time(function):
 
 
 def run(args):
-    move = dict(distance=0.3, duration=1.8, period=1.4)
+    move = dict(distance=0.3, duration=1.8, period=1.4, limits=demo_limits(0.3))
     ratios = np.linspace(0.5, 1.5, 1000)
     print('plan one move (0.3 m, 1.8 s, tn 1.4 s; longer shapers 1.1 s + shaper) and sweep '
           'its residual over 1000 ratios; medians:')

@@ -3,10 +3,10 @@ method gets to it (rigid bound Tr, ZV-shaped rigid Tr + tn/2, LP time optimum)."
 import json
 import math
 
-from swingfree_ros.optimal import (
-    axis_limits, candidates, GRID, parse_fraction, RATIOS, Robustness)
-from swingfree_ros.rig import RigParams
+from swingfree_ros.cli.cmd_plan import add_rig_limits_argument, rig_limits
+from swingfree_ros.optimal import candidates, RATIOS
 from swingfree_ros.shaping import Limits
+from swingfree_ros.shaping.time_optimal import GRID, parse_fraction, Robustness
 
 #: the paper's move (DESIGN.md §2) and the sweep of the README table.
 PAPER_DISTANCE = 0.3
@@ -18,9 +18,10 @@ def register(subparsers):
         'fastest', help='shortest swing-free move under velocity/acceleration limits',
         description='Compare every way of making the move at the shortest duration it can do '
                     'under the limits with the rigid bound Tr and the time-optimal swing-free '
-                    'move (a linear program over piecewise-constant acceleration). Limits '
-                    'default to the default rig (half the full-spool speed, force-limited '
-                    'acceleration); positions are not checked (kinematic comparison).')
+                    'move (a linear program over piecewise-constant acceleration). The limits '
+                    'must be given: --max-velocity and --max-acceleration, or --rig [FILE] '
+                    '(half the full-spool speed, force-limited acceleration of that rig); '
+                    'positions are not checked (kinematic comparison).')
     parser.add_argument('--distance', type=float, default=PAPER_DISTANCE, metavar='M',
                         help='move distance (m), default 0.3 (the paper)')
     freq = parser.add_mutually_exclusive_group()
@@ -28,10 +29,11 @@ def register(subparsers):
     freq.add_argument('--omega', type=float, metavar='RAD_S', help='swing frequency (rad/s)')
     parser.add_argument('--damping', type=float, default=0.0, metavar='Z',
                         help='swing damping ratio, default 0')
-    parser.add_argument('--vmax', type=float, metavar='M_S', help='velocity limit (m/s)')
-    parser.add_argument('--amax', type=float, metavar='M_S2', help='acceleration limit (m/s^2)')
-    parser.add_argument('--rig', metavar='YAML',
-                        help='rig file for the limits (default: the default rig)')
+    parser.add_argument('--max-velocity', '--vmax', type=float, metavar='M_S',
+                        help='velocity limit (m/s)')
+    parser.add_argument('--max-acceleration', '--amax', type=float, metavar='M_S2',
+                        help='acceleration limit (m/s^2)')
+    add_rig_limits_argument(parser)
     parser.add_argument('--robustness', default='zv', metavar='R',
                         help='requirement of the LP optimum: zv (zero residual), zvd (zero '
                              'residual and slope), band:5%% (residual <= tolerance over '
@@ -48,11 +50,10 @@ def register(subparsers):
 
 
 def _limits(args, distance):
-    rig = RigParams.default() if args.rig is None else RigParams.from_yaml(args.rig)
-    base = axis_limits(rig).for_move(distance)
-    vmax = base.max_velocity if args.vmax is None else args.vmax
-    amax = base.max_acceleration if args.amax is None else args.amax
-    return Limits(max_velocity=vmax, max_acceleration=amax)
+    """Speed and acceleration limits only: the comparison is kinematic (no stroke)."""
+    limits = rig_limits(args, distance)
+    return limits if limits is None else \
+        Limits(max_velocity=limits.max_velocity, max_acceleration=limits.max_acceleration)
 
 
 def comparison(distance, omega, zeta, limits, robustness, grid=GRID):

@@ -14,8 +14,7 @@ from swingfree_ros.bags.reader import open_bag, TOPIC_JOINT_STATES
 from swingfree_ros.control import ControllerGains
 from swingfree_ros.identification import (
     estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
-from swingfree_ros.optimal import axis_limits
-from swingfree_ros.rig import RigParams
+from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.simulation import simulate_closed_loop
 
 SETTLE_S = 0.3     # after a move ends, the position loop's last transient

@@ -4,6 +4,7 @@
 take a move (demo, paper) so a move is described the same way everywhere.
 """
 import csv
+from dataclasses import replace
 import json
 import math
 import sys
@@ -11,8 +12,12 @@ import sys
 import numpy as np
 
 from swingfree_ros import analysis
-from swingfree_ros.shaping import METHODS, Limits, MoveSpec, plan_move
-from swingfree_ros.reports.plots import plot_robustness
+from swingfree_ros.plots import plot_robustness
+from swingfree_ros.rig import axis_limits, RigParams
+from swingfree_ros.shaping import METHODS, Limits, MoveSpec, plan_move, select_methods
+
+#: ``--rig`` without a file: the package's default rig file, chosen explicitly.
+DEFAULT_RIG = 'default'
 
 
 def add_move_arguments(parser, method=True):
@@ -54,8 +59,6 @@ def add_move_arguments(parser, method=True):
 def spec_from_args(args, method=None):
     """MoveSpec from parsed ``add_move_arguments`` (ValueError names the bad value)."""
     method = method or args.method
-    if method not in METHODS:
-        raise ValueError(f'unknown method {method!r}; choose one of {", ".join(METHODS)}')
     where = {'target': args.target} if args.target is not None else \
         {'distance': 0.3 if args.distance is None else args.distance}
     if args.omega is not None:
@@ -71,9 +74,30 @@ def spec_from_args(args, method=None):
 
 
 def limits_from_args(args):
-    values = {k: getattr(args, k) for k in ('min_position', 'max_position', 'max_velocity',
-                                            'max_acceleration')}
+    """Limits of the explicit --min-/--max-position, --max-velocity/--max-acceleration."""
+    values = {k: getattr(args, k, None) for k in ('min_position', 'max_position',
+                                                  'max_velocity', 'max_acceleration')}
     return Limits(**values) if any(v is not None for v in values.values()) else None
+
+
+def add_rig_limits_argument(parser):
+    parser.add_argument('--rig', metavar='YAML', nargs='?', const=DEFAULT_RIG,
+                        help='take the limits from a rig file (valve flow -> speed, force -> '
+                             'acceleration, stroke); --rig alone: the package\'s default rig '
+                             '(config/rig_default.yaml); explicit --max-*/--min-* win')
+
+
+def rig_limits(args, distance):
+    """Limits for a move: from ``--rig`` (if given), then overridden by explicit --max-*."""
+    explicit = limits_from_args(args)
+    if args.rig is None:
+        return explicit
+    rig = RigParams.default() if args.rig == DEFAULT_RIG else RigParams.from_yaml(args.rig)
+    limits = axis_limits(rig).for_move(distance)
+    if explicit is None:
+        return limits
+    changes = {k: v for k, v in vars(explicit).items() if v is not None}
+    return replace(limits, **changes) if changes else limits
 
 
 def parse_ratios(text):
@@ -134,7 +158,8 @@ def _cmd_methods(args):
 def _cmd_plan(args):
     if args.rate <= 0 or not math.isfinite(args.rate):
         raise ValueError(f'--rate must be a positive number (Hz), got {args.rate}')
-    plan = plan_move(spec_from_args(args), limits_from_args(args))
+    spec = spec_from_args(args)
+    plan = plan_move(spec, rig_limits(args, spec.distance))
     summary = plan.summary()
     if args.csv:
         summary['csv_rows'] = write_trajectory_csv(plan, args.csv, args.rate)
@@ -164,13 +189,8 @@ def robustness_table(args, names, ratios):
 
 def _method_list(text):
     if text == 'all':
-        return list(METHODS)
-    names = [n.strip() for n in text.split(',') if n.strip()]
-    unknown = [n for n in names if n not in METHODS]
-    if unknown or not names:
-        raise ValueError(f'unknown method(s) {", ".join(unknown) or "(none given)"}; choose '
-                         f'from {", ".join(METHODS)} or all')
-    return names
+        return select_methods(None)
+    return select_methods(n.strip() for n in text.split(',') if n.strip())
 
 
 def _cmd_robustness(args):
@@ -219,6 +239,7 @@ def register(subparsers):
         description='Plan one move: Y1/Y2 or impulses, duration, peaks, residual at the design '
                     'frequency (fraction of an unshaped step).')
     add_move_arguments(parser)
+    add_rig_limits_argument(parser)
     parser.add_argument('--json', action='store_true', help='print JSON')
     parser.add_argument('--csv', metavar='FILE', help='write the sampled trajectory')
     parser.add_argument('--rate', type=float, default=1000.0, metavar='HZ',

@@ -1,30 +1,10 @@
 """`swingfree recommend`: which shaping method to use when ωn is only roughly known."""
-from dataclasses import replace
 import json
 
-from swingfree_ros.cli.cmd_plan import add_move_arguments, limits_from_args, spec_from_args
-from swingfree_ros.optimal import axis_limits, parse_fraction
+from swingfree_ros.cli.cmd_plan import add_move_arguments, add_rig_limits_argument, \
+    rig_limits, spec_from_args
 from swingfree_ros.recommend import recommend
-from swingfree_ros.rig import RigParams
-
-
-def add_rig_limits_argument(parser):
-    parser.add_argument('--rig', metavar='YAML', nargs='?', const='default',
-                        help='take the limits from a rig file (valve flow -> speed, force -> '
-                             'acceleration, stroke); without a file: the default rig')
-
-
-def rig_limits(args, distance):
-    """Limits for a move: from ``--rig`` (if given), then overridden by explicit --max-*."""
-    explicit = limits_from_args(args)
-    if args.rig is None:
-        return explicit
-    rig = RigParams.default() if args.rig == 'default' else RigParams.from_yaml(args.rig)
-    limits = axis_limits(rig).for_move(distance)
-    if explicit is None:
-        return limits
-    changes = {k: v for k, v in vars(explicit).items() if v is not None}
-    return replace(limits, **changes) if changes else limits
+from swingfree_ros.shaping.time_optimal import parse_fraction
 
 
 def register(subparsers):

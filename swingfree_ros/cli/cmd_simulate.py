@@ -128,7 +128,7 @@ def _print_report(r):
 
 def plot_result(result, path):
     """Shaped input y, link x (true and potentiometer), swing θ and spool command."""
-    from swingfree_ros.reports.plots import pyplot
+    from swingfree_ros.plots import pyplot
     plt = pyplot()
     t = result.t - result.move_start
     fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True,

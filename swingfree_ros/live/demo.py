@@ -18,7 +18,7 @@ import tempfile
 from swingfree_ros import ros_env
 from swingfree_ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import RigParams
-from swingfree_ros.shaping import METHODS, SHAPERS, shaper
+from swingfree_ros.shaping import select_methods, SHAPERS, shaper
 
 ROS_METHODS = ('ramp_cycloid', 'zv', 'zvd', 'ei', 'ramp_custom', 'cycloid')
 # The rig's pendulum is undamped: a move that leaves more residual than this would
@@ -137,10 +137,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     if ``rt_priority`` > 0; the figures come from the live topics via
     swingfree_ros.metrics (recording_metrics).
     """
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown:
-        raise ValueError(f'unknown method(s) {", ".join(unknown)}; choose from '
-                         f'{", ".join(METHODS)}')
+    methods = select_methods(methods)
     domain_id = ros_env.allocate_domain_id()
     env = ros_env.ros_environment(domain_id)
     log_dir = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix='swingfree_demo_'))

@@ -2,7 +2,9 @@
 
 Plans the move (0.3 m in 1.8 s, swing period 1.4 s) with each method, compares the
 residual at and beside the design frequency, the 5 % band and the peaks, and plots
-the references and the robustness curves.  No ROS here.
+the references and the robustness curves.  The time-optimal methods choose their own
+duration within limits; the demo gives them the default rig's (the rig the ROS demo
+simulates, :func:`demo_limits`).  No ROS here.
 """
 import math
 from pathlib import Path
@@ -10,7 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from swingfree_ros import analysis
-from swingfree_ros.shaping import METHODS, SHAPERS, MoveRejected, MoveSpec, plan_move, shaper
+from swingfree_ros.rig import axis_limits, RigParams
+from swingfree_ros.shaping import (
+    METHODS, SHAPERS, MoveRejected, MoveSpec, method as registered, plan_move, shaper)
 
 RATIOS = np.linspace(0.5, 1.5, 201)
 # Plotted (the table has every method): the paper's two methods, the unshaped move and
@@ -18,13 +22,21 @@ RATIOS = np.linspace(0.5, 1.5, 201)
 PLOTTED = ('cycloid', 'ramp_cycloid', 'ramp_custom', 'zv', 'zvd', 'ei', 'ei2', 'fastest')
 
 
-def paper_move_plan(method, distance, duration, period):
+def demo_limits(distance):
+    """Limits of the demo's time-optimal moves: the default rig's, for this move's direction."""
+    return axis_limits(RigParams.default()).for_move(distance)
+
+
+def paper_move_plan(method, distance, duration, period, limits=None):
     """The method's plan for the move; a shaper too long for ``duration`` keeps the base
-    time ``duration - tn/2`` of the paper's ZV case instead (e.g. ZVDD: 2.1 + 1.1 s)."""
+    time ``duration - tn/2`` of the paper's ZV case instead (e.g. ZVDD: 2.1 + 1.1 s).
+
+    ``limits`` are those a limits-aware method (``fastest``) plans within; the others
+    are compared at the requested duration, unlimited."""
     extra = {'y1': 0.5 * distance} if method == 'ramp_custom' else {}
     spec = MoveSpec(method, duration, distance=distance, period=period, **extra)
     try:
-        return plan_move(spec)
+        return plan_move(spec, limits if registered(method).limits_aware else None)
     except MoveRejected:
         if method not in SHAPERS:
             raise
@@ -35,9 +47,10 @@ def paper_move_plan(method, distance, duration, period):
 def offline_demo(out_dir='out/demo', distance=0.3, duration=1.8, period=1.4, plots=True):
     """Plan the move with every method; return rows of the comparison (and write plots)."""
     plans, rows = {}, []
+    limits = demo_limits(distance)
     for method in METHODS:
         try:
-            plan = paper_move_plan(method, distance, duration, period)
+            plan = paper_move_plan(method, distance, duration, period, limits)
         except ValueError as error:
             rows.append({'method': method, 'error': str(error)})
             continue
@@ -62,7 +75,7 @@ def offline_demo(out_dir='out/demo', distance=0.3, duration=1.8, period=1.4, plo
 
 
 def _plots(plans, out):
-    from swingfree_ros.reports.plots import pyplot
+    from swingfree_ros.plots import pyplot
     plt = pyplot()
     out.mkdir(parents=True, exist_ok=True)
     t_end = max(p.duration for p in plans.values()) + 0.2

@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from swingfree_ros import analysis
 from swingfree_ros.physics import GRAVITY, inertia_for_frequency
-from swingfree_ros.reports.plots import plot_robustness, pyplot
+from swingfree_ros.plots import plot_robustness, pyplot
 from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move

@@ -23,7 +23,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import fsolve
 
-from swingfree_ros.analysis import impulse_residual, impulse_transform, complex_frequency
+from swingfree_ros.shaping.residual import impulse_residual, impulse_transform, complex_frequency
 
 
 def _check(omega, zeta):

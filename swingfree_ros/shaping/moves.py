@@ -1,30 +1,23 @@
-"""Moves: what a user asks for (MoveSpec), limits, the method table and the planned Plan.
+"""Moves: what a user asks for (MoveSpec), limits and the planned Plan.
 
-A plan is a sum of *pieces* (a scaled, delayed base profile each), optionally passed
-through a unit-area moving-average filter of length ``smoothing`` (corner smoothing:
-the transform is multiplied by that of the filter, so a zero residual stays zero, and the
-ramp's velocity steps become finite accelerations).  Everything downstream — sampling
-for the nodes, the residual in ``analysis``, the CLI and reports — uses the same Plan.
-
-Adding a method is one entry in ``_METHOD_TABLE`` via ``register_method(name,
-description, build)``: ``build(spec, omega)`` returns ``PlanParts``.
+A plan is a sum of *pieces* (a scaled, delayed base profile each, built by a method of
+the registry in ``methods``), optionally passed through a unit-area moving-average
+filter of length ``smoothing`` (corner smoothing: the transform is multiplied by that of
+the filter, so a zero residual stays zero, and the ramp's velocity steps become finite
+accelerations).  Everything downstream — sampling for the nodes, the residual, the CLI
+and reports — uses the same Plan.
 """
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 import math
-from typing import Callable, Optional, Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
 from swingfree_ros import physics
-from swingfree_ros.analysis import impulse_transform, residual
 from swingfree_ros.physics import GRAVITY
-from swingfree_ros.shaping.impulse import SHAPERS, shaper
+from swingfree_ros.shaping.methods import METHODS, MoveRejected, method
 from swingfree_ros.shaping.profiles import PROFILES
-from swingfree_ros.shaping.ramp import ramp_split
-
-
-class MoveRejected(ValueError):
-    """A move that cannot be planned as asked (too short, over a limit)."""
+from swingfree_ros.shaping.residual import impulse_transform, residual
 
 
 def natural_frequency(m, r, ig, g=GRAVITY):
@@ -84,12 +77,10 @@ class MoveSpec:
     tolerance: float = 0.05
 
     def __post_init__(self):
-        if self.method not in _METHOD_TABLE:
-            raise ValueError(f'unknown method {self.method!r}; choose one of '
-                             f'{", ".join(_METHOD_TABLE)}')
+        limits_aware = method(self.method).limits_aware
         set_ = object.__setattr__
         # a limits-aware method (fastest) picks its own duration: 0 is allowed there
-        check = _finite_nonnegative if _METHOD_TABLE[self.method].limits_aware else _positive
+        check = _finite_nonnegative if limits_aware else _positive
         set_(self, 'duration', check('duration', self.duration))
         set_(self, 'start', _finite('start', self.start))
         if (self.distance is None) == (self.target is None):
@@ -146,36 +137,6 @@ class MoveSpec:
             values['omega_n'] = None
             values.update({k: changes[k] for k in ('period', 'pendulum') if k in changes})
         return MoveSpec(**values)
-
-
-@dataclass(frozen=True)
-class Piece:
-    """``distance`` times a normalised profile, starting at ``t0`` and lasting ``tau``.
-
-    ``profile`` is a name in PROFILES or a ``profiles.Profile`` instance (so a new method
-    can bring its own normalised shape).
-    """
-
-    profile: object
-    distance: float
-    t0: float
-    tau: float
-
-    @property
-    def shape(self):
-        return PROFILES[self.profile] if isinstance(self.profile, str) else self.profile
-
-
-@dataclass
-class PlanParts:
-    """What a method builder returns: pieces plus the method's own numbers."""
-
-    pieces: list
-    y1: Optional[float] = None
-    y2: Optional[float] = None
-    impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
-    info: dict = field(default_factory=dict)
-    smoothing: Optional[float] = None     # a builder's own smoothing, overrides the spec's
 
 
 class Plan:
@@ -290,7 +251,7 @@ class Plan:
         return self._compute_peaks()[3]
 
     def residual(self, ratio=1.0):
-        """Residual swing at w' = ratio * w_n with the design damping (analysis.residual)."""
+        """Residual swing at w' = ratio * w_n with the design damping (shaping.residual)."""
         return float(residual(self, ratio * self.omega_n, self.damping))
 
     def summary(self):
@@ -361,88 +322,9 @@ _UNITS = {'min_position': 'm', 'max_position': 'm', 'max_velocity': 'm/s',
           'max_acceleration': 'm/s^2'}
 
 
-@dataclass(frozen=True)
-class Method:
-    description: str
-    build: Callable
-    limits_aware: bool = False
-
-
-_METHOD_TABLE = {}
-METHODS = {}
-
-
-def register_method(name, description, build, limits_aware=False):
-    """Add a method: ``build(spec) -> PlanParts`` (raise MoveRejected if impossible).
-
-    A ``limits_aware`` method is built as ``build(spec, limits)`` and picks its own
-    duration within the limits (``fastest`` in swingfree_ros.optimal).
-    """
-    _METHOD_TABLE[name] = Method(description, build, limits_aware)
-    METHODS[name] = description
-
-
-def _build_base(spec):
-    return PlanParts([Piece(spec.method, spec.distance, 0.0, _time_left(spec, 0.0))])
-
-
-def _time_left(spec, shaper_time):
-    """Time left for the base profile after the shaper and the smoothing (s)."""
-    used = shaper_time + spec.smoothing
-    left = spec.duration - used
-    if left <= 0.0:
-        raise MoveRejected(f'duration {spec.duration:.4g} s is too short for {spec.method}: '
-                           f'shaper {shaper_time:.4g} s + smoothing {spec.smoothing:.4g} s '
-                           f'leave no time for the base profile; the total must be longer '
-                           f'than {used:.4g} s')
-    return float(left)
-
-
-def _build_ramp(base, custom=False):
-    def build(spec):
-        tau = _time_left(spec, 0.0)
-        if custom:
-            if spec.y1 is None:
-                raise ValueError('ramp_custom needs y1 (the base profile\'s share, m)')
-            y1 = spec.y1
-        else:
-            y1 = ramp_split(base, spec.distance, tau, spec.omega_n, spec.damping)
-        y2 = spec.distance - y1
-        return PlanParts([Piece(base, y1, 0.0, tau), Piece('ramp', y2, 0.0, tau)],
-                         y1=y1, y2=y2, info={'base': base, 'tau': tau})
-    return build
-
-
-def _build_shaped(name):
-    def build(spec):
-        amps, times = shaper(name, spec.omega_n, spec.damping, spec.tolerance)
-        tau = _time_left(spec, times[-1])
-        pieces = [Piece(spec.base, spec.distance * a, t, tau) for a, t in zip(amps, times)]
-        info = {'base': spec.base, 'base_duration': tau, 'shaper_duration': float(times[-1])}
-        if SHAPERS[name][3]:
-            info['tolerance'] = spec.tolerance
-        return PlanParts(pieces, impulses=(times, amps), info=info)
-    return build
-
-
-register_method('cycloid', 'unshaped full cycloid (paper eq. 7); swing-free only if the '
-                'duration is a multiple (>= 2) of the period', _build_base)
-register_method('poly345', 'unshaped 3-4-5 polynomial', _build_base)
-register_method('ramp_cycloid', 'ramp superimposed on a cycloid, Y1/Y2 from paper eq. 12 '
-                '(method 1); velocity steps unless smoothed', _build_ramp('cycloid'))
-register_method('ramp_poly345', 'ramp superimposed on a 3-4-5 polynomial, general split '
-                'Y1 g_base + Y2 g_ramp = 0', _build_ramp('poly345'))
-register_method('ramp_custom', 'ramp superimposed on a cycloid with a user-given Y1 '
-                '(e.g. the paper\'s Y1 = Y2 = 0.15 m counter-example)',
-                _build_ramp('cycloid', custom=True))
-for _name, (_f, _description, _exact, _tol) in SHAPERS.items():
-    register_method(_name, f'{_description}, convolved with the base profile (method 2)',
-                    _build_shaped(_name))
-
-
 def _plan_unchecked(spec, limits=None):
-    method = _METHOD_TABLE[spec.method]
-    return Plan(spec, method.build(spec, limits) if method.limits_aware else method.build(spec))
+    entry = method(spec.method)
+    return Plan(spec, entry.build(spec, limits) if entry.limits_aware else entry.build(spec))
 
 
 def _smallest_passing(spec, limits, name, start):

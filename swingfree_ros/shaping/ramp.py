@@ -13,7 +13,7 @@ least residual is used instead (the residual it leaves is reported by the plan).
 """
 import numpy as np
 
-from swingfree_ros.analysis import complex_frequency
+from swingfree_ros.shaping.residual import complex_frequency
 from swingfree_ros.shaping.profiles import PROFILES
 
 

@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from swingfree_ros.analysis import complex_frequency
-from swingfree_ros.shaping.moves import MoveRejected
+from swingfree_ros.shaping.residual import complex_frequency
+from swingfree_ros.shaping.methods import MoveRejected
 from swingfree_ros.shaping.profiles import PROFILES
 
 DROPS = 4

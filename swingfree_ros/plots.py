@@ -1,4 +1,5 @@
-"""Plotting shared by the reports and the CLI: a headless pyplot and the robustness plot."""
+"""Plotting shared by the reports, the bag comparison and the CLI: a headless pyplot and the
+robustness plot (matplotlib is imported on first use only)."""
 
 
 def pyplot():

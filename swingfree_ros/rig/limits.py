@@ -1,0 +1,47 @@
+"""The motion limits a rig gives the shaping library: speed, acceleration and stroke.
+
+A planner on a real axis needs the real axis' limits; these are derived from a rig file
+(``RigParams``), so a user chooses them by choosing the file (``--rig``).
+"""
+from dataclasses import dataclass
+
+from swingfree_ros.rig.hydraulics import full_spool_speeds
+from swingfree_ros.shaping import Limits
+
+
+@dataclass(frozen=True)
+class AxisLimits:
+    """Direction-dependent limits of the axis; :meth:`for_move` gives shaping Limits."""
+
+    max_velocity_extend: float
+    max_velocity_retract: float
+    max_acceleration: float
+    min_position: float = None
+    max_position: float = None
+
+    def for_move(self, distance):
+        """Limits for a move of signed ``distance`` (the speed limit of its direction)."""
+        speed = self.max_velocity_extend if distance > 0 else self.max_velocity_retract
+        return Limits(self.min_position, self.max_position, speed, self.max_acceleration)
+
+
+def axis_limits(rig, velocity_fraction=0.5):
+    """Velocity and acceleration limits of a rig (RigParams).
+
+    Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow,
+    rig.hydraulics.full_spool_speeds); the default half leaves the position loop the
+    other half of the valve for corrections (at 0.8 the closed-loop residual of the
+    time-optimal move grows from 0.25 % to 1.6 % on the default rig).  Acceleration: the
+    weaker stall force Ps·A2 − Pt·A1 over the moving mass M + m, times 1 − f²: by the
+    orifice law the valve drop grows as the square of the speed, so at f of full speed
+    only (1 − f²) of the pressure is left to accelerate.  Position: the stroke.
+    """
+    if not 0.0 < velocity_fraction < 1.0:
+        raise ValueError(f'velocity_fraction must be in (0, 1), got {velocity_fraction}')
+    extend, retract = full_spool_speeds(rig)
+    cyl, supply = rig.cylinder, rig.supply
+    force = supply.supply_pressure_pa * cyl.annulus_area_m2 \
+        - supply.tank_pressure_pa * cyl.piston_area_m2
+    mass = rig.link.mass_kg + rig.pendulum.mass_kg
+    return AxisLimits(velocity_fraction * extend, velocity_fraction * retract,
+                      (1.0 - velocity_fraction ** 2) * force / mass, 0.0, cyl.stroke_m)
