@@ -20,29 +20,34 @@ import math
 
 import numpy as np
 
+from swingfree_ros.params import setting, table_of, validate_fields
 from swingfree_ros.rig.hydraulics import CompressibleAxis, full_spool_speeds
 
 
 @dataclass(frozen=True)
 class ControllerGains:
-    kp_per_m: float = 40.0
-    kff_extend_s_per_m: float = 0.0
-    kff_retract_s_per_m: float = 0.0
-    ki_per_m_s: float = 0.0
-    integral_limit: float = 0.2           # largest integral contribution to u
-    overlap_compensation: float = 0.0     # added to |u| outside the band (spool fraction)
-    overlap_band: float = 0.005           # |u| below this is scaled linearly (no chatter)
-    enable_ramp_s: float = 0.2
+    """The controller's gains; every field is a parameter of :data:`GAINS` (checked)."""
+
+    kp_per_m: float = setting(40.0, '1/m', 'Proportional gain (spool fraction per m of '
+                              'error).', low=0.0, high=1e4)
+    kff_extend_s_per_m: float = setting(0.0, 's/m', 'Velocity feed-forward when extending.',
+                                        low=0.0, high=100.0)
+    kff_retract_s_per_m: float = setting(0.0, 's/m', 'Velocity feed-forward when '
+                                         'retracting.', low=0.0, high=100.0)
+    ki_per_m_s: float = setting(0.0, '1/(m s)', 'Integral gain; 0 = P + feed-forward only.',
+                                low=0.0, high=1e5)
+    integral_limit: float = setting(0.2, '', 'Largest integral contribution to the command.',
+                                    low=0.0, high=1.0)
+    overlap_compensation: float = setting(0.0, '', 'Valve overlap added to the command '
+                                          'outside the linear band (spool fraction).',
+                                          low=0.0, high=0.5)
+    overlap_band: float = setting(0.005, '', 'Command band around zero scaled linearly '
+                                  '(spool fraction; no chatter).', low=1e-6, high=0.5)
+    enable_ramp_s: float = setting(0.2, 's', 'Ramp time of enable/disable.', low=0.0,
+                                   high=60.0)
 
     def __post_init__(self):
-        for name, low, high in (('kp_per_m', 0.0, 1e4), ('kff_extend_s_per_m', 0.0, 100.0),
-                                ('kff_retract_s_per_m', 0.0, 100.0), ('ki_per_m_s', 0.0, 1e5),
-                                ('integral_limit', 0.0, 1.0), ('overlap_compensation', 0.0, 0.5),
-                                ('overlap_band', 1e-6, 0.5), ('enable_ramp_s', 0.0, 60.0)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or not low <= value <= high:
-                raise ValueError(f'controller gain {name} = {value!r} is outside [{low}, {high}]')
+        validate_fields(self, GAINS)
 
     @classmethod
     def for_rig(cls, params, feedforward=True, overlap=True, **overrides):
@@ -55,6 +60,10 @@ class ControllerGains:
             values['overlap_compensation'] = params.valve.overlap
         values.update(overrides)
         return cls(**values)
+
+
+#: the gains as parameters (the controller node declares them from this table).
+GAINS = table_of(ControllerGains, 'controller gains')
 
 
 class PositionController:

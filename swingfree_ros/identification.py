@@ -25,6 +25,7 @@ from scipy.optimize import least_squares
 
 from swingfree_ros.analysis import complex_frequency, residual
 from swingfree_ros.metrics import swing_basis
+from swingfree_ros.params import Float, setting, Table, table_of, validate_fields
 from swingfree_ros.physics import swing_per_deflection
 from swingfree_ros.shaping import MoveRejected, MoveSpec, plan_move
 from swingfree_ros.shaping.stop import plan_stop
@@ -307,10 +308,20 @@ def free_swing_start(t, link, tolerance=1e-3, settle=0.05):
 #: default swing amplitude the identification move aims at (deg): ≥ 40 counts of the
 #: default potentiometer, small enough that the period is the small-swing one.
 IDENT_AMPLITUDE_DEG = 4.0
+#: the identification move and its recording as parameters.
+IDENTIFICATION = Table('identification move', [
+    Float('amplitude_deg', IDENT_AMPLITUDE_DEG, 'deg', 'Swing the identification move aims '
+          'at.', low=1.0, high=15.0),
+    Float('min_amplitude_deg', 1.0, 'deg', 'Smallest swing it falls back to when the limits '
+          'refuse the larger one.', low=0.0, high=15.0, low_open=True),
+    Float('settle_s', 0.3, 's', 'Wait after the move before the free swing is recorded.',
+          low=0.0, high=5.0),
+    Float('record_s', 3.0, 's', 'Free swing recorded for the fit.', low=0.5, high=60.0),
+])
 
 
 def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDENT_AMPLITUDE_DEG,
-                             min_amplitude_deg=1.0):
+                             min_amplitude_deg=IDENTIFICATION['min_amplitude_deg'].default):
     """A short unshaped cycloid that leaves a free swing of about ``amplitude_deg``.
 
     Its duration is 0.4 of the guessed period: the cycloid's residual stays large (> 0.8
@@ -322,9 +333,11 @@ def plan_identification_move(omega_guess, start, limits=None, amplitude_deg=IDEN
     """
     if not (np.isfinite(omega_guess) and omega_guess > 0):
         raise ValueError(f'omega_guess must be > 0 rad/s, got {omega_guess}')
-    if not 0 < min_amplitude_deg <= amplitude_deg <= 15.0:
-        raise ValueError('need 0 < min_amplitude_deg <= amplitude_deg <= 15 deg, got '
-                         f'{min_amplitude_deg}, {amplitude_deg}')
+    IDENTIFICATION.validate({'amplitude_deg': amplitude_deg,
+                             'min_amplitude_deg': min_amplitude_deg})
+    if min_amplitude_deg > amplitude_deg:
+        raise ValueError(f'min_amplitude_deg {min_amplitude_deg} must not exceed '
+                         f'amplitude_deg {amplitude_deg}')
     low = limits.min_position if limits is not None else None
     high = limits.max_position if limits is not None else None
     room_up = np.inf if high is None else high - start
@@ -404,9 +417,9 @@ class IdentificationSession(SwingWindow):
     during the move give the position loop's lag (:meth:`lag`).
     """
 
-    def __init__(self, plan, move_start, settle=0.3, record=3.0, quantum=None, policy=None):
-        if not settle >= 0 or not record > 0:
-            raise ValueError(f'settle must be >= 0 s and record > 0 s, got {settle}, {record}')
+    def __init__(self, plan, move_start, settle=IDENTIFICATION['settle_s'].default,
+                 record=IDENTIFICATION['record_s'].default, quantum=None, policy=None):
+        IDENTIFICATION.validate({'settle_s': settle, 'record_s': record})
         self.plan = plan
         self.move_start = float(move_start)
         t_from = self.move_start + plan.duration + settle
@@ -500,32 +513,30 @@ def measure_swing(t, theta, omega, zeta=0.0, quantum=None):
 
 @dataclass(frozen=True)
 class CancelPolicy:
-    """When a swing-cancelling pass is repeated (:class:`SwingCanceller`)."""
+    """When a swing-cancelling pass is repeated (:class:`SwingCanceller`); checked against
+    :data:`CANCEL_POLICY`."""
 
-    #: swing left (deg) above which another pass is planned.
-    threshold_deg: float = 0.1
-    #: most cancelling moves after one identification.
-    max_passes: int = 3
-    #: free swing measured after each pass (swing periods) ...
-    record_periods: float = 1.5
-    #: ... from this long (s) after the link has come to rest.
-    settle: float = 0.3
-    #: a pass must leave at most this share of the swing it cancelled, else no more passes
-    #: (the link's timing is not what the cancel assumed: another pass would not converge).
-    max_share_left: float = 0.5
+    threshold_deg: float = setting(0.1, 'deg', 'Swing left after a cancelling move above '
+                                   'which another one is made.', low=0.0, high=5.0,
+                                   low_open=True)
+    max_passes: int = setting(3, '', 'Most swing-cancelling moves after one identification.',
+                              low=1, high=10)
+    record_periods: float = setting(1.5, 'swing periods', 'Free swing measured after each '
+                                    'cancelling move.', low=1.0, high=10.0)
+    settle: float = setting(0.3, 's', 'Wait after the link has come to rest before the swing '
+                            'left is measured.', low=0.0, high=5.0)
+    # more left: the link's timing is not what the cancel assumed, another pass would
+    # not converge
+    max_share_left: float = setting(0.5, '', 'Share of the cancelled swing a pass may leave '
+                                    'at most; more ends the passes.', low=0.0, high=1.0,
+                                    low_open=True)
 
     def __post_init__(self):
-        if not 0.0 < self.threshold_deg <= 5.0:
-            raise ValueError(f'threshold_deg must be in (0, 5] deg, got {self.threshold_deg}')
-        if not (isinstance(self.max_passes, (int, np.integer)) and 1 <= self.max_passes <= 10):
-            raise ValueError(f'max_passes must be an integer in [1, 10], got {self.max_passes}')
-        if not 1.0 <= self.record_periods <= 10.0:
-            raise ValueError('record_periods must be in [1, 10] swing periods, got '
-                             f'{self.record_periods}')
-        if not 0.0 <= self.settle <= 5.0:
-            raise ValueError(f'settle must be in [0, 5] s, got {self.settle}')
-        if not 0.0 < self.max_share_left <= 1.0:
-            raise ValueError(f'max_share_left must be in (0, 1], got {self.max_share_left}')
+        validate_fields(self, CANCEL_POLICY)
+
+
+#: the cancel policy as parameters (the shaper node declares some of them).
+CANCEL_POLICY = table_of(CancelPolicy, 'swing-cancel policy')
 
 
 class SwingCanceller:

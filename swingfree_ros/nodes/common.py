@@ -12,7 +12,8 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
+    SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -21,6 +22,7 @@ from swingfree_ros.graph import (  # noqa: F401 (the nodes use them as common.<N
     JOINT_NAMES, SERVICE_ENABLE, SERVICE_IDENTIFY, SERVICE_START_MOVE, SERVICE_STOP,
     SETPOINT_JOINT, TOPIC_COMMANDS, TOPIC_DIAGNOSTICS, TOPIC_JOINT_STATES, TOPIC_MOVE,
     TOPIC_PLAN, TOPIC_SETPOINT, TOPIC_TRUE_STATE)
+from swingfree_ros.params import ParameterError
 from swingfree_ros.timing import LoopStats
 
 
@@ -58,6 +60,59 @@ def plain_param(description: str, read_only=False, choices=None):
         description = f'{description} One of: {", ".join(choices)}.'
     return ParameterDescriptor(description=description, read_only=read_only,
                                additional_constraints=', '.join(choices or ()))
+
+
+#: an unbounded end of a declared range: rclpy accepts a value equal to a range end, so an
+#: infinite end would let inf through; the largest finite numbers do not.
+_FLOAT_END = sys.float_info.max
+_INT_END = 2 ** 63 - 1
+
+
+def parameter_descriptor(param) -> ParameterDescriptor:
+    """The rclpy descriptor of a schema parameter (swingfree_ros.params.Param).
+
+    Numeric ranges become FloatingPointRange/IntegerRange (rclpy enforces them, open
+    ends included as closed: :func:`check_parameters` refuses the end itself); choices
+    are listed in the description and ``additional_constraints``.
+    """
+    description = param.description + (f' [{param.unit}]' if param.unit else '')
+    if param.choices:
+        description += f' One of: {", ".join(param.choices)}.'
+    descriptor = ParameterDescriptor(description=description, read_only=param.read_only,
+                                     additional_constraints=', '.join(param.choices or ()))
+    low, high = (None if isinstance(b, str) else b for b in (param.low, param.high))
+    if param.type is float:
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=-_FLOAT_END if low is None else float(low),
+            to_value=_FLOAT_END if high is None else float(high), step=0.0)]
+    elif param.type is int:
+        descriptor.integer_range = [IntegerRange(
+            from_value=-_INT_END if low is None else int(low),
+            to_value=_INT_END if high is None else int(high), step=1)]
+    return descriptor
+
+
+def declare_parameters(node, table, defaults=None):
+    """Declare every parameter of ``table`` on ``node`` with its descriptor.
+
+    ``defaults`` ({name: value}) replace the table's defaults where the node knows
+    better (e.g. gains computed from the rig file it loaded).
+    """
+    values = {**table.defaults(), **(defaults or {})}
+    node.declare_parameters('', [(param.name, values[param.name], parameter_descriptor(param))
+                                 for param in table])
+
+
+def check_parameters(table, parameters) -> SetParametersResult:
+    """An on-set-parameters callback's answer: the schema's check of every parameter of
+    ``table`` among ``parameters`` (others, e.g. use_sim_time, are left to rclpy)."""
+    for parameter in parameters:
+        if parameter.name in table:
+            try:
+                table[parameter.name].check(parameter.value)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+    return SetParametersResult(successful=True)
 
 
 def loop_stats(rate_hz: float) -> LoopStats:

@@ -23,7 +23,9 @@ from swingfree_ros import analysis
 from swingfree_ros.physics import GRAVITY, inertia_for_frequency
 from swingfree_ros.plots import plot_robustness, pyplot
 from swingfree_ros.metrics import residual_from_amplitude, swing_amplitude
+from swingfree_ros.params import setting, table_of, validate_fields
 from swingfree_ros.rig import RigParams
+from swingfree_ros.rig.params import PENDULUM
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.simulation import simulate_closed_loop
 
@@ -32,13 +34,24 @@ RATIOS = np.linspace(0.5, 1.5, 201)
 
 @dataclass(frozen=True)
 class PaperCase:
-    """The paper's data: Y = 0.3 m, tn = 1.4 s, tau = 1.8 s (sections 3-4)."""
+    """The paper's data: Y = 0.3 m, tn = 1.4 s, tau = 1.8 s (sections 3-4); the pendulum
+    is the default rig's (m, r) with IG set for the period.  Checked against
+    :data:`PAPER_CASE`."""
 
-    distance: float = 0.3
-    period: float = 1.4
-    duration: float = 1.8
-    mass: float = 2.0
-    cg_distance: float = 0.40
+    distance: float = setting(0.3, 'm', 'Move distance Y.', low=0.0, low_open=True)
+    period: float = setting(1.4, 's', 'Swing period tn the moves are shaped for.', low=0.0,
+                            low_open=True)
+    duration: float = setting(1.8, 's', 'Move time tau.', low=0.0, low_open=True)
+    mass: float = setting(PENDULUM['mass_kg'].default, 'kg', 'Pendulum mass m.', low=0.0,
+                          low_open=True)
+    cg_distance: float = setting(PENDULUM['cg_distance_m'].default, 'm', 'Hook to centre of '
+                                 'gravity r.', low=0.0, low_open=True)
+
+    def __post_init__(self):
+        validate_fields(self, PAPER_CASE)
+        if self.inertia_g < 0.0:
+            raise ValueError(f'period {self.period} s is shorter than a point mass at '
+                             f'cg_distance {self.cg_distance} m can swing')
 
     @property
     def omega(self):
@@ -52,6 +65,10 @@ class PaperCase:
     def plan(self, method, duration=None, **extra):
         return plan_move(MoveSpec(method, self.duration if duration is None else duration,
                                   distance=self.distance, period=self.period, **extra))
+
+
+#: the paper case as parameters.
+PAPER_CASE = table_of(PaperCase, 'paper case')
 
 
 def pendulum_response(plan, case, t_end, points=1501):

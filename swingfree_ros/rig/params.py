@@ -11,115 +11,106 @@ from pathlib import Path
 import yaml
 
 from swingfree_ros import physics
+from swingfree_ros.params import (
+    Float, Int, ParameterError, setting, Table, table_of, validate_fields)
 from swingfree_ros.paths import config_path
 
 DEFAULT_FILE = 'rig_default.yaml'
 
 
-class RigParameterError(ValueError):
+class RigParameterError(ParameterError):
     """A rig parameter outside its allowed range; the message names it."""
-
-
-def _check(name, value, low=None, high=None, low_open=False, high_open=False):
-    """Refuse a non-finite value or one outside [low, high] (open ends if asked)."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-        raise RigParameterError(f'{name} must be a finite number, got {value!r}')
-    if low is not None and (value < low or (low_open and value == low)):
-        bracket = '(' if low_open else '['
-        raise RigParameterError(f'{name} = {value} is outside {bracket}{low}, '
-                                f'{high if high is not None else "inf"}]')
-    if high is not None and (value > high or (high_open and value == high)):
-        bracket = ')' if high_open else ']'
-        low_text = '-inf' if low is None else low
-        raise RigParameterError(f'{name} = {value} is outside [{low_text}, {high}{bracket}')
 
 
 @dataclass(frozen=True)
 class Supply:
-    supply_pressure_pa: float = 7.0e6
-    tank_pressure_pa: float = 0.0
-    pressure_clamp_below_tank_pa: float = 1.0e5
-    pressure_clamp_factor: float = 1.3
+    supply_pressure_pa: float = setting(7.0e6, 'Pa', 'Supply pressure Ps.',
+                                        low='tank_pressure_pa', low_open=True)
+    tank_pressure_pa: float = setting(0.0, 'Pa', 'Tank (return) pressure Pt.', low=0.0)
+    pressure_clamp_below_tank_pa: float = setting(1.0e5, 'Pa', 'Chamber pressures are '
+                                                  'clamped this far below tank ...', low=0.0)
+    pressure_clamp_factor: float = setting(1.3, '', '... and to this multiple of the supply.',
+                                           low=1.0, high=10.0)
 
     def validate(self, prefix):
-        _check(f'{prefix}.tank_pressure_pa', self.tank_pressure_pa, 0.0)
-        _check(f'{prefix}.supply_pressure_pa', self.supply_pressure_pa, self.tank_pressure_pa,
-               low_open=True)
-        _check(f'{prefix}.pressure_clamp_below_tank_pa', self.pressure_clamp_below_tank_pa, 0.0)
-        _check(f'{prefix}.pressure_clamp_factor', self.pressure_clamp_factor, 1.0, 10.0)
+        validate_fields(self, SUPPLY, f'{prefix}.', error=RigParameterError)
 
 
 @dataclass(frozen=True)
 class Cylinder:
-    piston_area_m2: float = 8.04e-4
-    annulus_area_m2: float = 4.90e-4
-    stroke_m: float = 0.60
-    start_position_m: float = 0.15
-    dead_volume_a_m3: float = 6.0e-5
-    dead_volume_b_m3: float = 6.0e-5
-    bulk_modulus_pa: float = 1.0e9
-    internal_leakage_m3_per_s_pa: float = 2.0e-13
+    piston_area_m2: float = setting(8.04e-4, 'm^2', 'Piston area A1 (bore 32 mm).', low=0.0,
+                                    low_open=True)
+    annulus_area_m2: float = setting(4.90e-4, 'm^2', 'Annulus area A2 (rod 20 mm).', low=0.0,
+                                     high='piston_area_m2', low_open=True)
+    stroke_m: float = setting(0.60, 'm', 'Stroke: the link moves in [0, stroke].', low=0.0,
+                              low_open=True)
+    start_position_m: float = setting(0.15, 'm', 'Link position at start-up.', low=0.0,
+                                      high='stroke_m')
+    dead_volume_a_m3: float = setting(6.0e-5, 'm^3', 'Oil volume of chamber A at x = 0 '
+                                      '(hoses included).', low=0.0, low_open=True)
+    dead_volume_b_m3: float = setting(6.0e-5, 'm^3', 'Oil volume of chamber B at full '
+                                      'stroke.', low=0.0, low_open=True)
+    bulk_modulus_pa: float = setting(1.0e9, 'Pa', 'Effective bulk modulus (oil and hoses).',
+                                     low=1.0e6, high=1.0e11)
+    internal_leakage_m3_per_s_pa: float = setting(2.0e-13, 'm^3/(s Pa)', 'Leakage across '
+                                                  'the piston per pressure difference.',
+                                                  low=0.0)
 
     def validate(self, prefix):
-        _check(f'{prefix}.piston_area_m2', self.piston_area_m2, 0.0, low_open=True)
-        _check(f'{prefix}.annulus_area_m2', self.annulus_area_m2, 0.0, self.piston_area_m2,
-               low_open=True)
-        _check(f'{prefix}.stroke_m', self.stroke_m, 0.0, low_open=True)
-        _check(f'{prefix}.start_position_m', self.start_position_m, 0.0, self.stroke_m)
-        _check(f'{prefix}.dead_volume_a_m3', self.dead_volume_a_m3, 0.0, low_open=True)
-        _check(f'{prefix}.dead_volume_b_m3', self.dead_volume_b_m3, 0.0, low_open=True)
-        _check(f'{prefix}.bulk_modulus_pa', self.bulk_modulus_pa, 1.0e6, 1.0e11)
-        _check(f'{prefix}.internal_leakage_m3_per_s_pa', self.internal_leakage_m3_per_s_pa, 0.0)
+        validate_fields(self, CYLINDER, f'{prefix}.', error=RigParameterError)
 
 
 @dataclass(frozen=True)
 class Valve:
-    flow_coefficient_m3_per_s_sqrt_pa: float = 2.14e-7
-    overlap: float = 0.01
-    leakage_opening: float = 0.005
-    smoothing_pressure_pa: float = 2.0e5
-    spool_frequency_hz: float = 60.0
-    spool_damping: float = 0.7
+    flow_coefficient_m3_per_s_sqrt_pa: float = setting(
+        2.14e-7, 'm^3/(s sqrt(Pa))', 'Orifice flow per edge at full opening per square '
+        'root of the pressure drop (24 l/min at 35 bar).', low=0.0, low_open=True)
+    overlap: float = setting(0.01, '', 'Spool overlap: the dead zone (fraction of full '
+                             'stroke).', low=0.0, high=0.5)
+    leakage_opening: float = setting(0.005, '', 'Equivalent opening of every edge at null.',
+                                     low=0.0, high=0.5)
+    smoothing_pressure_pa: float = setting(2.0e5, 'Pa', 'Pressure width of the smooth signed '
+                                           'square root of the orifice law.', low=0.0,
+                                           high=1.0e7, low_open=True)
+    spool_frequency_hz: float = setting(60.0, 'Hz', 'Natural frequency of the spool stage.',
+                                        low=1.0, high=400.0)
+    # underdamped only: the spool stage is advanced by its exact underdamped solution
+    spool_damping: float = setting(0.7, '', 'Damping ratio of the spool stage.', low=0.05,
+                                   high=0.99)
 
     def validate(self, prefix):
-        _check(f'{prefix}.flow_coefficient_m3_per_s_sqrt_pa',
-               self.flow_coefficient_m3_per_s_sqrt_pa, 0.0, low_open=True)
-        _check(f'{prefix}.overlap', self.overlap, 0.0, 0.5)
-        _check(f'{prefix}.leakage_opening', self.leakage_opening, 0.0, 0.5)
-        _check(f'{prefix}.smoothing_pressure_pa', self.smoothing_pressure_pa, 0.0, 1.0e7,
-               low_open=True)
-        _check(f'{prefix}.spool_frequency_hz', self.spool_frequency_hz, 1.0, 400.0)
-        # underdamped only: the spool stage is advanced by its exact underdamped solution
-        _check(f'{prefix}.spool_damping', self.spool_damping, 0.05, 0.99)
+        validate_fields(self, VALVE, f'{prefix}.', error=RigParameterError)
 
 
 @dataclass(frozen=True)
 class Link:
-    mass_kg: float = 25.0
-    viscous_friction_n_s_per_m: float = 1000.0
-    end_stop_stiffness_n_per_m: float = 1.0e7
-    end_stop_damping_n_s_per_m: float = 5.0e3
+    mass_kg: float = setting(25.0, 'kg', 'Moving mass M of the link and piston.', low=0.0,
+                             low_open=True)
+    viscous_friction_n_s_per_m: float = setting(1000.0, 'N s/m', 'Viscous friction.',
+                                                low=0.0)
+    end_stop_stiffness_n_per_m: float = setting(1.0e7, 'N/m', 'Stiffness of the stroke end '
+                                                'stops.', low=0.0, high=1.0e9, low_open=True)
+    end_stop_damping_n_s_per_m: float = setting(5.0e3, 'N s/m', 'Damping of the end stops.',
+                                                low=0.0)
 
     def validate(self, prefix):
-        _check(f'{prefix}.mass_kg', self.mass_kg, 0.0, low_open=True)
-        _check(f'{prefix}.viscous_friction_n_s_per_m', self.viscous_friction_n_s_per_m, 0.0)
-        _check(f'{prefix}.end_stop_stiffness_n_per_m', self.end_stop_stiffness_n_per_m, 0.0,
-               1.0e9, low_open=True)
-        _check(f'{prefix}.end_stop_damping_n_s_per_m', self.end_stop_damping_n_s_per_m, 0.0)
+        validate_fields(self, LINK, f'{prefix}.', error=RigParameterError)
 
 
 @dataclass(frozen=True)
 class Pendulum:
-    mass_kg: float = 2.0
-    cg_distance_m: float = 0.40
-    inertia_cg_kg_m2: float = 0.0676
-    gravity_m_per_s2: float = physics.GRAVITY
+    mass_kg: float = setting(2.0, 'kg', 'Mass m of the suspended load.', low=0.0,
+                             low_open=True)
+    cg_distance_m: float = setting(0.40, 'm', 'Distance r from the hook to the centre of '
+                                   'gravity.', low=0.0, low_open=True)
+    inertia_cg_kg_m2: float = setting(0.0676, 'kg m^2', 'Inertia IG about the centre of '
+                                      'gravity (paper eq. 5: the default gives 4.50 rad/s).',
+                                      low=0.0)
+    gravity_m_per_s2: float = setting(physics.GRAVITY, 'm/s^2', 'Gravity g.', low=0.0,
+                                      low_open=True)
 
     def validate(self, prefix):
-        _check(f'{prefix}.mass_kg', self.mass_kg, 0.0, low_open=True)
-        _check(f'{prefix}.cg_distance_m', self.cg_distance_m, 0.0, low_open=True)
-        _check(f'{prefix}.inertia_cg_kg_m2', self.inertia_cg_kg_m2, 0.0)
-        _check(f'{prefix}.gravity_m_per_s2', self.gravity_m_per_s2, 0.0, low_open=True)
+        validate_fields(self, PENDULUM, f'{prefix}.', error=RigParameterError)
 
     @property
     def inertia_pivot_kg_m2(self):
@@ -142,7 +133,7 @@ class Pendulum:
         A compound pendulum cannot swing faster than a point mass at r (IG = 0):
         ωn² ≤ g / r, so shorter periods are refused naming the limit.
         """
-        _check('true_period_s', period_s, 0.0, low_open=True)
+        TRUE_PERIOD.check(period_s, error=RigParameterError)
         omega = 2.0 * math.pi / period_s
         limit = 2.0 * math.pi * math.sqrt(self.cg_distance_m / self.gravity_m_per_s2)
         inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
@@ -157,28 +148,41 @@ class Pendulum:
 @dataclass(frozen=True)
 class Potentiometer:
     """One potentiometer: ``bits``-bit counts over [range_min, range_max] (m or rad)."""
-    bits: int = 12
-    range_min: float = -0.034
-    range_max: float = 0.634
-    gain_error: float = 0.0
-    offset: float = 0.0
-    noise_counts_rms: float = 0.5
+    bits: int = setting(12, '', 'Resolution of the converter.', low=1, high=24)
+    range_min: float = setting(-0.034, 'm or rad', 'Reading at count 0.')
+    range_max: float = setting(0.634, 'm or rad', 'Reading at the last count.',
+                               low='range_min', low_open=True)
+    gain_error: float = setting(0.0, '', 'Relative scale error (0.01 reads 1 % long).',
+                                low=-0.5, high=0.5)
+    offset: float = setting(0.0, 'm or rad', 'Zero error added to every reading.')
+    noise_counts_rms: float = setting(0.5, 'counts', 'RMS noise before quantisation.',
+                                      low=0.0, high=1000.0)
 
     def validate(self, prefix, unit):
-        if not isinstance(self.bits, int) or isinstance(self.bits, bool) \
-                or not 1 <= self.bits <= 24:
-            raise RigParameterError(f'{prefix}.bits must be an integer in [1, 24], '
-                                    f'got {self.bits!r}')
-        _check(f'{prefix}.range_min_{unit}', self.range_min)
-        _check(f'{prefix}.range_max_{unit}', self.range_max, self.range_min, low_open=True)
-        _check(f'{prefix}.gain_error', self.gain_error, -0.5, 0.5)
-        _check(f'{prefix}.offset_{unit}', self.offset)
-        _check(f'{prefix}.noise_counts_rms', self.noise_counts_rms, 0.0, 1000.0)
+        validate_fields(self, POTENTIOMETER, f'{prefix}.',
+                        {name: f'{name}_{unit}' for name in UNIT_SUFFIXED},
+                        error=RigParameterError)
 
     @property
     def resolution(self):
         """One count in m or rad."""
         return (self.range_max - self.range_min) / (2 ** self.bits)
+
+
+#: the sections of a rig file as parameter tables (key names as in the file).
+SUPPLY = table_of(Supply, 'supply')
+CYLINDER = table_of(Cylinder, 'cylinder')
+VALVE = table_of(Valve, 'valve')
+LINK = table_of(Link, 'link')
+PENDULUM = table_of(Pendulum, 'pendulum')
+POTENTIOMETER = table_of(Potentiometer, 'potentiometer')
+#: potentiometer keys that carry the unit of the measured joint in the file (range_min_m)
+UNIT_SUFFIXED = ('range_min', 'range_max', 'offset')
+INTEGRATION = Table('integration', [
+    Int('substeps_per_tick', 4, '', 'RK4 substeps of the axis model per control tick.',
+        low=1, high=100)])
+TRUE_PERIOD = Float('true_period_s', 1.4, 's', 'Small-swing period a pendulum is given '
+                    '(its IG set to match).', low=0.0, low_open=True)
 
 
 def _default_swing_pot():
@@ -195,7 +199,7 @@ class RigParams:
     pendulum: Pendulum = field(default_factory=Pendulum)
     link_pot: Potentiometer = field(default_factory=Potentiometer)
     swing_pot: Potentiometer = field(default_factory=_default_swing_pot)
-    substeps_per_tick: int = 4
+    substeps_per_tick: int = INTEGRATION['substeps_per_tick'].default
 
     def __post_init__(self):
         self.supply.validate('supply')
@@ -205,11 +209,8 @@ class RigParams:
         self.pendulum.validate('pendulum')
         self.link_pot.validate('potentiometers.link', 'm')
         self.swing_pot.validate('potentiometers.swing', 'rad')
-        substeps = self.substeps_per_tick
-        if not isinstance(substeps, int) or isinstance(substeps, bool) \
-                or not 1 <= substeps <= 100:
-            raise RigParameterError('integration.substeps_per_tick must be an integer in '
-                                    f'[1, 100], got {self.substeps_per_tick!r}')
+        INTEGRATION.validate({'substeps_per_tick': self.substeps_per_tick}, 'integration.',
+                             error=RigParameterError)
 
     @classmethod
     def default(cls):
@@ -240,8 +241,8 @@ class RigParams:
             raw = pots.pop(name, None)
             if not isinstance(raw, dict):
                 raise RigParameterError(f'{source}: missing section potentiometers.{name}')
-            suffix = f'_{unit}'
-            renamed = {key[:-len(suffix)] if key.endswith(suffix) else key: value
+            renamed = {key[:-len(unit) - 1] if key[:-len(unit) - 1] in UNIT_SUFFIXED
+                       and key.endswith(f'_{unit}') else key: value
                        for key, value in raw.items()}
             known = {f.name for f in fields(Potentiometer)}
             unknown = set(renamed) - known
@@ -253,7 +254,7 @@ class RigParams:
             raise RigParameterError(f'{source}: unknown section(s) potentiometers.'
                                     f'{", ".join(sorted(pots))}')
         integration = data.pop('integration', {}) or {}
-        substeps = integration.pop('substeps_per_tick', 4)
+        substeps = integration.pop('substeps_per_tick', INTEGRATION['substeps_per_tick'].default)
         if integration:
             raise RigParameterError(f'{source}: unknown key(s) in integration: '
                                     f'{", ".join(sorted(integration))}')
@@ -266,7 +267,7 @@ class RigParams:
         out = {name: asdict(getattr(self, name))
                for name in ('supply', 'cylinder', 'valve', 'link', 'pendulum')}
         out['potentiometers'] = {
-            name: {(f'{key}_{unit}' if key in ('range_min', 'range_max', 'offset') else key): value
+            name: {(f'{key}_{unit}' if key in UNIT_SUFFIXED else key): value
                    for key, value in asdict(getattr(self, f'{name}_pot')).items()}
             for name, unit in (('link', 'm'), ('swing', 'rad'))}
         out['integration'] = {'substeps_per_tick': self.substeps_per_tick}
