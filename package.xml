@@ -10,7 +10,7 @@
     with a compound pendulum, a closed-loop position controller, rosbag2 recording
     and offline comparison.
   </description>
-  <maintainer email="swingfree@example.com">swingfree_ros developers</maintainer>
+  <maintainer email="swingfree-ros@users.noreply.github.com">swingfree_ros developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
@@ -26,7 +26,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags (recorder_node, bag tools) has no rosdep key: pip install rosbags (README). -->
+  <!-- rosbags (recorder_node, bag tools) has no rosdep key: pip install rosbags (docs/ros.md). -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

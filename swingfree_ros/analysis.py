@@ -54,5 +54,6 @@ def plan_band_width(plan, tolerance=0.05, zeta=None):
 
 
 def swing_amplitude_deg(residual_value, distance, omega, g=GRAVITY):
-    """Swing angle amplitude (degrees) of a residual: theta = residual |Y| w^2 / g."""
+    """Swing angle amplitude (degrees) of a residual (docs/design.md §2:
+    theta = res |Y| w^2 / g)."""
     return np.degrees(np.asarray(residual_value) * abs(distance) * swing_per_deflection(omega, g))

@@ -1,6 +1,6 @@
 """The shortest swing-free move under the axis' velocity and acceleration limits, compared.
 
-Yardsticks (the physical limit of a move):
+Yardsticks (docs/design.md §3, "The physical limit"):
 
 * the rigid optimum ``Tr`` — bang-bang (or trapezoid when the velocity limit is hit),
   the fastest move of all, swing-free only by accident;
@@ -24,7 +24,7 @@ from swingfree_ros.shaping.time_optimal import (
     damped_frequency, GRID, optimal_plan, rigid_time, Robustness, shaped_rigid_time)
 
 
-#: ratios ω'/ωn of the comparison tables (README, ``swingfree fastest``).
+#: ratios ω'/ωn of the comparison tables (docs/beyond.md, ``swingfree fastest``).
 RATIOS = (0.9, 1.0, 1.1)
 #: impulse shapers compared, each convolved with the cycloid at its shortest feasible length.
 SHAPED = ('zv', 'mzv', 'zvd', 'ei', 'zvdd', 'ei2', 'ei3')

@@ -4,16 +4,17 @@ Every import of every module is checked, including the ones inside functions (a 
 import is still a dependency).  The order, lowest first, and why each boundary is where
 it is (docs/architecture.md gives the same order):
 
-0. foundations — physics, graph, timing, paths, params, plots: facts, names and tools
-   every layer shares; they import nothing else of the package.
+0. foundations — physics, graph, timing, paths, params, plots, procedure, worker_pool:
+   facts, names and tools every layer shares; they import nothing else of the package.
 1. shaping — the reference inputs: profiles, shapers, the method registry, the residual
    definition they are designed against, the time-optimal profile.  A move is planned
    without analysis, rig or ROS; the LP planner is loaded only when a fastest move is.
 2. analysis, optimal, identification, metrics, recommend — what is computed *about*
    moves (sweeps, comparisons, estimates, scores), from plans and time series; no rig
    model, so they hold for a real axis as for the simulated one.
-3. rig, control, simulation — the simulated hydraulic axis, the position controller and
-   the offline closed loop, which build on the planned moves and their metrics.
+3. rig, control, shaper_core, simulation — the servo loop: the simulated hydraulic axis,
+   the position controller, the shaper's tick-by-tick decisions and the offline closed
+   loop, which build on the planned moves, their metrics and the identification.
 4. bags — storage, reading, repair and comparison of recordings: ROS-free (rosbags), so
    a bag can be read without the nodes that wrote it.
 5. ROS — nodes, ros_env, process_group, live: rclpy and the running graph.
@@ -33,11 +34,12 @@ PACKAGE = Path(__file__).resolve().parent.parent / 'swingfree_ros'
 LAYERS = (
     (0, ('swingfree_ros', 'swingfree_ros.physics', 'swingfree_ros.graph',
          'swingfree_ros.timing', 'swingfree_ros.paths', 'swingfree_ros.params',
-         'swingfree_ros.plots')),
+         'swingfree_ros.plots', 'swingfree_ros.procedure', 'swingfree_ros.worker_pool')),
     (1, ('swingfree_ros.shaping',)),
     (2, ('swingfree_ros.analysis', 'swingfree_ros.optimal', 'swingfree_ros.identification',
          'swingfree_ros.metrics', 'swingfree_ros.recommend')),
-    (3, ('swingfree_ros.rig', 'swingfree_ros.control', 'swingfree_ros.simulation')),
+    (3, ('swingfree_ros.rig', 'swingfree_ros.control', 'swingfree_ros.shaper_core',
+         'swingfree_ros.simulation')),
     (4, ('swingfree_ros.bags',)),
     (5, ('swingfree_ros.nodes', 'swingfree_ros.ros_env', 'swingfree_ros.process_group',
          'swingfree_ros.live')),
@@ -107,6 +109,8 @@ def test_every_module_has_a_layer():
 def test_no_import_points_up(path):
     name = module_name(path)
     own = layer_of(name)
+    if own is None:
+        pytest.skip(f'{name} has no layer (test_every_module_has_a_layer fails)')
     upward = [f'{path.relative_to(PACKAGE.parent)}:{line}: {name} (layer {own}) imports '
               f'{target} (layer {layer_of(target)})'
               for line, target in package_imports(path)

@@ -147,7 +147,7 @@ def test_every_default_in_the_parameter_file_is_the_schema_default():
 def test_the_parameter_reference_is_generated_from_the_schema():
     path = Path(__file__).resolve().parent.parent / 'docs' / 'parameters.md'
     assert path.read_text(encoding='utf-8') == document(), \
-        'docs/parameters.md is stale: run `swingfree params > docs/parameters.md`'
+        'docs/parameters.md is stale: run `swingfree params --output docs/parameters.md`'
     for table in NODE_TABLES.values():
         for param in table:
             assert f'| `{param.name}` |' in document()

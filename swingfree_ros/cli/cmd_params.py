@@ -1,8 +1,10 @@
 """`swingfree params`: every node parameter and rig-file key from the schema tables.
 
-The output is ``docs/parameters.md`` (``swingfree params > docs/parameters.md``
+The output is ``docs/parameters.md`` (``swingfree params --output docs/parameters.md``
 regenerates it; a test keeps the two equal).
 """
+from pathlib import Path
+
 from swingfree_ros.nodes.parameters import NODE_TABLES
 from swingfree_ros.params import markdown
 from swingfree_ros.rig.params import (
@@ -15,7 +17,7 @@ def document():
     """The parameter reference: one table per node, then one per rig-file section."""
     parts = ['# Parameters\n',
              'Generated from the parameter schema (`swingfree_ros/nodes/parameters.py`, '
-             '`swingfree_ros/rig/params.py`) by `swingfree params > docs/parameters.md`; a '
+             '`swingfree_ros/rig/params.py`) by `swingfree params --output docs/parameters.md`; a '
              'test keeps this file, `config/swingfree.yaml` and the schema equal. Ranges: '
              '`[a, b]` closed, `(a, b)` open; a node refuses a value outside with '
              '`<name> must be a number in <range> (<unit>), got <value>`.\n',
@@ -39,12 +41,16 @@ def document():
 
 def _run(args):
     if args.node is None:
-        print(document(), end='')
-        return
-    if args.node not in NODE_TABLES:
+        text = document()
+    elif args.node in NODE_TABLES:
+        text = markdown(NODE_TABLES[args.node])
+    else:
         raise ValueError(f'unknown node {args.node!r}; choose one of '
                          f'{", ".join(NODE_TABLES)}')
-    print(markdown(NODE_TABLES[args.node]), end='')
+    if args.output is None:
+        print(text, end='')
+    else:
+        Path(args.output).write_text(text, encoding='utf-8')
 
 
 def register(subparsers):
@@ -55,4 +61,5 @@ def register(subparsers):
                     'loader validate with (docs/parameters.md is this output).')
     parser.add_argument('--node', metavar='NAME',
                         help=f'one node only: {", ".join(NODE_TABLES)}')
+    parser.add_argument('--output', metavar='FILE', help='write to FILE instead of printing')
     parser.set_defaults(func=_run)

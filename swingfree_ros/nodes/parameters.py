@@ -6,7 +6,7 @@ identification move), so a range is written once.  ``nodes.common.declare_parame
 turns a table into descriptors and declarations, ``nodes.common.check_parameters``
 checks a parameter change against it; ``config/swingfree.yaml`` must agree with these
 defaults (a test checks it) and ``docs/parameters.md`` is generated from them
-(``swingfree params --markdown``).
+(``swingfree params``).
 
 A 0 means "not given" for the swing frequency (omega_n_rad_s, period_s, pendulum_*) and
 "not checked" for the velocity/acceleration limits of the shaper node.
@@ -71,8 +71,7 @@ SHAPER_NODE = Table('shaper_node', [
     CANCEL_POLICY['threshold_deg'].renamed('identification_cancel_threshold_deg'),
     CANCEL_POLICY['max_passes'].renamed('identification_cancel_passes'),
     CANCEL_POLICY['record_periods'].renamed('identification_cancel_record_periods'),
-    Bool('identification_compensate_lag', True, 'Start the swing-cancelling move by the link '
-         'lag measured during the identification move (transport + position loop).'),
+    IDENTIFICATION['compensate_lag'].renamed('identification_compensate_lag'),
 ])
 
 AXIS_SIM_NODE = Table('axis_sim_node', [

@@ -57,6 +57,8 @@ class PlanParts:
     impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
     info: dict = field(default_factory=dict)
     smoothing: Optional[float] = None     # a builder's own smoothing, overrides the spec's
+    # the step the residual is relative to (m); None: |distance|
+    reference_distance: Optional[float] = None
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Residual swing of a reference input: the project's one definition.
+"""Residual swing of a reference input: the project's one definition (docs/design.md §2).
 
 The analogous system of the paper (eq. 6) gives the swing through ``e = xe - y``:
 
@@ -13,10 +13,10 @@ distance ``Y`` ending at ``T``.  Solving by convolution and integrating by parts
     p = -zeta w + i wd,
 
 where ``V`` is the Laplace transform of the reference velocity, velocity steps included
-(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` and
-equals the input-shaping literature's "percentage residual vibration" (Singer & Seering
-1990; Singhose, Seering & Singer 1994), also for zeta > 0.  Swing amplitude in
-rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
+(as Dirac terms of y'').  At zeta = 0 this is ``sqrt(e(T)^2 + (e'(T)/w)^2) / Y`` of
+docs/design.md §2 and equals the input-shaping literature's "percentage residual
+vibration" (Singer & Seering 1990; Singhose, Seering & Singer 1994), also for zeta > 0.
+Swing amplitude in rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed form
 (``Plan.velocity_transform``), so a sweep over 1000 frequency ratios is one numpy call.
 
 The shapers, the ramp split and the stop are designed against these functions; the
@@ -74,6 +74,7 @@ def impulse_residual(amplitudes, times, omega, zeta=0.0):
 
 
 def residual(plan, omega, zeta=0.0):
-    """Residual swing (fraction of an unshaped step) of ``plan`` for swing frequency omega."""
-    return residual_from_transform(plan.velocity_transform, plan.duration, plan.distance,
-                                   omega, zeta)
+    """Residual swing of ``plan`` for swing frequency omega, as a fraction of an unshaped
+    step of ``plan.reference_distance`` (a point-to-point move's distance)."""
+    return residual_from_transform(plan.velocity_transform, plan.duration,
+                                   plan.reference_distance, omega, zeta)
