@@ -1,12 +1,31 @@
-"""The motion limits a rig gives the shaping library: speed, acceleration and stroke.
+"""What a rig lets the shaping library plan: its hard limits and the limits to plan within.
 
-A planner on a real axis needs the real axis' limits; these are derived from a rig file
-(``RigParams``), so a user chooses them by choosing the file (``--rig``).
+The stroke is the cylinder's; the speed is bounded by the full-spool speed (valve flow:
+at full opening the link cannot go faster, a setpoint that asks for more is not
+tracked); the acceleration by the weaker stall force over the moving mass (the most the
+supply pressure can push).  :func:`hard_limits` are these bounds (the shaper node
+refuses soft limits outside them); :func:`axis_limits` are the limits a planner on this
+rig should use, leaving the position loop a margin.  A planner never reads a rig
+itself: the user chooses the rig file (``--rig``), and these turn it into ``Limits``.
 """
 from dataclasses import dataclass
 
 from swingfree_ros.rig.hydraulics import full_spool_speeds
 from swingfree_ros.shaping import Limits
+
+
+def stall_acceleration(rig):
+    """The weaker direction's stall force Ps A2 - Pt A1 over the moving mass M + m (m/s^2)."""
+    cylinder, supply = rig.cylinder, rig.supply
+    force = supply.supply_pressure_pa * cylinder.annulus_area_m2 \
+        - supply.tank_pressure_pa * cylinder.piston_area_m2
+    return force / (rig.link.mass_kg + rig.pendulum.mass_kg)
+
+
+def hard_limits(rig):
+    """shaping.Limits of the rig: stroke, slower full-spool speed, stall acceleration."""
+    return Limits(0.0, rig.cylinder.stroke_m, min(full_spool_speeds(rig)),
+                  stall_acceleration(rig))
 
 
 @dataclass(frozen=True)
@@ -26,22 +45,19 @@ class AxisLimits:
 
 
 def axis_limits(rig, velocity_fraction=0.5):
-    """Velocity and acceleration limits of a rig (RigParams).
+    """Velocity and acceleration limits to plan within on a rig (RigParams).
 
     Velocity: ``velocity_fraction`` of the full-spool speeds (valve flow, docs/design.md
     §5, rig.hydraulics.full_spool_speeds); the default half leaves the position loop the
     other half of the valve for corrections (at 0.8 the closed-loop residual of the
     time-optimal move grows from 0.25 % to 1.6 % on the default rig).  Acceleration: the
-    weaker stall force Ps·A2 − Pt·A1 over the moving mass M + m, times 1 − f²: by the
-    orifice law the valve drop grows as the square of the speed, so at f of full speed
-    only (1 − f²) of the pressure is left to accelerate.  Position: the stroke.
+    stall acceleration times 1 − f²: by the orifice law the valve drop grows as the
+    square of the speed, so at f of full speed only (1 − f²) of the pressure is left to
+    accelerate.  Position: the stroke.
     """
     if not 0.0 < velocity_fraction < 1.0:
         raise ValueError(f'velocity_fraction must be in (0, 1), got {velocity_fraction}')
     extend, retract = full_spool_speeds(rig)
-    cyl, supply = rig.cylinder, rig.supply
-    force = supply.supply_pressure_pa * cyl.annulus_area_m2 \
-        - supply.tank_pressure_pa * cyl.piston_area_m2
-    mass = rig.link.mass_kg + rig.pendulum.mass_kg
     return AxisLimits(velocity_fraction * extend, velocity_fraction * retract,
-                      (1.0 - velocity_fraction ** 2) * force / mass, 0.0, cyl.stroke_m)
+                      (1.0 - velocity_fraction ** 2) * stall_acceleration(rig), 0.0,
+                      rig.cylinder.stroke_m)
