@@ -168,7 +168,10 @@ def test_declared_descriptors_and_the_callback_enforce_the_table(ros_environment
         node = rclpy.create_node('params_probe', context=context)
         node.add_on_set_parameters_callback(
             lambda parameters: common.check_parameters(SHAPER_NODE, parameters))
-        common.declare_parameters(node, SHAPER_NODE, {'max_velocity_m_s': 0.3})
+        common.declare_parameters(node, SHAPER_NODE, only=['rig_file'])
+        assert node.has_parameter('rig_file') and not node.has_parameter('method')
+        common.declare_parameters(node, SHAPER_NODE, {'max_velocity_m_s': 0.3},
+                                  only=[n for n in SHAPER_NODE.names if n != 'rig_file'])
         assert node.get_parameter('max_velocity_m_s').value == 0.3
         assert node.get_parameter('method').value == 'ramp_cycloid'
         described = node.describe_parameter('identification_cancel_threshold_deg')

@@ -99,15 +99,17 @@ def parameter_descriptor(param) -> ParameterDescriptor:
     return descriptor
 
 
-def declare_parameters(node, table, defaults=None):
-    """Declare every parameter of ``table`` on ``node`` with its descriptor.
+def declare_parameters(node, table, defaults=None, only=None):
+    """Declare the parameters of ``table`` on ``node`` with their descriptors.
 
     ``defaults`` ({name: value}) replace the table's defaults where the node knows
-    better (e.g. gains computed from the rig file it loaded).
+    better (e.g. gains computed from the rig file it loaded); ``only`` (names) declares
+    just those, in the table's order (a node that needs one parameter before the rest).
     """
     values = {**table.defaults(), **(defaults or {})}
-    node.declare_parameters('', [(param.name, values[param.name], parameter_descriptor(param))
-                                 for param in table])
+    chosen = table.names if only is None else [name for name in table.names if name in only]
+    node.declare_parameters('', [(name, values[name], parameter_descriptor(table[name]))
+                                 for name in chosen])
 
 
 def check_parameters(table, parameters) -> SetParametersResult:
