@@ -38,9 +38,9 @@ import numpy as np
 
 from swingfree_ros.shaping import impulse
 from swingfree_ros.shaping.impulse import SHAPERS
-from swingfree_ros.shaping.moves import (
-    METHODS, MoveRejected, Piece, Plan, PlanParts, _damping, _finite, _tolerance,
-    swing_frequency)
+from swingfree_ros.shaping.methods import (
+    method as registry_entry, MoveRejected, Piece, PlanParts)
+from swingfree_ros.shaping.moves import Plan, _damping, _finite, _tolerance, swing_frequency
 from swingfree_ros.shaping.profiles import Profile, _QUADRATURE_RADIUS, _quadrature
 
 #: the package's unshaped methods: a trajectory planned with one of them runs unshaped.
@@ -69,11 +69,10 @@ def path_shaper(method):
         return method
     if method in UNSHAPED_METHODS:
         return None
-    if method in METHODS:
-        raise MoveRejected(f'{method} is point-to-point only: a multi-point trajectory needs '
-                           f'an impulse shaper ({", ".join(SHAPERS)}) or an unshaped method '
-                           f'({", ".join(UNSHAPED_METHODS)})')
-    raise ValueError(f'unknown method {method!r}; choose one of {", ".join(METHODS)}')
+    registry_entry(method)          # an unknown name: the registry's refusal
+    raise MoveRejected(f'{method} is point-to-point only: a multi-point trajectory needs '
+                       f'an impulse shaper ({", ".join(SHAPERS)}) or an unshaped method '
+                       f'({", ".join(UNSHAPED_METHODS)})')
 
 
 @dataclass(frozen=True)
