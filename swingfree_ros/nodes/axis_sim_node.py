@@ -19,10 +19,11 @@ a recording shows a gap there (never a stretched signal), and the pause is count
 and reported.  With ``publish_clock`` the same time goes out on ``/clock``.
 
 Fail-safe valve (a proportional-valve amplifier's behaviour): when no valid spool
-command arrived for ``failsafe_timeout_s`` the spool goes to ``failsafe_command`` and
-stays there until a fresh command arrives.  Its default (``.nan``) is the valve's
-hydraulic null, the spool position at which the asymmetric cylinder holds the link
-at rest (with the spool mechanically centred, 0, the leakage flows creep it).
+command arrived for ``failsafe_timeout_s`` the spool goes to its fail-safe position and
+stays there until a fresh command arrives: by default the valve's hydraulic null, the
+spool position at which the asymmetric cylinder holds the link at rest
+(``failsafe_position: centred``: the spool mechanically centred, where the leakage
+flows let the link creep).
 ``~/reset`` (std_srvs/Trigger) puts the load at rest, the link where it is (or at
 ``reset_position_m`` when that is not negative), without restarting the node.
 """
@@ -40,9 +41,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from swingfree_ros import graph
-from swingfree_ros.nodes import common
+from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template
-from swingfree_ros.rig import make_axis, MODELS, Potentiometers, RigParams
+from swingfree_ros.rig import make_axis, Potentiometers, RigParams
 
 TRUE_STATE_JOINTS = ['link', 'swing', 'spool']
 HARDWARE_ID = 'swingfree simulated hydraulic axis'
@@ -62,7 +63,7 @@ class AxisSimNode(Node):
     def __init__(self):
         super().__init__(graph.AXIS_SIM_NODE)
         self.add_on_set_parameters_callback(self._validate)
-        self._declare()
+        common.declare_parameters(self, parameters.AXIS_SIM_NODE)
         p = self._values()
         self.rate_hz = p['servo_rate_hz']
         self.dt = 1.0 / self.rate_hz
@@ -93,7 +94,7 @@ class AxisSimNode(Node):
         self.publish_clock = p['publish_clock']
         self.failsafe_timeout = p['failsafe_timeout_s']
         self.failsafe_command = self.axis.equilibrium_command \
-            if math.isnan(p['failsafe_command']) else p['failsafe_command']
+            if p['failsafe_position'] == 'hydraulic_null' else 0.0
         self.pressure_every = max(1, int(round(self.rate_hz / p['pressure_rate_hz'])))
         self.command = self.failsafe_command
         self.commands_received = 0
@@ -131,79 +132,22 @@ class AxisSimNode(Node):
             f'{self.failsafe_command:.4g} (fail-safe) until commands arrive and after '
             f'{1e3 * self.failsafe_timeout:g} ms without one')
 
-    def _declare(self):
-        f = common.float_param
-        params = [
-            ('rig_file', '', common.plain_param(
-                'Rig YAML (swingfree_ros.rig layout); empty = config/rig_default.yaml.',
-                read_only=True)),
-            ('model', 'full', common.plain_param('Axis model variant.', read_only=True,
-                                                 choices=sorted(MODELS))),
-            ('servo_rate_hz', 500.0, f('Simulation/publication rate (Hz).', 10.0, 2000.0,
-                                       read_only=True)),
-            ('initial_position_m', -1.0, f(
-                'Where the link starts (m); negative = the rig file\'s start position.',
-                -1.0, 10.0, read_only=True)),
-            ('max_catch_up_s', 0.05, f(
-                'Largest backlog integrated in one tick (s); beyond it the model pauses.',
-                0.001, 1.0, read_only=True)),
-            ('failsafe_timeout_s', 0.02, f(
-                'No valid spool command for this long: the spool goes to failsafe_command '
-                '(s).', 0.001, 10.0, read_only=True)),
-            ('failsafe_command', math.nan, common.plain_param(
-                'Fail-safe spool position (fraction of full stroke, -1..1); .nan = the '
-                'hydraulic null, where the cylinder holds.', read_only=True)),
-            ('pressure_rate_hz', 50.0, f('Rate of the chamber pressure topics (Hz).', 1.0,
-                                         2000.0, read_only=True)),
-            ('reset_position_m', -1.0, f(
-                '~/reset puts the link here (m); negative = where it is.', -1.0, 10.0)),
-            ('pendulum_period_s', 0.0, f(
-                'True pendulum period (s) for robustness runs; 0 = from the rig file.',
-                0.0, 20.0, read_only=True)),
-            ('pendulum_mass_kg', 0.0, f(
-                'True object mass (kg); 0 = from the rig file.', 0.0, 1000.0,
-                read_only=True)),
-            ('pendulum_cg_distance_m', 0.0, f(
-                'True hook-to-CG distance (m); 0 = from the rig file.', 0.0, 10.0,
-                read_only=True)),
-            ('pendulum_inertia_cg_kg_m2', -1.0, f(
-                'True inertia about the CG (kg m^2); negative = from the rig file.', -1.0,
-                100.0, read_only=True)),
-            ('seed', 0, common.int_param('Seed of the potentiometer noise.', 0, 2 ** 31 - 1,
-                                         read_only=True)),
-            ('publish_clock', False, common.plain_param(
-                'Publish /clock with the time of the model state.', read_only=True)),
-        ]
-        self.declare_parameters('', params)
-
     def _values(self):
         names = ('rig_file', 'model', 'servo_rate_hz', 'initial_position_m', 'max_catch_up_s',
-                 'failsafe_timeout_s', 'failsafe_command', 'pressure_rate_hz',
+                 'failsafe_timeout_s', 'failsafe_position', 'pressure_rate_hz',
                  'pendulum_period_s', 'pendulum_mass_kg', 'pendulum_cg_distance_m',
                  'pendulum_inertia_cg_kg_m2', 'seed', 'publish_clock')
         return {name: self.get_parameter(name).value for name in names}
 
-    def _validate(self, parameters):
-        for param in parameters:
-            if param.name == 'model' and param.value not in MODELS:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f'model must be one of {", ".join(sorted(MODELS))}, '
-                           f'got {param.value!r}')
-            if param.name == 'failsafe_command':
-                if not isinstance(param.value, float) or abs(param.value) > 1.0:
-                    return SetParametersResult(
-                        successful=False, reason='failsafe_command must be a spool position '
-                                                 f'in [-1, 1] or .nan, got {param.value!r}')
-            elif isinstance(param.value, float) and not math.isfinite(param.value):
-                return SetParametersResult(successful=False,
-                                           reason=f'{param.name} must be finite')
-            if param.name == 'reset_position_m' and hasattr(self, 'stroke') \
-                    and param.value > self.stroke:
+    def _validate(self, changed):
+        result = common.check_parameters(parameters.AXIS_SIM_NODE, changed)
+        for param in changed:
+            if result.successful and param.name == 'reset_position_m' \
+                    and hasattr(self, 'stroke') and param.value > self.stroke:
                 return SetParametersResult(
                     successful=False, reason=f'reset_position_m {param.value:g} m is beyond '
                                              f'the stroke [0, {self.stroke:g}] m')
-        return SetParametersResult(successful=True)
+        return result
 
     # -- inputs ---------------------------------------------------------------------------
     def _on_command(self, message):

@@ -46,29 +46,6 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 _SPIN_SLICE_S = 3600.0
 
 
-def float_param(description: str, low: float, high: float, read_only=False):
-    """Descriptor of a float parameter limited to [low, high] (rclpy enforces it)."""
-    return ParameterDescriptor(
-        description=description, read_only=read_only,
-        floating_point_range=[FloatingPointRange(from_value=float(low), to_value=float(high),
-                                                 step=0.0)])
-
-
-def int_param(description: str, low: int, high: int, read_only=False):
-    """Descriptor of an integer parameter limited to [low, high]."""
-    return ParameterDescriptor(
-        description=description, read_only=read_only,
-        integer_range=[IntegerRange(from_value=int(low), to_value=int(high), step=1)])
-
-
-def plain_param(description: str, read_only=False, choices=None):
-    """Descriptor of a string/bool parameter; ``choices`` are listed in the description."""
-    if choices:
-        description = f'{description} One of: {", ".join(choices)}.'
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               additional_constraints=', '.join(choices or ()))
-
-
 #: an unbounded end of a declared range: rclpy accepts a value equal to a range end, so an
 #: infinite end would let inf through; the largest finite numbers do not.
 _FLOAT_END = sys.float_info.max

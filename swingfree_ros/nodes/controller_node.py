@@ -36,23 +36,12 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros import graph
-from swingfree_ros.control import ControllerGains, PositionController
-from swingfree_ros.nodes import common
+from swingfree_ros.control import ControllerGains, GAINS, PositionController
+from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 
-GAIN_RANGES = {  # parameter: (description, low, high); ControllerGains validates too
-    'kp_per_m': ('Proportional gain (1/m: spool fraction per m of error).', 0.0, 1e4),
-    'kff_extend_s_per_m': ('Velocity feed-forward when extending (s/m).', 0.0, 100.0),
-    'kff_retract_s_per_m': ('Velocity feed-forward when retracting (s/m).', 0.0, 100.0),
-    'ki_per_m_s': ('Integral gain (1/(m s)); 0 = P + feed-forward only.', 0.0, 1e5),
-    'integral_limit': ('Largest integral contribution to the command.', 0.0, 1.0),
-    'overlap_compensation': ('Valve overlap added outside the linear band (fraction).',
-                             0.0, 0.5),
-    'overlap_band': ('Command band scaled linearly around zero (fraction).', 1e-6, 0.5),
-    'enable_ramp_s': ('Ramp time of enable/disable (s).', 0.0, 60.0),
-}
 HARDWARE_ID = 'swingfree valve controller'
 #: a setpoint may move this much faster than the rig can (m/s per m/s), plus one
 #: sensor count of slack, before it counts as a jump.
@@ -73,7 +62,8 @@ class ControllerNode(Node):
         self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._declare()
+        common.declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
+            name: getattr(self._gain_defaults, name) for name in GAINS.names})
         p = self.get_parameter
         self.rate_hz = p('servo_rate_hz').value
         self.period = 1.0 / self.rate_hz
@@ -120,56 +110,24 @@ class ControllerNode(Node):
             ' holding the measured position until a setpoint within '
             f'{1e3 * self.capture_band:g} mm arrives')
 
-    def _declare(self):
-        f = common.float_param
-        params = [
-            ('servo_rate_hz', 500.0, f('Control loop rate (Hz): the measurements\' rate, or '
-                                       'the timer\'s with compute_on timer.', 10.0, 2000.0,
-                                       read_only=True)),
-            ('compute_on', 'measurement', common.plain_param(
-                'What triggers a control step.', read_only=True,
-                choices=['measurement', 'timer'])),
-            ('watchdog_timeout_s', 0.1, f(
-                'No measurement for this long centres the valve (s).', 0.001, 10.0,
-                read_only=True)),
-            ('capture_band_m', 0.01, f(
-                'A setpoint is tracked only once it comes this close to the measured link '
-                '(m); until then the measured position is held.', 1e-4, 1.0, read_only=True)),
-            ('rig_file', '', common.plain_param(
-                'Rig YAML whose stroke and speed bound a plausible setpoint; empty = the '
-                "package's config/rig_default.yaml.", read_only=True)),
-            ('enabled', True, common.plain_param('Start with the output enabled.',
-                                                 read_only=True)),
-        ]
-        for name, (description, low, high) in GAIN_RANGES.items():
-            default = float(getattr(self._gain_defaults, name))
-            params.append((name, default, f(description, low, high)))
-        self.declare_parameters('', params)
-
     def _gains_from_parameters(self, changed=()):
-        values = {name: self.get_parameter(name).value for name in GAIN_RANGES}
-        values.update({p.name: p.value for p in changed if p.name in GAIN_RANGES})
+        values = {name: self.get_parameter(name).value for name in GAINS.names}
+        values.update({p.name: p.value for p in changed if p.name in GAINS})
         return ControllerGains(**values)
 
-    def _validate(self, parameters):
-        for param in parameters:
-            if isinstance(param.value, float) and not math.isfinite(param.value):
-                return SetParametersResult(successful=False,
-                                           reason=f'{param.name} must be finite')
-            if param.name == 'compute_on' and param.value not in ('measurement', 'timer'):
-                return SetParametersResult(successful=False, reason='compute_on must be '
-                                           f'measurement or timer, got {param.value!r}')
-        gains = [p for p in parameters if p.name in GAIN_RANGES]
-        if gains and hasattr(self, 'controller'):
+    def _validate(self, changed):
+        result = common.check_parameters(parameters.CONTROLLER_NODE, changed)
+        gains = [p for p in changed if p.name in GAINS]
+        if result.successful and gains and hasattr(self, 'controller'):
             try:
                 self._gains_from_parameters(gains)
             except ValueError as error:
                 return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
+        return result
 
-    def _apply(self, parameters):
+    def _apply(self, changed):
         """After a successful set: the controller uses the new gains from the next step."""
-        gains = [p for p in parameters if p.name in GAIN_RANGES]
+        gains = [p for p in changed if p.name in GAINS]
         if gains and hasattr(self, 'controller'):
             self.controller.gains = self._gains_from_parameters()
             self.get_logger().info('gains changed: ' + ', '.join(

@@ -22,6 +22,9 @@ from swingfree_ros.rig import MODELS, RigParams
 from swingfree_ros.shaping import METHODS, PROFILES, SHAPERS
 from swingfree_ros.shaping.online import TIMEOUT_S
 
+#: the simulated valve amplifier's fail-safe spool positions.
+FAILSAFE_POSITIONS = ('hydraulic_null', 'centred')
+
 #: shared by the shaper, the controller and the simulated axis (the `/**` section).
 SERVO_RATE = Float('servo_rate_hz', 500.0, 'Hz', 'Servo rate: setpoint stream, control loop '
                    'and simulation step (the same for the three nodes).', low=10.0,
@@ -100,8 +103,10 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
           'model pauses.', low=0.001, high=1.0, read_only=True),
     Float('failsafe_timeout_s', 0.02, 's', 'No valid spool command for this long: the spool '
           'goes to failsafe_command.', low=0.001, high=10.0, read_only=True),
-    Float('failsafe_command', 0.0, '', 'Fail-safe spool position (fraction of full stroke; '
-          '0 = centred).', low=-1.0, high=1.0, read_only=True),
+    Text('failsafe_position', 'hydraulic_null', 'Where the spool goes in the fail-safe: the '
+         'hydraulic null (the cylinder holds the link at rest) or mechanically centred '
+         '(leakage lets the asymmetric cylinder creep).', choices=FAILSAFE_POSITIONS,
+         read_only=True),
     Float('pressure_rate_hz', 50.0, 'Hz', 'Rate of the chamber pressure topics.', low=1.0,
           high=2000.0, read_only=True),
     Float('reset_position_m', -1.0, 'm', '~/reset puts the link here; negative = where it '

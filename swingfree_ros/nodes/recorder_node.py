@@ -26,11 +26,10 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from swingfree_ros.bags.common import COMPRESSIONS, STORAGES, BagError, jazzy_typestore, \
-    make_qos
 from swingfree_ros import graph
-from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SplitWriter
-from swingfree_ros.nodes import common
+from swingfree_ros.bags.common import BagError, jazzy_typestore, make_qos
+from swingfree_ros.bags.writer import SplitWriter
+from swingfree_ros.nodes import common, parameters
 
 HARDWARE_ID = 'swingfree recorder'
 QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at worst
@@ -62,22 +61,7 @@ def message_class(msgtype):
 class RecorderNode(Node):
     def __init__(self):
         super().__init__(graph.RECORDER_NODE)
-        self.declare_parameter('bag_dir', '', common.plain_param(
-            'Directory of the new bag (must not exist); empty: bags/swingfree_<UTC time>.',
-            read_only=True))
-        self.declare_parameter('topics', graph.recorded_names(), common.plain_param(
-            'Topics to record; relative names are in the recorder\'s namespace (the rig\'s).',
-            read_only=True))
-        self.declare_parameter('storage', 'mcap', common.plain_param(
-            'Storage plugin.', read_only=True, choices=sorted(STORAGES)))
-        self.declare_parameter('compression', 'none', common.plain_param(
-            'zstd: MCAP chunk compression / sqlite3 per-message compression.',
-            read_only=True, choices=list(COMPRESSIONS)))
-        self.declare_parameter('split_period', DEFAULT_SPLIT_PERIOD, common.float_param(
-            'Seconds of recording per split: the most a crash can lose.', 0.05, 3600.0,
-            read_only=True))
-        self.declare_parameter('split_messages', DEFAULT_SPLIT_MESSAGES, common.int_param(
-            'Messages per split at most.', 1, 10_000_000, read_only=True))
+        common.declare_parameters(self, parameters.RECORDER_NODE)
         value = self.get_parameter
         bag_dir = value('bag_dir').value or default_bag_dir()
         namespace = self.get_namespace()

@@ -35,19 +35,17 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros import graph
 from swingfree_ros.identification import (
-    CancelPolicy, IDENT_AMPLITUDE_DEG, identification_procedure, IdentifySettings)
-from swingfree_ros.nodes import common
+    CancelPolicy, identification_procedure, IdentifySettings)
+from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template, trajectory_bytes
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 from swingfree_ros.shaper_core import Events, Goal, ShaperCore
-from swingfree_ros.shaping import Limits, METHODS, PROFILES, SHAPERS
+from swingfree_ros.shaping import Limits
 from swingfree_ros.shaping.moves import swing_frequency
-from swingfree_ros.shaping.online import TIMEOUT_S
 from swingfree_ros.shaping.trajectory import Waypoint
 from swingfree_ros.worker_pool import WorkerPool
 
-BASES = [name for name, profile in PROFILES.items() if not profile.start_jump]
 MAX_PLAN_POINTS = 20000
 #: the shaper's requests are taken (and answered) every this many servo ticks.
 REQUEST_POLL_TICKS = 5
@@ -63,75 +61,6 @@ MOVE_PARAMETERS = (
 LIMIT_PARAMETERS = ('min_position_m', 'max_position_m', 'max_velocity_m_s',
                     'max_acceleration_m_s2')
 HARDWARE_ID = 'swingfree shaper'
-
-
-def _declarations():
-    f = common.float_param
-    return [
-        ('servo_rate_hz', 500.0, f('Setpoint stream rate (Hz).', 10.0, 2000.0, read_only=True)),
-        ('rig_file', '', common.plain_param(
-            'Rig YAML whose stroke, speed and force are the hard limits; empty = the '
-            "package's config/rig_default.yaml.", read_only=True)),
-        ('method', 'ramp_cycloid', common.plain_param('Shaping method of the next move.',
-                                                      choices=list(METHODS))),
-        ('target_m', 0.45, f('Absolute link target of the next move (m); must lie in '
-                             '[min_position_m, max_position_m].', -10.0, 10.0)),
-        ('duration_s', 1.8, f('Total move time incl. shaper and smoothing (s).', 0.0, 600.0)),
-        ('omega_n_rad_s', 0.0, f('Swing natural frequency (rad/s); 0 = not given.',
-                                 0.0, 1000.0)),
-        ('period_s', 1.4, f('Swing period (s); 0 = not given.', 0.0, 1000.0)),
-        ('pendulum_mass_kg', 0.0, f('Pendulum mass m for eq. 5 (kg); 0 = not given.',
-                                    0.0, 1e4)),
-        ('pendulum_cg_distance_m', 0.0, f('Hook to centre of gravity r for eq. 5 (m).',
-                                          0.0, 100.0)),
-        ('pendulum_inertia_cg_kg_m2', 0.0, f('Inertia about the CG, IG, for eq. 5 (kg m^2).',
-                                             0.0, 1e4)),
-        ('damping', 0.0, f('Swing damping ratio of the model.', 0.0, 0.99)),
-        ('ei_tolerance', 0.05, f('Residual tolerance of the EI shapers.', 0.001, 0.49)),
-        ('y1_m', 0.15, f('Base share Y1 of ramp_custom (m), e.g. 0.15 (paper Fig. 5).',
-                         -10.0, 10.0)),
-        ('base_profile', 'cycloid', common.plain_param(
-            'Base profile convolved with the impulse shapers.', choices=BASES)),
-        ('smoothing_s', 0.0, f('Corner-smoothing filter length (s).', 0.0, 10.0)),
-        ('min_position_m', 0.0, f('Lower end of the usable stroke (m), inside the rig\'s.',
-                                  -10.0, 10.0)),
-        ('max_position_m', 0.6, f('Upper end of the usable stroke (m), inside the rig\'s.',
-                                  -10.0, 10.0)),
-        ('max_velocity_m_s', 0.45, f('Velocity limit (m/s); 0 = the rig\'s speed.',
-                                     0.0, 100.0)),
-        ('max_acceleration_m_s2', 0.0, f('Acceleration limit (m/s^2); 0 = not checked (the '
-                                         'ramp methods need smoothing_s > 0 to pass one).',
-                                         0.0, 1e4)),
-        ('velocity_shaper', 'zv', common.plain_param(
-            'Impulse shaper of the operator commands on ~/velocity_command (or cycloid: '
-            'limited, unshaped).', choices=list(SHAPERS) + ['cycloid'])),
-        ('velocity_command_timeout_s', TIMEOUT_S, f(
-            'Deadman: no velocity command for this long stops the link (s).', 0.01, 10.0)),
-        ('measurement_timeout_s', 0.2, f(
-            'No joint_states for this long: the move is abandoned and no setpoint is '
-            'published until measurements return (s).', 0.005, 10.0, read_only=True)),
-        ('tracking_fault_m', 0.03, f(
-            'The link this far from the setpoint (m) for tracking_fault_s: the move is '
-            'abandoned and the measured position held.', 0.001, 1.0, read_only=True)),
-        ('tracking_fault_s', 0.1, f('See tracking_fault_m (s).', 0.0, 10.0, read_only=True)),
-        ('use_identified', True, common.plain_param(
-            'Later moves use the omega_n and damping found by ~/identify (once a trusted '
-            'estimate exists) instead of the configured frequency.')),
-        ('identification_amplitude_deg', IDENT_AMPLITUDE_DEG, f(
-            'Swing the identification move aims at (deg).', 1.0, 15.0)),
-        ('identification_record_s', 3.0, f('Free swing recorded for identification (s).',
-                                           0.5, 60.0)),
-        ('identification_cancel_threshold_deg', CancelPolicy.threshold_deg, f(
-            'Swing left after a cancelling move (deg) above which another one is made.',
-            0.01, 5.0)),
-        ('identification_cancel_passes', CancelPolicy.max_passes, common.int_param(
-            'Most swing-cancelling moves after one identification.', 1, 10)),
-        ('identification_cancel_record_periods', CancelPolicy.record_periods, f(
-            'Free swing measured after each cancelling move (swing periods).', 1.0, 10.0)),
-        ('identification_compensate_lag', True, common.plain_param(
-            'Start the swing-cancelling move by the link lag measured during the '
-            'identification move (transport + position loop).')),
-    ]
 
 
 def plan_message(prepared):
@@ -163,14 +92,14 @@ class ShaperNode(Node, Events):
         super().__init__(graph.SHAPER_NODE)
         p = self.get_parameter
         # the rig file comes first: its hard limits check the (start-up) soft limits
-        declarations = _declarations()
+        table = parameters.SHAPER_NODE
         self._hard = None
         self.add_on_set_parameters_callback(self._validate)
-        self.declare_parameters('', [d for d in declarations if d[0] == 'rig_file'])
+        common.declare_parameters(self, table, only=['rig_file'])
         rig_file = p('rig_file').value
         self._hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
                                  else RigParams.default())
-        self.declare_parameters('', [d for d in declarations if d[0] != 'rig_file'])
+        common.declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'])
         self.rate_hz = p('servo_rate_hz').value
         self.stats = common.loop_stats(self.rate_hz)
         self.rejections = common.Rejections(self.get_logger())
@@ -180,7 +109,7 @@ class ShaperNode(Node, Events):
         self.last_goal = ''             # the outcome of the last goal, for ~/state
         self.pool = WorkerPool()
         self.pool.warm_up('swingfree_ros.shaper_core', 'swingfree_ros.nodes.shaper_node',
-                          'swingfree_ros.optimal')
+                          'swingfree_ros.shaping.time_optimal')
         self.core = ShaperCore(
             self.rate_hz, self.pool, events=self, message_builder=plan_message,
             measurement_timeout_s=p('measurement_timeout_s').value,
@@ -222,26 +151,18 @@ class ShaperNode(Node, Events):
         return super().destroy_node()
 
     # -- parameters -----------------------------------------------------------------------
-    def _validate(self, parameters):
-        """Choices of the string parameters and soft limits inside the hard ones (ranges
-        and types: the descriptors)."""
-        for param in parameters:
-            if param.name == 'method' and param.value not in METHODS:
-                return SetParametersResult(
-                    successful=False, reason=f'unknown method {param.value!r}; choose one of '
-                                             f'{", ".join(METHODS)}')
-            if param.name == 'base_profile' and param.value not in BASES:
-                return SetParametersResult(
-                    successful=False, reason=f'unknown base profile {param.value!r}; choose '
-                                             f'one of {", ".join(BASES)}')
-        if self._hard is not None and any(p.name in LIMIT_PARAMETERS for p in parameters):
+    def _validate(self, changed):
+        """The schema's checks, and soft limits inside the hard ones."""
+        result = common.check_parameters(parameters.SHAPER_NODE, changed)
+        if result.successful and self._hard is not None and \
+                any(p.name in LIMIT_PARAMETERS for p in changed):
             values = {name: self.get_parameter(name).value if self.has_parameter(name)
                       else None for name in LIMIT_PARAMETERS}
-            values.update({p.name: p.value for p in parameters if p.name in LIMIT_PARAMETERS})
+            values.update({p.name: p.value for p in changed if p.name in LIMIT_PARAMETERS})
             problem = self._outside_hard(values)
             if problem:
                 return SetParametersResult(successful=False, reason=problem)
-        return SetParametersResult(successful=True)
+        return result
 
     def _outside_hard(self, values):
         hard = self._hard
