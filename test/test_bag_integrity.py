@@ -211,8 +211,9 @@ def test_the_shipped_bag_verifies(capsys):
     with open_bag(BAG) as bag:
         assert bag.integrity.status == 'verified'
         assert [f.verified for f in bag.integrity.files] == [True] * bag.files
+        files = bag.files
     assert main(['bag', 'info', str(BAG)]) == 0
-    assert 'integrity: verified: 16 file(s), 16 chunk(s)' in capsys.readouterr().out
+    assert f'integrity: verified: {files} file(s), {files} chunk(s)' in capsys.readouterr().out
 
 
 def test_a_bag_without_crcs_is_flagged_unverified_everywhere(sources, capsys):

@@ -121,7 +121,7 @@ def test_identify_simulate_too_short_record_is_not_trusted(capsys):
 
 
 def _write_bag(path, t, link, swing, moves):
-    """A bag like the recorder's: /axis/joint_states (+ /shaper/move JSON)."""
+    """A bag like the recorder's: joint_states (+ the shaper's move JSON)."""
     from swingfree_ros.bags.common import jazzy_typestore
     from swingfree_ros.bags.writer import SplitWriter
     store = jazzy_typestore()
@@ -130,11 +130,11 @@ def _write_bag(path, t, link, swing, moves):
     stamp, string = store.types['builtin_interfaces/msg/Time'], \
         store.types['std_msgs/msg/String']
     with SplitWriter(path, storage='mcap', split_period=3600.0) as writer:
-        writer.add_topic('/axis/joint_states', 'sensor_msgs/msg/JointState')
-        writer.add_topic('/shaper/move', 'std_msgs/msg/String')
+        writer.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+        writer.add_topic('/shaper_node/move', 'std_msgs/msg/String')
         for info in moves:
             ns = int(info['start_time'] * 1e9)
-            writer.write('/shaper/move', ns, store.serialize_cdr(
+            writer.write('/shaper_node/move', ns, store.serialize_cdr(
                 string(data=json.dumps(info)), 'std_msgs/msg/String'))
         for ti, xi, thi in zip(t, link, swing):
             ns = int(round(ti * 1e9))
@@ -142,7 +142,7 @@ def _write_bag(path, t, link, swing, moves):
                                             frame_id=''),
                               name=['link', 'swing'], position=np.array([xi, thi]),
                               velocity=np.zeros(0), effort=np.zeros(0))
-            writer.write('/axis/joint_states', ns,
+            writer.write('/joint_states', ns,
                          store.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
 
 

@@ -16,8 +16,8 @@ from swingfree_ros.cli.main import main
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'
-# The live client and the bag see the same stamped samples; commands carry receipt times
-# that differ by DDS latency, and the bag's window per move is wider than the live one.
+# The live client and the bag see the same stamped samples over the same window; commands
+# carry receipt times that differ by DDS latency.
 TOLERANCES = {'residual_swing_deg': 0.02, 'residual_swing_true_deg': 0.02,
               'max_tracking_error_m': 2e-4, 'final_position_error_m': 2e-4,
               'peak_swing_deg': 1.0}
@@ -33,7 +33,7 @@ def test_every_move_is_found_with_its_parameters(rows):
     for row in rows:
         assert 'error' not in row
         assert row['duration_s'] == pytest.approx(1.8)
-        assert abs(row['distance_m']) == pytest.approx(0.3)
+        assert abs(row['distance_m']) == pytest.approx(0.3, abs=2e-3)   # from where it held
         assert row['omega_n'] == pytest.approx(2 * math.pi / 1.4)
 
 
@@ -115,8 +115,8 @@ def test_bag_info_lists_topics_and_moves(capsys):
     assert [m['method'] for m in info['moves']] == ['ramp_cycloid', 'zv', 'cycloid']
     assert all(m['has_plan'] for m in info['moves'])
     counts = {t['name']: t['count'] for t in info['topics']}
-    assert counts['/shaper/move'] == counts['/shaper/plan'] == 3
-    assert min(counts[t] for t in ('/shaper/setpoint', '/axis/joint_states',
-                                   '/axis/true_state', '/controller/commands')) > 3000
+    assert counts['/shaper_node/move'] == counts['/shaper_node/plan'] == 3
+    assert min(counts[t] for t in ('/setpoint', '/joint_states', '/axis_sim_node/true_state',
+                                   '/valve_command')) > 3000
     assert main(['bag', 'info', str(BAG)]) == 0
     assert 'moves:     3' in capsys.readouterr().out

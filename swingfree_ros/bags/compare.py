@@ -19,6 +19,10 @@ from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
+#: the swing a move left is fitted up to this long after its end (or to the next move):
+#: the same window as the live client's recordings (live.client run_move settle), so a
+#: move's residual does not depend on how long the rig then stood still.
+SETTLE_S = 3.0
 MATCH_TOL = 1e-3    # same distance (m) / duration (s) for the unshaped reference
 COLUMNS = [
     ('move', 'move', '{}'), ('method', 'method', '{}'), ('parameters', 'parameters', '{}'),
@@ -100,7 +104,8 @@ def move_row(label, move, recording):
            'parameters': _parameters(info), 'duration_s': float(info['duration']),
            'distance_m': float(info['distance']), 'omega_n': float(info['omega_n']),
            'start_time': move.start_time}
-    window = _window(recording, move.start_time - LEAD_S, move.end_time)
+    end = move.start_time + float(info['duration'])
+    window = _window(recording, move.start_time - LEAD_S, min(move.end_time, end + SETTLE_S))
     if window['joint_states']['t'].size < 10 or window['setpoint']['t'].size < 2:
         row['error'] = 'too few samples recorded for this move'
         return row

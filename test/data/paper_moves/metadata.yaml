@@ -19,19 +19,11 @@ rosbag2_bagfile_information:
   - paper_moves_14.mcap
   - paper_moves_15.mcap
   - paper_moves_16.mcap
-  - paper_moves_17.mcap
-  - paper_moves_18.mcap
-  - paper_moves_19.mcap
-  - paper_moves_20.mcap
-  - paper_moves_21.mcap
-  - paper_moves_22.mcap
-  - paper_moves_23.mcap
-  - paper_moves_24.mcap
   duration:
-    nanoseconds: 25253784585
+    nanoseconds: 17264966985
   starting_time:
-    nanoseconds_since_epoch: 1797497777274575203
-  message_count: 52662
+    nanoseconds_since_epoch: 1797498656623284375
+  message_count: 36087
   topics_with_message_count:
   - topic_metadata:
       name: /setpoint
@@ -54,7 +46,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
-    message_count: 11936
+    message_count: 8191
   - topic_metadata:
       name: /joint_states
       type: sensor_msgs/msg/JointState
@@ -76,7 +68,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 12629
+    message_count: 8640
   - topic_metadata:
       name: /valve_command
       type: std_msgs/msg/Float64MultiArray
@@ -98,7 +90,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-    message_count: 12596
+    message_count: 8642
   - topic_metadata:
       name: /shaper_node/plan
       type: trajectory_msgs/msg/JointTrajectory
@@ -164,7 +156,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4
-    message_count: 240
+    message_count: 164
   - topic_metadata:
       name: /axis_sim_node/true_state
       type: sensor_msgs/msg/JointState
@@ -186,7 +178,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 12630
+    message_count: 8640
   - topic_metadata:
       name: /axis_sim_node/pressure_a
       type: sensor_msgs/msg/FluidPressure
@@ -208,7 +200,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_22dfb2b145a0bd5a31a1ac3882a1b32148b51d9b2f3bab250290d66f3595bc32
-    message_count: 1263
+    message_count: 867
   - topic_metadata:
       name: /axis_sim_node/pressure_b
       type: sensor_msgs/msg/FluidPressure
@@ -230,7 +222,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_22dfb2b145a0bd5a31a1ac3882a1b32148b51d9b2f3bab250290d66f3595bc32
-    message_count: 1263
+    message_count: 867
   - topic_metadata:
       name: /diagnostics
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -252,160 +244,112 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 99
+    message_count: 70
   compression_format: ''
   compression_mode: ''
   files:
   - path: paper_moves_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497777274575203
+      nanoseconds_since_epoch: 1797498656623284375
     duration:
-      nanoseconds: 994542462
-    message_count: 1589
+      nanoseconds: 1005122489
+    message_count: 1706
   - path: paper_moves_1.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497778269139876
+      nanoseconds_since_epoch: 1797498657620279127
     duration:
-      nanoseconds: 1040130339
-    message_count: 2006
+      nanoseconds: 1028171746
+    message_count: 2163
   - path: paper_moves_2.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497779308387669
+      nanoseconds_since_epoch: 1797498658650368511
     duration:
-      nanoseconds: 1030888332
-    message_count: 2177
+      nanoseconds: 1029870192
+    message_count: 2181
   - path: paper_moves_3.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497780338650037
+      nanoseconds_since_epoch: 1797498659680219967
     duration:
-      nanoseconds: 1030816086
-    message_count: 2180
+      nanoseconds: 1038274548
+    message_count: 2196
   - path: paper_moves_4.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497781368931260
+      nanoseconds_since_epoch: 1797498660718460631
     duration:
-      nanoseconds: 1060380585
-    message_count: 2242
+      nanoseconds: 1040595351
+    message_count: 2197
   - path: paper_moves_5.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497782428508177
+      nanoseconds_since_epoch: 1797498661759021507
     duration:
-      nanoseconds: 1050779185
-    message_count: 2218
+      nanoseconds: 1039523961
+    message_count: 2198
   - path: paper_moves_6.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497783478583010
+      nanoseconds_since_epoch: 1797498662798512667
     duration:
-      nanoseconds: 1050750431
-    message_count: 2221
+      nanoseconds: 1031709722
+    message_count: 2181
   - path: paper_moves_7.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497784528964068
+      nanoseconds_since_epoch: 1797498663830200779
     duration:
-      nanoseconds: 1060460465
-    message_count: 2244
+      nanoseconds: 1018183028
+    message_count: 2155
   - path: paper_moves_8.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497785591134801
+      nanoseconds_since_epoch: 1797498664848361095
     duration:
-      nanoseconds: 1058344045
-    message_count: 2239
+      nanoseconds: 1031896152
+    message_count: 2180
   - path: paper_moves_9.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497786649019835
+      nanoseconds_since_epoch: 1797498665880227511
     duration:
-      nanoseconds: 1050338437
-    message_count: 2218
+      nanoseconds: 1028096585
+    message_count: 2172
   - path: paper_moves_10.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497787698775339
+      nanoseconds_since_epoch: 1797498666908304179
     duration:
-      nanoseconds: 1060504888
-    message_count: 2241
+      nanoseconds: 1021916422
+    message_count: 2160
   - path: paper_moves_11.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497788758774218
+      nanoseconds_since_epoch: 1797498667928601894
     duration:
-      nanoseconds: 1060517893
-    message_count: 2240
+      nanoseconds: 1021574350
+    message_count: 2159
   - path: paper_moves_12.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497789818707314
+      nanoseconds_since_epoch: 1797498668950158351
     duration:
-      nanoseconds: 1040612192
-    message_count: 2198
+      nanoseconds: 1029965150
+    message_count: 2175
   - path: paper_moves_13.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497790858594586
+      nanoseconds_since_epoch: 1797498669980111178
     duration:
-      nanoseconds: 1040817819
-    message_count: 2199
+      nanoseconds: 1018268048
+    message_count: 2155
   - path: paper_moves_14.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497791898693636
+      nanoseconds_since_epoch: 1797498671000126083
     duration:
-      nanoseconds: 1050565133
-    message_count: 2220
+      nanoseconds: 1028325794
+    message_count: 2175
   - path: paper_moves_15.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497792948498192
+      nanoseconds_since_epoch: 1797498672028405881
     duration:
-      nanoseconds: 1040708413
-    message_count: 2198
+      nanoseconds: 1029865663
+    message_count: 2180
   - path: paper_moves_16.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797497793988464523
+      nanoseconds_since_epoch: 1797498673060236300
     duration:
-      nanoseconds: 1040784305
-    message_count: 2175
-  - path: paper_moves_17.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497795028570346
-    duration:
-      nanoseconds: 1040673477
-    message_count: 2198
-  - path: paper_moves_18.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497796068732634
-    duration:
-      nanoseconds: 1040503639
-    message_count: 2199
-  - path: paper_moves_19.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497797108474153
-    duration:
-      nanoseconds: 1030812740
-    message_count: 2177
-  - path: paper_moves_20.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497798138621806
-    duration:
-      nanoseconds: 1050656905
-    message_count: 2220
-  - path: paper_moves_21.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497799188715234
-    duration:
-      nanoseconds: 1048578475
-    message_count: 2207
-  - path: paper_moves_22.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497800228922566
-    duration:
-      nanoseconds: 1050342636
-    message_count: 2213
-  - path: paper_moves_23.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497801278458980
-    duration:
-      nanoseconds: 1060758914
-    message_count: 2238
-  - path: paper_moves_24.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1797497802338663474
-    duration:
-      nanoseconds: 189696314
-    message_count: 405
+      nanoseconds: 828015060
+    message_count: 1754
   custom_data:
     recorder: swingfree_ros recorder_node
     namespace: /
