@@ -230,7 +230,7 @@ class ShaperCore:
     """
 
     def __init__(self, rate_hz, runner, events=None, message_builder=None,
-                 measurement_timeout_s=0.2, tracking_fault_m=0.03, tracking_fault_s=0.1):
+                 measurement_timeout_s=0.5, tracking_fault_m=0.03, tracking_fault_s=0.1):
         self.rate_hz = float(rate_hz)
         self.runner = runner
         self.events = events or Events()

@@ -9,18 +9,30 @@ processes, and the loop only polls ``Future.done()`` and unpickles the (small) r
 
 The workers run at normal scheduling priority (niceness +10) even when the node
 runs under SCHED_FIFO, so a long plan can never take a CPU from a servo loop, and
-they die with the node (PR_SET_PDEATHSIG), also when the node is killed.
+they die with the node (PR_SET_PDEATHSIG), also when the node is killed.  They are
+started from a thread that has dropped to normal scheduling first: a spawned process
+inherits its creator's policy, and its interpreter start (numpy, scipy) must not run
+at real-time priority either.
 """
 import concurrent.futures
 import ctypes
 import multiprocessing
 import os
 import signal
+import threading
 
 #: worker processes: one may be busy with a long plan while another plans a stop.
 DEFAULT_WORKERS = 2
 _PR_SET_PDEATHSIG = 1
 _WORKER_NICENESS = 10
+
+
+def _normal_priority():
+    """The calling thread (Linux: a thread's own policy) to SCHED_OTHER."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (AttributeError, OSError):
+        pass        # not Linux, or already normal
 
 
 def _init_worker():
@@ -29,10 +41,7 @@ def _init_worker():
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     except (OSError, AttributeError):
         pass        # not Linux: the pool's own shutdown still ends the workers
-    try:
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    except (AttributeError, OSError):
-        pass
+    _normal_priority()
     os.nice(_WORKER_NICENESS)
     # Ctrl-C in a terminal reaches the whole process group: the parent decides.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -62,8 +71,21 @@ class WorkerPool:
         return self._pool.submit(function, *args, **kwargs)
 
     def warm_up(self, *modules):
-        """Start all workers and import ``modules`` in them; returns the futures."""
-        return [self._pool.submit(_import_and_report, modules) for _ in range(self.workers)]
+        """Start all workers now and import ``modules`` in them; returns the futures.
+
+        Call it before the first submit: the workers (and the pool's manager thread) are
+        created by a helper thread at normal scheduling priority.
+        """
+        futures = []
+
+        def start():
+            _normal_priority()
+            futures.extend(self._pool.submit(_import_and_report, modules)
+                           for _ in range(self.workers))
+        thread = threading.Thread(target=start, name='worker-pool-start')
+        thread.start()
+        thread.join()
+        return futures
 
     def close(self):
         """Cancel what has not started and stop the workers (a running job is abandoned)."""

@@ -73,7 +73,7 @@ SHAPER_NODE = Table(graph.SHAPER_NODE, [
          choices=tuple(SHAPERS) + ('cycloid',)),
     Float('velocity_command_timeout_s', TIMEOUT_S, 's', 'Deadman: no velocity command for '
           'this long stops the link.', low=0.01, high=10.0),
-    Float('measurement_timeout_s', 0.2, 's', 'No joint_states for this long: the move is '
+    Float('measurement_timeout_s', 0.5, 's', 'No joint_states for this long: the move is '
           'abandoned and no setpoint is published until measurements return.', low=0.005,
           high=10.0, read_only=True),
     Float('tracking_fault_m', 0.03, 'm', 'The link this far from the setpoint for '

@@ -1,0 +1,39 @@
+"""Every node stops cleanly on SIGINT, SIGTERM and SIGHUP under the EventsExecutor: exit 0,
+no traceback, no hang, again and again (the graph is started and signalled in a loop)."""
+import signal
+import time
+
+import pytest
+
+from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+
+#: each node's log line once it is built and spinning (the signal then meets the spin)
+READY = {'axis_sim_node': 'axis model', 'controller_node': 'position controller',
+         'shaper_node': 'setpoint stream', 'recorder_node': 'recording'}
+ROUNDS = 2
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_every_node_stops_cleanly_on_a_signal_every_time(process_group, tmp_path, signum):
+    for round_ in range(ROUNDS):
+        children = []
+        for spec in GRAPH_NODES:
+            overrides = {'bag_dir': str(tmp_path / f'bag_{round_}')} \
+                if spec.name == 'recorder_node' else {}
+            children.append(process_group.start_node(
+                spec, default_params_file(), overrides, name=f'{spec.name}_{round_}'))
+        names = [child.name for child in children]
+        deadline = time.monotonic() + 60.0
+        while not all(READY[name.rsplit('_', 1)[0]] in process_group.log_text(name)
+                      for name in names):
+            assert time.monotonic() < deadline, [process_group.log_text(n)[-300:]
+                                                 for n in names]
+            time.sleep(0.05)
+        time.sleep(0.5)                 # a few hundred servo ticks and messages
+        for child in children:
+            child.process.send_signal(signum)
+        for child in children:
+            assert child.process.wait(timeout=15) == 0, process_group.log_text(child.name)
+            log = process_group.log_text(child.name)
+            assert 'Traceback' not in log and 'Exception' not in log, log
+        assert (tmp_path / f'bag_{round_}' / 'metadata.yaml').is_file()   # bag closed
