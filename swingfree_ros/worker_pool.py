@@ -6,6 +6,9 @@ tens of milliseconds.  A thread would not keep that off the servo loop: the
 planner's Python code holds the GIL in bursts of up to the interpreter's switch
 interval (5 ms), and the loop would wait for it.  So the work runs in separate
 processes, and the loop only polls ``Future.done()`` and unpickles the (small) result.
+The workers fork from a fork server that has imported ``preload`` once (a clean
+process: the node's own threads are never forked), so starting them is cheap; the
+functions they run must therefore live in importable modules, not in ``__main__``.
 
 The workers run at normal scheduling priority (niceness +10) even when the node
 runs under SCHED_FIFO, so a long plan can never take a CPU from a servo loop, and
@@ -58,30 +61,30 @@ class WorkerPool:
     job does not pay for the interpreter start (about a second with numpy and scipy).
     """
 
-    def __init__(self, workers=DEFAULT_WORKERS):
+    def __init__(self, workers=DEFAULT_WORKERS, preload=()):
         if not isinstance(workers, int) or not 1 <= workers <= 8:
             raise ValueError(f'workers must be an integer in 1..8, got {workers!r}')
         self.workers = workers
+        context = multiprocessing.get_context('forkserver')
+        context.set_forkserver_preload(list(preload))
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context('spawn'),
-            initializer=_init_worker)
+            max_workers=workers, mp_context=context, initializer=_init_worker)
 
     def submit(self, function, *args, **kwargs) -> concurrent.futures.Future:
         """Run ``function(*args, **kwargs)`` in a worker (picklable function and arguments)."""
         return self._pool.submit(function, *args, **kwargs)
 
-    def warm_up(self, *modules):
-        """Start all workers now and import ``modules`` in them; returns the futures.
+    def warm_up(self):
+        """Start all workers now; returns the futures of their first (empty) job.
 
-        Call it before the first submit: the workers (and the pool's manager thread) are
-        created by a helper thread at normal scheduling priority.
+        Call it before the first submit: the fork server, the workers and the pool's
+        manager thread are created by a helper thread at normal scheduling priority.
         """
         futures = []
 
         def start():
             _normal_priority()
-            futures.extend(self._pool.submit(_import_and_report, modules)
-                           for _ in range(self.workers))
+            futures.extend(self._pool.submit(_ready) for _ in range(self.workers))
         thread = threading.Thread(target=start, name='worker-pool-start')
         thread.start()
         thread.join()
@@ -90,13 +93,6 @@ class WorkerPool:
     def close(self):
         """Cancel what has not started and stop the workers (a running job is abandoned)."""
         self._pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _import_and_report(modules):
-    import importlib
-    for name in modules:
-        importlib.import_module(name)
-    return _ready()
 
 
 class InlineRunner:
@@ -113,7 +109,7 @@ class InlineRunner:
             future.set_exception(error)
         return future
 
-    def warm_up(self, *modules):
+    def warm_up(self):
         return []
 
     def close(self):

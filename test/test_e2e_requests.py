@@ -21,7 +21,7 @@ def graph(ros_environment, tmp_path_factory):
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests'),
                       rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'commands')) \
+        with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'valve_command')) \
                 as client:
             client.wait_for_graph(timeout=60.0)
             yield client
@@ -35,7 +35,7 @@ def _assert_streaming(client, seconds=1.0):
     client.start_recording()
     time.sleep(seconds)
     recording = client.take_recording()
-    for topic in ('setpoint', 'joint_states', 'commands'):
+    for topic in ('setpoint', 'joint_states', 'valve_command'):
         stamps = np.concatenate([[client.now() - seconds], recording[topic]['t'],
                                  [client.now()]])
         assert np.max(np.diff(stamps)) < 0.5 * seconds, topic

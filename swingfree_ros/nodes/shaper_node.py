@@ -37,7 +37,7 @@ from swingfree_ros import graph
 from swingfree_ros.identification import (
     CancelPolicy, identification_procedure, IdentifySettings)
 from swingfree_ros.nodes import common, parameters
-from swingfree_ros.nodes.wire import Template, trajectory_bytes
+from swingfree_ros.nodes.wire import plan_message, Template
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 from swingfree_ros.shaper_core import Events, Goal, ShaperCore
@@ -46,7 +46,6 @@ from swingfree_ros.shaping.moves import swing_frequency
 from swingfree_ros.shaping.trajectory import Waypoint
 from swingfree_ros.worker_pool import WorkerPool
 
-MAX_PLAN_POINTS = 20000
 #: the shaper's requests are taken (and answered) every this many servo ticks.
 REQUEST_POLL_TICKS = 5
 STATE_RATE_HZ = 10.0
@@ -61,20 +60,6 @@ MOVE_PARAMETERS = (
 LIMIT_PARAMETERS = ('min_position_m', 'max_position_m', 'max_velocity_m_s',
                     'max_acceleration_m_s2')
 HARDWARE_ID = 'swingfree shaper'
-
-
-def plan_message(prepared):
-    """The whole trajectory (decimated to MAX_PLAN_POINTS) as serialized JointTrajectory
-    bytes, stamp 0 (set at publication); runs in the planning worker."""
-    sampled = prepared.sampled
-    count = len(sampled.positions)
-    stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
-    index = list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else [])
-    return trajectory_bytes(graph.SETPOINT_JOINT,
-                            [min(i / sampled.rate_hz, sampled.duration) for i in index],
-                            [sampled.positions[i] for i in index],
-                            [sampled.velocities[i] for i in index],
-                            [sampled.accelerations[i] for i in index])
 
 
 def _setpoint_template():
@@ -107,9 +92,9 @@ class ShaperNode(Node, Events):
         self.last_identification = None
         self.last_cancel = None         # SwingCanceller of the last identification
         self.last_goal = ''             # the outcome of the last goal, for ~/state
-        self.pool = WorkerPool()
-        self.pool.warm_up('swingfree_ros.shaper_core', 'swingfree_ros.nodes.shaper_node',
-                          'swingfree_ros.shaping.time_optimal')
+        self.pool = WorkerPool(preload=('swingfree_ros.shaper_core', 'swingfree_ros.nodes.wire',
+                                        'swingfree_ros.shaping.time_optimal'))
+        self.pool.warm_up()
         self.core = ShaperCore(
             self.rate_hz, self.pool, events=self, message_builder=plan_message,
             measurement_timeout_s=p('measurement_timeout_s').value,

@@ -10,12 +10,16 @@ serialized by rosbags' CDR serializer (the one the bag tools read with): rclpy's
 ``serialize_message`` lays out sequences of nested messages with extra padding that
 strict CDR readers refuse.
 """
+import math
 import struct
 
 import numpy as np
 
 from swingfree_ros.bags.common import jazzy_typestore
+from swingfree_ros.graph import SETPOINT_JOINT
 
+#: the whole-plan message is decimated to at most this many points.
+MAX_PLAN_POINTS = 20000
 _DOUBLE = struct.Struct('<d')
 _STAMP = struct.Struct('<iI')
 # CDR: 4 bytes of encapsulation header, then the message; a Header is its first field.
@@ -89,6 +93,20 @@ def trajectory_bytes(joint, times, positions, velocities, accelerations) -> byte
     message = types['trajectory_msgs/msg/JointTrajectory'](
         header=header, joint_names=[joint], points=points)
     return bytes(typestore.serialize_cdr(message, 'trajectory_msgs/msg/JointTrajectory'))
+
+
+def plan_message(prepared):
+    """The whole trajectory (decimated to MAX_PLAN_POINTS) as serialized JointTrajectory
+    bytes, stamp 0 (set at publication); runs in the planning worker."""
+    sampled = prepared.sampled
+    count = len(sampled.positions)
+    stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
+    index = list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else [])
+    return trajectory_bytes(SETPOINT_JOINT,
+                            [min(i / sampled.rate_hz, sampled.duration) for i in index],
+                            [sampled.positions[i] for i in index],
+                            [sampled.velocities[i] for i in index],
+                            [sampled.accelerations[i] for i in index])
 
 
 def _marker(index):
