@@ -36,7 +36,6 @@ controller_node:
 
 shaper_node:
   ros__parameters:
-    initial_position_m: 0.15      # held until the first move (= the rig's start position)
     # The next move (set with `ros2 param set`, then call /shaper/start_move):
     method: ramp_cycloid          # `swingfree methods` lists them
     target_m: 0.45                # absolute link target (m)

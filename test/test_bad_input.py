@@ -149,6 +149,7 @@ def materialise(argv, tmp_path):
 BAD = ('abc', 'nan', 'inf', '-inf', '1e308')          # never a valid value of any number
 NOT_POSITIVE = ('0', '-1', '1e-300')                   # too small for a duration or frequency
 PLAN = ('plan', '--method', 'zv')
+FASTEST = ('fastest', '--rig')                         # the default rig's limits
 SIM = ('simulate', '--method', 'zv')
 BAGS = ('FILE:magic_only.mcap', 'FILE:empty.mcap', 'FILE:garbage.mcap',
         'FILE:truncated.mcap', 'FILE:text.txt', 'FILE:empty_dir', 'FILE:dir_without_metadata',
@@ -195,7 +196,8 @@ CLI_CASES = [
          says='decays'),
     Case(('plan', '--method', 'fastest', '--distance', '1e-300')),
     Case(('plan', '--method', 'fastest', '--period', '1e-300')),
-    Case(('plan', '--method', 'fastest', '--max-velocity', '1e-6'), says='longest move'),
+    Case(('plan', '--method', 'fastest', '--max-velocity', '1e-6', '--max-acceleration', '1'),
+         says='longest move'),
     # plan: the edges of the documented ranges are accepted
     Case(('plan', '--method', 'cycloid', '--distance', '1000', '--duration', '1e-3'), 0),
     Case((*PLAN, '--distance', '1e-6'), 0),
@@ -232,17 +234,17 @@ CLI_CASES = [
     Case((*SIM, '--plot', 'TMP/no_dir/plot.png')),
     *cases(SIM, '--rig', RIGS),
     # fastest: the LP and its limits
-    *cases(('fastest',), '--grid', ('abc', '0', '15', '1025', '100000000'), says='grid'),
-    *cases(('fastest',), '--distance', BAD + ('0', '1e-300')),
-    *cases(('fastest',), '--period', BAD + NOT_POSITIVE),
-    *cases(('fastest',), '--omega', BAD + NOT_POSITIVE),
-    *cases(('fastest',), '--damping', ('nan', '-1', '1')),
-    *cases(('fastest',), '--vmax', BAD + ('0', '1e-300')),
-    *cases(('fastest',), '--amax', BAD + ('0', '1e-300')),
-    *cases(('fastest',), '--robustness', ('nope', 'band:nan', 'band:abc', 'band:1e308')),
-    Case(('fastest', '--robustness', 'band:5%', '--tolerance', '1e308')),
+    *cases(FASTEST, '--grid', ('abc', '0', '15', '1025', '100000000'), says='grid'),
+    *cases(FASTEST, '--distance', BAD + ('0', '1e-300')),
+    *cases(FASTEST, '--period', BAD + NOT_POSITIVE),
+    *cases(FASTEST, '--omega', BAD + NOT_POSITIVE),
+    *cases(FASTEST, '--damping', ('nan', '-1', '1')),
+    *cases(FASTEST, '--vmax', BAD + ('0', '1e-300')),
+    *cases(FASTEST, '--amax', BAD + ('0', '1e-300')),
+    *cases(FASTEST, '--robustness', ('nope', 'band:nan', 'band:abc', 'band:1e308')),
+    Case((*FASTEST, '--robustness', 'band:5%', '--tolerance', '1e308')),
     *cases(('fastest',), '--rig', RIGS),
-    Case(('fastest', '--damping', '1e-300'), 0),
+    Case((*FASTEST, '--damping', '1e-300'), 0),
     # recommend
     *cases(('recommend',), '--uncertainty', BAD + ('-1', '80%', '1e308%')),
     *cases(('recommend',), '--duration', BAD + NOT_POSITIVE),
@@ -307,7 +309,7 @@ CLI_CASES = [
 # Rows that hung or ran for hours before their inputs were bounded: run in a subprocess,
 # so a regression is killed at TIME_LIMIT_S instead of stalling the test run.
 FORMER_HANGS = [
-    Case(('fastest', '--grid', '100000000'), says='grid'),
+    Case(('fastest', '--rig', '--grid', '100000000'), says='grid'),
     Case(('simulate', '--method', 'zv', '--duration', '1e5'), says='duration'),
     Case(('simulate', '--method', 'zv', '--settle', '1e5'), says='ticks'),
     Case(('simulate', '--method', 'zv', '--settle', 'nan'), says='settle'),

@@ -1,12 +1,10 @@
 """Pieces the subcommands share to keep the command line's promise (docs/cli.md).
 
 Values the library consumes are checked by the library (one source of truth, the nodes
-call the same functions); what is here covers the command line's own numbers and the
-boundary to files the third-party bag readers parse.
+call the same functions); what is here is the error form and the boundary to files the
+third-party bag readers parse.
 """
-import argparse
 from contextlib import contextmanager
-import math
 
 
 class CliError(Exception):
@@ -35,22 +33,3 @@ def reading_bags(paths):
         names = ', '.join(str(p) for p in paths)
         raise CliError(f'{names}: cannot read the bag (damaged or not a bag): '
                        f'{type(error).__name__}: {one_line(error) or "no detail"}') from None
-
-
-def number(low, high, unit='', integer=False, low_open=False):
-    """An argparse ``type`` accepting a finite number in [low, high] (``(low, high]`` with
-    ``low_open``); anything else is a usage error naming the flag and the range."""
-    kind = 'an integer' if integer else 'a number'
-    text_range = f'{"(" if low_open else "["}{low:g}, {high:g}]{" " + unit if unit else ""}'
-
-    def parse(text):
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f'must be {kind} in {text_range}, got {text!r}') \
-                from None
-        inside = low < value if low_open else low <= value
-        if not (math.isfinite(value) and inside and value <= high):
-            raise argparse.ArgumentTypeError(f'must be {kind} in {text_range}, got {text}')
-        return value
-    return parse

@@ -14,7 +14,8 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
+    SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -22,6 +23,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.task import Future
 
 from swingfree_ros import graph
+from swingfree_ros.params import ParameterError
 from swingfree_ros.timing import LoopStats
 
 
@@ -44,27 +46,59 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 _SPIN_SLICE_S = 3600.0
 
 
-def float_param(description: str, low: float, high: float, read_only=False):
-    """Descriptor of a float parameter limited to [low, high] (rclpy enforces it)."""
-    return ParameterDescriptor(
-        description=description, read_only=read_only,
-        floating_point_range=[FloatingPointRange(from_value=float(low), to_value=float(high),
-                                                 step=0.0)])
+#: an unbounded end of a declared range: rclpy accepts a value equal to a range end, so an
+#: infinite end would let inf through; the largest finite numbers do not.
+_FLOAT_END = sys.float_info.max
+_INT_END = 2 ** 63 - 1
 
 
-def int_param(description: str, low: int, high: int, read_only=False):
-    """Descriptor of an integer parameter limited to [low, high]."""
-    return ParameterDescriptor(
-        description=description, read_only=read_only,
-        integer_range=[IntegerRange(from_value=int(low), to_value=int(high), step=1)])
+def parameter_descriptor(param) -> ParameterDescriptor:
+    """The rclpy descriptor of a schema parameter (swingfree_ros.params.Param).
+
+    Numeric ranges become FloatingPointRange/IntegerRange (rclpy enforces them, open
+    ends included as closed: :func:`check_parameters` refuses the end itself); choices
+    are listed in the description and ``additional_constraints``.
+    """
+    description = param.description + (f' [{param.unit}]' if param.unit else '')
+    if param.choices:
+        description += f' One of: {", ".join(param.choices)}.'
+    descriptor = ParameterDescriptor(description=description, read_only=param.read_only,
+                                     additional_constraints=', '.join(param.choices or ()))
+    low, high = (None if isinstance(b, str) else b for b in (param.low, param.high))
+    if param.type is float:
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=-_FLOAT_END if low is None else float(low),
+            to_value=_FLOAT_END if high is None else float(high), step=0.0)]
+    elif param.type is int:
+        descriptor.integer_range = [IntegerRange(
+            from_value=-_INT_END if low is None else int(low),
+            to_value=_INT_END if high is None else int(high), step=1)]
+    return descriptor
 
 
-def plain_param(description: str, read_only=False, choices=None):
-    """Descriptor of a string/bool parameter; ``choices`` are listed in the description."""
-    if choices:
-        description = f'{description} One of: {", ".join(choices)}.'
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               additional_constraints=', '.join(choices or ()))
+def declare_parameters(node, table, defaults=None, only=None):
+    """Declare the parameters of ``table`` on ``node`` with their descriptors.
+
+    ``defaults`` ({name: value}) replace the table's defaults where the node knows
+    better (e.g. gains computed from the rig file it loaded); ``only`` (names) declares
+    just those, in the table's order (a node that needs one parameter before the rest).
+    """
+    values = {**table.defaults(), **(defaults or {})}
+    chosen = table.names if only is None else [name for name in table.names if name in only]
+    node.declare_parameters('', [(name, values[name], parameter_descriptor(table[name]))
+                                 for name in chosen])
+
+
+def check_parameters(table, parameters) -> SetParametersResult:
+    """An on-set-parameters callback's answer: the schema's check of every parameter of
+    ``table`` among ``parameters`` (others, e.g. use_sim_time, are left to rclpy)."""
+    for parameter in parameters:
+        if parameter.name in table:
+            try:
+                table[parameter.name].check(parameter.value)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+    return SetParametersResult(successful=True)
 
 
 def loop_stats(rate_hz: float) -> LoopStats:
