@@ -9,9 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from swingfree_ros.nodes.common import TOPIC_SETPOINT
+from swingfree_ros.graph import resolve, TOPIC_JOINT_STATES, TOPIC_SETPOINT
+from swingfree_ros.nodes.common import STREAM_QOS
 
 ROOT = Path(__file__).resolve().parent.parent
 COLCON = Path(sys.executable).parent / 'colcon'
@@ -87,9 +89,14 @@ def test_shaper_node_runs_as_ros2_run_finds_it(colcon_install, ros_environment, 
     process_group.env = env
     node = process_group.start('shaper_node', [str(executable), '--ros-args', '--params-file',
                                                found['params']])
-    setpoints = probe.collect(JointTrajectory, TOPIC_SETPOINT)
+    setpoints = probe.collect(JointTrajectory, resolve(TOPIC_SETPOINT))
+    # the shaper streams once it has a measurement of the link: the probe gives it one
+    sensor = probe.node.create_publisher(JointState, resolve(TOPIC_JOINT_STATES), STREAM_QOS)
+    probe.node.create_timer(0.01, lambda: sensor.publish(
+        JointState(name=['link', 'swing'], position=[0.2, 0.0])))
     assert probe.spin_until(lambda: len(setpoints) >= 5, 30.0), \
         process_group.log_text('shaper_node')
     assert list(setpoints[-1].joint_names) == ['link']
+    assert setpoints[-1].points[0].positions[0] == 0.2
     assert process_group.stop_child(node) == 0
     assert 'Traceback' not in process_group.log_text('shaper_node')

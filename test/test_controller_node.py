@@ -132,7 +132,7 @@ def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group
     _start(process_group)
     truth = probe.collect(JointState, TRUE_STATE)
     probe.watch_diagnostics()
-    source = SetpointSource(probe, 0.15)
+    SetpointSource(probe, 0.15)          # keeps streaming 0.15 m between the bad ones
     assert probe.spin_until(lambda: _status(probe)[2].get('mode') == 'tracking', 30.0)
     publisher = probe.node.create_publisher(JointTrajectory, graph.resolve(
         graph.TOPIC_SETPOINT), STREAM_QOS)

@@ -15,7 +15,7 @@ from swingfree_ros.bags.repair import repair
 from swingfree_ros.process_group import NodeSpec
 
 RECORDER = NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node')
-TOPICS = ['/axis/joint_states', '/controller/commands', '/shaper/move']
+TOPICS = ['/joint_states', '/valve_command', '/shaper_node/move']
 SPLIT_PERIOD_S = 1.0
 # What SIGKILL may lose beyond one split period: the 10 Hz rotation timer and DDS latency.
 KILL_SLACK_S = 0.3
@@ -34,10 +34,10 @@ def _publishers(probe):
     from swingfree_ros.nodes import common
     node = probe.node
     return {
-        'state': node.create_publisher(JointState, common.TOPIC_JOINT_STATES, common.STREAM_QOS),
-        'command': node.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS,
+        'state': node.create_publisher(JointState, '/joint_states', common.STREAM_QOS),
+        'command': node.create_publisher(Float64MultiArray, '/valve_command',
                                          common.STREAM_QOS),
-        'move': node.create_publisher(String, common.TOPIC_MOVE, common.LATCHED_QOS),
+        'move': node.create_publisher(String, '/shaper_node/move', common.LATCHED_QOS),
     }
 
 
@@ -119,23 +119,23 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
     assert len(files) >= 3  # 3000 messages, at most 1000 per split
     if storage == 'mcap':
         records = _read_mcap_independently(bag_dir)
-        states = [m for t, m in records if t == '/axis/joint_states']
-        commands = [m for t, m in records if t == '/controller/commands']
-        moves = [m for t, m in records if t == '/shaper/move']
+        states = [m for t, m in records if t == '/joint_states']
+        commands = [m for t, m in records if t == '/valve_command']
+        moves = [m for t, m in records if t == '/shaper_node/move']
     else:  # CDR padding bytes are not zeroed by the serializer: compare decoded values
         records = _read_db3_independently(bag_dir)
-        types = {'/axis/joint_states': JointState, '/controller/commands': Float64MultiArray,
-                 '/shaper/move': String}
+        types = {'/joint_states': JointState, '/valve_command': Float64MultiArray,
+                 '/shaper_node/move': String}
         decoded = [(t, deserialize_message(bytes(d), types[t])) for t, d in records]
-        states = [m for t, m in decoded if t == '/axis/joint_states']
-        commands = [m for t, m in decoded if t == '/controller/commands']
-        moves = [m for t, m in decoded if t == '/shaper/move']
+        states = [m for t, m in decoded if t == '/joint_states']
+        commands = [m for t, m in decoded if t == '/valve_command']
+        moves = [m for t, m in decoded if t == '/shaper_node/move']
     assert [list(m.position) for m in states] == [[i * 1e-4, -i * 1e-6] for i in range(count)]
     assert [list(m.data) for m in commands] == [[i * 1e-3] for i in range(count)]
     assert [m.data for m in moves] == [move.data]
     with open_bag(bag_dir) as bag:  # the project's own reader agrees on the counts
-        assert bag.counts['/axis/joint_states'] == count
-        assert bag.counts['/controller/commands'] == count
+        assert bag.counts['/joint_states'] == count
+        assert bag.counts['/valve_command'] == count
 
 
 def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
@@ -144,7 +144,7 @@ def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
     from swingfree_ros.nodes import common
     statuses = []
     probe.node.create_subscription(
-        DiagnosticArray, common.TOPIC_DIAGNOSTICS,
+        DiagnosticArray, '/diagnostics',
         lambda m: statuses.extend(s for s in m.status if s.name == '/recorder_node'),
         common.DIAGNOSTICS_QOS)
     publishers = _publishers(probe)
@@ -155,12 +155,12 @@ def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
     count = len(statuses)
     assert probe.spin_until(lambda: len(statuses) > count + 1, 5.0)  # a full period later
     values = common.parse_diagnostic_values(statuses[-1])
-    assert values['received /axis/joint_states'] == values['written /axis/joint_states'] == 300
+    assert values['received /joint_states'] == values['written /joint_states'] == 300
     assert values['write_errors'] == 0 and values['splits_closed'] == 0
     os.kill(recorder.pid, signal.SIGTERM)
     assert recorder.process.wait(timeout=10) == 0
     with open_bag(bag_dir) as bag:  # one long split, closed only by the signal handler
-        assert bag.counts['/axis/joint_states'] == 300
+        assert bag.counts['/joint_states'] == 300
 
 
 def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
@@ -178,7 +178,7 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
 
     report = repair(bag_dir)
     with open_bag(bag_dir) as bag:
-        series = bag.series('/axis/joint_states')
+        series = bag.series('/joint_states')
     recovered = [round(p * 1e4) for p in series.position[:, 0]]
     assert recovered == list(range(len(recovered)))  # a gap-free prefix of what was sent
     assert len(recovered) > 500
@@ -186,7 +186,7 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
     print(f'sent {len(sent)}, recovered {len(recovered)}, newest receipt '
           f'{killed_at - newest:.3f} s before the kill; {report}')
     assert killed_at - newest <= SPLIT_PERIOD_S + KILL_SLACK_S
-    assert report.counts['/controller/commands'] >= len(recovered) - 1
+    assert report.counts['/valve_command'] >= len(recovered) - 1
     assert report.lost and report.lost[-1]['reason'].startswith('no complete chunk')
     assert not any(p.is_dir() for p in Path(bag_dir).iterdir())
 
@@ -216,7 +216,7 @@ def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp
     assert report.kept  # the closed splits open as they are
     with open_bag(bag_dir) as bag:
         moves = bag.moves()
-        states = bag.series('/axis/joint_states')
+        states = bag.series('/joint_states')
     assert [m.info['move_id'] for m in moves] == [move['move_id']]
     assert moves[0].plan is not None and moves[0].info['method'] == 'zv'
     assert killed_at - states.t[-1] <= SPLIT_PERIOD_S + KILL_SLACK_S

@@ -14,10 +14,15 @@ import numpy as np
 import pytest
 
 from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
-from swingfree_ros.bags.reader import TOPIC_COMMANDS, TOPIC_JOINT_STATES, TOPIC_SETPOINT, \
-    Move, open_bag
+from swingfree_ros.bags.reader import Move, open_bag
+from swingfree_ros.graph import recorded_topics, TOPIC_DIAGNOSTICS
 from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.process_group import default_params_file, NodeSpec, ProcessGroup
+
+TOPICS = recorded_topics('/')
+TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (
+    TOPICS[role][0] for role in ('setpoint', 'joint_states', 'valve_command', 'true_state'))
+
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'
 NODES = {name: NodeSpec(name, f'swingfree_ros.nodes.{name}')
@@ -132,7 +137,7 @@ def _wait_recording(probe, topics, timeout_s=30.0):
         for status in message.status:
             if status.name == '/recorder_node':
                 received.update(common.parse_diagnostic_values(status))
-    probe.node.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, on_diagnostics,
+    probe.node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, on_diagnostics,
                                    common.DIAGNOSTICS_QOS)
     assert probe.spin_until(
         lambda: all(received.get(f'received {t}', 0) > 0 for t in topics), timeout_s), received
@@ -155,10 +160,10 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
         rt_group, recorder_group, probe, tmp_path, recorded_rows):
     new_dir = tmp_path / 'replay'
     _start(rt_group, recorder_group, ['axis_sim_node', 'controller_node'], new_dir,
-           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, '/axis/true_state', TOPIC_COMMANDS])
+           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_TRUE_STATE, TOPIC_VALVE_COMMAND])
     publishers = _publishers(probe, [TOPIC_SETPOINT])
     _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
-    _wait_recording(probe, [TOPIC_JOINT_STATES, '/axis/true_state', TOPIC_COMMANDS])
+    _wait_recording(probe, [TOPIC_JOINT_STATES, TOPIC_TRUE_STATE, TOPIC_VALVE_COMMAND])
     messages = _recorded([TOPIC_SETPOINT])
     _replay(probe, publishers, messages)
     probe.spin_for(0.5)
@@ -169,8 +174,8 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
         recording = bag_recording(new_bag)
         sp = new_bag.series(TOPIC_SETPOINT)  # replayed stamps are old: use receipt times
         recording['setpoint'] = {'t': sp.t, 'position': sp.position}
-        old_true = old_bag.series('/axis/true_state')
-        new_true = new_bag.series('/axis/true_state')
+        old_true = old_bag.series(TOPIC_TRUE_STATE)
+        new_true = new_bag.series(TOPIC_TRUE_STATE)
         for old_move, row in zip(old_bag.moves(), recorded_rows):
             move = Move(old_move.info, old_move.start_time + offset,
                         end_time=old_move.end_time + offset)
@@ -198,14 +203,14 @@ def test_replayed_measurements_make_the_controller_repeat_its_commands(
         rt_group, recorder_group, probe, tmp_path):
     with open_bag(BAG) as bag:
         first = bag.moves()[0]
-        old_cmd = bag.series(TOPIC_COMMANDS)
+        old_cmd = bag.series(TOPIC_VALVE_COMMAND)
     t_from, t_to = first.start_time - 1.0, first.start_time + first.info['duration'] + 1.0
     new_dir = tmp_path / 'replay'
     _start(rt_group, recorder_group, ['controller_node'], new_dir,
-           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_COMMANDS])
+           [TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND])
     publishers = _publishers(probe, [TOPIC_SETPOINT, TOPIC_JOINT_STATES])
     _wait_subscribed(probe, publishers, rt_group, 2)  # controller + recorder
-    _wait_recording(probe, [TOPIC_COMMANDS])
+    _wait_recording(probe, [TOPIC_VALVE_COMMAND])
     messages = _recorded([TOPIC_SETPOINT, TOPIC_JOINT_STATES], t_from, t_to)
     _replay(probe, publishers, messages)
     assert recorder_group.stop_child(recorder_group.child('recorder_node')) == 0
@@ -214,7 +219,7 @@ def test_replayed_measurements_make_the_controller_repeat_its_commands(
         offset = _offset(new_bag, messages)
         measured_offset = _offset(new_bag, messages, TOPIC_JOINT_STATES)
         assert measured_offset == pytest.approx(offset, abs=0.01)
-        new_cmd = new_bag.series(TOPIC_COMMANDS)
+        new_cmd = new_bag.series(TOPIC_VALVE_COMMAND)
     t_new = new_cmd.t - offset  # on the recorded time base
     keep = (t_new > t_from + ENABLE_RAMP_SKIP_S) & (t_new < t_to)
     assert keep.sum() > 500

@@ -56,7 +56,7 @@ def test_ctrl_c_stops_every_node_and_reports_exit_codes(bringup, tmp_path):
     overrides = (tmp_path / 'axis_sim_node.overrides.yaml').read_text()
     assert 'servo_rate_hz: 200.0' in overrides
     assert 'at 200 Hz' in _wait_up(tmp_path, 'axis_sim_node', 'axis model')
-    assert 'at 200 Hz' in _wait_up(tmp_path, 'controller_node', 'position controller')
+    assert '(200 Hz)' in _wait_up(tmp_path, 'controller_node', 'position controller')
     bringup.send_signal(signal.SIGINT)
     stopped = json.loads(bringup.stdout.readline())
     logs = {name: (tmp_path / f'{name}.log').read_text() for name in pids}

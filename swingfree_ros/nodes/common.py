@@ -44,6 +44,8 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: EventsExecutor.spin() without a timeout never dispatches in rclpy 7.1 (measured); the
 #: spin loop therefore waits in long finite slices.
 _SPIN_SLICE_S = 3600.0
+#: the longest a stop signal waits for its handler to run (see run_node).
+_SIGNAL_CHECK_S = 0.1
 
 
 #: an unbounded end of a declared range: rclpy accepts a value equal to a range end, so an
@@ -280,6 +282,10 @@ def _never_called(request, response):
     raise AssertionError('the companion node is never spun')
 
 
+def _no_op():
+    pass
+
+
 def run_node(node_factory, args=None) -> int:
     """Create the node, spin it on the EventsExecutor, shut down cleanly on a signal.
 
@@ -288,8 +294,10 @@ def run_node(node_factory, args=None) -> int:
     never returns).  Instead SIGINT/SIGTERM/SIGHUP complete a Future that the spin
     waits for: the handler runs between two callbacks (every node has timers), the
     executor returns after the callback in progress, and the node is destroyed in
-    order (a recorder closes its bag, a shaper stops its workers).  A bad parameter
-    or file at start-up is reported in one line and exits with 2.
+    order (a recorder closes its bag, a shaper stops its workers).  Python runs a
+    signal handler only between bytecodes of the main thread, i.e. inside a callback,
+    so a 10 Hz no-op timer guarantees one even for a node that only listens.  A bad
+    parameter or file at start-up is reported in one line and exits with 2.
     """
     stop = Future()
 
@@ -302,6 +310,8 @@ def run_node(node_factory, args=None) -> int:
     status = 0
     try:
         node = node_factory()
+        node.create_timer(_SIGNAL_CHECK_S, _no_op, clock=rclpy.clock.Clock(
+            clock_type=rclpy.clock.ClockType.STEADY_TIME))
         executor = EventsExecutor()
         executor.add_node(node)
         while not stop.done() and rclpy.ok():
