@@ -5,18 +5,20 @@ second (the LP of ``fastest``), a stop a few milliseconds, an identification fit
 tens of milliseconds.  A thread would not keep that off the servo loop: the
 planner's Python code holds the GIL in bursts of up to the interpreter's switch
 interval (5 ms), and the loop would wait for it.  So the work runs in separate
-processes, and the loop only polls ``Future.done()`` and unpickles the (small) result.
+processes.  The pool adds no thread to the caller's process either (a helper thread
+of lower priority holding the GIL would stall a real-time servo thread): each worker
+has a pipe, the caller sends a job down it and later polls it without blocking
+(``Job.done()``), and the (small) result is unpickled by the caller.
+
 The workers fork from a fork server that has imported ``preload`` once (a clean
 process: the node's own threads are never forked), so starting them is cheap; the
-functions they run must therefore live in importable modules, not in ``__main__``.
-
-The workers run at normal scheduling priority (niceness +10) even when the node
-runs under SCHED_FIFO, so a long plan can never take a CPU from a servo loop, and
-they die with the node (PR_SET_PDEATHSIG), also when the node is killed.  They are
-started from a thread that has dropped to normal scheduling first: a spawned process
-inherits its creator's policy, and its interpreter start (numpy, scipy) must not run
-at real-time priority either.
+functions they run must live in importable modules, not in ``__main__``.  They run
+at normal scheduling priority (niceness +5) even when the node runs under SCHED_FIFO
+(the fork server is started from a thread that has dropped to normal scheduling), so
+a long plan never takes a CPU from a servo loop, and they die with the node
+(PR_SET_PDEATHSIG), also when the node is killed.
 """
+import collections
 import concurrent.futures
 import ctypes
 import multiprocessing
@@ -27,7 +29,7 @@ import threading
 #: worker processes: one may be busy with a long plan while another plans a stop.
 DEFAULT_WORKERS = 2
 _PR_SET_PDEATHSIG = 1
-_WORKER_NICENESS = 10
+_WORKER_NICENESS = 5
 
 
 def _normal_priority():
@@ -38,61 +40,141 @@ def _normal_priority():
         pass        # not Linux, or already normal
 
 
-def _init_worker():
-    """In each worker: die with the parent, never run at real-time priority."""
+def _worker_main(connection):
+    """A worker: run the jobs that come down the pipe, send back (ok, result or error)."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     except (OSError, AttributeError):
-        pass        # not Linux: the pool's own shutdown still ends the workers
+        pass        # not Linux: the pipe's end still ends the worker
     _normal_priority()
     os.nice(_WORKER_NICENESS)
-    # Ctrl-C in a terminal reaches the whole process group: the parent decides.
+    # Ctrl-C in a terminal reaches the whole process group: the node decides.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            function, args = connection.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            reply = (True, function(*args))
+        except Exception as error:      # the caller sees it through Job.exception()
+            reply = (False, error)
+        try:
+            connection.send(reply)
+        except (BrokenPipeError, OSError):
+            return
 
 
-def _ready():
-    return os.getpid()
+class Job:
+    """A job submitted to a WorkerPool: ``done()`` polls, ``result()``/``exception()``."""
+
+    __slots__ = ('_pool', '_call', '_settled', '_ok', '_value')
+
+    def __init__(self, pool, call):
+        self._pool, self._call = pool, call
+        self._settled, self._ok, self._value = False, None, None
+
+    def done(self):
+        if not self._settled:
+            self._pool.poll()
+        return self._settled
+
+    def _settle(self, ok, value):
+        self._settled, self._ok, self._value = True, ok, value
+
+    def exception(self):
+        return None if self._ok else self._value
+
+    def result(self):
+        if not self._ok:
+            raise self._value
+        return self._value
 
 
 class WorkerPool:
-    """A small pool of spawned worker processes; ``submit`` returns a concurrent Future.
-
-    ``warm_up`` starts every worker and imports ``modules`` there, so the first real
-    job does not pay for the interpreter start (about a second with numpy and scipy).
-    """
+    """A few worker processes behind pipes; ``submit`` returns a :class:`Job` at once."""
 
     def __init__(self, workers=DEFAULT_WORKERS, preload=()):
         if not isinstance(workers, int) or not 1 <= workers <= 8:
             raise ValueError(f'workers must be an integer in 1..8, got {workers!r}')
         self.workers = workers
-        context = multiprocessing.get_context('forkserver')
-        context.set_forkserver_preload(list(preload))
-        self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=_init_worker)
-
-    def submit(self, function, *args, **kwargs) -> concurrent.futures.Future:
-        """Run ``function(*args, **kwargs)`` in a worker (picklable function and arguments)."""
-        return self._pool.submit(function, *args, **kwargs)
+        self._context = multiprocessing.get_context('forkserver')
+        self._context.set_forkserver_preload(list(preload))
+        self._idle = []             # (process, connection) waiting for a job
+        self._busy = {}             # connection -> (process, job)
+        self._waiting = collections.deque()
+        self._started = False
 
     def warm_up(self):
-        """Start all workers now; returns the futures of their first (empty) job.
-
-        Call it before the first submit: the fork server, the workers and the pool's
-        manager thread are created by a helper thread at normal scheduling priority.
-        """
-        futures = []
-
-        def start():
-            _normal_priority()
-            futures.extend(self._pool.submit(_ready) for _ in range(self.workers))
-        thread = threading.Thread(target=start, name='worker-pool-start')
+        """Start the fork server and every worker now, from a helper thread at normal
+        scheduling priority (the processes inherit its policy, not the caller's)."""
+        thread = threading.Thread(target=self._start_all, name='worker-pool-start')
         thread.start()
         thread.join()
-        return futures
+
+    def _start_all(self):
+        _normal_priority()
+        for _ in range(self.workers - len(self._idle) - len(self._busy)):
+            self._idle.append(self._start_worker())
+        self._started = True
+
+    def _start_worker(self):
+        ours, theirs = self._context.Pipe(duplex=True)
+        process = self._context.Process(target=_worker_main, args=(theirs,), daemon=True,
+                                        name='planning-worker')
+        process.start()
+        theirs.close()
+        return process, ours
+
+    def submit(self, function, *args):
+        """Run ``function(*args)`` in a worker (picklable function and arguments)."""
+        if not self._started:
+            self.warm_up()
+        job = Job(self, (function, args))
+        self._waiting.append(job)
+        self._dispatch()
+        return job
+
+    def _dispatch(self):
+        while self._waiting and self._idle:
+            process, connection = self._idle.pop()
+            job = self._waiting.popleft()
+            try:
+                connection.send(job._call)
+            except (BrokenPipeError, OSError) as error:
+                job._settle(False, RuntimeError(f'a planning worker died: {error}'))
+                self._replace(process, connection)
+                continue
+            self._busy[connection] = (process, job)
+
+    def poll(self):
+        """Settle every job whose worker has answered (never blocks)."""
+        for connection in [c for c in self._busy if c.poll()]:
+            process, job = self._busy.pop(connection)
+            try:
+                ok, value = connection.recv()
+            except (EOFError, OSError) as error:
+                job._settle(False, RuntimeError(f'a planning worker died: {error!r}'))
+                self._replace(process, connection)
+                continue
+            job._settle(ok, value)
+            self._idle.append((process, connection))
+        self._dispatch()
+
+    def _replace(self, process, connection):
+        """A worker died: forget it and start another (at normal priority)."""
+        connection.close()
+        process.join(timeout=0.1)
+        self.warm_up()
 
     def close(self):
-        """Cancel what has not started and stop the workers (a running job is abandoned)."""
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        """Stop the workers (a running job is abandoned)."""
+        workers = self._idle + [(process, connection)
+                                for connection, (process, _) in self._busy.items()]
+        for process, connection in workers:
+            connection.close()
+            process.terminate()
+        self._idle, self._busy, self._waiting = [], {}, collections.deque()
 
 
 class InlineRunner:
@@ -101,16 +183,16 @@ class InlineRunner:
     workers = 1
 
     @staticmethod
-    def submit(function, *args, **kwargs) -> concurrent.futures.Future:
+    def submit(function, *args) -> concurrent.futures.Future:
         future = concurrent.futures.Future()
         try:
-            future.set_result(function(*args, **kwargs))
+            future.set_result(function(*args))
         except Exception as error:      # the caller sees it through future.exception()
             future.set_exception(error)
         return future
 
     def warm_up(self):
-        return []
+        pass
 
     def close(self):
         pass
