@@ -1,38 +1,49 @@
-"""The whole ROS graph in real time: loop timing per node, CPU use, end-to-end latency.
+"""The whole ROS graph in real time: loop timing per node, CPU use, residuals, the stream
+during a long plan, end-to-end latency.
 
-For each servo rate the servo graph (shaper, controller, simulated axis; the
-recorder has its own benchmark, bench/bags.py) is started exactly as `swingfree
-bringup` starts it (swingfree_ros.process_group), then ramp_cycloid moves between 0.15 m and 0.45 m
-(the paper's 0.3 m in 1.8 s) run back to back for the measurement time, started
-through the shaper's services by a driver that subscribes to /diagnostics only;
-then ten more moves are recorded by swingfree_ros.live.client for the latency.
-Printed:
+For each servo rate the whole graph (shaper, controller, simulated axis, recorder) is
+started exactly as `swingfree bringup` starts it (swingfree_ros.process_group); with
+``--ros-load N``, N busy-loop processes keep the CPUs busy for the whole run.  Then:
 
-- per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
-  warm-up): achieved rate, period p50/p99/max, jitter |period - T| p99/max,
-  overruns (callback longer than T), gaps (period > 3 T);
-- per node, CPU use over the measurement window from /proc/<pid>/stat (% of one core);
-- per recorded move, end-to-end latency from the shaper's first moving setpoint (its header
-  stamp) to the first spool command that reacts to it (receipt here, |du| > 0.05) and
-  to the first potentiometer reading that shows the link moving (> 1 mm, sim stamp).
-  The ramp method's velocity step makes the start of a move a sharp event; the
-  second latency includes the valve and cylinder response, not only transport.
+1. timing: ramp_cycloid moves between 0.15 m and 0.45 m (the paper's 0.3 m in 1.8 s)
+   back to back for the measurement time, started through the shaper's services by a
+   driver that subscribes to /diagnostics only;
+2. residuals: zv and ramp_cycloid moves, each followed by a free swing, recorded by
+   swingfree_ros.live.client: the residual of each (metrics.recording_metrics) and the
+   controller's watchdog trips and the model time the axis paused meanwhile;
+3. planning: a fastest_zvd move (the LP planner, a second or more): the setpoints the
+   shaper published while it was planned, as a share of its nominal rate;
+4. latency: ten moves recorded for the end-to-end latency.
+
+Printed per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
+warm-up): achieved rate, period p50/p99/max, jitter |period - T| p99/max, overruns
+(callback longer than T), gaps (period > 3 T), and the CPU use over the timing phase
+from /proc/<pid>/stat (% of one core); then the phase figures.  Latency: from the
+shaper's first moving setpoint (its stamp) to the first spool command that reacts to
+it (receipt here, |du| > 0.05) and to the first potentiometer reading that shows the
+link moving (> 1 mm, sim stamp; includes the valve and cylinder response).
 """
-import json
 import os
+import sys
 import tempfile
 import time
 
 import numpy as np
 
-from swingfree_ros import ros_env
-from swingfree_ros.process_group import cpu_seconds, GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros import graph, ros_env
+from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
 
-DESCRIPTION = 'whole ROS graph for 60 s of moves at 500 Hz and 1 kHz: rate, jitter, CPU, latency'
-NODE_NAMES = ('shaper_node', 'controller_node', 'axis_sim_node')
+DESCRIPTION = ('whole ROS graph (with the recorder) at 500 Hz and 1 kHz: rate, jitter, CPU, '
+               'residuals, the stream during an LP plan, latency; --ros-load N adds load')
+NODE_NAMES = ('shaper_node', 'controller_node', 'axis_sim_node', 'recorder_node')
 MOVE = {'method': 'ramp_cycloid', 'duration_s': 1.8, 'period_s': 1.4}
 ENDS = (0.15, 0.45)
 SETTLE_S = 0.3
+RESIDUAL_MOVES = ('zv', 'ramp_cycloid', 'zv', 'ramp_cycloid', 'zv', 'ramp_cycloid')
+RESIDUAL_SETTLE_S = 2.5         # the free swing fitted after each move
+PLANNED = {'method': 'fastest_zvd', 'duration_s': 0.0, 'max_velocity_m_s': 0.29,
+           'max_acceleration_m_s2': 90.0}
+BUSY_LOOP = 'while True: pass'
 
 
 def add_arguments(parser):
@@ -40,84 +51,134 @@ def add_arguments(parser):
     group.add_argument('--ros-rates', type=float, nargs='+', default=[500.0, 1000.0],
                        metavar='HZ', help='servo rates to measure (default: 500 1000)')
     group.add_argument('--ros-seconds', type=float, default=60.0, metavar='S',
-                       help='measurement time per rate (default: 60)')
+                       help='timing phase per rate (default: 60)')
     group.add_argument('--ros-rt-priority', type=int, default=0, metavar='P',
                        help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
+    group.add_argument('--ros-load', type=int, default=0, metavar='N',
+                       help='N busy-loop processes for the whole run (default 0)')
 
 
 def run(args):
     rates = getattr(args, 'ros_rates', [500.0, 1000.0])
     seconds = getattr(args, 'ros_seconds', 60.0)
     rt_priority = getattr(args, 'ros_rt_priority', 0)
-    if not seconds > 0.0:
-        raise ValueError(f'--ros-seconds must be > 0, got {seconds:g}')
+    load = getattr(args, 'ros_load', 0)
+    if not 1.0 <= seconds <= 3600.0:
+        raise ValueError(f'--ros-seconds must be in [1, 3600], got {seconds:g}')
+    if not 0 <= load <= 16:
+        raise ValueError(f'--ros-load must be in 0..16 processes, got {load}')
+    if any(not 10.0 <= rate <= 2000.0 for rate in rates):
+        raise ValueError(f'--ros-rates must be in [10, 2000] Hz, got {rates}')
     if rt_priority:
         # The observer too, so the latency figures measure the graph, not a starved observer.
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     domain_id = ros_env.allocate_domain_id()
     os.environ.update(ros_env.ros_environment(domain_id))
-    results = [measure(rate, seconds, rt_priority=rt_priority) for rate in rates]
-    if getattr(args, 'json', False):
-        print(json.dumps(results, indent=2))
-        return
-    for result in results:
-        _print(result)
+    for rate in rates:
+        _print(measure(rate, seconds, rt_priority=rt_priority, load=load))
 
 
-def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0) -> dict:
-    """Run the graph at ``rate_hz``: ``seconds`` of moves, then ``latency_moves`` recorded.
-
-    The timing phase drives the shaper through its services and reads nothing but
-    /diagnostics, so no observer of the servo-rate topics loads the two CPUs; the
-    latency phase afterwards records the topics with swingfree_ros.live.client.
-    """
+def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0,
+            load: int = 0) -> dict:
+    """Run the graph at ``rate_hz``: the four phases of the module docstring."""
     import rclpy   # rclpy only when the benchmark runs
 
-    from swingfree_ros.live.client import ShaperClient
+    from swingfree_ros.live.client import recording_metrics, ShaperClient
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
-    target = ENDS[1]
-    with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group:
-        servo_graph = [spec for spec in GRAPH_NODES if spec.name in NODE_NAMES]
-        children = {c.name: c for c in start_graph(group, nodes=servo_graph,
-                                                   overrides={'servo_rate_hz': rate_hz})}
+    out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
+           'cpus': os.cpu_count()}
+    with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group, \
+            ProcessGroup(dict(os.environ), log_dir + '/load') as hogs:
+        for index in range(load):
+            hogs.start(f'busy_{index}', [sys.executable, '-c', BUSY_LOOP])
+        children = {c.name: c for c in start_graph(group, overrides={
+            'servo_rate_hz': rate_hz,
+            'recorder_node': {'bag_dir': os.path.join(log_dir, 'bag')}})}
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         try:
             driver = _Driver(context)
             driver.wait_ready(60.0)
             driver.spin_for(3.0)   # past the nodes' 2 s timing warm-up
-            cpu0 = {name: cpu_seconds(c.pid) for name, c in children.items()}
-            wall0 = time.monotonic()
-            moves = 0
-            while time.monotonic() - wall0 < seconds:
-                driver.move({**MOVE, 'target_m': target})
-                moves += 1
-                target = ENDS[0] if target == ENDS[1] else ENDS[1]
-            wall = time.monotonic() - wall0
-            load = os.getloadavg()[0]
-            cpu = {name: 100.0 * (cpu_seconds(c.pid) - cpu0[name]) / wall
-                   for name, c in children.items()}
-            driver.spin_for(1.2)   # one more diagnostics period covering the last move
-            nodes = {name: dict(driver.diagnostics.get(f'/{name}', {})) for name in children}
+            out.update(_timing(driver, children, seconds))
             driver.close()
         finally:
             rclpy.try_shutdown(context=context)
-        latencies = []
-        with ShaperClient('bench_ros_latency') as client:
+        with ShaperClient('bench_ros', record=('joint_states', 'setpoint', 'valve_command')) \
+                as client:
             client.wait_for_graph(timeout=60.0)
+            out['residuals'] = _residuals(client, recording_metrics)
+            out['planning'] = _planning(client)
+            latencies, target = [], ENDS[1]
             for _ in range(latency_moves):
                 move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
                 latencies.append(_latency(move, recording))
                 target = ENDS[0] if target == ENDS[1] else ENDS[1]
+            out['latency_ms'] = _latency_summary(latencies)
         codes = group.stop()
+    for name in out['nodes']:
+        out['nodes'][name]['exit_code'] = codes.get(name)
+    return out
+
+
+def _timing(driver, children, seconds):
+    cpu0 = {name: cpu_seconds(c.pid) for name, c in children.items()}
+    wall0 = time.monotonic()
+    moves, target = 0, ENDS[1]
+    while time.monotonic() - wall0 < seconds:
+        driver.move({**MOVE, 'target_m': target})
+        moves += 1
+        target = ENDS[0] if target == ENDS[1] else ENDS[1]
+    wall = time.monotonic() - wall0
+    load = os.getloadavg()[0]
+    cpu = {name: 100.0 * (cpu_seconds(c.pid) - cpu0[name]) / wall
+           for name, c in children.items()}
+    driver.spin_for(1.2)   # one more diagnostics period covering the last move
+    nodes = {name: dict(driver.diagnostics.get(f'/{name}', {})) for name in children}
     for name in nodes:
         nodes[name]['cpu_percent'] = cpu[name]
-        nodes[name]['exit_code'] = codes[name]
-    return {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'seconds': wall, 'moves': moves,
-            'log_dir': log_dir,
-            'load_average_1min': load, 'cpus': os.cpu_count(),
-            'nodes': nodes, 'latency_ms': _latency_summary(latencies)}
+    return {'seconds': wall, 'moves': moves, 'load_average_1min': load, 'nodes': nodes}
+
+
+def _residuals(client, recording_metrics):
+    """Residual (% of an unshaped step) of each move, watchdog trips and paused model time."""
+    rows = []
+    for method in RESIDUAL_MOVES:
+        before = client.health()
+        move, recording = client.run_move(
+            {**MOVE, 'method': method, 'target_m': client.target_for(0.3)}, RESIDUAL_SETTLE_S)
+        health = {k: v - before[k] for k, v in client.health().items()}
+        try:
+            figures = recording_metrics(move, recording)
+        except ValueError as error:     # the observer lost samples (an overloaded machine)
+            rows.append({'method': method, 'error': str(error), **health})
+            continue
+        rows.append({'method': method, 'residual_percent': 100 * figures['residual_relative'],
+                     **health})
+    return rows
+
+
+def _planning(client):
+    """Setpoints published while a fastest_zvd move was planned, vs the nominal rate."""
+    defaults = client.get_parameters(list(PLANNED))
+    ok, reason = client.set_parameters({**PLANNED, 'target_m': client.target_for(0.3)})
+    if not ok:
+        raise ValueError(f'the shaper refused the planning benchmark: {reason}')
+    client.start_recording()
+    asked = client.now()
+    success, message, move = client.start_move(timeout=120.0)
+    recording = client.take_recording()
+    if not success:
+        raise ValueError(f'the shaper refused the planned move: {message}')
+    client.wait_until_idle(settle=0.5)
+    client.set_parameters(defaults)
+    stamps = recording['setpoint']['t']
+    during = stamps[(stamps > asked) & (stamps < move['start_time'])]
+    seconds = move['start_time'] - asked
+    return {'seconds': seconds, 'setpoints': int(during.size),
+            'share_of_rate': during.size / (seconds * move['servo_rate_hz']),
+            'max_gap_ms': 1e3 * float(np.max(np.diff(during))) if during.size > 1 else None}
 
 
 class _Driver:
@@ -130,7 +191,6 @@ class _Driver:
         from rclpy.parameter_client import AsyncParameterClient
         from std_srvs.srv import Trigger
 
-        from swingfree_ros import graph
         from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
 
         self._parse = parse_diagnostic_values
@@ -175,7 +235,7 @@ class _Driver:
             [Parameter(k, value=v) for k, v in values.items()]), 5.0, 'set_parameters')
         if not result.result.successful:
             raise ValueError(f'shaper refused the move parameters: {result.result.reason}')
-        reply = self._wait(self.start.call_async(self._request()), 5.0, 'start_move')
+        reply = self._wait(self.start.call_async(self._request()), 30.0, 'start_move')
         if not reply.success:
             raise ValueError(f'shaper refused the move: {reply.message}')
         self.spin_for(values['duration_s'] + SETTLE_S)
@@ -192,7 +252,8 @@ def _first(times, mask):
 
 def _latency(move, recording):
     """(setpoint -> command, setpoint -> measured response) of one move in ms, or None."""
-    sp, cmd, meas = recording['setpoint'], recording['commands'], recording['joint_states']
+    sp, cmd, meas = (recording['setpoint'], recording['valve_command'],
+                     recording['joint_states'])
     start, direction = move['start'], np.sign(move['target'] - move['start'])
     t0 = _first(sp['t'], np.abs(sp['velocity']) > 1e-9)
     if t0 is None:
@@ -216,10 +277,10 @@ def _latency_summary(latencies):
 
 def _print(result):
     sched = f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else 'normal'
-    print(f'-- {result["rate_hz"]:g} Hz ({sched} scheduling): {result["moves"]} moves in '
-          f'{result["seconds"]:.1f} s, '
-          f'load average {result["load_average_1min"]:.2f} on {result["cpus"]} CPUs '
-          f'(logs {result["log_dir"]})')
+    load = f', {result["load"]} busy-loop processes' if result['load'] else ''
+    print(f'-- {result["rate_hz"]:g} Hz ({sched} scheduling{load}): {result["moves"]} moves '
+          f'in {result["seconds"]:.1f} s, load average {result["load_average_1min"]:.2f} on '
+          f'{result["cpus"]} CPUs (logs {result["log_dir"]})')
     print(f'{"node":<16} {"rate Hz":>8} {"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} '
           f'{"jit99":>6} {"jitmax":>7} {"overrun":>7} {"gaps":>5} {"busy99":>7} {"CPU %":>6}')
     for name in NODE_NAMES:
@@ -231,6 +292,19 @@ def _print(result):
               f'{n["period_p99_ms"]:>7.3f} {n["period_max_ms"]:>7.2f} {n["jitter_p99_ms"]:>6.3f} '
               f'{n["jitter_max_ms"]:>7.2f} {n["overruns"]:>7d} {n["gaps"]:>5d} '
               f'{n["busy_p99_ms"]:>7.3f} {n["cpu_percent"]:>6.1f}')
+    residuals = result['residuals']
+    measured = [r['residual_percent'] for r in residuals if 'residual_percent' in r]
+    print(f'residuals of {len(residuals)} shaped moves: '
+          + ', '.join(f'{r["method"]} {r["residual_percent"]:.2f} %' if 'error' not in r
+                      else f'{r["method"]} not measured' for r in residuals)
+          + f' (worst {max(measured, default=float("nan")):.2f} %); watchdog trips '
+            f'{sum(r["watchdog_trips"] for r in residuals)}, model paused '
+            f'{sum(r["sim_dropped_s"] for r in residuals):.3f} s')
+    planning = result['planning']
+    gap = planning['max_gap_ms']
+    print(f'stream while a fastest_zvd move was planned ({planning["seconds"]:.2f} s): '
+          f'{planning["setpoints"]} setpoints, {100 * planning["share_of_rate"]:.1f} % of the '
+          f'rate, longest gap {"-" if gap is None else f"{gap:.1f} ms"}')
     for name, figures in result['latency_ms'].items():
         if figures['n']:
             print(f'latency {name:<22} p50 {figures["p50"]:6.2f} ms  p99 {figures["p99"]:6.2f} ms'
