@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swingfree_ros.analysis import impulse_residual, residual_vs_ratio
-from swingfree_ros.shaping import Limits, MoveRejected, MoveSpec, plan_move, shaper
+from swingfree_ros.shaping import Limits, MoveSpec, plan_move, shaper
 from swingfree_ros.shaping.methods import require_speed_limits
 from swingfree_ros.shaping.time_optimal import (
     damped_frequency, GRID, optimal_plan, rigid_time, Robustness, shaped_rigid_time)
@@ -70,7 +70,7 @@ def shortest_plan(spec, limits, low):
     def passing(duration):
         try:
             plan = plan_move(spec.replace(duration=duration))
-        except MoveRejected:
+        except ValueError:          # MoveRejected, or a duration beyond the plausible range
             return None
         return None if limits.violations(plan) else plan
 

@@ -31,6 +31,8 @@ import time
 import numpy as np
 
 from swingfree_ros import graph, ros_env
+from swingfree_ros.bench import RATE, RT_PRIORITY, SECONDS
+from swingfree_ros.params import Int
 from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
 
 DESCRIPTION = ('whole ROS graph (with the recorder) at 500 Hz and 1 kHz: rate, jitter, CPU, '
@@ -45,16 +47,20 @@ PLANNED = {'method': 'fastest_zvd', 'duration_s': 0.0, 'max_velocity_m_s': 0.29,
            'max_acceleration_m_s2': 90.0}
 BUSY_LOOP = 'while True: pass'
 
+#: busy-loop processes beside the graph: each takes a whole core, so more than a few only
+#: measure the scheduler
+LOAD = Int('load', 0, '', 'Busy-loop processes for the whole run.', low=0, high=16)
+
 
 def add_arguments(parser):
     group = parser.add_argument_group('ros_graph')
-    group.add_argument('--ros-rates', type=float, nargs='+', default=[500.0, 1000.0],
+    group.add_argument('--ros-rates', type=RATE.argument, nargs='+', default=[500.0, 1000.0],
                        metavar='HZ', help='servo rates to measure (default: 500 1000)')
-    group.add_argument('--ros-seconds', type=float, default=60.0, metavar='S',
+    group.add_argument('--ros-seconds', type=SECONDS.argument, default=60.0, metavar='S',
                        help='timing phase per rate (default: 60)')
-    group.add_argument('--ros-rt-priority', type=int, default=0, metavar='P',
+    group.add_argument('--ros-rt-priority', type=RT_PRIORITY.argument, default=0, metavar='P',
                        help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
-    group.add_argument('--ros-load', type=int, default=0, metavar='N',
+    group.add_argument('--ros-load', type=LOAD.argument, default=0, metavar='N',
                        help='N busy-loop processes for the whole run (default 0)')
 
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import add_crcs, repair
+from swingfree_ros.cli.common import reading_bags
 
 
 def register(subparsers):
@@ -74,7 +75,8 @@ def _size(path):
 
 
 def _info(args):
-    summary = bag_summary(args.bag)
+    with reading_bags([args.bag]):
+        summary = bag_summary(args.bag)
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -105,7 +107,8 @@ def _record(args):
 
 
 def _repair(args):
-    report = repair(args.dir)
+    with reading_bags([args.dir]):
+        report = repair(args.dir)
     if args.json:
         print(json.dumps(report.as_dict(), indent=2))
         return 0
@@ -129,6 +132,8 @@ def _repair(args):
 
 
 def _add_crcs(args):
-    for name, outcome in add_crcs(args.dir):
+    with reading_bags([args.dir]):
+        outcomes = add_crcs(args.dir)
+    for name, outcome in outcomes:
         print(f'{name}: {outcome}')
     return 0

@@ -8,14 +8,19 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import math
 from pathlib import Path
 
-import yaml
-
 from swingfree_ros import physics
 from swingfree_ros.params import (
     Float, Int, ParameterError, setting, Table, table_of, validate_fields)
-from swingfree_ros.paths import config_path
+from swingfree_ros.paths import config_path, load_yaml
 
 DEFAULT_FILE = 'rig_default.yaml'
+# Upper ends of the pendulum's parameters: beyond any suspended load, and small enough
+# that eq. 5 (m r^2, m g r) stays far from overflow.
+MAX_PENDULUM_MASS_KG = 1.0e6
+MAX_PENDULUM_LENGTH_M = 1.0e3
+MAX_PENDULUM_INERTIA_KG_M2 = 1.0e12
+#: Longest true pendulum period (s); a simple pendulum with it would be 250 km long.
+MAX_PENDULUM_PERIOD_S = 1.0e3
 
 
 class RigParameterError(ParameterError):
@@ -100,12 +105,13 @@ class Link:
 @dataclass(frozen=True)
 class Pendulum:
     mass_kg: float = setting(2.0, 'kg', 'Mass m of the suspended load.', low=0.0,
-                             low_open=True)
+                             low_open=True, high=MAX_PENDULUM_MASS_KG)
     cg_distance_m: float = setting(0.40, 'm', 'Distance r from the hook to the centre of '
-                                   'gravity.', low=0.0, low_open=True)
+                                   'gravity.', low=0.0, low_open=True,
+                                   high=MAX_PENDULUM_LENGTH_M)
     inertia_cg_kg_m2: float = setting(0.0676, 'kg m^2', 'Inertia IG about the centre of '
                                       'gravity (paper eq. 5: the default gives 4.50 rad/s).',
-                                      low=0.0)
+                                      low=0.0, high=MAX_PENDULUM_INERTIA_KG_M2)
     gravity_m_per_s2: float = setting(physics.GRAVITY, 'm/s^2', 'Gravity g.', low=0.0,
                                       low_open=True)
 
@@ -134,15 +140,15 @@ class Pendulum:
         ωn² ≤ g / r, so shorter periods are refused naming the limit.
         """
         TRUE_PERIOD.check(period_s, error=RigParameterError)
-        omega = 2.0 * math.pi / period_s
         limit = 2.0 * math.pi * math.sqrt(self.cg_distance_m / self.gravity_m_per_s2)
-        inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
-                                                   self.gravity_m_per_s2)
-        if inertia_cg < 0.0:
+        if period_s < limit:
             raise RigParameterError(
                 f'true_period_s = {period_s} is shorter than the point-mass limit '
                 f'2*pi*sqrt(r/g) = {limit:.4f} s for cg_distance_m = {self.cg_distance_m}')
-        return replace(self, inertia_cg_kg_m2=inertia_cg)
+        omega = 2.0 * math.pi / period_s
+        inertia_cg = physics.inertia_for_frequency(self.mass_kg, self.cg_distance_m, omega,
+                                                   self.gravity_m_per_s2)
+        return replace(self, inertia_cg_kg_m2=max(0.0, inertia_cg))
 
 
 @dataclass(frozen=True)
@@ -182,7 +188,8 @@ INTEGRATION = Table('integration', [
     Int('substeps_per_tick', 4, '', 'RK4 substeps of the axis model per control tick.',
         low=1, high=100)])
 TRUE_PERIOD = Float('true_period_s', 1.4, 's', 'Small-swing period a pendulum is given '
-                    '(its IG set to match).', low=0.0, low_open=True)
+                    '(its IG set to match).', low=0.0, low_open=True,
+                    high=MAX_PENDULUM_PERIOD_S)
 
 
 def _default_swing_pot():
@@ -220,8 +227,10 @@ class RigParams:
     def from_yaml(cls, path):
         """Load a rig file; unknown or missing keys are errors naming the key."""
         path = Path(path)
-        with path.open(encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
+        try:
+            data = load_yaml(path)
+        except ValueError as error:
+            raise RigParameterError(str(error)) from None
         if not isinstance(data, dict):
             raise RigParameterError(f'{path}: expected a mapping of rig sections')
         return cls.from_dict(data, source=str(path))
