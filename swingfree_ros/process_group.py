@@ -46,13 +46,22 @@ def default_params_file() -> Path:
     return config_path('swingfree.yaml')
 
 
+#: parameters every rclpy node has besides its own (not in the schema tables).
+_RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+_ROS_TYPES = {float: 'a double', int: 'an integer', bool: 'true or false', str: 'a string',
+              list: 'a list of strings'}
+
+
 def check_params_file(path) -> Path:
-    """``path`` if it is a readable ROS parameter file, else ValueError (one line).
+    """``path`` if it is a valid ROS parameter file for the graph, else ValueError (one line).
 
     Checks what every node would otherwise fail on at start-up, each in its own log:
     the file exists, parses as YAML, and every section is a mapping that ends in a
-    ``ros__parameters`` mapping (``node:`` or ``namespace: node:``, ``/**`` included).
-    The values themselves are checked by the nodes' parameter descriptors.
+    ``ros__parameters`` mapping (``node:`` or ``namespace: node:``, ``/**`` included);
+    and, for the graph's nodes (swingfree_ros.nodes.parameters), that every value has
+    the parameter's ROS type and lies in its range and that no name is unknown.  rcl
+    merges several files silently: a value of another type in a later file is dropped
+    without a word, which this check is there to catch.
     """
     path = Path(path)
     if not path.is_file():
@@ -70,12 +79,41 @@ def check_params_file(path) -> Path:
             if not isinstance(section['ros__parameters'], dict):
                 raise ValueError(f'{path}: {where}.ros__parameters must be a mapping of '
                                  f'parameter names to values')
+            _check_values(path, where, section['ros__parameters'])
             return
         for name, inner in section.items():
             check(inner, f'{where}.{name}')
     for name, section in data.items():
         check(section, str(name))
     return path
+
+
+def _check_values(path, where, values):
+    """The values of one node section against the node's schema table, if it is ours."""
+    from swingfree_ros.nodes.parameters import NODE_TABLES
+    node = where.rsplit('.', 1)[-1].rsplit('/', 1)[-1]
+    tables = list(NODE_TABLES.values()) if node == '**' else \
+        [NODE_TABLES[node]] if node in NODE_TABLES else []
+    for name, value in values.items():
+        owners = [table for table in tables if name in table]
+        if not owners:
+            if tables and node != '**' and name not in _RCLPY_PARAMETERS:
+                raise ValueError(f'{path}: {where}: unknown parameter {name!r} (see '
+                                 '`swingfree params`)')
+            continue
+        param = owners[0][name]
+        expected = param.type
+        ok = isinstance(value, expected) and not (expected is int and isinstance(value, bool))
+        if expected is list:
+            ok = isinstance(value, list)
+        if not ok:
+            hint = ' (write 1.0, not 1)' if expected is float and isinstance(value, int) else ''
+            raise ValueError(f'{path}: {where}.{name} must be {_ROS_TYPES[expected]}{hint}, '
+                             f'got {value!r:.60}')
+        try:
+            param.check(value)
+        except ValueError as error:
+            raise ValueError(f'{path}: {where}: {error}') from None
 
 
 #: The signals that stop a command owning node processes (demo, bringup).
@@ -232,12 +270,16 @@ class ProcessGroup:
         return child
 
     def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:
-        """Start a node process; ``overrides`` {param: value} beat ``params_file``."""
+        """Start a node process; ``overrides`` {param: value} beat ``params_file``.
+
+        Both files are checked first (check_params_file): rcl would drop an override of
+        another type without a word.
+        """
         name = name or spec.name
-        files = [params_file] if params_file is not None else []
+        files = [check_params_file(params_file)] if params_file is not None else []
         if overrides:
-            files.append(write_overrides(self.log_dir / f'{name}.overrides.yaml', spec.name,
-                                         overrides))
+            files.append(check_params_file(write_overrides(
+                self.log_dir / f'{name}.overrides.yaml', spec.name, overrides)))
         return self.start(name, node_command(spec, files))
 
     def child(self, name: str) -> Child:

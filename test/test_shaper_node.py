@@ -139,11 +139,22 @@ def test_soft_limits_stay_inside_the_rigs_hard_limits(shaper):
     assert ok is False and 'max_position 0.5 m exceeded' in message
 
 
+def test_a_value_of_the_wrong_type_is_refused_before_the_node_starts(process_group):
+    # rcl would drop it silently when it comes in a second parameter file
+    with pytest.raises(ValueError, match='target_m must be a double, got .far.'):
+        process_group.start_node(NODES['shaper_node'], default_params_file(),
+                                 {'target_m': 'far'})
+    with pytest.raises(ValueError, match=r'must be a double \(write 1.0, not 1\), got 1'):
+        process_group.start_node(NODES['shaper_node'], default_params_file(),
+                                 {'duration_s': 1})
+    assert process_group.children == []
+
+
 @pytest.mark.parametrize('override, text', [
-    ({'method': 'bogus'}, "unknown method 'bogus'"),
     ({'max_position_m': 1.0}, "beyond the rig's stroke"),
 ])
 def test_bad_startup_parameter_exits_with_a_one_line_error(process_group, override, text):
+    """What the node itself refuses (a value of the right type the node cannot accept)."""
     child = process_group.start_node(NODES['shaper_node'], default_params_file(), override,
                                      name='bad_shaper')
     assert child.process.wait(timeout=30) == 2
