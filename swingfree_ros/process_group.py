@@ -236,14 +236,15 @@ class ProcessGroup:
     parent, which forwards it (``stop``).  Use as a context manager so the
     children are always stopped.
 
-    ``rt_priority`` > 0 runs every child under SCHED_FIFO with that priority (set
-    right after the spawn, before the child starts its threads, which inherit it),
-    as servo loops usually run; the kernel's RT throttling still leaves 5 % of
-    each CPU to everything else.  Needs root or CAP_SYS_NICE.
+    ``rt_priority``: the SCHED_FIFO priority every node started here gets (its
+    ``rt_priority`` parameter; 0 = normal scheduling); None leaves each node its own
+    (the parameter file's, by default 50 for the servo nodes where permitted).  The
+    kernel's RT throttling still leaves 5 % of each CPU to everything else.
     """
 
-    def __init__(self, env: dict, log_dir, rt_priority: int = 0):
-        if not isinstance(rt_priority, int) or not 0 <= rt_priority <= 99:
+    def __init__(self, env: dict, log_dir, rt_priority: int = None):
+        if rt_priority is not None and (not isinstance(rt_priority, int)
+                                        or not 0 <= rt_priority <= 99):
             raise ValueError(f'rt_priority must be an integer in 0..99, got {rt_priority!r}')
         self.rt_priority = rt_priority
         self.env = dict(env)
@@ -260,13 +261,6 @@ class ProcessGroup:
                                        stdin=subprocess.DEVNULL, start_new_session=True)
             child = Child(name, list(argv), log_path, process)
             self.children.append(child)
-        if self.rt_priority:
-            try:
-                os.sched_setscheduler(process.pid, os.SCHED_FIFO,
-                                      os.sched_param(self.rt_priority))
-            except PermissionError as error:
-                raise ValueError(f'rt_priority {self.rt_priority}: SCHED_FIFO not permitted '
-                                 f'(needs root or CAP_SYS_NICE): {error}') from error
         return child
 
     def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:
@@ -277,6 +271,8 @@ class ProcessGroup:
         """
         name = name or spec.name
         files = [check_params_file(params_file)] if params_file is not None else []
+        if self.rt_priority is not None:
+            overrides = {'rt_priority': self.rt_priority, **(overrides or {})}
         if overrides:
             files.append(check_params_file(write_overrides(
                 self.log_dir / f'{name}.overrides.yaml', spec.name, overrides)))

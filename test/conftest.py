@@ -40,8 +40,12 @@ def ros_environment():
 
 @pytest.fixture
 def process_group(ros_environment, tmp_path):
-    """A ProcessGroup whose children are stopped (by PID) whatever the test does."""
-    group = ProcessGroup(ros_environment, tmp_path / 'logs')
+    """A ProcessGroup whose children are stopped (by PID) whatever the test does.
+
+    Its nodes run with normal scheduling (rt_priority 0), like the test process that
+    observes them; the end-to-end tests that measure the servo loop ask for SCHED_FIFO.
+    """
+    group = ProcessGroup(ros_environment, tmp_path / 'logs', rt_priority=0)
     try:
         yield group
     finally:

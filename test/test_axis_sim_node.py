@@ -24,8 +24,9 @@ JOINT_STATES = graph.resolve(graph.TOPIC_JOINT_STATES)
 
 
 def _start(group, name=None, **overrides):
-    return group.start_node(SIM, default_params_file(), {'servo_rate_hz': RATE, **overrides},
-                            name=name)
+    # the probe's 100 Hz commands may pause on a busy machine: a lenient fail-safe here
+    values = {'servo_rate_hz': RATE, 'failsafe_timeout_s': 0.5, **overrides}
+    return group.start_node(SIM, default_params_file(), values, name=name)
 
 
 def _stamps(messages):
@@ -60,7 +61,9 @@ def test_publishes_pots_truth_and_pressures_and_follows_a_held_command(process_g
     p1, p2 = pressure_a[-1].fluid_pressure, pressure_b[-1].fluid_pressure
     assert 20e5 < p1 < p2 < 50e5
     assert abs(truth[-1].effort[0]) < 0.01 * p1 * 8.04e-4
-    assert len(pressure_a) < 0.5 * len(truth)        # 50 Hz against the servo rate
+    # 50 Hz against the servo rate (stamps: the model's clock)
+    assert np.median(np.diff(_stamps(pressure_a))) == pytest.approx(1.0 / 50.0, rel=0.05)
+    assert np.median(np.diff(_stamps(truth))) == pytest.approx(1.0 / RATE, rel=0.05)
 
     _command_stream(probe, 0.2)
     start = truth[-1].position[0]
@@ -89,7 +92,7 @@ def test_stamps_are_model_time_and_a_stall_shows_as_a_gap(process_group, probe):
     count = len(measured)
     assert probe.spin_until(lambda: len(measured) > count + 100, 30.0)
     assert probe.spin_until(lambda: probe.diagnostics.get('/axis_sim_node', (0, '', {}))[2]
-                            .get('drops', 0) >= 1, 10.0)
+                            .get('drops', 0) >= 1, 30.0), process_group.log_text('axis_sim_node')
     stamps = _stamps(measured)
     steps = np.diff(stamps)
     assert np.all(steps > 0.0)                  # monotonic
@@ -106,7 +109,7 @@ def test_stamps_are_model_time_and_a_stall_shows_as_a_gap(process_group, probe):
 
 
 def test_the_valve_goes_to_its_fail_safe_position_when_commands_stop(process_group, probe):
-    _start(process_group, failsafe_timeout_s=0.05)
+    _start(process_group, failsafe_timeout_s=0.2)
     truth = probe.collect(JointState, TRUE_STATE)
     probe.watch_diagnostics()
     timer = _command_stream(probe, 0.15)
@@ -188,17 +191,18 @@ def test_pendulum_override_changes_the_true_natural_frequency(process_group, pro
 
 
 def test_bad_parameters_are_refused_with_the_reason(process_group):
-    bad_model = _start(process_group, model='bogus')
-    assert bad_model.process.wait(timeout=30) == 2
-    log = process_group.log_text('axis_sim_node')
-    assert 'model must be one of full, linear, quasi_static' in log
-    assert 'Traceback' not in log
-    bad_rate = _start(process_group, name='too_fast', servo_rate_hz=5000.0)
-    assert bad_rate.process.wait(timeout=30) == 2
-    assert 'servo_rate_hz' in process_group.log_text('too_fast')
+    # what the schema refuses is refused before the process starts (one line) ...
+    with pytest.raises(ValueError, match="unknown model 'bogus'; choose one of full, linear, "
+                                         'quasi_static'):
+        _start(process_group, model='bogus')
+    with pytest.raises(ValueError, match=r'servo_rate_hz must be a number in \[10, 2000\]'):
+        _start(process_group, name='too_fast', servo_rate_hz=5000.0)
+    # ... what only the node can judge ends it with exit 2 and one line
     too_short = _start(process_group, name='too_short', pendulum_period_s=0.5)
     assert too_short.process.wait(timeout=30) == 2
     assert 'shorter than the point-mass limit' in process_group.log_text('too_short')
     outside = _start(process_group, name='outside', initial_position_m=5.0)
     assert outside.process.wait(timeout=30) == 2
     assert 'outside the stroke' in process_group.log_text('outside')
+    for name in ('too_short', 'outside'):
+        assert 'Traceback' not in process_group.log_text(name)

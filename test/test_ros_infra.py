@@ -215,19 +215,29 @@ def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
     assert set(destinations) == {'127.0.0.1'}
 
 
-def test_process_group_realtime_priority(tmp_path):
+def test_nodes_run_under_sched_fifo_where_permitted(process_group, probe):
+    """rt_priority (ProcessGroup passes it to every node) puts every thread of the node under
+    SCHED_FIFO; where that is not permitted the node says so and runs normally."""
+    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
     with pytest.raises(ValueError, match='0..99'):
-        ProcessGroup({}, tmp_path, rt_priority=100)
-    group = ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path, rt_priority=1)
-    try:
-        child = group.start('rt', [sys.executable, '-c', 'import time; time.sleep(30)'])
-    except ValueError as error:
-        pytest.skip(f'SCHED_FIFO not permitted here: {error}')
-    try:
-        assert os.sched_getscheduler(child.pid) == os.SCHED_FIFO
-        assert os.sched_getparam(child.pid).sched_priority == 1
-    finally:
-        group.stop(timeout_s=2.0)
+        ProcessGroup({}, process_group.log_dir, rt_priority=100)
+    sim = next(spec for spec in GRAPH_NODES if spec.name == 'axis_sim_node')
+    process_group.rt_priority = 7
+    child = process_group.start_node(sim, default_params_file())
+    deadline = time.monotonic() + 30.0
+    while 'SCHED_FIFO' not in process_group.log_text('axis_sim_node'):
+        assert time.monotonic() < deadline, process_group.log_text('axis_sim_node')
+        time.sleep(0.1)
+    log = process_group.log_text('axis_sim_node')
+    if 'not permitted' in log:
+        assert 'running with normal scheduling' in log
+        return
+    assert 'running under SCHED_FIFO priority 7' in log
+    threads = os.listdir(f'/proc/{child.pid}/task')
+    assert len(threads) > 3            # the middleware's threads are covered too
+    for thread in threads:
+        assert os.sched_getscheduler(int(thread)) == os.SCHED_FIFO
+        assert os.sched_getparam(int(thread)).sched_priority == 7
 
 
 def test_stop_escalates_to_sigkill_for_a_child_that_ignores_signals(tmp_path):

@@ -14,8 +14,9 @@ import time
 from pathlib import Path
 
 from swingfree_ros import ros_env
+from swingfree_ros.nodes.parameters import SERVO_PRIORITY
 from swingfree_ros.process_group import check_params_file, default_params_file, \
-    describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, start_graph
+    describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, rt_priority_if_permitted, start_graph
 
 
 # Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.
@@ -41,9 +42,10 @@ def register(subparsers):
                         help=f'comma-separated nodes to start (default: {",".join(names)})')
     parser.add_argument('--duration', type=float, default=None, metavar='S',
                         help='stop by itself after S seconds (scripts, tests)')
-    parser.add_argument('--rt-priority', type=int, default=0, metavar='P',
-                        help='run the nodes under SCHED_FIFO priority P (1..99; needs root or '
-                             'CAP_SYS_NICE); default 0 = normal scheduling')
+    parser.add_argument('--rt-priority', type=int, default=None, metavar='P',
+                        help='SCHED_FIFO priority P of every node (0 = normal scheduling); '
+                             'default: the nodes\' rt_priority parameters (50 for the servo '
+                             'nodes where permitted, else normal scheduling, logged)')
     parser.add_argument('--json', action='store_true',
                         help='print the start-up information and the exit codes as JSON lines')
     parser.set_defaults(func=_run)
@@ -68,7 +70,7 @@ def _run(args):
     nodes = _select_nodes(args.nodes)
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
-    if not 0 <= args.rt_priority <= 99:
+    if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
         raise ValueError(f'--rt-priority must be in 0..99, got {args.rt_priority}')
     if args.duration is not None and not 0.0 < args.duration <= MAX_DURATION_S:
         raise ValueError(f'--duration must be in (0, {MAX_DURATION_S:g}] s, got '
@@ -128,9 +130,21 @@ def _report_start(args, domain_id, params, log_dir, children):
     print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
           f'{ros_env.PROFILE_FILE})')
     print(f'parameters: {params}')
+    print(_scheduling(args.rt_priority))
     for child in children:
         print(f'  {child.name:<16} pid {child.pid:<8} log {child.log_path}')
     print('Ctrl-C stops all nodes.', flush=True)
+
+
+def _scheduling(priority):
+    """One line on how the nodes will be scheduled."""
+    wanted = SERVO_PRIORITY.default if priority is None else priority
+    if not wanted:
+        return 'scheduling: normal (--rt-priority 0)'
+    if rt_priority_if_permitted(wanted):
+        return f'scheduling: SCHED_FIFO priority {wanted} for the servo nodes'
+    return (f'scheduling: SCHED_FIFO {wanted} not permitted here (needs root, CAP_SYS_NICE or '
+            'an rtprio limit): the nodes run with normal scheduling')
 
 
 def _report_stop(args, codes, failed, signum):

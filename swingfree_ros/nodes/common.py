@@ -8,6 +8,7 @@ and the move description are transient-local depth 1, so a recorder or tool that
 starts late still gets the current move.
 """
 import collections
+import os
 import signal
 import sys
 import time
@@ -286,6 +287,28 @@ def _no_op():
     pass
 
 
+def use_realtime_priority(node, priority):
+    """Every thread of this process under SCHED_FIFO ``priority`` (0: leave them normal).
+
+    Done once the node and its executor exist, so the middleware's threads are covered
+    too; processes the node started (the planning workers) keep normal scheduling.
+    Where the system does not permit it (not root, no CAP_SYS_NICE or rtprio limit) the
+    node says so in its log and runs with normal scheduling.
+    """
+    if not priority:
+        return
+    try:
+        for thread in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(thread), os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, FileNotFoundError) as error:
+        node.get_logger().warning(
+            f'rt_priority {priority}: SCHED_FIFO not permitted here ({error.strerror}); '
+            'running with normal scheduling (run as root or grant CAP_SYS_NICE or an rtprio '
+            'limit, or set rt_priority 0 to silence this)')
+        return
+    node.get_logger().info(f'running under SCHED_FIFO priority {priority}')
+
+
 def run_node(node_factory, args=None) -> int:
     """Create the node, spin it on the EventsExecutor, shut down cleanly on a signal.
 
@@ -314,6 +337,8 @@ def run_node(node_factory, args=None) -> int:
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         executor = EventsExecutor()
         executor.add_node(node)
+        if node.has_parameter('rt_priority'):
+            use_realtime_priority(node, node.get_parameter('rt_priority').value)
         while not stop.done() and rclpy.ok():
             executor.spin_until_future_complete(stop, timeout_sec=_SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):

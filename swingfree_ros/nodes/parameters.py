@@ -29,11 +29,17 @@ FAILSAFE_POSITIONS = ('hydraulic_null', 'centred')
 SERVO_RATE = Float('servo_rate_hz', 500.0, 'Hz', 'Servo rate: setpoint stream, control loop '
                    'and simulation step (the same for the three nodes).', low=10.0,
                    high=2000.0, read_only=True)
+#: the servo nodes run under SCHED_FIFO where the system permits it, as servo loops
+#: usually run (nodes.common.run_node; not permitted: logged, normal scheduling).
+SERVO_PRIORITY = Int('rt_priority', 50, '', 'SCHED_FIFO priority of the node\'s threads where '
+                     'permitted (root, CAP_SYS_NICE or an rtprio limit); 0 = normal '
+                     'scheduling.', low=0, high=99, read_only=True)
 #: base profiles an impulse shaper can be convolved with (no velocity step at the start).
 BASES = tuple(name for name, profile in PROFILES.items() if not profile.start_jump)
 
 SHAPER_NODE = Table(graph.SHAPER_NODE, [
     SERVO_RATE,
+    SERVO_PRIORITY,
     Text('rig_file', '', 'Rig YAML whose stroke, speed and force are the hard limits; empty = '
          "the package's config/rig_default.yaml.", read_only=True),
     Text('method', 'ramp_cycloid', 'Shaping method of the next move (`swingfree methods`).',
@@ -97,6 +103,7 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
     Text('model', 'full', 'Axis model variant.', choices=tuple(sorted(MODELS)),
          read_only=True),
     SERVO_RATE,
+    SERVO_PRIORITY,
     Float('initial_position_m', -1.0, 'm', "Where the link starts; negative = the rig file's "
           'start position.', low=-1.0, high=10.0, read_only=True),
     Float('max_catch_up_s', 0.05, 's', 'Largest backlog integrated in one tick; beyond it the '
@@ -131,6 +138,7 @@ _RIG_GAINS = ControllerGains.for_rig(RigParams.default())
 
 CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
     SERVO_RATE,
+    SERVO_PRIORITY,
     Text('compute_on', 'measurement', 'What triggers a control step.',
          choices=('measurement', 'timer'), read_only=True),
     Float('watchdog_timeout_s', 0.1, 's', 'No measurement for this long centres the valve.',
@@ -145,6 +153,8 @@ CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
 ])
 
 RECORDER_NODE = Table(graph.RECORDER_NODE, [
+    # below the servo nodes: it must not take a CPU from them, nor be starved by others
+    SERVO_PRIORITY.renamed('rt_priority', default=25),
     Text('bag_dir', '', 'Directory of the new bag (must not exist); empty: '
          'bags/swingfree_<UTC time>.', read_only=True),
     TextList('topics', recorded_names(), "Topics to record; relative names are in the "
