@@ -171,3 +171,42 @@ def loop_margins(params, gains=None, rate_hz=None):
     return {'bandwidth_hz': float(bandwidth), 'gain_margin_db': float(gain_margin),
             'phase_margin_deg': float(phase_margin),
             'crossover_hz': float(freq[crossover])}
+
+
+class JumpFilter:
+    """Tells a glitch of a position sensor from a move.
+
+    A reading farther from the last accepted one than the axis could have moved since
+    (``speed_factor`` times its ``max_speed``, plus ``slack``) is refused; only when
+    ``confirmations`` readings in a row agree on the new place (a sensor or a simulated
+    axis restarted elsewhere) is it accepted — ``accept`` then says it was a jump, so a
+    loop can hold the new place instead of chasing anything.
+    """
+
+    def __init__(self, max_speed, speed_factor=2.0, slack=1e-3, confirmations=5):
+        self.max_speed, self.speed_factor = float(max_speed), float(speed_factor)
+        self.slack, self.confirmations = float(slack), int(confirmations)
+        self.position = self.time = None
+        self._jumped = []
+
+    def reset(self):
+        """Forget the last reading (after a sensor outage any first reading is taken)."""
+        self.position = self.time = None
+        self._jumped.clear()
+
+    def accept(self, position, time):
+        """(taken, jumped) for a reading at ``time`` (s)."""
+        if self.position is not None:
+            allowed = self.speed_factor * self.max_speed * (time - self.time) + self.slack
+            if abs(position - self.position) > allowed:
+                if self._jumped and abs(position - self._jumped[-1]) > self.slack:
+                    self._jumped.clear()
+                self._jumped.append(position)
+                if len(self._jumped) < self.confirmations:
+                    return False, False
+                self._jumped.clear()
+                self.position, self.time = position, time
+                return True, True
+        self._jumped.clear()
+        self.position, self.time = position, time
+        return True, False

@@ -320,10 +320,152 @@ FORMER_HANGS = [
 ]
 
 # --- ROS-interface cases --------------------------------------------------------------------
-# Bad input to the nodes' topics, services and parameters (the node stays up, the input is
-# refused or ignored with a counted reason, the link does not move).  Rows and their runner
-# are added with the nodes' input validation.
-ROS_INTERFACE_CASES = []
+# Bad input to the nodes' topics and parameters on a running graph (simulated axis,
+# controller, shaper): the node stays up, the input is refused or ignored with a counted
+# reason (its /diagnostics `rejected <topic>: <reason>`, or the refusal a parameter set
+# answers with), the link does not move.
+
+
+@dataclass(frozen=True)
+class RosCase:
+    """One bad message: on ``topic`` (a role of RosGraph.topics), built by ``build()``,
+    counted by ``node`` under a key containing ``reason``.  ``parameters``: instead, a
+    parameter set of the shaper that must be refused with ``reason``."""
+
+    name: str
+    topic: str = ''
+    build: object = None
+    node: str = ''
+    reason: str = ''
+    parameters: dict = None
+
+    def __str__(self):
+        return self.name
+
+
+def _trajectory(joints, positions, velocities=(), times=None, points=1):
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    message = JointTrajectory(joint_names=list(joints))
+    for i in range(points):
+        message.points.append(JointTrajectoryPoint(
+            positions=list(positions), velocities=list(velocities),
+            time_from_start=Duration(sec=int(times[i] if times else i + 1))))
+    return message
+
+
+def _joint_state(names, positions):
+    from sensor_msgs.msg import JointState
+    return JointState(name=list(names), position=list(positions))
+
+
+def _array(data):
+    from std_msgs.msg import Float64MultiArray
+    return Float64MultiArray(data=list(data))
+
+
+NAN, INF = float('nan'), float('inf')
+_SP = ('setpoint', 'controller_node')
+_VC = ('valve_command', 'axis_sim_node')
+_VEL = ('velocity_command', 'shaper_node')
+ROS_INTERFACE_CASES = [
+    # setpoints to the controller
+    *(RosCase(f'setpoint {label}', *_SP[:1], build, _SP[1], reason) for label, build, reason in (
+        ('joint arm', lambda: _trajectory(['arm'], [0.3]), "no joint 'link'"),
+        ('no point', lambda: _trajectory(['link'], [0.3], points=0), 'no point'),
+        ('nan', lambda: _trajectory(['link'], [NAN]), 'not finite'),
+        ('inf', lambda: _trajectory(['link'], [INF]), 'not finite'),
+        ('nan velocity', lambda: _trajectory(['link'], [0.2], [NAN]), 'not finite'),
+        ('-5 m', lambda: _trajectory(['link'], [-5.0]), 'outside the stroke'),
+        ('1e300 m', lambda: _trajectory(['link'], [1e300]), 'outside the stroke'),
+        ('0.61 m', lambda: _trajectory(['link'], [0.61]), 'outside the stroke'),
+        ('1e3 m/s', lambda: _trajectory(['link'], [0.2], [1e3]), 'faster than the rig'),
+        ('two positions', lambda: _trajectory(['link'], [0.2, 0.3]), 'do not match'),
+        ('two velocities', lambda: _trajectory(['link'], [0.2], [0.0, 0.0]), 'do not match'),
+        ('two joints', lambda: _trajectory(['arm', 'link'], [0.2]), 'do not match'),
+    )),
+    # measurements to the controller and the shaper
+    *(RosCase(f'joint_states {label}', 'joint_states', build, node, reason)
+      for label, build, node, reason in (
+        ('no link', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'controller_node',
+         'no joint link'),
+        ('no link (shaper)', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'shaper_node',
+         'lack link and swing'),
+        ('no swing', lambda: _joint_state(['link'], [0.2]), 'shaper_node', 'lack link'),
+        ('a glitch', lambda: _joint_state(['link', 'swing'], [0.25, 0.0]), 'controller_node',
+         'jumped farther than the rig moves'),
+        ('nan link', lambda: _joint_state(['link', 'swing'], [NAN, 0.0]), 'controller_node',
+         'not finite'),
+        ('inf link', lambda: _joint_state(['link', 'swing'], [INF, 0.0]), 'shaper_node',
+         'not finite'),
+        ('nan swing', lambda: _joint_state(['link', 'swing'], [0.2, NAN]), 'shaper_node',
+         'not finite'),
+        ('1e300 link', lambda: _joint_state(['link', 'swing'], [1e300, 0.0]),
+         'controller_node', 'outside the sensor range'),
+        ('-5 m link', lambda: _joint_state(['link', 'swing'], [-5.0, 0.0]), 'shaper_node',
+         'outside the sensor range'),
+        ('swing 10 rad', lambda: _joint_state(['link', 'swing'], [0.2, 10.0]), 'shaper_node',
+         'outside the sensor range'),
+        ('too few positions', lambda: _joint_state(['link', 'swing'], [0.2]),
+         'controller_node', 'do not match'),
+        ('too few (shaper)', lambda: _joint_state(['link', 'swing'], [0.2]), 'shaper_node',
+         'do not match'),
+    )),
+    # spool commands to the simulated axis
+    *(RosCase(f'valve_command {label}', *_VC[:1], build, _VC[1], reason)
+      for label, build, reason in (
+        ('empty', lambda: _array([]), 'expected [u]'),
+        ('two values', lambda: _array([0.1, 0.2]), 'expected [u]'),
+        ('nan', lambda: _array([NAN]), 'not a spool command'),
+        ('inf', lambda: _array([INF]), 'not a spool command'),
+        ('1e300', lambda: _array([1e300]), 'not a spool command'),
+        ('-5', lambda: _array([-5.0]), 'not a spool command'),
+        ('1.5', lambda: _array([1.5]), 'not a spool command'),
+    )),
+    # goals to the shaper
+    *(RosCase(f'goal {label}', 'joint_trajectory', build, 'shaper_node', reason)
+      for label, build, reason in (
+        ('joint arm', lambda: _trajectory(['arm'], [0.3]), 'joint_names must be'),
+        ('two joints', lambda: _trajectory(['link', 'swing'], [0.3, 0.0]),
+         'joint_names must be'),
+        ('no point', lambda: _trajectory(['link'], [0.3], points=0), 'at least one point'),
+        ('nan', lambda: _trajectory(['link'], [NAN]), 'not finite'),
+        ('inf velocity', lambda: _trajectory(['link'], [0.3], [INF]), 'not finite'),
+        ('two positions', lambda: _trajectory(['link'], [0.3, 0.2]), 'positions for one joint'),
+        ('two velocities', lambda: _trajectory(['link'], [0.3], [0.0, 0.0]),
+         'empty or one value'),
+        ('1001 points', lambda: _trajectory(['link'], [0.3], points=1001), 'at most 1000'),
+    )),
+    # operator commands to the shaper
+    *(RosCase(f'velocity_command {label}', *_VEL[:1], build, _VEL[1], reason)
+      for label, build, reason in (
+        ('empty', lambda: _array([]), 'expected [v]'),
+        ('two values', lambda: _array([0.1, 0.1]), 'expected [v]'),
+        ('nan', lambda: _array([NAN]), 'not a plausible velocity'),
+        ('inf', lambda: _array([INF]), 'not a plausible velocity'),
+        ('1e300', lambda: _array([1e300]), 'not a plausible velocity'),
+        ('-50 m/s', lambda: _array([-50.0]), 'not a plausible velocity'),
+    )),
+    # parameter sets of the shaper (atomically: all or none)
+    *(RosCase(f'parameters {label}', parameters=values, reason=reason)
+      for label, values, reason in (
+        ('target_m far', {'target_m': 'far'}, 'Wrong parameter type'),
+        ('target_m 1', {'target_m': 1}, 'Wrong parameter type'),
+        ('target_m nan', {'target_m': NAN}, 'target_m'),
+        ('target_m 1e9', {'target_m': 1e9}, 'target_m'),
+        ('method bogus', {'method': 'bogus'}, "unknown method 'bogus'"),
+        ('base_profile bogus', {'base_profile': 'ramp'}, 'unknown base_profile'),
+        ('max_position_m 1.0', {'max_position_m': 1.0}, "beyond the rig's stroke"),
+        ('min_position_m -0.1', {'min_position_m': -0.1}, "below the rig's stroke"),
+        ('min above max', {'min_position_m': 0.5, 'max_position_m': 0.4}, 'must be below'),
+        ('max_velocity_m_s 2', {'max_velocity_m_s': 2.0}, 'beyond what the rig can do'),
+        ('max_acceleration 1e3', {'max_acceleration_m_s2': 1e3}, 'beyond what the rig'),
+        ('servo_rate_hz', {'servo_rate_hz': 1000.0}, 'read-only'),
+        ('rt_priority', {'rt_priority': 10}, 'read-only'),
+        ('damping 1', {'damping': 1.0}, 'damping'),
+        ('duration -1', {'duration_s': -1.0}, 'duration_s'),
+    )),
+]
 
 
 # --- the runners ----------------------------------------------------------------------------
@@ -451,3 +593,84 @@ def test_demo_stops_every_node_on_a_stop_signal(signum, tmp_path):
         status, out, err = _stop_and_check(process, pids, signum)
         assert status == 128 + signum, (status, out, err)
         assert err.strip() == f'swingfree demo: stopped by {signum.name}', err
+
+
+# --- the ROS runner -------------------------------------------------------------------------
+
+class RosGraph:
+    """The graph the ROS rows are sent to, a probe publishing them and a client."""
+
+    def __init__(self, group, probe, client):
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+        from trajectory_msgs.msg import JointTrajectory
+
+        from swingfree_ros import graph
+        from swingfree_ros.nodes.common import STREAM_QOS
+        self.group, self.probe, self.client = group, probe, client
+        names = {'setpoint': (graph.resolve(graph.TOPIC_SETPOINT), JointTrajectory),
+                 'joint_states': (graph.resolve(graph.TOPIC_JOINT_STATES), JointState),
+                 'valve_command': (graph.resolve(graph.TOPIC_VALVE_COMMAND),
+                                   Float64MultiArray),
+                 'joint_trajectory': (graph.resolve(graph.TOPIC_GOAL, '/',
+                                                    graph.SHAPER_NODE), JointTrajectory),
+                 'velocity_command': (graph.resolve(graph.TOPIC_VELOCITY_COMMAND, '/',
+                                                    graph.SHAPER_NODE), Float64MultiArray)}
+        self.publishers = {role: probe.node.create_publisher(kind, name, STREAM_QOS)
+                           for role, (name, kind) in names.items()}
+        self.truth = probe.collect(JointState, graph.resolve(graph.TOPIC_TRUE_STATE, '/',
+                                                             graph.AXIS_SIM_NODE))
+        probe.watch_diagnostics()
+
+    def rejected(self, node, topic, reason):
+        values = self.probe.diagnostics.get(f'/{node}', (None, '', {}))[2]
+        return sum(count for key, count in values.items()
+                   if key.startswith(f'rejected {topic}') and reason in key)
+
+
+@pytest.fixture(scope='module')
+def ros_graph(ros_environment, tmp_path_factory):
+    from conftest import Probe
+    from swingfree_ros.live.client import ShaperClient
+    from swingfree_ros.live.demo import CONTROL_NODES
+    from swingfree_ros.process_group import ProcessGroup, start_graph
+    with ProcessGroup(ros_environment, tmp_path_factory.mktemp('bad_ros'), rt_priority=0) \
+            as group, ShaperClient('bad_input_client', record=('setpoint',)) as client:
+        start_graph(group, nodes=CONTROL_NODES)
+        client.wait_for_graph(timeout=60.0)
+        probe = Probe('bad_input_probe')
+        try:
+            graph = RosGraph(group, probe, client)
+            assert probe.spin_until(lambda: all(
+                p.get_subscription_count() >= 1 for p in graph.publishers.values())
+                and graph.truth, 30.0)
+            yield graph
+        finally:
+            probe.close()
+
+
+@pytest.mark.parametrize('case', ROS_INTERFACE_CASES, ids=str)
+def test_ros_row(case, ros_graph):
+    graph = ros_graph
+    probe = graph.probe
+    at_rest = graph.truth[-1].position[0]
+    if case.parameters is not None:
+        before = graph.client.get_parameters(list(case.parameters))
+        ok, reason = graph.client.set_parameters(case.parameters)
+        assert not ok and case.reason in reason, reason
+        assert graph.client.get_parameters(list(case.parameters)) == before
+    else:
+        count = graph.rejected(case.node, case.topic, case.reason)
+        for _ in range(3):
+            graph.publishers[case.topic].publish(case.build())
+            probe.spin_for(0.02)
+        assert probe.spin_until(
+            lambda: graph.rejected(case.node, case.topic, case.reason) >= count + 3, 15.0), \
+            probe.diagnostics.get(f'/{case.node}')
+    probe.spin_for(0.1)
+    assert abs(graph.truth[-1].position[0] - at_rest) < 1e-3       # the link did not move
+    assert graph.group.exited() == []                              # every node is up
+
+
+def test_the_ros_corpus_is_large():
+    assert len(ROS_INTERFACE_CASES) >= 50

@@ -118,3 +118,21 @@ def test_measured_closed_loop_bandwidth_is_near_3_7_hz(rig):
     # measured here: -2.8 dB at 3.3 Hz, -3.8 dB at 4.2 Hz (-3 dB at about 3.5 Hz)
     assert _measured_gain_db(rig, gains, 3.0) > -3.0
     assert _measured_gain_db(rig, gains, 4.2) < -3.0
+
+
+def test_a_position_glitch_is_refused_and_a_real_jump_confirmed():
+    from swingfree_ros.control import JumpFilter
+    readings = JumpFilter(max_speed=0.5, confirmations=5)
+    assert readings.accept(0.15, 0.0) == (True, False)
+    assert readings.accept(0.1508, 0.002) == (True, False)     # 0.4 m/s: the axis can
+    assert readings.accept(0.25, 0.004) == (False, False)      # 10 cm in 2 ms: a glitch
+    assert readings.accept(0.1512, 0.006) == (True, False)
+    # a sensor (or simulation) restarted elsewhere: believed once five readings agree
+    taken = [readings.accept(0.40, 0.008 + 0.002 * i) for i in range(5)]
+    assert taken == [(False, False)] * 4 + [(True, True)]
+    assert readings.accept(0.4001, 0.02) == (True, False)
+    # readings that jump but disagree among themselves never confirm each other
+    jittery = [readings.accept(v, 0.03 + 0.002 * i) for i, v in enumerate((0.1, 0.5) * 4)]
+    assert all(taken is False for taken, _ in jittery)
+    readings.reset()
+    assert readings.accept(0.05, 1.0) == (True, False)          # after a reset: any reading

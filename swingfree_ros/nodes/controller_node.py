@@ -18,6 +18,10 @@ Safety behaviour:
 - a setpoint that jumps farther than the rig could move since the last one, lies
   outside the stroke or is not finite is rejected (counted); a jump also returns
   the controller to holding the measured position;
+- a measurement that jumps farther than the rig could move is rejected (counted) as
+  a glitch (control.JumpFilter); only when several readings in a row agree on the new
+  place (a sensor or simulation restarted elsewhere) is it taken, and the controller
+  holds it;
 - watchdog: no measurement for ``watchdog_timeout_s`` → the command goes to 0 (spool
   centred, the cylinder holds), repeated while it lasts, reported in the log and the
   diagnostics; a setpoint stream that stops → hold its last position with zero
@@ -36,7 +40,7 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros import graph
-from swingfree_ros.control import ControllerGains, GAINS, PositionController
+from swingfree_ros.control import ControllerGains, GAINS, JumpFilter, PositionController
 from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
@@ -82,6 +86,7 @@ class ControllerNode(Node):
         self.x_meas = None
         self.measurement_time = None
         self.measurement_stamp = None
+        self.measurements = JumpFilter(self.hard.max_velocity, JUMP_SPEED_FACTOR, JUMP_SLACK_M)
         self.watchdog_active = True     # until the first measurement arrives
         self.watchdog_trips = 0
         self.captures = 0
@@ -183,10 +188,17 @@ class ControllerNode(Node):
             return self.rejections.reject('joint_states', 'link position not finite or '
                                                           'outside the sensor range')
         stamp = common.stamp_seconds(message.header.stamp)
+        now = common.monotonic()
+        taken, jumped = self.measurements.accept(position, now)
+        if not taken:
+            return self.rejections.reject('joint_states', 'link jumped farther than the rig '
+                                                          'moves')
         dt = self.period if self.measurement_stamp is None else stamp - self.measurement_stamp
         self.measurement_stamp = stamp
         self.x_meas = position
-        self.measurement_time = common.monotonic()
+        self.measurement_time = now
+        if jumped and not self.watchdog_active:
+            self._hold_measured('the measured link moved to a new place at once')
         if not self.compute_on_timer:
             self._step(dt)
 
@@ -252,6 +264,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f'watchdog: no measurement for {self.watchdog_timeout:g}'
                                       ' s, valve centred (command 0)')
         self.controller.reset(enabled=False)
+        self.measurements.reset()
         self.u = 0.0
         self.command_pub.publish(self._command.bytes_for(0, (0.0,)))
 

@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros import graph
+from swingfree_ros.control import JumpFilter
 from swingfree_ros.identification import (
     CancelPolicy, identification_procedure, IdentifySettings)
 from swingfree_ros.nodes import common, parameters
@@ -88,6 +89,7 @@ class ShaperNode(Node, Events):
         self.rate_hz = p('servo_rate_hz').value
         self.stats = common.loop_stats(self.rate_hz)
         self.rejections = common.Rejections(self.get_logger())
+        self.measurements = JumpFilter(self._hard.max_velocity)
         self.identified = None          # the last trusted SwingEstimate
         self.last_identification = None
         self.last_cancel = None         # SwingCanceller of the last identification
@@ -225,8 +227,13 @@ class ShaperNode(Node, Events):
                 or abs(swing) > math.pi:
             return self.rejections.reject('joint_states', 'a position is outside the sensor '
                                                           'range')
-        self.core.on_measurement(common.stamp_seconds(msg.header.stamp), link, swing,
-                                 self._now())
+        now = self._now()
+        if self.core.hold is None and self.core.active is None:
+            self.measurements.reset()       # waiting: the first reading is the truth
+        if not self.measurements.accept(link, now)[0]:
+            return self.rejections.reject('joint_states', 'link jumped farther than the rig '
+                                                          'moves')
+        self.core.on_measurement(common.stamp_seconds(msg.header.stamp), link, swing, now)
 
     def _on_goal(self, msg):
         try:
