@@ -660,13 +660,14 @@ def test_ros_row(case, ros_graph):
         assert not ok and case.reason in reason, reason
         assert graph.client.get_parameters(list(case.parameters)) == before
     else:
+        # sent until counted: a busy receiver's queue (depth 10 behind the servo-rate stream)
+        # may drop one; a bad message must never act however often it comes
         count = graph.rejected(case.node, case.topic, case.reason)
-        for _ in range(3):
+        deadline = time.monotonic() + 20.0
+        while graph.rejected(case.node, case.topic, case.reason) < count + 3:
+            assert time.monotonic() < deadline, probe.diagnostics.get(f'/{case.node}')
             graph.publishers[case.topic].publish(case.build())
-            probe.spin_for(0.02)
-        assert probe.spin_until(
-            lambda: graph.rejected(case.node, case.topic, case.reason) >= count + 3, 15.0), \
-            probe.diagnostics.get(f'/{case.node}')
+            probe.spin_for(0.05)
     probe.spin_for(0.1)
     assert abs(graph.truth[-1].position[0] - at_rest) < 1e-3       # the link did not move
     assert graph.group.exited() == []                              # every node is up
