@@ -464,6 +464,9 @@ class IdentificationSession(SwingWindow):
 
 #: a lag beyond this (s) is not a position loop's: a clock or stamping problem.
 MAX_LAG_S = 0.2
+#: a cancelling move whose plan comes back after its start time is planned again with
+#: twice the lead, until this many attempts have come back too late.
+CANCEL_PLAN_ATTEMPTS = 6
 
 
 def tracking_lag(t, link, plan, move_start, resolution=1e-3):
@@ -719,9 +722,10 @@ def identification_procedure(omega_guess, position, limits, settings=None, on_es
     if on_estimate is not None:
         on_estimate(estimate, canceller)
     moves, problem, position = [], '', prepared.plan.target
+    lead, late = settings.lead_s, 0
     while True:
         now = yield WaitIdle()
-        t_start = now + settings.lead_s
+        t_start = now + lead
         try:
             arguments = canceller.cancel_arguments(t_start, position)
             cancel = yield Plan(plan_swing_cancel, *arguments)
@@ -731,8 +735,15 @@ def identification_procedure(omega_guess, position, limits, settings=None, on_es
         try:
             started = yield Start(cancel, t_start, {'purpose': 'swing cancel',
                                                     'pass': canceller.passes + 1})
-        except TooLate:
-            continue                # planned too slowly: again from the new time
+        except TooLate as error:
+            # planned too slowly (a busy machine): again from the new time, with more lead
+            late += 1
+            if late >= CANCEL_PLAN_ATTEMPTS:
+                problem = (f'; the cancelling move was planned too late {late} times (last '
+                           f'lead {lead:.3g} s, {error}): the swing is left')
+                break
+            lead = max(2.0 * lead, IDENTIFICATION['lead_s'].default)
+            continue
         canceller.started(cancel.plan, started)
         if cancel.plan.duration > 0.0:
             moves.append(started)

@@ -141,6 +141,45 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
     return float(_fit(s, values, w, zeta, segment)[0][0])
 
 
+def state_amplitude(theta, theta_rate, omega):
+    """Amplitude (rad) of a free swing from its state, sample by sample: ``sqrt(θ² +
+    (θ'/ω)²)`` (the residual's definition, docs/design.md §2, at ζ = 0).
+
+    Needs the swing rate (a simulation's ground truth), but no window of a period
+    without gaps, which a fit of the swing (:func:`swing_amplitude`) does.
+    """
+    theta = np.asarray(theta, dtype=float)
+    theta_rate = np.asarray(theta_rate, dtype=float)
+    if theta.shape != theta_rate.shape:
+        raise ValueError('theta and theta_rate must have the same shape')
+    if not omega > 0.0 or not math.isfinite(omega):
+        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
+    return np.hypot(theta, theta_rate / omega)
+
+
+def excited_swing(t, position, omega, g=GRAVITY):
+    """Amplitude (rad) of the swing a link motion puts into a load at rest (paper eq. 6).
+
+    The project's residual definition (shaping.residual) applied to a measured motion
+    that starts and ends at rest: ``|V| ωn²/g`` with ``V = ∫ v e^{-iωt} dt``, here from
+    the positions (by parts: ``Δx(T) e^{-iωT} + iω ∫ (x − x0) e^{-iωt} dt``,
+    trapezoidal), which a sampled velocity that chatters faster than the samples would
+    not give.  The pendulum is linear, so this is also the swing the motion adds to a
+    load that already swings, whatever its phase; the change of the fitted amplitude
+    would hide a motion in quadrature with the swing.
+    """
+    t = np.asarray(t, dtype=float)
+    position = np.asarray(position, dtype=float)
+    if t.shape != position.shape or t.ndim != 1 or t.size < 2:
+        raise ValueError('t and position must be 1-D arrays of the same length (2 or more)')
+    if not omega > 0.0 or not math.isfinite(omega):
+        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
+    moved = position - position[0]
+    turn = np.exp(-1j * omega * (t - t[0]))
+    transform = moved[-1] * turn[-1] + 1j * omega * np.trapezoid(moved * turn, t)
+    return float(abs(transform) * swing_per_deflection(omega, g))
+
+
 def residual_from_amplitude(amp_rad, distance, omega_n, g=GRAVITY):
     """Relative residual (1.0 = unshaped step) from a swing amplitude: θ = (ωn²/g)(xe − y)."""
     if distance == 0.0:

@@ -166,3 +166,68 @@ def test_canceller_measures_before_the_next_pass():
         canceller.plan(8.0, cancel.target)
     with pytest.raises(ValueError, match='lag'):
         SwingCanceller(estimate, lag=1.0)
+
+
+def _identify_on_a_slow_planner(plan_delay_s, rate=500.0):
+    """identification_procedure driven as the shaper's servo loop drives it, with every plan
+    ready only ``plan_delay_s`` after it was asked for (a busy machine); the load swings
+    freely after the identification move and each cancelling pass leaves 0.01 deg.
+    Returns the outcome and the lead (s) of every cancelling move planned."""
+    from swingfree_ros.identification import IdentificationSession, identification_procedure
+    from swingfree_ros.procedure import Compute, Plan, Record, Start, TooLate, WaitIdle
+    from swingfree_ros.shaper_core import prepare
+    from swingfree_ros.shaping import Limits
+
+    omega = 4.5
+    procedure = identification_procedure(omega, 0.15, Limits(0.0, 0.6, 0.4, 5.0))
+    now, idle_since, busy_until, leads = 100.0, None, 0.0, []
+    step = next(procedure)
+    try:
+        while True:
+            if isinstance(step, Plan):
+                now += plan_delay_s
+                step = procedure.send(prepare(step.function, step.args, rate))
+            elif isinstance(step, Compute):
+                step = procedure.send(step.function(*step.args))
+            elif isinstance(step, Start) and step.at is not None and now > step.at:
+                leads.append(step.at - idle_since)
+                step = procedure.throw(TooLate(f'{now - step.at:.3f} s late'))
+            elif isinstance(step, Start):
+                if step.at is not None:
+                    leads.append(step.at - idle_since)
+                    now = step.at
+                plan, started = step.prepared.plan, now
+                busy_until = now + plan.duration
+                step = procedure.send(started)
+            elif isinstance(step, Record):
+                window = step.window
+                identifying = isinstance(window, IdentificationSession)
+                amplitude = np.radians(4.0 if identifying else 0.01)
+                for t in np.arange(now, window.t_to + 1.0 / rate, 1.0 / rate):
+                    link = float(plan.sample(t - started)[0])
+                    theta = amplitude * np.sin(omega * (t - busy_until)) if t > busy_until \
+                        else 0.0
+                    if window.add(t, np.round(theta / COUNT) * COUNT if identifying
+                                  else theta, link):
+                        break
+                now = window.t_to
+                step = procedure.send(True)
+            elif isinstance(step, WaitIdle):
+                now = idle_since = max(now, busy_until)
+                step = procedure.send(now)
+    except StopIteration as done:
+        return done.value, leads
+
+
+def test_a_cancelling_move_planned_too_late_is_planned_again_with_more_lead():
+    (success, message), leads = _identify_on_a_slow_planner(0.3)
+    assert success, message
+    assert leads == pytest.approx([0.05, 0.1, 0.2, 0.4])
+    assert '1 pass(es), 0.010 deg left' in message
+
+
+def test_an_identification_whose_cancelling_moves_always_come_too_late_still_answers():
+    (success, message), leads = _identify_on_a_slow_planner(10.0)
+    assert success, message                   # the estimate stands; the swing is left
+    assert leads == pytest.approx([0.05, 0.1, 0.2, 0.4, 0.8, 1.6])
+    assert 'planned too late 6 times' in message and 'the swing is left' in message

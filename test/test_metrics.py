@@ -168,3 +168,32 @@ def test_recording_metrics_fit_with_the_moves_model_damping():
                                                          rel=1e-3)
     undamped = recording_metrics({**move, 'damping': 0.0}, recording)
     assert abs(undamped['residual_swing_deg'] / damped['residual_swing_deg'] - 1.0) > 0.05
+
+
+def test_excited_swing_of_a_measured_motion_is_the_residual_definition():
+    from swingfree_ros.metrics import excited_swing
+    from swingfree_ros.physics import swing_per_deflection
+    from swingfree_ros.shaping import MoveSpec, plan_move
+    from swingfree_ros.shaping.residual import residual
+    t = np.arange(-0.5, 2.5, 2e-3)
+    for method in ('cycloid', 'zv'):
+        plan = plan_move(MoveSpec(method, 1.8, start=0.15, distance=0.3, omega_n=OMEGA))
+        expected = residual(plan, OMEGA) * 0.3 * swing_per_deflection(OMEGA)
+        assert excited_swing(t, plan.sample(t)[0], OMEGA) == pytest.approx(expected, abs=1e-5)
+    # a held link that does not move excites nothing; a 5 mm step excites what a step does
+    assert excited_swing(t, np.full(t.size, 0.3), OMEGA) == 0.0
+    step = np.where(t < 1.0, 0.3, 0.305)
+    assert excited_swing(t, step, OMEGA) == pytest.approx(
+        0.005 * swing_per_deflection(OMEGA), rel=1e-3)
+    with pytest.raises(ValueError, match='omega'):
+        excited_swing(t, step, 0.0)
+
+
+def test_state_amplitude_of_a_free_swing_is_its_amplitude_at_every_sample():
+    from swingfree_ros.metrics import state_amplitude
+    t = np.arange(0.0, 3.0, 1e-3)
+    theta = 0.1 * np.sin(OMEGA * t + 0.3)
+    rate = 0.1 * OMEGA * np.cos(OMEGA * t + 0.3)
+    assert state_amplitude(theta, rate, OMEGA) == pytest.approx(np.full(t.size, 0.1))
+    with pytest.raises(ValueError, match='shape'):
+        state_amplitude(theta, rate[1:], OMEGA)

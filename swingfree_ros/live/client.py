@@ -39,7 +39,7 @@ from swingfree_ros.nodes import common
 # Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
 FIELDS = {
     'joint_states': ('link', 'swing'),
-    'true_state': ('link', 'swing', 'link_velocity', 'swing_velocity'),
+    'true_state': ('link', 'swing', 'link_velocity', 'swing_velocity', 'spool'),
     'setpoint': ('position', 'velocity', 'acceleration'),
     'valve_command': ('u',),
 }
@@ -50,10 +50,11 @@ def _stamp(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def _joint_values(msg, with_velocity):
-    """(link, swing[, their velocities]) of a JointState, or None if it lacks them."""
+def _joint_values(msg, with_velocity, extra=()):
+    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState,
+    or None if it lacks them."""
     names = list(msg.name)
-    if 'link' not in names or 'swing' not in names or len(msg.position) != len(names):
+    if not {'link', 'swing', *extra} <= set(names) or len(msg.position) != len(names):
         return None
     link, swing = names.index('link'), names.index('swing')
     values = [msg.position[link], msg.position[swing]]
@@ -61,7 +62,7 @@ def _joint_values(msg, with_velocity):
         if len(msg.velocity) != len(names):
             return None
         values += [msg.velocity[link], msg.velocity[swing]]
-    return values
+    return values + [msg.position[names.index(joint)] for joint in extra]
 
 
 def share_of_unshaped(figures: dict, unshaped: dict) -> float:
@@ -131,7 +132,7 @@ class ShaperClient:
         self.latest = {}
         self.moves = []
         self.state = {}           # the shaper's ~/state values (with 'level', 'message')
-        self.diagnostics = {}     # this rig's node name -> {'level', 'message', **values}
+        self.diagnostics = {}     # this rig's node name -> {'level', 'message', 'received', ...}
         self.rejected = collections.Counter()
         topics = graph.recorded_topics(self.namespace)
         node = self.node
@@ -162,14 +163,16 @@ class ShaperClient:
             common.STREAM_QOS)
         self._parameters = AsyncParameterClient(node, self.shaper)
         self._triggers = {
-            name: node.create_client(Trigger, graph.resolve(service, self.namespace, owner))
+            name: node.create_client(Trigger, graph.resolve(service, self.namespace, owner),
+                                     qos_profile=common.SERVICE_QOS)
             for name, service, owner in (
                 ('start_move', graph.SERVICE_START_MOVE, graph.SHAPER_NODE),
                 ('stop', graph.SERVICE_STOP, graph.SHAPER_NODE),
                 ('identify', graph.SERVICE_IDENTIFY, graph.SHAPER_NODE),
                 ('reset', graph.SERVICE_RESET, graph.AXIS_SIM_NODE))}
         self._enable = node.create_client(
-            SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE))
+            SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE),
+            qos_profile=common.SERVICE_QOS)
         self._executor = EventsExecutor(context=self._context)
         self._executor.add_node(node)
         self._stop = Future()
@@ -197,7 +200,7 @@ class ShaperClient:
         self._store('joint_states', _stamp(msg), _joint_values(msg, False))
 
     def _on_true_state(self, msg):
-        self._store('true_state', _stamp(msg), _joint_values(msg, True))
+        self._store('true_state', _stamp(msg), _joint_values(msg, True, ('spool',)))
 
     def _on_setpoint(self, msg):
         if not msg.points or list(msg.joint_names) != [graph.SETPOINT_JOINT]:
@@ -239,7 +242,8 @@ class ShaperClient:
             values = common.parse_diagnostic_values(status)
             with self._lock:
                 self.diagnostics[status.name] = {'level': ord(status.level),
-                                                 'message': status.message, **values}
+                                                 'message': status.message,
+                                                 'received': time.monotonic(), **values}
 
     def health(self) -> dict:
         """Counters that tell an overloaded machine (from /diagnostics, 1 Hz): model time
@@ -252,8 +256,13 @@ class ShaperClient:
 
     def shaper_status(self) -> dict:
         """The latest /diagnostics values of the shaper (empty before the first)."""
+        return self.node_status(self.shaper)
+
+    def node_status(self, node: str) -> dict:
+        """The latest /diagnostics values of one of the rig's nodes by full name (e.g.
+        ``self.axis``), with 'level', 'message' and 'received' (time.monotonic() s)."""
         with self._lock:
-            return dict(self.diagnostics.get(self.shaper, {}))
+            return dict(self.diagnostics.get(node, {}))
 
     def shaper_state(self) -> dict:
         """The latest values of the shaper's ~/state (empty before the first)."""
@@ -332,9 +341,15 @@ class ShaperClient:
         response = self._result(future, timeout, 'describe_parameters')
         return {d.name: d for d in response.descriptors}
 
+    def call_async(self, service: str):
+        """Call a Trigger service ('start_move', 'stop', 'identify' of the shaper, 'reset'
+        of the simulated axis) without waiting; returns the rclpy Future of its response."""
+        if service not in self._triggers:
+            raise ValueError(f'service {service!r}: one of {sorted(self._triggers)}')
+        return self._triggers[service].call_async(Trigger.Request())
+
     def _trigger(self, name, timeout):
-        future = self._triggers[name].call_async(Trigger.Request())
-        response = self._result(future, timeout, self._triggers[name].srv_name)
+        response = self._result(self.call_async(name), timeout, self._triggers[name].srv_name)
         return response.success, response.message
 
     def start_move(self, timeout: float = 10.0):

@@ -120,7 +120,8 @@ class AxisSimNode(Node):
             if self.publish_clock else None
         self.create_subscription(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
                                  self._on_command, common.STREAM_QOS)
-        self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset)
+        self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset,
+                            qos_profile=common.SERVICE_QOS)
         self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
                                               self.rejections)
         self._start = None
@@ -249,7 +250,7 @@ class AxisSimNode(Node):
             level, message = common.WARN, (f'model paused {self.drops} times '
                                            f'({self.dropped_s:.3f} s) behind real time')
         values = {'model': self.model, 'model_time_s': state.t, 'link_m': state.x,
-                  'at_end_stop': at_end_stop,
+                  'stroke_m': self.stroke, 'at_end_stop': at_end_stop,
                   'swing_rad': state.theta, 'spool_command': self.command,
                   'commands_received': self.commands_received,
                   'command_age_s': age, 'failsafe_active': self.failsafe_active,

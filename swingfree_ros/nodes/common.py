@@ -34,6 +34,13 @@ LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = STREAM_QOS
+#: services (both ends): ROS's default keeps the last 10 requests and responses, so a
+#: burst of more calls loses some of them unanswered; this depth keeps every call of a
+#: burst until it is taken (requests) or read (responses).
+SERVICE_QUEUE_DEPTH = 100
+SERVICE_QOS = QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -243,7 +250,8 @@ class LaterAnswers:
     def add(self, srv_type, name, handler):
         """Serve ``name`` (resolved as the owning node would); ``handler(request, answer)``."""
         full_name = self._owner.resolve_service_name(name)
-        service = self._inbox.create_service(srv_type, full_name, _never_called)
+        service = self._inbox.create_service(srv_type, full_name, _never_called,
+                                             qos_profile=SERVICE_QOS)
         self._services.append((service, handler))
         return full_name
 

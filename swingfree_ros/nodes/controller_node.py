@@ -96,7 +96,8 @@ class ControllerNode(Node):
                                  common.STREAM_QOS)
         self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_measurement,
                                  common.STREAM_QOS)
-        self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable)
+        self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable,
+                            qos_profile=common.SERVICE_QOS)
         self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
                                               self.rejections)
         self.compute_on_timer = p('compute_on').value == 'timer'
@@ -273,7 +274,8 @@ class ControllerNode(Node):
             level, message = common.OK, 'tracking'
         values = {'enabled': self.user_enabled, 'mode': self.mode,
                   'watchdog_active': self.watchdog_active,
-                  'watchdog_trips': self.watchdog_trips, 'captures': self.captures,
+                  'watchdog_trips': self.watchdog_trips,
+                  'watchdog_timeout_s': self.watchdog_timeout, 'captures': self.captures,
                   'measurement_age_s': age(self.measurement_time),
                   'setpoint_age_s': age(self.setpoint_time),
                   'x_ref_m': self.x_ref if self.x_ref is not None else math.nan,
