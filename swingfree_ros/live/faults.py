@@ -75,9 +75,10 @@ def kill(child):
 
 
 def kill_controller_mid_move(group, client, controller='controller_node', method='zv',
-                             distance=0.3, duration_s=1.8, period_s=1.4, kill_at=0.5):
+                             distance=0.3, duration_s=1.8, period_s=1.4, kill_at=0.3):
     """Kill the controller ``kill_at`` of the way through a move of ``distance`` m from the
-    held position, let the fail-safe stop the link, then start the controller again.
+    held position (by default where a ZV move is fastest), let the fail-safe stop the
+    link, then start the controller again.
 
     Returns the figures (m, s, deg): ``failsafe_s`` from the kill to the spool at the
     fail-safe position, ``stop_distance_m`` the farthest the link got from where it was at
@@ -250,7 +251,7 @@ def restart_shaper(group, client, shaper='shaper_node'):
 
 
 def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', distance=0.3,
-                         duration_s=1.8, period_s=1.4, stop_at=0.5, frozen_s=1.0):
+                         duration_s=1.8, period_s=1.4, stop_at=0.3, frozen_s=1.0):
     """A silent sensor: SIGSTOP the simulated axis ``stop_at`` of the way through a move,
     SIGCONT it ``frozen_s`` later (its model pauses with it: the link is where it was).
 
