@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from swingfree_ros.bench import REPEATS
 from swingfree_ros.identification import estimate_swing, plan_identification_move
 from swingfree_ros.rig import axis_limits, Potentiometers, RigParams
 from swingfree_ros.shaping.time_optimal import rigid_time, time_optimal
@@ -21,7 +22,7 @@ DESCRIPTION = 'identification (fit, closed-loop move) and time-optimal LP solve 
 
 def add_arguments(parser):
     group = parser.add_argument_group('beyond')
-    group.add_argument('--beyond-repeats', type=int, default=5, metavar='N',
+    group.add_argument('--beyond-repeats', type=REPEATS.argument, default=5, metavar='N',
                        help='repeats per identification figure (default 5)')
 
 
