@@ -25,6 +25,7 @@ import tempfile
 
 from swingfree_ros import ros_env
 from swingfree_ros.live import faults
+from swingfree_ros.params import Int
 from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 
@@ -32,19 +33,18 @@ DESCRIPTION = ('node faults on the live graph: controller killed mid-move (fail-
                'restart), a silent axis, shaper and axis restarted')
 START_M = 0.15
 MOVE = {'method': 'zv', 'duration_s': 1.8, 'period_s': 1.4}
-MAX_RUNS = 20
+#: each kill takes about 15 s (a move, the stop, a restart, two swing windows).
+RUNS = Int('runs', 3, '', 'Controller kills.', low=1, high=20)
 
 
 def add_arguments(parser):
     group = parser.add_argument_group('faults')
-    group.add_argument('--faults-runs', type=int, default=3, metavar='N',
-                       help=f'controller kills (default 3, at most {MAX_RUNS})')
+    group.add_argument('--faults-runs', type=RUNS.argument, default=RUNS.default, metavar='N',
+                       help=f'controller kills (default {RUNS.default}, at most {RUNS.high})')
 
 
 def run(args):
-    runs = getattr(args, 'faults_runs', 3)
-    if not 1 <= runs <= MAX_RUNS:
-        raise ValueError(f'--faults-runs must be in [1, {MAX_RUNS}], got {runs}')
+    runs = getattr(args, 'faults_runs', RUNS.default)
     os.environ.update(ros_env.ros_environment(ros_env.allocate_domain_id()))
     priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     if priority:

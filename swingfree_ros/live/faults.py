@@ -81,23 +81,14 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
     link, then start the controller again.
 
     Returns the figures (m, s, deg): ``failsafe_s`` from the kill to the spool at the
-    fail-safe position, ``stop_distance_m`` the farthest the link got from where it was at
-    the kill, ``time_to_rest_s``, ``stroke_margin_m`` (closest approach to an end stop),
-    the swing before the restart and after it settled and ``restart_excited_deg``,
-    ``restart_jump_m`` (how far the link moved from the restart on), what the shaper
-    and the axis report, and ``controller`` (the new child's name).
+    fail-safe position, ``stop_distance_m`` the farthest the link got from where it was
+    at the kill (until the restart), ``time_to_rest_s``, ``stroke_margin_m`` (closest
+    approach to an end stop), the swing before the restart and after it settled and
+    ``restart_excited_deg``, ``restart_jump_m`` (how far the link moved from the restart
+    on), what the shaper and the axis report, and ``controller`` (the new child's name).
     """
-    values = {'method': method, 'target_m': client.target_for(distance),
-              'duration_s': float(duration_s), 'period_s': float(period_s)}
-    ok, reason = client.set_parameters(values)
-    if not ok:
-        raise ValueError(f'move parameters refused: {reason}')
     faults = client.shaper_state().get('faults', 0)
-    client.start_recording()
-    success, message, move = client.start_move(timeout=START_TIMEOUT_S)
-    if not success:
-        client.take_recording()
-        raise ValueError(f'move refused: {message}')
+    move = _recorded_move(client, method, distance, duration_s, period_s)
     _wait_for_progress(client, move, kill_at)
     t_kill = client.now()
     kill(group.child(controller))
@@ -109,15 +100,10 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
     _sleep_until(client, t_kill + REST_S + SWING_WINDOW_S)
     t_restart = client.now()
     restarted = restart(group, controller)
-    _fresh_status(client, client.controller, time.monotonic(), _tracking,
-                  'the restarted controller tracking', START_TIMEOUT_S)
-    t_settled = client.now() + SETTLE_S
-    _sleep_until(client, t_settled + SWING_WINDOW_S)
-    recording = client.take_recording()
+    _, t_settled, recording = _running_again(client, t_restart, 'valve_command')
     truth = recording['true_state']
-    after_kill = truth['t'] >= t_kill
     link_at_kill = float(np.interp(t_kill, truth['t'], truth['link']))
-    stopped = after_kill & (truth['t'] <= t_restart)
+    stopped = (truth['t'] >= t_kill) & (truth['t'] <= t_restart)
     rest = float(np.interp(t_restart, truth['t'], truth['link']))
     omega = axis['omega_n_rad_s']
     before = _swing_deg(truth, t_kill + REST_S, t_restart, omega)
@@ -131,7 +117,7 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
         'failsafe_position': axis['spool_command'],
         'failsafe_s': _settled_time(truth['t'], stopped, np.abs(
             truth['spool'] - axis['spool_command']) > SPOOL_TOLERANCE) - t_kill,
-        'stop_distance_m': float(np.max(np.abs(truth['link'][after_kill] - link_at_kill))),
+        'stop_distance_m': float(np.max(np.abs(truth['link'][stopped] - link_at_kill))),
         'time_to_rest_s': _settled_time(truth['t'], stopped,
                                         np.abs(truth['link'] - rest) > REST_BAND_M) - t_kill,
         'rest_position_m': rest,
@@ -172,15 +158,7 @@ def restart_axis(group, client, axis='axis_sim_node', new_position_m=0.15):
     waiting = client.shaper_state()
     t_restart = client.now()
     restarted = restart(group, axis, {'initial_position_m': float(new_position_m)})
-    _heard_since(client, 'true_state', t_restart)
-    shaper = _fresh_status(client, client.shaper, time.monotonic(),
-                           lambda s: s.get('state') == 'idle', 'the shaper holding again',
-                           START_TIMEOUT_S)
-    _fresh_status(client, client.controller, time.monotonic(), _tracking,
-                  'the controller tracking')
-    t_settled = client.now() + SETTLE_S
-    _sleep_until(client, t_settled + SWING_WINDOW_S)
-    recording = client.take_recording()
+    shaper, t_settled, recording = _running_again(client, t_restart, 'true_state')
     truth, setpoint = recording['true_state'], recording['setpoint']
     new = truth['t'] >= t_restart
     after_kill = np.flatnonzero(setpoint['t'] >= t_kill)
@@ -209,7 +187,7 @@ def restart_shaper(group, client, shaper='shaper_node'):
     hold), ``first_setpoint_m`` of the new shaper and its distance from the measured
     link (``first_setpoint_offset_m``), ``setpoint_offset_m`` (the largest from then on),
     ``link_motion_m`` (the link's largest distance from where it was at the kill), the
-    swing fitted before the kill and after settling (deg) and ``restart_excited_deg``,
+    swing's amplitude before the kill and after settling (deg), ``restart_excited_deg``,
     and ``shaper`` (the new child's name).
     """
     held_before = client.shaper_state().get('held_position_m')
@@ -219,15 +197,7 @@ def restart_shaper(group, client, shaper='shaper_node'):
     kill(group.child(shaper))
     t_restart = client.now()
     restarted = restart(group, shaper)
-    _heard_since(client, 'setpoint', t_restart)
-    state = _fresh_status(client, client.shaper, time.monotonic(),
-                          lambda s: s.get('state') == 'idle', 'the new shaper holding',
-                          START_TIMEOUT_S)
-    _fresh_status(client, client.controller, time.monotonic(), _tracking,
-                  'the controller tracking')
-    t_settled = client.now() + SETTLE_S
-    _sleep_until(client, t_settled + SWING_WINDOW_S)
-    recording = client.take_recording()
+    state, t_settled, recording = _running_again(client, t_restart, 'setpoint')
     truth, setpoint = recording['true_state'], recording['setpoint']
     streamed = setpoint['t'] >= t_restart
     link_then = np.interp(setpoint['t'][streamed], truth['t'], truth['link'])
@@ -263,19 +233,10 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
     setpoint from the link from then on), ``stop_distance_m`` (how far the link went
     from where it was frozen), ``rest_position_m`` and ``watchdog_trips`` (new).
     """
-    values = {'method': method, 'target_m': client.target_for(distance),
-              'duration_s': float(duration_s), 'period_s': float(period_s)}
-    ok, reason = client.set_parameters(values)
-    if not ok:
-        raise ValueError(f'move parameters refused: {reason}')
     faults = client.shaper_state().get('faults', 0)
     trips = client.health()['watchdog_trips']
     timeout = client.get_parameters(['measurement_timeout_s'])['measurement_timeout_s']
-    client.start_recording()
-    success, message, move = client.start_move(timeout=START_TIMEOUT_S)
-    if not success:
-        client.take_recording()
-        raise ValueError(f'move refused: {message}')
+    move = _recorded_move(client, method, distance, duration_s, period_s)
     _wait_for_progress(client, move, stop_at)
     child = group.child(axis)
     t_stop = client.now()
@@ -334,11 +295,36 @@ def _fresh_status(client, node, since, condition, what, timeout=10.0):
     return client.node_status(node)
 
 
-def _heard_since(client, topic, t):
-    """Wait until the client has a message on ``topic`` stamped after ``t`` (a restarted
-    node's: discovering it takes a while on a busy machine)."""
-    client.wait_for(lambda: client.latest.get(topic, (-math.inf,))[0] > t, START_TIMEOUT_S,
-                    f'{topic} from the restarted node')
+def _recorded_move(client, method, distance, duration_s, period_s):
+    """Start recording and a move of ``distance`` m from the held position; its dict."""
+    values = {'method': method, 'target_m': client.target_for(distance),
+              'duration_s': float(duration_s), 'period_s': float(period_s)}
+    ok, reason = client.set_parameters(values)
+    if not ok:
+        raise ValueError(f'move parameters refused: {reason}')
+    client.start_recording()
+    success, message, move = client.start_move(timeout=START_TIMEOUT_S)
+    if not success:
+        client.take_recording()
+        raise ValueError(f'move refused: {message}')
+    return move
+
+
+def _running_again(client, t_restart, topic):
+    """After a node was started again at ``t_restart`` (client clock): wait until the
+    client hears it on ``topic`` (discovering a new node takes a while on a busy
+    machine), the shaper holds and the controller tracks, then for SETTLE_S and a swing
+    window.  Returns (the shaper's status, the time it settled, the recording)."""
+    since = time.monotonic()
+    client.wait_for(lambda: client.latest.get(topic, (-math.inf,))[0] > t_restart,
+                    START_TIMEOUT_S, f'{topic} from the restarted node')
+    shaper = _fresh_status(client, client.shaper, since, lambda s: s.get('state') == 'idle',
+                           'the shaper holding', START_TIMEOUT_S)
+    _fresh_status(client, client.controller, since, _tracking, 'the controller tracking',
+                  START_TIMEOUT_S)
+    t_settled = client.now() + SETTLE_S
+    _sleep_until(client, t_settled + SWING_WINDOW_S)
+    return shaper, t_settled, client.take_recording()
 
 
 def _wait_for_progress(client, move, fraction):
