@@ -349,7 +349,11 @@ class ShaperClient:
         return self._triggers[service].call_async(Trigger.Request())
 
     def _trigger(self, name, timeout):
-        response = self._result(self.call_async(name), timeout, self._triggers[name].srv_name)
+        # a request sent before the server is discovered (a node just restarted) is lost
+        client = self._triggers[name]
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f'service {client.srv_name} not available')
+        response = self._result(self.call_async(name), timeout, client.srv_name)
         return response.success, response.message
 
     def start_move(self, timeout: float = 10.0):
