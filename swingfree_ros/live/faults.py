@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from swingfree_ros.metrics import excited_swing, state_amplitude
-from swingfree_ros.process_group import write_overrides
+from swingfree_ros.process_group import check_params_file, write_overrides
 
 RECORD = ('joint_states', 'true_state', 'setpoint', 'valve_command')
 #: the free swing is fitted over two swing periods of the rig (1.4 s).
@@ -63,7 +63,8 @@ def restart(group, name, overrides=None):
     new_name = f'{node}{_RESTART}{count}'
     argv = list(group.child(name).argv)
     if overrides:
-        path = write_overrides(group.log_dir / f'{new_name}.overrides.yaml', node, overrides)
+        path = check_params_file(write_overrides(group.log_dir / f'{new_name}.overrides.yaml',
+                                                 node, overrides))
         argv += ['--params-file', str(path)]
     return group.start(new_name, argv)
 
