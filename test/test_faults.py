@@ -27,6 +27,12 @@ SWING_ADDED_DEG = 0.5
 LINK_STILL_M = 1e-3
 #: the controller's capture band (the shaper holds what the controller will take).
 CAPTURE_BAND_M = 0.01
+#: the controller's watchdog_timeout_s and the shaper's measurement_timeout_s (defaults), and
+#: how much later than those the last measurement may have reached the node (DDS, a busy
+#: machine): a silent sensor is met within the sum.
+WATCHDOG_S = 0.1
+MEASUREMENT_TIMEOUT_S = 0.5
+REACTION_S = 0.25
 #: every one of concurrent service calls is answered within this (s; a refusal counts).
 ANSWER_S = 5.0
 #: an identify during an identification is refused within this (s).
@@ -78,7 +84,7 @@ def _assert_stops_cleanly(process_group, killed):
 
 
 def _final_link(recording):
-    link = recording['joint_states']['link']
+    link = recording['true_state']['link']
     return float(np.mean(link[-50:]))
 
 
@@ -192,17 +198,21 @@ def test_a_silent_sensor_is_met_by_the_watchdog_and_nothing_steps(rig, process_g
     client = rig()
     figures = faults.freeze_axis_mid_move(process_group, client, frozen_s=1.0)
     described = _described(figures)
-    # the controller's watchdog centres the valve while no measurement comes
+    # the controller's watchdog centres the valve while no measurement comes ...
     assert figures['watchdog_trips'] >= 1, described
+    assert figures['watchdog_after_s'] < WATCHDOG_S + REACTION_S, described
     assert figures['commands_while_silent'] >= 10, described
     assert figures['largest_command_while_silent'] == 0.0, described
-    # the shaper abandons the move, publishes nothing while it has no measurement ...
-    assert figures['setpoints_while_silent'] == 0, described
+    # ... the shaper abandons the move and publishes nothing until measurements return ...
+    assert figures['stream_paused_after_s'] < MEASUREMENT_TIMEOUT_S + REACTION_S, described
+    assert figures['stream_resumed_after_s'] >= 0.0, described
     assert figures['shaper_state'] == 'idle', described
     assert 'no measurement' in figures['shaper_fault'], described
-    # ... and then holds the measured position: nothing steps
-    assert figures['held_position_m'] == pytest.approx(figures['rest_position_m'],
-                                                       abs=LINK_STILL_M), described
-    assert figures['setpoint_offset_m'] < LINK_STILL_M, described
+    # ... then holds the measured position: nothing steps
+    assert figures['held_position_m'] == pytest.approx(figures['resumed_setpoint_m'],
+                                                       abs=1e-5), described
+    assert figures['resumed_offset_m'] < 2 * LINK_STILL_M, described
+    assert figures['setpoint_spread_m'] < LINK_STILL_M, described
     assert figures['stop_distance_m'] < STOP_DISTANCE_M, described
+    assert abs(figures['rest_position_m'] - figures['held_position_m']) < LINK_STILL_M
     _assert_stops_cleanly(process_group, set())

@@ -116,12 +116,15 @@ def _print(result):
               f'{k["restart_excited_deg"]:>11.3f} {k["swing_change_deg"]:>+10.3f}')
     print(f'    shaper after the kill: {first["shaper_state"]} ({first["shaper_fault"]})')
     s = result['silent_axis']
-    print(f'axis silent (SIGSTOP) {s["frozen_s"]:.2f} s mid-move: {s["watchdog_trips"]} '
-          f'watchdog trip(s), {s["commands_while_silent"]} commands while silent (largest '
-          f'|u| {s["largest_command_while_silent"]:g}), {s["setpoints_while_silent"]} '
-          f'setpoints; link stopped within {1e3 * s["stop_distance_m"]:.2f} mm; then held '
-          f'at {s["held_position_m"]:.4f} m, setpoints within '
-          f'{1e3 * s["setpoint_offset_m"]:.2f} mm of the link ({s["shaper_fault"]})')
+    print(f'axis silent (SIGSTOP) {s["frozen_s"]:.2f} s mid-move: watchdog after '
+          f'{1e3 * s["watchdog_after_s"]:.0f} ms ({s["watchdog_trips"]} trip), then '
+          f'{s["commands_while_silent"]} commands, largest |u| '
+          f'{s["largest_command_while_silent"]:g}; setpoint stream paused '
+          f'{1e3 * s["stream_paused_after_s"]:.0f} ms after the stop, resumed '
+          f'{1e3 * s["stream_resumed_after_s"]:.0f} ms after SIGCONT at '
+          f'{s["resumed_setpoint_m"]:.4f} m ({1e3 * s["resumed_offset_m"]:.2f} mm from the '
+          f'link, then moved {1e3 * s["setpoint_spread_m"]:.2f} mm); link stopped within '
+          f'{1e3 * s["stop_distance_m"]:.2f} mm ({s["shaper_fault"]})')
     r = result['shaper_restart']
     print(f'shaper restarted while holding {r["held_before_m"]:.4f} m: first setpoint '
           f'{r["first_setpoint_m"]:.4f} m ({1e3 * r["first_setpoint_offset_m"]:.2f} mm from '

@@ -34,7 +34,8 @@ import numpy as np
 from swingfree_ros.metrics import excited_swing, state_amplitude
 from swingfree_ros.process_group import check_params_file, write_overrides
 
-RECORD = ('joint_states', 'true_state', 'setpoint', 'valve_command')
+#: what the scenarios record (each servo-rate topic costs the recording process CPU).
+RECORD = ('true_state', 'setpoint', 'valve_command')
 #: the free swing is fitted over two swing periods of the rig (1.4 s).
 SWING_WINDOW_S = 2.8
 #: the link is taken as stopped this long after a kill before the swing window starts.
@@ -47,8 +48,6 @@ SPOOL_TOLERANCE = 0.002
 REST_BAND_M = 5e-4
 #: a fault meant for a point of a move is not made when the client sees it this late (s).
 LATE_S = 0.2
-#: commands and setpoints are counted from this long after a watchdog or timeout is due.
-WATCHDOG_MARGIN_S = 0.1
 #: a restarted node is given this long to come up, and a first plan this long (a busy
 #: machine starts Python slowly, and a planning worker's first job builds its caches).
 START_TIMEOUT_S = 90.0
@@ -226,17 +225,18 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
     """A silent sensor: SIGSTOP the simulated axis ``stop_at`` of the way through a move,
     SIGCONT it ``frozen_s`` later (its model pauses with it: the link is where it was).
 
-    Returns the figures: ``commands_while_silent`` and ``largest_command_while_silent``
-    (the controller's commands from its watchdog timeout on), ``setpoints_while_silent``
-    (published from the shaper's measurement timeout on), the shaper's state and
-    ``shaper_fault`` after, ``held_position_m``, ``resumed_setpoint_m`` (the first
-    setpoint after the silence) and ``setpoint_offset_m`` (the largest distance of a
-    setpoint from the link from then on), ``stop_distance_m`` (how far the link went
-    from where it was frozen), ``rest_position_m`` and ``watchdog_trips`` (new).
+    Returns the figures: ``watchdog_after_s`` (from the stop to the controller's first
+    command 0), ``commands_while_silent`` and ``largest_command_while_silent`` (from then
+    until SIGCONT), ``stream_paused_after_s`` (from the stop to the shaper's last setpoint
+    before its stream pauses) and ``stream_resumed_after_s`` (from SIGCONT to its first
+    setpoint after), the shaper's state and ``shaper_fault``, ``held_position_m``,
+    ``resumed_setpoint_m`` and its distance from the link then (``resumed_offset_m``),
+    ``setpoint_spread_m`` (how far the setpoints moved from then on), ``stop_distance_m``
+    (how far the link went from where it was frozen), ``rest_position_m`` and
+    ``watchdog_trips`` (new ones).
     """
     faults = client.shaper_state().get('faults', 0)
     trips = client.health()['watchdog_trips']
-    timeout = client.get_parameters(['measurement_timeout_s'])['measurement_timeout_s']
     move = _recorded_move(client, method, distance, duration_s, period_s)
     _wait_for_progress(client, move, stop_at)
     child = group.child(axis)
@@ -251,29 +251,32 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
                     and client.shaper_state().get('state') == 'idle', 10.0,
                     'the shaper holding again')
     shaper = client.shaper_state()
-    controller = _fresh_status(client, client.controller, time.monotonic(), _tracking,
-                               'the controller tracking again')
+    _fresh_status(client, client.controller, time.monotonic(), _tracking,
+                  'the controller tracking again')
     _sleep_until(client, client.now() + SETTLE_S + REST_S)
     recording = client.take_recording()
     truth, setpoint, commands = (recording[topic] for topic in
                                  ('true_state', 'setpoint', 'valve_command'))
     frozen_at = float(np.interp(t_stop, truth['t'], truth['link']))
-    silent = (commands['t'] > t_stop + controller['watchdog_timeout_s']
-              + WATCHDOG_MARGIN_S) & (commands['t'] < t_cont)
-    resumed = setpoint['t'] > t_cont
-    link_then = np.interp(setpoint['t'][resumed], truth['t'], truth['link'])
+    zero = np.flatnonzero((commands['t'] >= t_stop) & (commands['u'] == 0.0))[0]
+    silent = (commands['t'] >= commands['t'][zero]) & (commands['t'] < t_cont)
+    after_stop = np.flatnonzero(setpoint['t'] >= t_stop)
+    pause = int(np.argmax(np.diff(setpoint['t'][after_stop])))
+    resumed = after_stop[pause + 1:]
+    back = truth['t'] >= t_cont
     return {
         'frozen_s': t_cont - t_stop, 'link_at_stop_m': frozen_at,
+        'watchdog_after_s': float(commands['t'][zero] - t_stop),
         'commands_while_silent': int(np.count_nonzero(silent)),
-        'largest_command_while_silent': float(np.max(np.abs(commands['u'][silent]),
-                                                     initial=0.0)),
-        'setpoints_while_silent': int(np.count_nonzero(
-            (setpoint['t'] > t_stop + timeout + WATCHDOG_MARGIN_S)
-            & (setpoint['t'] < t_cont))),
+        'largest_command_while_silent': float(np.max(np.abs(commands['u'][silent]))),
+        'stream_paused_after_s': float(setpoint['t'][after_stop[pause]] - t_stop),
+        'stream_resumed_after_s': float(setpoint['t'][resumed[0]] - t_cont),
         'shaper_state': shaper.get('state'), 'shaper_fault': shaper.get('last_fault'),
         'held_position_m': shaper.get('held_position_m'),
-        'resumed_setpoint_m': float(setpoint['position'][resumed][0]),
-        'setpoint_offset_m': float(np.max(np.abs(setpoint['position'][resumed] - link_then))),
+        'resumed_setpoint_m': float(setpoint['position'][resumed[0]]),
+        'resumed_offset_m': float(abs(setpoint['position'][resumed[0]] - np.interp(
+            setpoint['t'][resumed[0]], truth['t'][back], truth['link'][back]))),
+        'setpoint_spread_m': float(np.ptp(setpoint['position'][resumed])),
         'stop_distance_m': float(np.max(np.abs(truth['link'][truth['t'] >= t_stop]
                                                - frozen_at))),
         'rest_position_m': float(truth['link'][-1]),
