@@ -245,8 +245,8 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
     try:
         _sleep_until(client, t_stop + frozen_s)
     finally:
+        t_cont = client.now()       # before SIGCONT: the axis may run before this process
         os.kill(child.pid, signal.SIGCONT)
-    t_cont = client.now()
     client.wait_for(lambda: client.shaper_state().get('faults', 0) > faults
                     and client.shaper_state().get('state') == 'idle', 10.0,
                     'the shaper holding again')
