@@ -2,12 +2,15 @@
 # Used by launch/swingfree_launch.py (ros2 launch) and `swingfree bringup`.
 # Units are in the parameter names; each node describes its parameters
 # (`ros2 param describe <node> <name>`).
+# The node sections are keyed `/**/<node>` so that they apply under any namespace
+# (`-r __ns:=/crane_a`, the launch file's namespace:=): rcl matches a section by the
+# node's fully qualified name, and a plain `shaper_node:` key matches /shaper_node only.
 
 /**:
   ros__parameters:
     servo_rate_hz: 500.0          # shared by the shaper, controller and simulated axis
 
-axis_sim_node:
+/**/axis_sim_node:
   ros__parameters:
     rig_file: ''                  # '' = config/rig_default.yaml
     model: full                   # full | linear | quasi_static
@@ -19,7 +22,7 @@ axis_sim_node:
     seed: 0
     publish_clock: false
 
-controller_node:
+/**/controller_node:
   ros__parameters:
     watchdog_timeout_s: 0.1         # loop gaps of tens of ms occur on a loaded 2-core machine
     enabled: true
@@ -34,9 +37,9 @@ controller_node:
     overlap_band: 0.005
     enable_ramp_s: 0.2
 
-shaper_node:
+/**/shaper_node:
   ros__parameters:
-    # The next move (set with `ros2 param set`, then call /shaper/start_move):
+    # The next move (set with `ros2 param set`, then call shaper_node/start_move):
     method: ramp_cycloid          # `swingfree methods` lists them
     target_m: 0.45                # absolute link target (m)
     duration_s: 1.8               # total move time incl. shaper/smoothing (s)
@@ -56,7 +59,7 @@ shaper_node:
     max_position_m: 0.6
     max_velocity_m_s: 0.45
     max_acceleration_m_s2: 0.0
-    # /shaper/identify: after the fit, cancel the excited swing, measure what is left over
+    # shaper_node/identify: after the fit, cancel the excited swing, measure what is left over
     # identification_cancel_record_periods periods and cancel again while it is above the
     # threshold, at most identification_cancel_passes moves in all.
     identification_cancel_threshold_deg: 0.1
@@ -64,7 +67,7 @@ shaper_node:
     identification_cancel_record_periods: 1.5
     identification_compensate_lag: true   # cancel from when the link really moves
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     bag_dir: ''                   # '' = bags/swingfree_<UTC time> under the working directory
     storage: mcap                 # mcap | sqlite3

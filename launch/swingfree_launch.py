@@ -2,6 +2,11 @@
 
     ros2 launch swingfree_ros swingfree_launch.py
     ros2 launch swingfree_ros swingfree_launch.py params_file:=/path/my.yaml loopback:=false
+    ros2 launch swingfree_ros swingfree_launch.py namespace:=/crane_a
+
+``namespace:=`` runs the whole rig under that namespace (every node's topics and
+services are relative, so two rigs share a domain); the parameter file's node sections
+are keyed ``/**/<node>`` so that they apply there too.
 
 ``loopback:=true`` (default) keeps DDS on this machine exactly like `swingfree bringup`
 (discovery range LOCALHOST, the package's Fast DDS loopback profile); pass
@@ -13,10 +18,10 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, GroupAction, SetEnvironmentVariable
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
+from launch_ros.actions import Node, PushRosNamespace
 
 PACKAGE = 'swingfree_ros'
 # Console scripts of setup.py, installed to lib/swingfree_ros/; the same set as
@@ -32,6 +37,9 @@ def generate_launch_description():
         DeclareLaunchArgument('params_file',
                               default_value=os.path.join(share, 'config', 'swingfree.yaml'),
                               description='ROS parameter file of every node'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='ROS namespace of the rig, e.g. /crane_a '
+                                          '(empty: the root namespace)'),
         DeclareLaunchArgument('loopback', default_value='true',
                               description='keep all DDS traffic on 127.0.0.1 / shared memory'),
         SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST', condition=loopback),
@@ -40,7 +48,9 @@ def generate_launch_description():
                                os.path.join(share, 'config', 'fastdds_loopback.xml'),
                                condition=loopback),
     ]
+    rig = [PushRosNamespace(LaunchConfiguration('namespace'))]
     for name in NODES:
-        actions.append(Node(package=PACKAGE, executable=name, name=name, output='screen',
-                            emulate_tty=True, parameters=[params_file]))
+        rig.append(Node(package=PACKAGE, executable=name, name=name, output='screen',
+                        emulate_tty=True, parameters=[params_file]))
+    actions.append(GroupAction(rig))
     return LaunchDescription(actions)

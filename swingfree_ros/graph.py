@@ -87,6 +87,15 @@ def resolve(name, namespace='/', node=None):
     return f'{prefix}/{name}'
 
 
+def parameter_section(node):
+    """The key of ``node``'s section in a parameter file, for the node under any namespace.
+
+    rcl matches a section by the node's fully qualified name: a plain ``shaper_node:`` key
+    applies to ``/shaper_node`` only, ``/**/shaper_node:`` to every node of that name.
+    """
+    return f'/**/{node}'
+
+
 def recorded_names():
     """The recorded topics as names relative to the rig's namespace (a node's private
     names under its node name), e.g. for the recorder's ``topics`` parameter."""

@@ -3,7 +3,8 @@
 The bring-up command, the demo, the end-to-end tests and the benchmarks all
 start nodes through this module, so they run the same way everywhere: one
 ``python -m swingfree_ros.nodes.<node> --ros-args --params-file ...`` process
-per node, the loopback ROS environment of ros_env, one log file per node.
+per node, the loopback ROS environment of ros_env, one log file per node, the
+rig's namespace given to every node (``-r __ns:=...``).
 Only processes started here are ever signalled, and only by their PID.
 """
 import os
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import yaml
 
+from swingfree_ros import graph
 from swingfree_ros.paths import config_path
 
 
@@ -40,11 +42,15 @@ def default_params_file() -> Path:
     return config_path('swingfree.yaml')
 
 
-def node_command(spec: NodeSpec, params_files=(), python=None) -> list:
-    """argv of one node process with the given parameter files (later files win)."""
+def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
+    """argv of one node process with the given parameter files (later files win), in
+    ``namespace`` (ValueError for a name ROS would refuse)."""
     argv = [python or sys.executable, '-m', spec.module, '--ros-args']
     for path in params_files:
         argv += ['--params-file', str(path)]
+    namespace = graph.normalize_namespace(namespace)
+    if namespace != '/':
+        argv += ['-r', f'__ns:={namespace}']
     return argv
 
 
@@ -53,10 +59,12 @@ def write_overrides(path, node_name: str, overrides: dict) -> Path:
 
     ``-p name:=value`` would not do: rcl stores it under the ``/**`` wildcard, and a
     node-specific entry in the main parameter file beats the wildcard.  A second
-    file with a node-specific section, given after the first, does win.
+    file with a node-specific section, given after the first, does win; it is keyed
+    for the node under any namespace (graph.parameter_section).
     """
     path = Path(path)
-    path.write_text(yaml.safe_dump({node_name: {'ros__parameters': dict(overrides)}}))
+    path.write_text(yaml.safe_dump({graph.parameter_section(node_name):
+                                    {'ros__parameters': dict(overrides)}}))
     return path
 
 
@@ -115,14 +123,16 @@ class ProcessGroup:
                                  f'(needs root or CAP_SYS_NICE): {error}') from error
         return child
 
-    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:
-        """Start a node process; ``overrides`` {param: value} beat ``params_file``."""
+    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None,
+                   namespace='/') -> Child:
+        """Start a node process in ``namespace``; ``overrides`` {param: value} beat
+        ``params_file``."""
         name = name or spec.name
         files = [params_file] if params_file is not None else []
         if overrides:
             files.append(write_overrides(self.log_dir / f'{name}.overrides.yaml', spec.name,
                                          overrides))
-        return self.start(name, node_command(spec, files))
+        return self.start(name, node_command(spec, files, namespace=namespace))
 
     def child(self, name: str) -> Child:
         for child in self.children:
@@ -177,8 +187,10 @@ class ProcessGroup:
         return False
 
 
-def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None) -> list:
-    """Start the graph's nodes (default GRAPH_NODES) with one parameter file.
+def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None,
+                namespace='/') -> list:
+    """Start the graph's nodes (default GRAPH_NODES) with one parameter file, all in the
+    rig's ``namespace`` (one rig per group: the children are named after their nodes).
 
     ``overrides``: {param: value} for every node (e.g. servo_rate_hz) or
     {node name: {param: value}} for one node; both may be mixed.
@@ -195,7 +207,7 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     children = []
     for spec in nodes:
         values = {**shared, **overrides.get(spec.name, {})}
-        children.append(group.start_node(spec, params_file, values))
+        children.append(group.start_node(spec, params_file, values, namespace=namespace))
     return children
 
 

@@ -15,10 +15,13 @@ import sys
 import pytest
 import yaml
 
+from swingfree_ros.graph import parameter_section
 from swingfree_ros.paths import config_path
 from swingfree_ros.process_group import GRAPH_NODES
 
 CONFIG = config_path('swingfree.yaml')
+#: section key -> node name: every node section is keyed to apply under any namespace.
+SECTIONS = {parameter_section(spec.name): spec.name for spec in GRAPH_NODES}
 # rclpy Parameter.Type names by the Python type a YAML scalar/list loads as (bool before
 # int: bool is an int subclass).
 YAML_TYPES = ((bool, 'BOOL'), (int, 'INTEGER'), (float, 'DOUBLE'), (str, 'STRING'))
@@ -98,8 +101,9 @@ def test_the_loader_refuses_duplicate_keys():
 
 
 def test_config_has_only_graph_nodes_and_ros_parameters(config):
-    unknown = set(config) - {'/**'} - {spec.name for spec in GRAPH_NODES}
-    assert not unknown, f'sections no graph node reads: {sorted(unknown)}'
+    unknown = set(config) - {'/**'} - set(SECTIONS)
+    assert not unknown, (f'sections no graph node reads under every namespace: '
+                         f'{sorted(unknown)}; key them {sorted(SECTIONS)}')
     for section, body in config.items():
         assert list(body) == ['ros__parameters'], f'{section}: {list(body)}'
 
@@ -114,7 +118,7 @@ def test_the_declared_parameters_are_found(declared):
 
 @pytest.mark.parametrize('node', [spec.name for spec in GRAPH_NODES])
 def test_every_key_of_a_node_is_declared_by_it_with_that_type(config, declared, node):
-    keys = config.get(node, {}).get('ros__parameters', {})
+    keys = config.get(parameter_section(node), {}).get('ros__parameters', {})
     undeclared = sorted(set(keys) - set(declared[node]))
     assert not undeclared, f'{node}: not declared by the node: {undeclared}'
     wrong = {k: (yaml_type(v), declared[node][k]) for k, v in keys.items()

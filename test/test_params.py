@@ -8,6 +8,7 @@ import yaml
 
 from swingfree_ros.cli.cmd_params import document
 from swingfree_ros.control import ControllerGains, GAINS
+from swingfree_ros.graph import parameter_section
 from swingfree_ros.identification import CANCEL_POLICY, CancelPolicy
 from swingfree_ros.nodes.parameters import NODE_TABLES, SHAPER_NODE
 from swingfree_ros.params import (
@@ -126,9 +127,11 @@ def test_every_default_in_the_parameter_file_is_the_schema_default():
     """config/swingfree.yaml is written by hand (its comments explain the choices); every
     value in it must be the declared default, of the declared type, and valid."""
     config = yaml.safe_load(config_path('swingfree.yaml').read_text())
+    sections = {parameter_section(name): name for name in NODE_TABLES}
     for section, body in config.items():
         values = body['ros__parameters']
-        tables = list(NODE_TABLES.values()) if section == '/**' else [NODE_TABLES[section]]
+        tables = list(NODE_TABLES.values()) if section == '/**' else \
+            [NODE_TABLES[sections[section]]]
         for name, value in values.items():
             owners = [table for table in tables if name in table]
             assert owners, f'{section}: {name} is in no node table'

@@ -131,9 +131,13 @@ def test_node_command_and_overrides_file(tmp_path):
     argv = node_command(NodeSpec('x', 'pkg.mod'), ['/p.yaml', '/q.yaml'], python='py')
     assert argv == ['py', '-m', 'pkg.mod', '--ros-args', '--params-file', '/p.yaml',
                     '--params-file', '/q.yaml']
+    assert node_command(NodeSpec('x', 'pkg.mod'), [], python='py', namespace='crane_a/') == \
+        ['py', '-m', 'pkg.mod', '--ros-args', '-r', '__ns:=/crane_a']
+    with pytest.raises(ValueError, match='invalid namespace'):
+        node_command(NodeSpec('x', 'pkg.mod'), [], namespace='/crane a')
     path = write_overrides(tmp_path / 'o.yaml', 'x', {'rate': 500.0, 'on': True})
-    assert yaml.safe_load(path.read_text()) == {'x': {'ros__parameters': {'rate': 500.0,
-                                                                          'on': True}}}
+    assert yaml.safe_load(path.read_text()) == {'/**/x': {'ros__parameters': {'rate': 500.0,
+                                                                              'on': True}}}
 
 
 _TALKER = textwrap.dedent('''

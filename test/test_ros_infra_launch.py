@@ -1,9 +1,14 @@
 """The launch file (launch/launch_ros are not installable here): its nodes must be
 process_group.GRAPH_NODES (what `swingfree bringup` starts), each a console script of
-setup.py pointing at an existing node module with main()."""
+setup.py pointing at an existing node module with main(); run against stand-ins of the
+launch classes, its description puts every node under the ``namespace`` argument."""
 import ast
 import importlib.util
+import sys
+import types
 from pathlib import Path
+
+import pytest
 
 from swingfree_ros.process_group import GRAPH_NODES
 
@@ -60,3 +65,74 @@ def test_bringup_starts_the_same_nodes_as_the_launch_file():
     assert set(_launch_nodes()) == {spec.name for spec in GRAPH_NODES}
     for spec in GRAPH_NODES:
         assert spec.module == f'swingfree_ros.nodes.{spec.name}'
+
+
+class _Recorded:
+    """A stand-in for a launch/launch_ros class: it keeps what it was built with."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+    def __eq__(self, other):
+        return type(self) is type(other) and (self.args, self.kwargs) == \
+            (other.args, other.kwargs)
+
+    def __repr__(self):
+        return f'{type(self).__name__}{self.args}{self.kwargs}'
+
+
+class _StandInModule(types.ModuleType):
+    """A module whose every attribute is a _Recorded subclass of that name (one per name)."""
+
+    def __getattr__(self, name):
+        if name.startswith('__'):
+            raise AttributeError(name)
+        cls = type(name, (_Recorded,), {})
+        setattr(self, name, cls)
+        return cls
+
+
+@pytest.fixture
+def launch_description(monkeypatch):
+    """generate_launch_description() of the real file, run against stand-in launch modules."""
+    modules = {name: _StandInModule(name) for name in (
+        'launch', 'launch.actions', 'launch.conditions', 'launch.substitutions', 'launch_ros',
+        'launch_ros.actions', 'ament_index_python', 'ament_index_python.packages')}
+    modules['ament_index_python.packages'].get_package_share_directory = \
+        lambda package: f'/share/{package}'
+    for name, module in modules.items():
+        monkeypatch.setitem(sys.modules, name, module)
+    spec = importlib.util.spec_from_file_location(
+        'swingfree_launch_under_test', ROOT / 'launch' / 'swingfree_launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.generate_launch_description(), modules
+
+
+def _kind(action):
+    return type(action).__name__
+
+
+def test_the_launch_description_runs_every_node_in_the_namespace_argument(launch_description):
+    description, modules = launch_description
+    (actions,) = description.args
+    configuration = modules['launch.substitutions'].LaunchConfiguration
+    declared = {a.args[0]: a.kwargs['default_value'] for a in actions
+                if _kind(a) == 'DeclareLaunchArgument'}
+    assert declared['namespace'] == ''      # the root namespace unless given
+    assert declared['params_file'] == '/share/swingfree_ros/config/swingfree.yaml'
+    assert not [a for a in actions if _kind(a) == 'Node'], 'a node outside the rig group'
+    groups = [a for a in actions if _kind(a) == 'GroupAction']
+    assert len(groups) == 1
+    (rig,) = groups[0].args
+    # PushRosNamespace first: it applies to the actions after it, up to the group's end.
+    assert _kind(rig[0]) == 'PushRosNamespace'
+    assert rig[0].args == (configuration('namespace'),)
+    nodes = rig[1:]
+    assert all(_kind(n) == 'Node' for n in nodes)
+    assert [n.kwargs['name'] for n in nodes] == [spec.name for spec in GRAPH_NODES]
+    for node in nodes:
+        assert node.kwargs['package'] == 'swingfree_ros'
+        assert node.kwargs['executable'] == node.kwargs['name']
+        assert node.kwargs['parameters'] == [configuration('params_file')]
+        assert 'namespace' not in node.kwargs    # an absolute one would escape the push

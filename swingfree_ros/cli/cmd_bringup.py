@@ -12,7 +12,7 @@ import signal
 import time
 from pathlib import Path
 
-from swingfree_ros import ros_env
+from swingfree_ros import graph, ros_env
 from swingfree_ros.process_group import default_params_file, describe_exit, GRAPH_NODES, \
     ProcessGroup, start_graph
 
@@ -32,6 +32,9 @@ def register(subparsers):
                              'subdirectory swingfree_bringup_<time>)')
     parser.add_argument('--domain-id', type=int, default=None, metavar='N',
                         help='ROS_DOMAIN_ID (default: a free private one)')
+    parser.add_argument('--namespace', default='/', metavar='NS',
+                        help='run the rig under this ROS namespace, e.g. /crane_a (every '
+                             'topic and service then resolves under it; default: /)')
     parser.add_argument('--nodes', default=','.join(names), metavar='LIST',
                         help=f'comma-separated nodes to start (default: {",".join(names)})')
     parser.add_argument('--duration', type=float, default=None, metavar='S',
@@ -61,6 +64,10 @@ def _default_log_dir():
 
 def _run(args):
     nodes = _select_nodes(args.nodes)
+    try:
+        namespace = graph.normalize_namespace(args.namespace)
+    except ValueError as error:
+        raise ValueError(f'--namespace: {error}') from None
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
     if not 0 <= args.rt_priority <= 99:
@@ -85,8 +92,8 @@ def _run(args):
     group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
     failed = None
     try:
-        children = start_graph(group, params, nodes, overrides)
-        _report_start(args, domain_id, params, log_dir, children)
+        children = start_graph(group, params, nodes, overrides, namespace)
+        _report_start(args, domain_id, namespace, params, log_dir, children)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while stop['signal'] is None and (deadline is None or time.monotonic() < deadline):
             exited = group.exited()
@@ -102,15 +109,17 @@ def _run(args):
     return 1 if failed or any(code != 0 for code in codes.values()) else 0
 
 
-def _report_start(args, domain_id, params, log_dir, children):
+def _report_start(args, domain_id, namespace, params, log_dir, children):
     if args.json:
-        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'params': str(params),
+        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'namespace': namespace,
+                          'params': str(params),
                           'log_dir': str(log_dir),
                           'nodes': {c.name: {'pid': c.pid, 'log': str(c.log_path)}
                                     for c in children}}), flush=True)
         return
     print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
           f'{ros_env.PROFILE_FILE})')
+    print(f'namespace: {namespace}')
     print(f'parameters: {params}')
     for child in children:
         print(f'  {child.name:<16} pid {child.pid:<8} log {child.log_path}')
