@@ -3,6 +3,8 @@
 All DDS traffic must stay on loopback (docs/design.md §7): discovery range
 LOCALHOST, Fast DDS with the loopback/shared-memory profile, and a private
 ROS_DOMAIN_ID so that parallel test runs and bring-ups never see each other.
+Nodes spread over the computers of a rig use the LAN settings instead
+(:func:`lan_environment`, docs/ros.md).
 """
 import fcntl
 import os
@@ -79,19 +81,38 @@ def validate_domain_id(domain_id: int) -> int:
     return domain_id
 
 
+#: Set for every node process, on loopback or a LAN.
+_PROCESS_VARIABLES = {
+    'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
+    # Logs flushed line by line so a crash or SIGKILL keeps the last lines.
+    'RCUTILS_LOGGING_BUFFERED_STREAM': '0',
+    'PYTHONUNBUFFERED': '1',
+}
+
+
 def ros_variables(domain_id: int) -> dict:
     """The ROS/DDS variables alone (for printing or a launch file)."""
     return {
         'ROS_DOMAIN_ID': str(validate_domain_id(domain_id)),
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
         # Fast DDS 2.x (Jazzy) reads the first name, 3.x the second.
         'FASTRTPS_DEFAULT_PROFILES_FILE': str(config_path(PROFILE_FILE)),
         'FASTDDS_DEFAULT_PROFILES_FILE': str(config_path(PROFILE_FILE)),
-        # Logs flushed line by line so a crash or SIGKILL keeps the last lines.
-        'RCUTILS_LOGGING_BUFFERED_STREAM': '0',
-        'PYTHONUNBUFFERED': '1',
+        **_PROCESS_VARIABLES,
     }
+
+
+#: Variables that change how far discovery reaches; both environments set their own.
+_DISCOVERY_VARIABLES = ('ROS_STATIC_PEERS', 'ROS_DISCOVERY_SERVER', 'ROS_LOCALHOST_ONLY',
+                        'ROS_SUPER_CLIENT', 'FASTDDS_BUILTIN_TRANSPORTS',
+                        'FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def _without_discovery_variables(base):
+    env = dict(os.environ if base is None else base)
+    for name in _DISCOVERY_VARIABLES:
+        env.pop(name, None)
+    return env
 
 
 def ros_environment(domain_id: int, base: dict = None) -> dict:
@@ -100,9 +121,25 @@ def ros_environment(domain_id: int, base: dict = None) -> dict:
     Variables that could widen discovery (static peers, discovery server,
     ROS_LOCALHOST_ONLY from older distributions) are removed.
     """
-    env = dict(os.environ if base is None else base)
-    for name in ('ROS_STATIC_PEERS', 'ROS_DISCOVERY_SERVER', 'ROS_LOCALHOST_ONLY',
-                 'ROS_SUPER_CLIENT', 'FASTDDS_BUILTIN_TRANSPORTS'):
-        env.pop(name, None)
+    env = _without_discovery_variables(base)
     env.update(ros_variables(domain_id))
+    return env
+
+
+def lan_variables(domain_id: int) -> dict:
+    """The ROS/DDS variables of a rig whose nodes run on several computers of one LAN:
+    the same private domain id on each, standard discovery on the subnet (the ROS
+    default), Fast DDS with its builtin transports (no loopback profile)."""
+    return {
+        'ROS_DOMAIN_ID': str(validate_domain_id(domain_id)),
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
+        **_PROCESS_VARIABLES,
+    }
+
+
+def lan_environment(domain_id: int, base: dict = None) -> dict:
+    """``base`` (default os.environ) with the LAN variables for ``domain_id`` instead of any
+    discovery setting it had (a loopback profile among them)."""
+    env = _without_discovery_variables(base)
+    env.update(lan_variables(domain_id))
     return env

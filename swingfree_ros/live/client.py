@@ -442,13 +442,15 @@ class ShaperClient:
         """Set ``parameters``, start a move, record it until ``settle`` s after its end.
 
         Returns (move dict from the shaper's ~/move, recording); raises ValueError with
-        the node's reason if the parameters or the move are refused.
+        the node's reason if the parameters or the move are refused.  ``timeout`` bounds
+        the wait for the answer (the first plan waits for the planning workers to start,
+        seconds on a loaded computer) and then for the end of the move.
         """
         ok, reason = self.set_parameters(parameters)
         if not ok:
             raise ValueError(f'parameters refused by {self.shaper}: {reason}')
         self.start_recording()
-        success, message, move = self.start_move()
+        success, message, move = self.start_move(timeout=timeout)
         if not success:
             self.take_recording()
             raise ValueError(f'move refused by {self.shaper}: {message}')
