@@ -40,16 +40,6 @@ GLOBAL_TOPICS = {graph.TOPIC_DIAGNOSTICS, '/rosout', '/parameter_events'}
 
 
 # -- the parameter file under a namespace -------------------------------------------------
-def _controller_gain(probe, process_group, name, namespace, params_file):
-    """The kp_per_m a controller started with ``params_file`` in ``namespace`` reports."""
-    process_group.start_node(NODES['controller_node'], params_file, name=name,
-                             namespace=namespace)
-    full_name = graph.resolve(graph.CONTROLLER_NODE, namespace)
-    assert probe.spin_until(lambda: full_name in probe.diagnostics, 30.0), \
-        process_group.log_text(name)
-    return probe.diagnostics[full_name][2]['gain_kp_per_m']
-
-
 def test_the_parameter_file_sections_apply_under_a_namespace(probe, process_group, tmp_path):
     """The package file's layout (/**/<node> keys) reaches a node under a namespace; the
     plain key a ROS parameter file often has would reach only the root namespace's node."""
@@ -63,8 +53,16 @@ def test_the_parameter_file_sections_apply_under_a_namespace(probe, process_grou
     plain = tmp_path / 'plain.yaml'
     plain.write_text(yaml.safe_dump(config))
     probe.watch_diagnostics()
-    assert _controller_gain(probe, process_group, 'keyed', '/crane_k', keyed) == default + 1.0
-    assert _controller_gain(probe, process_group, 'plain', '/crane_p', plain) == default
+    started = {'keyed': ('/crane_k', keyed), 'plain': ('/crane_p', plain)}
+    for name, (namespace, params_file) in started.items():
+        process_group.start_node(NODES['controller_node'], params_file, name=name,
+                                 namespace=namespace)
+    names = {name: graph.resolve(graph.CONTROLLER_NODE, namespace)
+             for name, (namespace, _) in started.items()}
+    assert probe.spin_until(lambda: set(names.values()) <= set(probe.diagnostics), 90.0), \
+        {name: process_group.log_text(name)[-2000:] for name in started}
+    gains = {name: probe.diagnostics[full][2]['gain_kp_per_m'] for name, full in names.items()}
+    assert gains == {'keyed': default + 1.0, 'plain': default}
 
 
 # -- two rigs in one domain ---------------------------------------------------------------
@@ -143,8 +141,12 @@ def rigs(ros_environment, tmp_path_factory):
         out['endpoints'] = _endpoints(observer.node)
         out['clients'] = {client.node.get_name() for client in clients.values()}
         # A shaper's first plan waits for its planning workers to start (seconds on a
-        # loaded computer): a short move on each first, so the measured ones start together.
+        # loaded computer): a short move on each first, so the measured ones start together,
+        # each from a load at rest (the simulated axis's reset: the pendulum is undamped).
         _on_both_at_once(clients, WARM_UP_DISTANCE_M)
+        for client in clients.values():
+            success, message = client.reset_axis()
+            assert success, message
         out['moves'] = _on_both_at_once(clients)
         out['diagnostics'] = {ns: dict(client.diagnostics) for ns, client in clients.items()}
         for namespace, group in groups.items():
@@ -212,9 +214,9 @@ def test_the_recorded_bag_is_the_rigs_and_compares(rigs):
     assert all(_rig_of(t) == '/rig_a' or t == graph.TOPIC_DIAGNOSTICS for t in topics), topics
     assert set(graph.recorded_topics('/rig_a')[role][0]
                for role in ('joint_states', 'setpoint', 'move')) <= topics
-    rows = [row for row in compare_bags([rigs['bag']]) if row['method'] == 'zv']
-    assert len(rows) == 1, rows
-    live = rigs['moves']['/rig_a'][2]
+    move, _, live = rigs['moves']['/rig_a']
+    rows = [row for row in compare_bags([rigs['bag']]) if row['move_id'] == move['move_id']]
+    assert len(rows) == 1 and rows[0]['method'] == 'zv', rows
     assert rows[0]['residual_relative'] < 0.01, rows[0]
     assert rows[0]['residual_relative'] == pytest.approx(live['residual_relative'], abs=3e-3)
     assert abs(rows[0]['final_position_error_mm']) < 1e3 * TARGET_TOLERANCE_M
