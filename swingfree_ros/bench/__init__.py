@@ -1,5 +1,16 @@
 """Benchmarks behind `swingfree bench`: one module per area, each with ``run(args)``.
 
 A module may also define ``add_arguments(parser)`` for its own options and
-``DESCRIPTION`` (one line).  Benchmarks print figures; they assert nothing.
+``DESCRIPTION`` (one line).  Benchmarks print figures; they assert nothing.  Their
+options are checked by argparse before any benchmark runs (the kinds below, as argparse
+``type=KIND.argument``).
 """
+from swingfree_ros.params import Float, Int
+
+RATE = Float('rate', 500.0, 'Hz', 'A servo rate to measure (that of the nodes).', low=10.0,
+             high=2000.0)
+SECONDS = Float('seconds', 30.0, 's', 'Measurement time per rate.', low=0.0, low_open=True,
+                high=3600.0)
+RT_PRIORITY = Int('rt_priority', 0, '', 'SCHED_FIFO priority of the nodes (0: normal).',
+                  low=0, high=99)
+REPEATS = Int('repeats', 5, '', 'Repeats of a timed figure.', low=1, high=1000)
