@@ -27,9 +27,8 @@ import pytest
 from swingfree_ros import graph, ros_env
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES, node_command, \
-    ProcessGroup, rt_priority_if_permitted, write_overrides
+    ProcessGroup, write_overrides
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SUBNET = '10.231.0.0/24'
@@ -187,11 +186,12 @@ def lan_run(hosts, tmp_path_factory):
     base = tmp_path_factory.mktemp('lan')
     domain_id = ros_env.allocate_domain_id()
     env = ros_env.lan_environment(domain_id)
-    priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     out = {'logs': base / 'logs', 'bag': base / 'bag'}
     overrides = {'recorder_node': {'bag_dir': str(out['bag'])}}
     try:
-        with ProcessGroup(env, out['logs'], priority) as group:
+        # The nodes schedule themselves (their rt_priority parameter: SCHED_FIFO where
+        # permitted), the scripts run normally.
+        with ProcessGroup(env, out['logs']) as group:
             for name, role in PLACEMENT.items():
                 files = [default_params_file(), write_overrides(
                     out['logs'] / f'{name}.overrides.yaml', name,
