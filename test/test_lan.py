@@ -39,8 +39,8 @@ PLACEMENT = {'axis_sim_node': 'axis', 'controller_node': 'axis', 'shaper_node': 
 RATE_HZ = 200.0
 DISTANCE_M = 0.3
 PERIOD_S = 1.4
-CUT_AFTER_S = 2.0           # into the second, 5 s move: the link is at speed then
-SECOND_DURATION_S = 5.0
+CUT_AFTER_S = 3.0           # into the second, 8 s move: the link is at speed then
+SECOND_DURATION_S = 8.0
 REST_FROM_S = 1.0           # after the cut: the watchdog (0.1 s) and the hold have acted
 REST_UNTIL_S = 4.0
 
@@ -202,9 +202,13 @@ def lan_run(hosts, tmp_path_factory):
                                'second': SECOND_DURATION_S}
             group.start('client', hosts.exec_prefix('shaper') + [sys.executable, '-c', script])
             out['moved'] = _wait_event(group, 'client', 'moved', 240.0)
-            out['started'] = _wait_event(group, 'client', 'started', 30.0)
+            out['started'] = _wait_event(group, 'client', 'started', 90.0)
+            assert out['started']['success'], out['started']
             out['counters_before_cut'] = {role: hosts.link_counters(role) for role in ADDRESSES}
-            time.sleep(CUT_AFTER_S)
+            # The move's start (node clock = wall clock) sets the moment, not when this
+            # process read the line.
+            time.sleep(max(0.0, out['started']['move']['start_time'] + CUT_AFTER_S
+                           - time.time()))
             out['cut'] = time.time()
             _checked_ip('link', 'set', hosts.links['axis'], 'down',
                         namespace=hosts.namespaces['axis'])
