@@ -27,8 +27,8 @@ import pytest
 from swingfree_ros import graph, ros_env
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES, node_command, \
-    ProcessGroup, write_overrides
+from swingfree_ros.process_group import check_params_file, default_params_file, GRAPH_NODES, \
+    node_command, ProcessGroup, write_overrides
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SUBNET = '10.231.0.0/24'
@@ -187,15 +187,16 @@ def lan_run(hosts, tmp_path_factory):
     domain_id = ros_env.allocate_domain_id()
     env = ros_env.lan_environment(domain_id)
     out = {'logs': base / 'logs', 'bag': base / 'bag'}
-    overrides = {'recorder_node': {'bag_dir': str(out['bag'])}}
+    overrides = {name: {'servo_rate_hz': RATE_HZ} for name in PLACEMENT
+                 if name != 'recorder_node'}
+    overrides['recorder_node'] = {'bag_dir': str(out['bag'])}
     try:
         # The nodes schedule themselves (their rt_priority parameter: SCHED_FIFO where
         # permitted), the scripts run normally.
         with ProcessGroup(env, out['logs']) as group:
             for name, role in PLACEMENT.items():
-                files = [default_params_file(), write_overrides(
-                    out['logs'] / f'{name}.overrides.yaml', name,
-                    {'servo_rate_hz': RATE_HZ, **overrides.get(name, {})})]
+                files = [default_params_file(), check_params_file(write_overrides(
+                    out['logs'] / f'{name}.overrides.yaml', name, overrides[name]))]
                 group.start(name, hosts.exec_prefix(role) + node_command(NODES[name], files))
             group.start('watcher', hosts.exec_prefix('axis') + [sys.executable, '-c', WATCHER])
             script = CLIENT % {'distance': DISTANCE_M, 'period': PERIOD_S,

@@ -21,11 +21,11 @@ from swingfree_ros import graph
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
-    rt_priority_if_permitted, start_graph
+    start_graph
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
+SERVO_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
 # Two rigs are twice the load of one: a lower servo rate keeps both within two cores.
 RATE_HZ = 200.0
 SETTLE_S = 3.0
@@ -67,8 +67,8 @@ def test_the_parameter_file_sections_apply_under_a_namespace(probe, process_grou
 
 # -- two rigs in one domain ---------------------------------------------------------------
 def _rig_overrides(namespace, rig, bag_dir):
-    overrides = {'servo_rate_hz': RATE_HZ,
-                 graph.AXIS_SIM_NODE: {'pendulum_period_s': rig['period_s']}}
+    overrides = {name: {'servo_rate_hz': RATE_HZ} for name in SERVO_NODES}
+    overrides[graph.AXIS_SIM_NODE]['pendulum_period_s'] = rig['period_s']
     if rig['record']:
         overrides[graph.RECORDER_NODE] = {'bag_dir': str(bag_dir)}
     return overrides
@@ -120,13 +120,13 @@ def _all_nodes_seen(node):
 def rigs(ros_environment, tmp_path_factory):
     """Both rigs up, one move on each at the same time; yields what the tests look at."""
     base = tmp_path_factory.mktemp('namespaces')
-    priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     out = {'bag': base / 'bag_rig_a', 'logs': base, 'codes': {}}
     with contextlib.ExitStack() as stack:
         groups = {}
         for namespace, rig in RIGS.items():
+            # Each node schedules itself (its rt_priority: SCHED_FIFO where permitted).
             groups[namespace] = stack.enter_context(
-                ProcessGroup(ros_environment, base / namespace.strip('/'), priority))
+                ProcessGroup(ros_environment, base / namespace.strip('/')))
             nodes = [spec for spec in GRAPH_NODES
                      if rig['record'] or spec.name != graph.RECORDER_NODE]
             start_graph(groups[namespace], nodes=nodes, namespace=namespace,
