@@ -220,7 +220,6 @@ def lan_run(hosts, tmp_path_factory):
                                  for role in ADDRESSES}
             out['codes'] = group.stop()
             out['node_logs'] = {name: group.log_text(name) for name in PLACEMENT}
-            out['client_log'] = group.log_text('client')
     finally:
         ros_env.release_domain_id(domain_id)
     yield out
