@@ -3,7 +3,8 @@
 The bring-up command, the demo, the end-to-end tests and the benchmarks all
 start nodes through this module, so they run the same way everywhere: one
 ``python -m swingfree_ros.nodes.<node> --ros-args --params-file ...`` process
-per node, the loopback ROS environment of ros_env, one log file per node.
+per node, the loopback ROS environment of ros_env, one log file per node, the
+rig's namespace given to every node (``-r __ns:=...``).
 Only processes started here are ever signalled, and only by their PID.
 
 A command that owns node processes runs inside :func:`unwind_on_signals`: SIGINT,
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from swingfree_ros import graph
 from swingfree_ros.paths import config_path, load_yaml
 
 
@@ -194,11 +196,15 @@ def _uninterrupted():
             raise Interrupted(signum)
 
 
-def node_command(spec: NodeSpec, params_files=(), python=None) -> list:
-    """argv of one node process with the given parameter files (later files win)."""
+def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
+    """argv of one node process with the given parameter files (later files win), in
+    ``namespace`` (ValueError for a name ROS would refuse)."""
     argv = [python or sys.executable, '-m', spec.module, '--ros-args']
     for path in params_files:
         argv += ['--params-file', str(path)]
+    namespace = graph.normalize_namespace(namespace)
+    if namespace != '/':
+        argv += ['-r', f'__ns:={namespace}']
     return argv
 
 
@@ -207,10 +213,12 @@ def write_overrides(path, node_name: str, overrides: dict) -> Path:
 
     ``-p name:=value`` would not do: rcl stores it under the ``/**`` wildcard, and a
     node-specific entry in the main parameter file beats the wildcard.  A second
-    file with a node-specific section, given after the first, does win.
+    file with a node-specific section, given after the first, does win; it is keyed
+    for the node under any namespace (graph.parameter_section).
     """
     path = Path(path)
-    path.write_text(yaml.safe_dump({node_name: {'ros__parameters': dict(overrides)}}))
+    path.write_text(yaml.safe_dump({graph.parameter_section(node_name):
+                                    {'ros__parameters': dict(overrides)}}))
     return path
 
 
@@ -263,8 +271,10 @@ class ProcessGroup:
             self.children.append(child)
         return child
 
-    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None) -> Child:
-        """Start a node process; ``overrides`` {param: value} beat ``params_file``.
+    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None,
+                   namespace='/') -> Child:
+        """Start a node process in ``namespace``; ``overrides`` {param: value} beat
+        ``params_file``.
 
         Both files are checked first (check_params_file): rcl would drop an override of
         another type without a word.
@@ -276,7 +286,7 @@ class ProcessGroup:
         if overrides:
             files.append(check_params_file(write_overrides(
                 self.log_dir / f'{name}.overrides.yaml', spec.name, overrides)))
-        return self.start(name, node_command(spec, files))
+        return self.start(name, node_command(spec, files, namespace=namespace))
 
     def child(self, name: str) -> Child:
         for child in self.children:
@@ -337,8 +347,10 @@ class ProcessGroup:
         return False
 
 
-def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None) -> list:
-    """Start the graph's nodes (default GRAPH_NODES) with one parameter file.
+def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None,
+                namespace='/') -> list:
+    """Start the graph's nodes (default GRAPH_NODES) with one parameter file, all in the
+    rig's ``namespace`` (one rig per group: the children are named after their nodes).
 
     ``overrides``: {param: value} for every node (e.g. servo_rate_hz) or
     {node name: {param: value}} for one node; both may be mixed.
@@ -356,7 +368,7 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     children = []
     for spec in nodes:
         values = {**shared, **overrides.get(spec.name, {})}
-        children.append(group.start_node(spec, params_file, values))
+        children.append(group.start_node(spec, params_file, values, namespace=namespace))
     return children
 
 

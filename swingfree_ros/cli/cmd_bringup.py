@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from swingfree_ros import ros_env
+from swingfree_ros import graph, ros_env
 from swingfree_ros.nodes.parameters import SERVO_PRIORITY
 from swingfree_ros.process_group import check_params_file, default_params_file, \
     describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, rt_priority_if_permitted, start_graph
@@ -38,6 +38,9 @@ def register(subparsers):
                              'subdirectory swingfree_bringup_<time>)')
     parser.add_argument('--domain-id', type=int, default=None, metavar='N',
                         help='ROS_DOMAIN_ID (default: a free private one)')
+    parser.add_argument('--namespace', default='/', metavar='NS',
+                        help='run the rig under this ROS namespace, e.g. /crane_a (every '
+                             'topic and service then resolves under it; default: /)')
     parser.add_argument('--nodes', default=','.join(names), metavar='LIST',
                         help=f'comma-separated nodes to start (default: {",".join(names)})')
     parser.add_argument('--duration', type=float, default=None, metavar='S',
@@ -68,6 +71,10 @@ def _default_log_dir():
 
 def _run(args):
     nodes = _select_nodes(args.nodes)
+    try:
+        namespace = graph.normalize_namespace(args.namespace)
+    except ValueError as error:
+        raise ValueError(f'--namespace: {error}') from None
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
     if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
@@ -97,8 +104,8 @@ def _run(args):
             ros_env.release_domain_id(domain_id)
         raise
     try:
-        children = start_graph(group, params, nodes, overrides)
-        _report_start(args, domain_id, params, log_dir, children)
+        children = start_graph(group, params, nodes, overrides, namespace)
+        _report_start(args, domain_id, namespace, params, log_dir, children)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while deadline is None or time.monotonic() < deadline:
             exited = group.exited()
@@ -120,15 +127,17 @@ def _run(args):
     return 1 if failed or any(code != 0 for code in codes.values()) else 0
 
 
-def _report_start(args, domain_id, params, log_dir, children):
+def _report_start(args, domain_id, namespace, params, log_dir, children):
     if args.json:
-        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'params': str(params),
+        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'namespace': namespace,
+                          'params': str(params),
                           'log_dir': str(log_dir),
                           'nodes': {c.name: {'pid': c.pid, 'log': str(c.log_path)}
                                     for c in children}}), flush=True)
         return
     print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
           f'{ros_env.PROFILE_FILE})')
+    print(f'namespace: {namespace}')
     print(f'parameters: {params}')
     print(_scheduling(args.rt_priority))
     for child in children:
