@@ -238,12 +238,38 @@ def recording_metrics(move, recording):
 
     ``move``: the shaper's move description fields ``start_time``, ``duration``, ``distance``,
     ``target``, ``omega_n`` and ``damping`` (the shaper's model: the fit searches
-    around its frequency); ``recording``: as for :func:`align_recording`.
+    around its frequency) and, for a multi-point trajectory, ``reference_distance`` (its
+    residual is relative to a step of its largest excursion, as the plan's);
+    ``recording``: as for :func:`align_recording`.
     """
     series = align_recording(recording)
     return move_metrics(
         series['t'], series['setpoint'], series['link'], series['swing'],
-        move_start=move['start_time'], duration=move['duration'], distance=move['distance'],
-        target=move['target'], omega_n=move['omega_n'], zeta=move.get('damping') or 0.0,
+        move_start=move['start_time'], duration=move['duration'],
+        distance=move.get('reference_distance') or move['distance'], target=move['target'],
+        omega_n=move['omega_n'], zeta=move.get('damping') or 0.0,
         command=series.get('command'), swing_true=series.get('swing_true'),
         position_true=series.get('link_true'))
+
+
+def recorded_motion(recording, omega_n, damping=0.0):
+    """A move description (the fields :func:`recording_metrics` reads) of the motion in a
+    recording's setpoint stream, for motion no plan describes (operator commands).
+
+    The motion runs from the first to the last setpoint with a non-zero velocity; its
+    residual is relative to a step of its largest excursion from where it started, as
+    for a multi-point trajectory.  ValueError if the setpoint never moves.
+    """
+    sp = recording['setpoint']
+    t = np.asarray(sp['t'], dtype=float)
+    moving = np.flatnonzero(np.asarray(sp['velocity'], dtype=float) != 0.0)
+    if moving.size == 0:
+        raise ValueError('the recorded setpoint never moves')
+    first, last = moving[0], min(moving[-1] + 1, t.size - 1)
+    position = np.asarray(sp['position'], dtype=float)
+    start = float(position[max(first - 1, 0)])
+    excursion = float(np.max(np.abs(position[first:last + 1] - start)))
+    return {'start_time': float(t[first]), 'duration': float(t[last] - t[first]),
+            'start': start, 'target': float(position[last]),
+            'distance': float(position[last]) - start, 'reference_distance': excursion,
+            'omega_n': float(omega_n), 'damping': float(damping)}

@@ -369,7 +369,10 @@ class ShaperCore:
         """An operator's velocity command (m/s, validated).  From rest it starts the online
         shaper (``shaper_arguments``: those of :func:`make_online_shaper` but the
         position); while it drives, the command is handed on.  Returns None if taken,
-        else why not (a move or an identification is running)."""
+        else why not (a move or an identification is running): a reason without
+        figures, the same for every command of a stream, so a node can count them.
+        A command of 0 while no operator drives asks for nothing and is ignored (a teleop
+        node streams zeros while its stick is at rest, also during a move)."""
         self._now = now
         if self.operator is not None:
             self.operator.command(velocity, now)
@@ -377,7 +380,9 @@ class ShaperCore:
         if self.pending is not None and self.pending.kind == 'operator':
             self._command = (velocity, now)
             return None
-        problem = self._not_idle()
+        if velocity == 0.0:
+            return None
+        problem = self._not_idle(detail=False)
         if problem:
             return problem
         self._cancel_background()
@@ -653,7 +658,9 @@ class ShaperCore:
         self.events.log('error' if moving else 'warn', f'{reason}: '
                         f'{"move abandoned, " if moving else ""}{action}')
 
-    def _not_idle(self):
+    def _not_idle(self, detail=True):
+        """Why a new request cannot start now (None: it can); ``detail``: with the running
+        move's id, method and time left."""
         if self.hold is None and self.active is None:
             return 'no measurement of the link yet (is the axis publishing joint states?)'
         if self.procedure is not None:
@@ -664,6 +671,8 @@ class ShaperCore:
         if self.pending is not None:
             return 'a move is being planned; wait for its answer'
         if self.active is not None or self.switch is not None:
+            if not detail:
+                return 'a move is running; wait for its end or stop it'
             progress = self.progress(self._now)
             left = f', {progress[2]:.3f} s left' if progress else ''
             move = self.active.move if self.active else {}

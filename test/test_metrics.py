@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from swingfree_ros.metrics import align_recording, move_metrics, recording_metrics, \
-    residual_from_amplitude, swing_amplitude
+from swingfree_ros.metrics import align_recording, move_metrics, recorded_motion, \
+    recording_metrics, residual_from_amplitude, swing_amplitude
 
 OMEGA = 4.5
 
@@ -168,3 +168,32 @@ def test_recording_metrics_fit_with_the_moves_model_damping():
                                                          rel=1e-3)
     undamped = recording_metrics({**move, 'damping': 0.0}, recording)
     assert abs(undamped['residual_swing_deg'] / damped['residual_swing_deg'] - 1.0) > 0.05
+
+
+def test_a_trajectory_residual_is_relative_to_its_largest_excursion():
+    move, recording, _ = _recording()
+    point_to_point = recording_metrics(move, recording)
+    trajectory = recording_metrics({**move, 'reference_distance': 0.6}, recording)
+    assert trajectory['residual_swing_deg'] == point_to_point['residual_swing_deg']
+    assert trajectory['residual_relative'] == pytest.approx(
+        0.5 * point_to_point['residual_relative'])
+
+
+def test_the_recorded_motion_of_a_setpoint_stream():
+    """Up at 0.1 m/s from 1 s, back at -0.1 m/s from 2 s, still from 2.5 s."""
+    t = np.arange(0.0, 4.0, 2e-3)
+    velocity = np.where(t < 1.0, 0.0, np.where(t < 2.0, 0.1, np.where(t < 2.5, -0.1, 0.0)))
+    position = 0.2 + np.concatenate(([0.0], np.cumsum(velocity[:-1]) * 2e-3))
+    recording = {'setpoint': {'t': t, 'position': position, 'velocity': velocity},
+                 'joint_states': {'t': t, 'link': position, 'swing': 0.01 * np.sin(OMEGA * t)}}
+    motion = recorded_motion(recording, OMEGA)
+    assert motion['start_time'] == pytest.approx(1.0) and motion['start'] == 0.2
+    assert motion['duration'] == pytest.approx(1.5)
+    assert motion['target'] == pytest.approx(0.25)
+    assert motion['distance'] == pytest.approx(0.05)
+    assert motion['reference_distance'] == pytest.approx(0.1)
+    assert recording_metrics(motion, recording)['residual_swing_deg'] == pytest.approx(
+        math.degrees(0.01), rel=1e-3)
+    still = {'setpoint': {**recording['setpoint'], 'velocity': np.zeros(t.size)}}
+    with pytest.raises(ValueError, match='the recorded setpoint never moves'):
+        recorded_motion(still, OMEGA)

@@ -33,7 +33,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros import graph
 # Re-exported: callers apply it to run_move() results (demo, ROS tests); ROS-free.
-from swingfree_ros.metrics import recording_metrics  # noqa: F401
+from swingfree_ros.metrics import recorded_motion, recording_metrics  # noqa: F401
 from swingfree_ros.nodes import common
 
 # Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
@@ -333,8 +333,11 @@ class ShaperClient:
         return {d.name: d for d in response.descriptors}
 
     def _trigger(self, name, timeout):
-        future = self._triggers[name].call_async(Trigger.Request())
-        response = self._result(future, timeout, self._triggers[name].srv_name)
+        client = self._triggers[name]
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f'service {client.srv_name} not available')
+        future = client.call_async(Trigger.Request())
+        response = self._result(future, timeout, client.srv_name)
         return response.success, response.message
 
     def start_move(self, timeout: float = 10.0):
@@ -388,6 +391,91 @@ class ShaperClient:
     def send_velocity(self, velocity):
         """Publish one operator command (m/s) on the shaper's ~/velocity_command."""
         self._velocity_pub.publish(Float64MultiArray(data=[float(velocity)]))
+
+    def _wait_subscribed(self, publisher, timeout):
+        self.wait_for(lambda: publisher.get_subscription_count() > 0, timeout,
+                      f'{self.shaper} subscribing to {publisher.topic_name}')
+
+    def send_goal_and_wait(self, points, timeout: float = 10.0) -> dict:
+        """Send a goal (as :meth:`send_goal`) and wait for the shaper's answer.
+
+        Returns the description of the first trajectory it starts (the goal's, or the
+        stop of the move the goal replaces: the goal's own follows it); ValueError with
+        the reason the shaper gives on ~/state (``last_goal``) if it refuses the goal.
+        """
+        self._wait_subscribed(self._goal_pub, timeout)
+        with self._lock:
+            known, refusals = len(self.moves), self.state.get('refusals', 0)
+
+        def answered():
+            with self._lock:
+                return len(self.moves) > known or self.state.get('refusals', 0) > refusals
+        self.send_goal(points)
+        self.wait_for(answered, timeout, f'the answer to a goal on {self._goal_pub.topic_name}')
+        with self._lock:
+            if len(self.moves) > known:
+                return self.moves[known]
+            reason = self.state.get('last_goal', '')
+        raise ValueError(f'goal refused by {self.shaper}: {reason}')
+
+    def run_goal(self, points, settle: float, timeout: float = 60.0):
+        """Send a goal, record until ``settle`` s after it ends; (move dict, recording).
+
+        ValueError with the shaper's reason if the goal is refused.
+        """
+        self.start_recording()
+        try:
+            move = self.send_goal_and_wait(points)
+        except ValueError:
+            self.take_recording()
+            raise
+        self.wait_until_idle(settle=settle, timeout=timeout)
+        return move, self.take_recording()
+
+    def drive(self, phases, period: float = 0.05, timeout: float = 60.0) -> None:
+        """A scripted operator: hold each ``(seconds, velocity m/s)`` of ``phases`` in turn,
+        publishing it on the shaper's ~/velocity_command every ``period`` s (a teleop
+        stream), then fall silent and wait until the shaper is idle again: after the
+        release (a last velocity of 0), else after the deadman stop.
+
+        ValueError with the shaper's reason (its /diagnostics) if it never took the
+        commands (e.g. a move was running).
+        """
+        self._wait_subscribed(self._velocity_pub, 5.0)
+        ends = np.cumsum([float(seconds) for seconds, _ in phases])
+        start, ticks, taken = time.monotonic(), 0, False
+        while ticks * period < ends[-1]:
+            delay = start + ticks * period - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+            phase = int(np.searchsorted(ends, ticks * period, side='right'))
+            self.send_velocity(phases[phase][1])
+            taken = taken or self.shaper_state().get('state') == 'operating'
+            ticks += 1
+        if not taken:
+            try:
+                self.wait_for(lambda: self.shaper_state().get('state') == 'operating', 0.5,
+                              'operator commands taken')
+            except TimeoutError:
+                reason = self.shaper_status().get('last_rejection', 'no reason given')
+                raise ValueError(f'operator commands not taken by {self.shaper}: '
+                                 f'{reason}') from None
+        self.wait_for(lambda: self.shaper_state().get('state') == 'idle', timeout,
+                      f'{self.shaper} at rest after the operator commands')
+
+    def run_operator(self, phases, settle: float, omega_n: float, period: float = 0.05,
+                     timeout: float = 60.0):
+        """:meth:`drive`, recorded until ``settle`` s after the motion ends; (a description
+        of the motion as recorded, ``metrics.recorded_motion``, recording)."""
+        self.start_recording()
+        try:
+            self.drive(phases, period, timeout)
+        except ValueError:
+            self.take_recording()
+            raise
+        time.sleep(settle)
+        recording = self.take_recording()
+        return recorded_motion(recording, omega_n), recording
 
     def target_for(self, distance: float, timeout: float = 5.0) -> float:
         """A target ``distance`` m from the held position: up if the stroke

@@ -74,25 +74,65 @@ def serialized(message) -> bytes:
                                          message_type_name(message)))
 
 
+def _aligned(offset, size):
+    return offset + (-offset) % size
+
+
+def _point_layout(start):
+    """Where the fields of a one-joint JointTrajectoryPoint starting at ``start`` lie (CDR
+    offsets from the origin, after the encapsulation header): (the three sequence
+    lengths, the three doubles, the effort length, sec, nanosec, the end)."""
+    lengths, doubles = [], []
+    offset = start
+    for _ in range(3):                          # positions, velocities, accelerations
+        offset = _aligned(offset, 4)
+        lengths.append(offset)
+        offset = _aligned(offset + 4, 8)
+        doubles.append(offset)
+        offset += 8
+    effort = _aligned(offset, 4)                # an empty sequence: its length only
+    return lengths, doubles, effort, effort + 4, effort + 8, effort + 12
+
+
 def trajectory_bytes(joint, times, positions, velocities, accelerations) -> bytes:
-    """A JointTrajectory of one joint (stamp 0) as CDR bytes, built without rclpy objects
-    (thousands of rclpy points cost several times more than the serialization)."""
-    typestore = jazzy_typestore()
-    types = typestore.types
-    point, duration = types['trajectory_msgs/msg/JointTrajectoryPoint'], \
-        types['builtin_interfaces/msg/Duration']
-    empty = np.zeros(0)
-    points = []
-    for t, p, v, a in zip(times, positions, velocities, accelerations):
-        sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
-        points.append(point(positions=np.array([p]), velocities=np.array([v]),
-                            accelerations=np.array([a]), effort=empty,
-                            time_from_start=duration(sec=sec, nanosec=nanosec)))
-    header = types['std_msgs/msg/Header'](
-        stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='')
-    message = types['trajectory_msgs/msg/JointTrajectory'](
-        header=header, joint_names=[joint], points=points)
-    return bytes(typestore.serialize_cdr(message, 'trajectory_msgs/msg/JointTrajectory'))
+    """A JointTrajectory of one joint (stamp 0) as CDR bytes, written field by field.
+
+    The layout is that of rosbags' serializer (the bytes are the same): a point's fields
+    lie where the alignment rules put them, and from the second point on every point
+    has the same layout, so all are written at once with numpy (building thousands of
+    message objects costs tens of ms per thousand points, far beyond a stop's planning
+    lead).
+    """
+    name = joint.encode() + b'\x00'
+    names_at = _aligned(8 + 4 + 1, 4)       # after the stamp and frame_id '' (its null)
+    count_at = _aligned(names_at + 8 + len(name), 4)
+    count = len(times)
+    first = _point_layout(count_at + 4)
+    rest = _point_layout(first[-1])
+    size = rest[-1] - first[-1]
+    end = first[-1] + (count - 1) * size if count else count_at + 4
+    buffer = np.zeros(4 + end, dtype=np.uint8)
+    buffer[1] = 1                           # encapsulation: CDR, little endian
+
+    def put(offsets, values, dtype):
+        raw = np.ascontiguousarray(values, dtype=dtype).view(np.uint8)
+        width = np.dtype(dtype).itemsize
+        buffer[4 + np.asarray(offsets)[:, None] + np.arange(width)] = \
+            raw.reshape(len(offsets), width)
+    put([8, names_at, names_at + 4, count_at], [1, 1, len(name), count], '<u4')
+    buffer[4 + names_at + 8:4 + names_at + 8 + len(name)] = np.frombuffer(name, np.uint8)
+    index = np.arange(count)
+
+    def each(first_offset, rest_offset):
+        return np.where(index == 0, first_offset, rest_offset + (index - 1) * size)
+    for field, values in enumerate((positions, velocities, accelerations)):
+        put(each(first[0][field], rest[0][field]), np.ones(count), '<u4')
+        put(each(first[1][field], rest[1][field]), values, '<f8')
+    sec, nanosec = np.divmod(np.rint(np.asarray(times, dtype=float) * 1e9).astype(np.int64),
+                             1_000_000_000)
+    put(each(first[3], rest[3]), sec, '<i4')
+    put(each(first[4], rest[4]), nanosec, '<u4')
+    return buffer.tobytes()
 
 
 def plan_message(prepared):

@@ -1,0 +1,254 @@
+"""ShaperCore without ROS: goals, multi-point goals, replacements and operator commands in
+an offline closed loop (core -> position controller -> simulated axis -> potentiometers ->
+core), planning inline (worker_pool.InlineRunner)."""
+import math
+
+import numpy as np
+import pytest
+
+from swingfree_ros.control import ControllerGains, PositionController
+from swingfree_ros.metrics import swing_amplitude
+from swingfree_ros.rig.hydraulics import make_axis
+from swingfree_ros.rig.params import RigParams
+from swingfree_ros.rig.sensors import Potentiometers
+from swingfree_ros.shaper_core import Events, Goal, ShaperCore
+from swingfree_ros.shaping import Limits
+from swingfree_ros.shaping.trajectory import Waypoint
+from swingfree_ros.worker_pool import InlineRunner
+
+RIG = RigParams.default()
+RATE = 500.0
+OMEGA = 2 * math.pi / 1.4           # the shaper's model (the rig's period is 1.396 s)
+LIMITS = Limits(0.0, 0.6, 0.3, 1.0)
+START = 0.15
+# four waypoints with a reversal at the second: (s from the start, m)
+PATH = tuple(Waypoint(*p) for p in ((1.2, 0.30), (2.2, 0.42), (3.4, 0.22), (4.4, 0.32)))
+
+
+class Loop(Events):
+    """The servo loop of the graph in one thread: each tick the potentiometers are read
+    and handed to the core, the core's setpoint goes to the controller, the axis steps.
+    What the core logs is kept in ``logged``."""
+
+    def __init__(self, start=START):
+        self.logged = []
+        self.axis = make_axis(RIG, 'full')
+        self.axis.reset(x=start)
+        self.pots = Potentiometers(RIG)
+        self.controller = PositionController(ControllerGains.for_rig(RIG))
+        self.core = ShaperCore(RATE, InlineRunner(), events=self)
+        self.t = 0.0
+        self.rows = []
+        self.replies = []
+        self.run(0.2)
+
+    def reply(self, success, message):
+        self.replies.append((success, message))
+
+    def log(self, level, text):
+        self.logged.append(text)
+
+    def run(self, seconds, each_tick=None):
+        dt = 1.0 / RATE
+        for _ in range(int(round(seconds * RATE))):
+            link, swing = self.pots.measure(self.axis.x, self.axis.th)
+            self.core.on_measurement(self.t, link, swing, self.t)
+            if each_tick is not None:
+                each_tick(self.t)
+            setpoint = self.core.tick(self.t)
+            u = self.controller.update(setpoint[0], setpoint[1], link, dt)
+            self.rows.append((self.t, self.axis.x, swing, *setpoint))
+            self.axis.step(u, dt)
+            self.t += dt
+
+    def run_until_idle(self, limit_s=30.0):
+        """Run until the core is idle; returns the time the motion ended."""
+        end = self.t + limit_s
+        while self.core.state != 'idle':
+            assert self.t < end, f'still {self.core.state} after {limit_s} s'
+            self.run(0.01)
+        return self.t
+
+    def swing_after(self, t_from):
+        """Amplitude (rad) of the free swing on the potentiometer from ``t_from``."""
+        t, swing = self.series('t'), self.series('swing')
+        return swing_amplitude(t, swing, t_from, OMEGA)
+
+    def series(self, name):
+        column = ('t', 'link', 'swing', 'position', 'velocity', 'acceleration').index(name)
+        return np.array([row[column] for row in self.rows])
+
+
+def goal(method, points=PATH):
+    last = points[-1]
+    return Goal(method, OMEGA, target=last.position, duration=last.time,
+                points=points if len(points) > 1 else ())
+
+
+@pytest.fixture(scope='module')
+def trajectory_runs():
+    """The four-waypoint goal unshaped, with ZV and with ZVD: {method: (loop, swing rad)}."""
+    out = {}
+    for method in ('cycloid', 'zv', 'zvd'):
+        loop = Loop()
+        loop.core.request_goal(goal(method), LIMITS, loop.reply, loop.t)
+        end = loop.run_until_idle()
+        loop.run(4.0)
+        out[method] = (loop, loop.swing_after(end + 0.3))
+    return out
+
+
+def test_a_multi_point_goal_shaped_leaves_ten_times_less_swing(trajectory_runs):
+    unshaped = trajectory_runs['cycloid'][1]
+    assert math.degrees(unshaped) > 3.0
+    for method in ('zv', 'zvd'):
+        loop, swing = trajectory_runs[method]
+        (success, message), = loop.replies
+        assert success and message.startswith(f'move 1 started: {method} from 0.15')
+        assert 10.0 * swing < unshaped, method
+        # the core's own measurement of the residual, the same definition
+        measured = loop.core.last_residual
+        assert measured['move_id'] == 1
+        assert math.radians(measured['swing_deg']) == pytest.approx(swing, abs=2e-4)
+
+
+@pytest.mark.parametrize('method', ['cycloid', 'zv', 'zvd'])
+def test_the_trajectory_keeps_the_stroke_and_limits_and_ends_at_the_last_point(
+        trajectory_runs, method):
+    loop = trajectory_runs[method][0]
+    position, velocity = loop.series('position'), loop.series('velocity')
+    assert LIMITS.min_position <= position.min() and position.max() <= LIMITS.max_position
+    assert np.abs(velocity).max() <= LIMITS.max_velocity * (1 + 1e-9)
+    assert np.abs(loop.series('acceleration')).max() <= LIMITS.max_acceleration * (1 + 1e-9)
+    assert loop.core.hold == pytest.approx(PATH[-1].position)
+    assert abs(loop.series('link')[-1] - PATH[-1].position) < 1e-3
+
+
+def test_a_point_to_point_method_refuses_a_multi_point_goal_with_the_reason():
+    loop = Loop()
+    held = loop.core.hold
+    loop.core.request_goal(goal('ramp_cycloid'), LIMITS, loop.reply, loop.t)
+    loop.run(0.05)
+    (success, message), = loop.replies
+    assert not success and 'ramp_cycloid is point-to-point only' in message
+    assert loop.core.refusals == 1 and loop.core.last_refusal == message
+    assert loop.core.state == 'idle' and loop.core.hold == held
+    # a one-point goal with the same method is a point-to-point move (its velocity steps
+    # pass no acceleration limit)
+    no_acceleration_limit = Limits(LIMITS.min_position, LIMITS.max_position, 0.45)
+    loop.core.request_goal(goal('ramp_cycloid', (Waypoint(1.8, 0.45),)),
+                           no_acceleration_limit, loop.reply, loop.t)
+    loop.run(0.05)
+    assert loop.replies[-1][0] and loop.core.state == 'moving'
+
+
+def test_a_goal_during_a_goal_replaces_it_without_swing():
+    loop = Loop()
+    loop.core.request_goal(goal('zv'), LIMITS, loop.reply, loop.t)
+    loop.run(1.5)
+    replaced_at = loop.t
+    loop.core.request_goal(goal('zv', (Waypoint(2.0, 0.2),)), LIMITS, loop.reply, loop.t)
+    end = loop.run_until_idle()
+    loop.run(4.0)
+    assert [success for success, _ in loop.replies] == [True, True]
+    assert 'move 1 stopping' in loop.replies[1][1] and 'then zv to 0.2000 m' in loop.replies[1][1]
+    t, swing = loop.series('t'), loop.series('swing')
+    peak = np.abs(swing[(t > replaced_at) & (t < replaced_at + 1.0)]).max()
+    assert peak > math.radians(1.0)
+    # the stop cancels the swing the first goal had built up; the second adds none
+    assert loop.swing_after(end + 0.3) < 0.1 * peak
+    assert loop.core.move_id == 3 and loop.core.hold == pytest.approx(0.2)
+
+
+def operator(loop, arguments, phases, period=0.05):
+    """Send ``phases`` [(seconds, m/s)] every ``period`` s from now, then nothing."""
+    start, ends = loop.t, np.cumsum([seconds for seconds, _ in phases])
+    rejected = []
+
+    def each_tick(t):
+        elapsed = t - start
+        ticks = elapsed / period
+        if elapsed < ends[-1] and abs(ticks - round(ticks)) < 0.25 / (RATE * period):
+            velocity = phases[int(np.searchsorted(ends, elapsed, side='right'))][1]
+            problem = loop.core.on_velocity_command(velocity, t, arguments)
+            if problem:
+                rejected.append(problem)
+    loop.run(ends[-1], each_tick)
+    return rejected
+
+
+def shaper_arguments(method, max_position=LIMITS.max_position, timeout_s=0.5):
+    limits = Limits(LIMITS.min_position, max_position, LIMITS.max_velocity,
+                    LIMITS.max_acceleration)
+    return method, OMEGA, limits, RATE, 0.0, 0.05, timeout_s
+
+
+def test_operator_commands_shaped_leave_ten_times_less_swing_after_release():
+    swing = {}
+    for method in ('cycloid', 'zv'):
+        loop = Loop()
+        phases = [(1.5, 0.15), (1.2, -0.15), (0.5, 0.0)]
+        assert operator(loop, shaper_arguments(method), phases) == []
+        end = loop.run_until_idle()
+        loop.run(3.0)
+        swing[method] = loop.swing_after(end + 0.3)
+        assert loop.core.hold == pytest.approx(loop.series('position')[-1])
+    assert math.degrees(swing['cycloid']) > 2.0
+    assert 10.0 * swing['zv'] < swing['cycloid']
+
+
+def test_the_deadman_stops_the_link_swing_free():
+    loop = Loop()
+    operator(loop, shaper_arguments('zv', timeout_s=0.3), [(1.5, 0.15)])
+    assert loop.core.state == 'operating'
+    loop.run(0.2)         # the last command came at 1.45 s: 0.25 s ago
+    assert loop.core.operator.state == 'driving'
+    loop.run(0.1)
+    assert loop.core.operator.state == 'stopping' and loop.core.operator.timed_out
+    end = loop.run_until_idle()
+    loop.run(3.0)
+    assert end - loop.series('t')[0] < 0.2 + 1.5 + 0.3 + 0.15 / LIMITS.max_acceleration + 1.0
+    peak = np.abs(loop.series('swing')).max()
+    assert peak > math.radians(1.0)
+    assert loop.swing_after(end + 0.3) < 0.05 * peak
+
+
+def test_pushing_toward_the_stroke_end_stops_the_link_before_it():
+    loop = Loop()
+    # 4 s at +0.15 m/s would carry the link 0.6 m; 0.4 m is the end here
+    operator(loop, shaper_arguments('zv', max_position=0.4), [(4.0, 0.15), (0.5, 0.0)])
+    end = loop.run_until_idle()
+    loop.run(3.0)
+    position, link = loop.series('position'), loop.series('link')
+    assert 0.4 - 1e-3 < position.max() <= 0.4
+    assert link.max() < 0.4 + 1e-3
+    assert loop.swing_after(end + 0.3) < 0.05 * np.abs(loop.series('swing')).max()
+
+
+def test_operator_commands_during_a_move_are_refused_with_one_reason():
+    loop = Loop()
+    loop.core.request_goal(goal('zv'), LIMITS, loop.reply, loop.t)
+    loop.run(0.01)
+    rejected = operator(loop, shaper_arguments('zv'), [(1.0, 0.1)])
+    assert len(rejected) == 20
+    assert set(rejected) == {'a move is running; wait for its end or stop it'}
+    assert loop.core.state == 'moving' and loop.core.move_id == 1
+
+
+def test_zero_commands_without_an_operator_drive_nothing():
+    """A teleop stick at rest streams zeros: they neither start an operator session nor
+    count as refused during a move."""
+    def sessions(loop):
+        return sum(text.startswith('operator commands drive') for text in loop.logged)
+    loop = Loop()
+    arguments = shaper_arguments('zv')
+    assert operator(loop, arguments, [(0.5, 0.0)]) == []
+    assert loop.core.state == 'idle' and sessions(loop) == 0
+    loop.core.request_goal(goal('zv'), LIMITS, loop.reply, loop.t)
+    loop.run(0.01)
+    assert operator(loop, arguments, [(0.5, 0.0)]) == []
+    assert loop.core.state == 'moving'
+    # after a release the session ends; the zeros that follow start no new one
+    loop = Loop()
+    operator(loop, shaper_arguments('cycloid'), [(0.5, 0.1), (1.0, 0.0)])
+    assert loop.core.state == 'idle' and sessions(loop) == 1
