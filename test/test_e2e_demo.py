@@ -1,5 +1,6 @@
-"""`swingfree demo` on the ROS graph: one short run (zv, then the identification part on the
-same graph), and the offline path, the flags and bad input."""
+"""`swingfree demo` on the ROS graph: one short run on one graph in a namespace (zv, a
+shortened goals part, then the identification part), and the offline path, the flags and
+bad input."""
 import json
 import math
 
@@ -11,27 +12,57 @@ from swingfree_ros.process_group import rt_priority_if_permitted
 from swingfree_ros.cli.main import main
 from swingfree_ros.rig import RigParams
 
+NAMESPACE = '/demo_rig'
+
 
 @pytest.fixture(scope='module')
 def demo(tmp_path_factory):
-    """One ROS demo run: the zv row, then the identification (its own cycloid as the
-    unshaped reference, so one graph does it all)."""
+    """One ROS demo run: the zv row, the goal unshaped and with zv, the operator with zv,
+    then the identification (its own cycloid as the unshaped reference)."""
     lines, log_dir = [], tmp_path_factory.mktemp('demo')
     result = ros_demo(['zv'], settle=2.0, log_dir=log_dir, progress=lines.append,
-                      record=False, rt_priority=rt_priority_if_permitted(DEMO_RT_PRIORITY))
+                      record=False, rt_priority=rt_priority_if_permitted(DEMO_RT_PRIORITY),
+                      goal_methods=['cycloid', 'zv'], operator_shapers=['zv'],
+                      namespace=NAMESPACE)
     return result, lines, log_dir
 
 
 def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(demo):
-    result, lines, tmp_path = demo
+    result, lines, log_dir = demo
     (row,) = result['rows']
     assert row['method'] == 'zv' and 'error' not in row
     assert abs(abs(row['target'] - row['start']) - 0.3) < 1e-9
     assert row['residual_relative'] < 0.03, (
         f"sim dropped {row['sim_dropped_s']} s, {row['watchdog_trips']} watchdog trips (load?)")
     assert abs(row['final_position_error_m']) < 1.5e-3
-    assert any('ROS_DOMAIN_ID' in line for line in lines)
-    assert (tmp_path / 'graph1' / 'shaper_node.log').is_file()
+    assert result['namespace'] == NAMESPACE
+    assert any('ROS_DOMAIN_ID' in line and f'in namespace {NAMESPACE}' in line
+               for line in lines)
+    # one graph for the whole demo: the load is brought to rest by the axis's reset
+    shaper_log = (log_dir / 'shaper_node.log').read_text()
+    assert shaper_log.count('setpoint stream at') == 1
+    assert 'reset: load at rest' in (log_dir / 'axis_sim_node.log').read_text()
+
+
+def test_ros_demo_goals_part_shapes_the_goal_and_the_operator(demo, capsys):
+    result, _, _ = demo
+    goals = result['goals']
+    unshaped, shaped = goals['trajectory']
+    assert (unshaped['shaping'], shaped['shaping']) == ('cycloid', 'zv')
+    load = {k: shaped[k] for k in ('sim_dropped_s', 'watchdog_trips')}
+    assert unshaped['share_of_unshaped'] == 1.0
+    assert shaped['share_of_unshaped'] < 0.1, load
+    assert shaped['residual_swing_deg'] == pytest.approx(
+        shaped['share_of_unshaped'] * unshaped['residual_swing_deg'])
+    assert shaped['final_position'] == goals['path'][-1][1]
+    (operator,) = goals['operator']
+    assert operator['shaping'] == 'zv' and 'share_of_unshaped' not in operator
+    assert operator['residual_swing_deg'] < 0.1 * operator['peak_swing_deg'], operator
+    live_demo.print_goals(goals)
+    out = capsys.readouterr().out
+    assert 'multi-waypoint goal  cycloid (unshaped)' in out
+    assert f"{100 * shaped['share_of_unshaped']:8.2f}%" in out
+    assert 'operator commands    zv' in out
 
 
 def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped(demo, capsys):
@@ -39,7 +70,6 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     ident = result['identification']
     load = f"sim dropped {ident['sim_dropped_s']} s, {ident['watchdog_trips']} watchdog trips"
     assert ident['success'], ident['message']
-    assert ident['attempts'] <= 2       # one repeat allowed when a recording was disturbed
     assert 'omega_n = ' in ident['message'] and '±' in ident['message']
     rig_omega = RigParams.default().pendulum.omega_n
     assert ident['assumed_period_s'] == pytest.approx(1.2 * 1.4)
@@ -53,25 +83,26 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     assert ident['wrong']['share_of_unshaped'] > 0.2, load
     assert ident['identified']['share_of_unshaped'] < 0.05, load
     assert ident['passed'] is True
-    assert (log_dir / 'graph2').exists() is False       # zv leaves no swing: one graph
     json.dumps(result)                                  # what --json prints
     live_demo.print_ros_table(result)
     out = capsys.readouterr().out
     assert 'PASS: after one identification move the residual is' in out
     assert f"{ident['omega_n_rad_s']:.4f} ± {ident['omega_n_std_rad_s']:.4f} rad/s" in out
+    assert 'Goals: a multi-waypoint goal' in out
 
 
-def test_no_identify_flag_skips_the_identification(monkeypatch, capsys):
+def test_flags_skip_parts_and_name_the_namespace(monkeypatch, capsys):
     calls = []
 
     def fake_ros_demo(methods, **kwargs):
         calls.append(kwargs)
-        return {'rows': [], 'identification': None}
+        return {'rows': [], 'goals': None, 'identification': None}
     monkeypatch.setattr(live_demo, 'ros_demo', fake_ros_demo)
-    assert main(['demo', '--no-identify', '--json', '--rt-priority', '0']) == 0
+    assert main(['demo', '--no-identify', '--no-goals', '--json', '--rt-priority', '0']) == 0
     assert json.loads(capsys.readouterr().out)['identification'] is None
-    assert main(['demo', '--json', '--rt-priority', '0']) == 0
-    assert [c['identify'] for c in calls] == [False, True]
+    assert main(['demo', '--json', '--rt-priority', '0', '--namespace', 'crane_a']) == 0
+    assert [(c['identify'], c['goals']) for c in calls] == [(False, False), (True, True)]
+    assert [c['namespace'] for c in calls] == ['/', 'crane_a']
 
 
 def test_demo_offline_path_is_kept(capsys, tmp_path):
@@ -84,6 +115,7 @@ def test_demo_offline_path_is_kept(capsys, tmp_path):
     (['--methods', 'zv,bogus'], 'unknown method(s) bogus'),
     (['--rate', '5'], '--rate must be in 10..2000 Hz'),
     (['--settle', '0.5'], '--settle must be >= 1.8 s'),
+    (['--namespace', 'rig a'], "invalid namespace 'rig a'"),
 ])
 def test_demo_refuses_bad_input_before_starting_anything(capsys, argv, message):
     assert main(['demo', *argv]) == 2

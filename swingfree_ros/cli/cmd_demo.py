@@ -22,7 +22,8 @@ def _run(args):
                          f'got {args.settle:g}')
     result = demo.ros_demo(args.methods.split(','), rate_hz=args.rate, settle=args.settle,
                            log_dir=args.log_dir, record=not args.no_record,
-                           identify=not args.no_identify,
+                           identify=not args.no_identify, goals=not args.no_goals,
+                           namespace=args.namespace,
                            rt_priority=(rt_priority_if_permitted(DEMO_RT_PRIORITY)
                                         if args.rt_priority is None else args.rt_priority),
                            progress=(lambda line: None) if args.json
@@ -41,7 +42,9 @@ def register(subparsers):
                     '(swing period 1.4 s) once per method through the shaper\'s start_move, and '
                     'prints the residual swing measured on the live topics; then a zv move '
                     'planned with a period 20 % too long, the shaper\'s identify and the zv move '
-                    're-planned with the identified values (--no-identify: skip). --offline: '
+                    're-planned with the identified values (--no-identify: skip); between '
+                    'them a multi-waypoint goal (unshaped, zv, zvd) and a scripted operator\'s '
+                    'velocity commands (unshaped, zv) (--no-goals: skip). --offline: '
                     'plan every method without ROS, print the table and write plots.')
     parser.add_argument('--offline', action='store_true',
                         help='the offline demo (no ROS): every method planned and plotted')
@@ -65,6 +68,13 @@ def register(subparsers):
                         help='ROS demo: skip the identification part (zv with a swing period '
                              f'{IDENTIFY_PERIOD_FACTOR:g} x too long, the shaper\'s identify, zv '
                              're-planned with the identified values)')
+    parser.add_argument('--no-goals', action='store_true',
+                        help='ROS demo: skip the goals part (a multi-waypoint goal on the '
+                             'shaper\'s joint_trajectory, a scripted operator on its '
+                             'velocity_command, unshaped and shaped)')
+    parser.add_argument('--namespace', default='/', metavar='NS',
+                        help='ROS demo: run the graph in this namespace (default /), as '
+                             '`swingfree bringup --namespace` does')
     parser.add_argument('--out', default='out/demo', metavar='DIR',
                         help='--offline: plot directory, default out/demo')
     parser.add_argument('--json', action='store_true', help='print JSON')
