@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from swingfree_ros.physics import GRAVITY, swing_per_deflection
 from swingfree_ros.shaping.residual import (  # noqa: F401 (the residual API, one definition)
-    complex_frequency, impulse_residual, impulse_transform, residual)
+    check_evaluable, complex_frequency, impulse_residual, impulse_transform, residual)
 
 
 def residual_vs_ratio(plan, ratios, zeta=None):
@@ -18,7 +18,11 @@ def residual_vs_ratio(plan, ratios, zeta=None):
     ``zeta`` defaults to the plan's design damping ratio.
     """
     zeta = plan.damping if zeta is None else zeta
-    return residual(plan, np.asarray(ratios, dtype=float) * plan.omega_n, zeta)
+    ratios = np.asarray(ratios, dtype=float)
+    if ratios.size:     # checked before the product, which would overflow with a warning
+        check_evaluable([float(np.min(ratios)) * plan.omega_n,
+                         float(np.max(ratios)) * plan.omega_n], zeta, plan.duration)
+    return residual(plan, ratios * plan.omega_n, zeta)
 
 
 def band_width(curve, tolerance=0.05, span=(0.2, 3.0), points=2801):

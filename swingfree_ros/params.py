@@ -18,6 +18,7 @@ name); :func:`table_of` reads its table and :func:`validate_fields` checks an in
 A bound may also be the name of another parameter of the same table (a stroke end, the
 piston area), checked against that parameter's value.
 """
+import argparse
 from dataclasses import dataclass, field, fields, replace
 import math
 import numbers
@@ -130,6 +131,17 @@ class Param:
         if self._fits(value, low, high):
             return
         raise error(f'{label} must be {self.allowed(low, high, labels)}, got {value!r}')
+
+    def argument(self, text):
+        """The value of a command-line word, checked: an argparse ``type``, so a bad word
+        is a usage error naming the allowed range."""
+        try:
+            value = self.type(text) if self.type in (float, int) else text
+            self.check(value)
+        except (ValueError, ParameterError):
+            raise argparse.ArgumentTypeError(f'must be {self.allowed()}, got {text}') \
+                from None
+        return value
 
     def _resolved(self, declared, given):
         if not isinstance(declared, str):

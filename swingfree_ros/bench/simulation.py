@@ -12,20 +12,27 @@ import time
 
 import numpy as np
 
-from swingfree_ros.rig import make_axis, RigParams
+from swingfree_ros.bench import REPEATS
+from swingfree_ros.params import Int
+from swingfree_ros.rig import make_axis, MODELS, RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.simulation import simulate_closed_loop
 
 DESCRIPTION = 'rig model: us per 1 kHz tick, closed-loop real-time factor, 100-point sweep'
 
 
+#: closed-loop runs of the robustness sweep (each 5 s simulated; 100 take about 10 s)
+SWEEP_POINTS = Int('sweep_points', 100, '', 'Closed-loop robustness sweep size.', low=2,
+                   high=1000)
+
+
 def add_arguments(parser):
     group = parser.add_argument_group('bench simulation')
-    group.add_argument('--sim-repeats', type=int, default=5, metavar='N',
+    group.add_argument('--sim-repeats', type=REPEATS.argument, default=5, metavar='N',
                        help='closed-loop runs per model (median), default 5')
-    group.add_argument('--sweep-points', type=int, default=100, metavar='N',
+    group.add_argument('--sweep-points', type=SWEEP_POINTS.argument, default=100, metavar='N',
                        help='closed-loop robustness sweep size, default 100')
-    group.add_argument('--sweep-model', default='quasi_static',
+    group.add_argument('--sweep-model', default='quasi_static', choices=sorted(MODELS),
                        help='model of the sweep, default quasi_static')
 
 

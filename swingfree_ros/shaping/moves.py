@@ -17,7 +17,19 @@ from swingfree_ros import physics
 from swingfree_ros.physics import GRAVITY
 from swingfree_ros.shaping.methods import METHODS, MoveRejected, method
 from swingfree_ros.shaping.profiles import PROFILES
-from swingfree_ros.shaping.residual import impulse_transform, residual
+from swingfree_ros.shaping.residual import check_evaluable, impulse_transform, residual
+
+
+# Plausible ranges of a move and its limits, checked by MoveSpec and Limits.  They lie far
+# beyond any suspended-load transport (the shaper node's parameters are narrower), yet far
+# enough inside the floating-point range that every derived figure stays finite: a
+# kilometre in a millisecond gives 6e9 m/s^2, and omega_n * duration stays below 1e8 rad.
+MAX_POSITION_M = 1.0e3              # |start|, |target|, |distance|, |Y1|, position limits
+MIN_DISTANCE_M = 1.0e-6             # a micrometre: far below any potentiometer's resolution
+DURATION_RANGE_S = (1.0e-3, 1.0e4)  # one 1 kHz servo period .. almost three hours
+OMEGA_RANGE_RAD_S = (1.0e-3, 1.0e4)  # swing periods from 0.6 ms to 1.7 hours
+MAX_VELOCITY_M_S = 1.0e3
+MAX_ACCELERATION_M_S2 = 1.0e6
 
 
 def natural_frequency(m, r, ig, g=GRAVITY):
@@ -25,7 +37,12 @@ def natural_frequency(m, r, ig, g=GRAVITY):
     for name, value in (('mass m', m), ('distance r', r), ('g', g)):
         _positive(name, value)
     _finite_nonnegative('inertia IG', ig)
-    return physics.natural_frequency(m, r, ig, g)
+    omega = physics.natural_frequency(m, r, ig, g)
+    low, high = OMEGA_RANGE_RAD_S
+    if not (math.isfinite(omega) and low <= omega <= high):
+        raise ValueError(f'pendulum (m {m:g} kg, r {r:g} m, IG {ig:g} kg m^2) gives omega_n '
+                         f'{omega:g} rad/s, outside [{low:g}, {high:g}] rad/s')
+    return omega
 
 
 def _finite(name, value):
@@ -52,15 +69,32 @@ def _finite_nonnegative(name, value):
     return value
 
 
+def _within(name, value, low, high, unit):
+    """``value`` as a float if finite and in [low, high], else ValueError naming the range."""
+    value = _finite(name, value)
+    if not low <= value <= high:
+        raise ValueError(f'{name} {value:g} {unit} is outside [{low:g}, {high:g}] {unit}')
+    return value
+
+
+def _position(name, value):
+    return _within(name, value, -MAX_POSITION_M, MAX_POSITION_M, 'm')
+
+
 def swing_frequency(omega_n=None, period=None, pendulum=None):
-    """The model's swing frequency (rad/s) from exactly one of omega_n, period, pendulum."""
+    """The model's swing frequency (rad/s) from exactly one of omega_n, period, pendulum,
+    within OMEGA_RANGE_RAD_S."""
     given = [v for v in (omega_n, period, pendulum) if v is not None]
     if len(given) != 1:
         raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
+    low, high = OMEGA_RANGE_RAD_S
     if omega_n is not None:
-        return _positive('natural frequency omega_n', omega_n)
+        name = 'natural frequency omega_n'
+        return _within(name, _positive(name, omega_n), low, high, 'rad/s')
     if period is not None:
-        return 2 * math.pi / _positive('period', period)
+        period = _within('period', _positive('period', period), 2 * math.pi / high,
+                         2 * math.pi / low, 's')
+        return 2 * math.pi / period
     if len(pendulum) != 3:
         raise ValueError('pendulum must be (m, r, IG)')
     return natural_frequency(*pendulum)
@@ -108,28 +142,35 @@ class MoveSpec:
         limits_aware = method(self.method).limits_aware
         set_ = object.__setattr__
         # a limits-aware method (fastest) picks its own duration: 0 is allowed there
-        check = _finite_nonnegative if limits_aware else _positive
-        set_(self, 'duration', check('duration', self.duration))
-        set_(self, 'start', _finite('start', self.start))
+        duration = _finite('duration', self.duration)
+        if not (duration == 0.0 and limits_aware):
+            duration = _within('duration', _positive('duration', duration),
+                               *DURATION_RANGE_S, 's')
+        set_(self, 'duration', duration)
+        set_(self, 'start', _position('start', self.start))
         if (self.distance is None) == (self.target is None):
             raise ValueError('give exactly one of distance and target')
         if self.distance is not None:
-            set_(self, 'distance', _finite('distance', self.distance))
-            set_(self, 'target', self.start + self.distance)
+            set_(self, 'distance', _position('distance', self.distance))
+            set_(self, 'target', _position('target', self.start + self.distance))
         else:
-            set_(self, 'target', _finite('target', self.target))
+            set_(self, 'target', _position('target', self.target))
             set_(self, 'distance', self.target - self.start)
         if self.distance == 0.0:
             raise ValueError('distance must be non-zero (target equals start)')
+        if abs(self.distance) < MIN_DISTANCE_M:
+            raise ValueError(f'distance {self.distance:g} m is shorter than the shortest move, '
+                             f'{MIN_DISTANCE_M:g} m')
         set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum))
         set_(self, 'damping', _damping(self.damping))
+        check_evaluable(self.omega_n, self.damping, duration)   # plan_move checks a chosen one
         set_(self, 'smoothing', _finite_nonnegative('smoothing', self.smoothing))
         if self.base not in PROFILES or PROFILES[self.base].start_jump:
             smooth = [n for n, p in PROFILES.items() if not p.start_jump]
             raise ValueError(f'unknown base profile {self.base!r}; choose one of '
                              f'{", ".join(smooth)}')
         if self.y1 is not None:
-            set_(self, 'y1', _finite('y1', self.y1))
+            set_(self, 'y1', _position('y1', self.y1))
         set_(self, 'tolerance', _tolerance(self.tolerance))
 
     @property
@@ -311,10 +352,12 @@ class Limits:
     def __post_init__(self):
         for name in ('min_position', 'max_position'):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _finite(name, getattr(self, name)))
-        for name in ('max_velocity', 'max_acceleration'):
+                object.__setattr__(self, name, _position(name, getattr(self, name)))
+        for name, high in (('max_velocity', MAX_VELOCITY_M_S),
+                           ('max_acceleration', MAX_ACCELERATION_M_S2)):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _positive(name, getattr(self, name)))
+                value = _positive(name, getattr(self, name))
+                object.__setattr__(self, name, _within(name, value, 0.0, high, _UNITS[name]))
         if None not in (self.min_position, self.max_position) \
                 and self.min_position >= self.max_position:
             raise ValueError('min_position must be below max_position')
@@ -352,7 +395,7 @@ def _smallest_passing(spec, limits, name, start):
     def passes(value):
         try:
             return not limits.violations(_plan_unchecked(spec.replace(**{name: value})))
-        except MoveRejected:
+        except ValueError:          # MoveRejected, or a value outside the plausible range
             return False
     high = start
     for _ in range(40):
@@ -374,8 +417,13 @@ def _smallest_passing(spec, limits, name, start):
 
 
 def plan_move(spec, limits=None):
-    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them."""
+    """Plan ``spec``; with ``limits`` refuse (MoveRejected) a move that violates them, and
+    one whose residual cannot be evaluated (residual.check_evaluable)."""
     plan = _plan_unchecked(spec, limits)
+    try:
+        check_evaluable(plan.omega_n, plan.damping, plan.duration)
+    except ValueError as error:
+        raise MoveRejected(f'{spec.method} move refused: {error}') from None
     if limits is None:
         return plan
     problems = limits.violations(plan)
