@@ -88,7 +88,7 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     out = capsys.readouterr().out
     assert 'PASS: after one identification move the residual is' in out
     assert f"{ident['omega_n_rad_s']:.4f} ± {ident['omega_n_std_rad_s']:.4f} rad/s" in out
-    assert 'Goals: a multi-waypoint goal' in out
+    assert 'Goals, each from rest at 0.15 m' in out
 
 
 def test_flags_skip_parts_and_name_the_namespace(monkeypatch, capsys):

@@ -48,7 +48,7 @@ def at_rest_at_start(client):
     """Bring the link back to START (a swing-free one-point goal), then the load to rest."""
     assert client.set_parameters({'method': 'zv'})[0]
     if abs(client.latest['setpoint'][1] - START) > 1e-3:
-        client.send_goal_and_wait([(2.0, START)])
+        client.send_goal_and_wait([(2.0, START)], timeout=30.0)
         client.wait_until_idle()
     success, message = client.reset_axis()
     assert success, message

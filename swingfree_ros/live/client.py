@@ -421,11 +421,13 @@ class ShaperClient:
     def run_goal(self, points, settle: float, timeout: float = 60.0):
         """Send a goal, record until ``settle`` s after it ends; (move dict, recording).
 
-        ValueError with the shaper's reason if the goal is refused.
+        ValueError with the shaper's reason if the goal is refused.  ``timeout`` bounds the
+        wait for the answer (the first plan waits for the planning workers to start) and
+        then for the end of the motion.
         """
         self.start_recording()
         try:
-            move = self.send_goal_and_wait(points)
+            move = self.send_goal_and_wait(points, timeout)
         except ValueError:
             self.take_recording()
             raise

@@ -231,7 +231,7 @@ def _to_goal_start(client):
     """The link to GOAL_START by a swing-free one-point goal, then the load at rest."""
     if abs(client.latest['setpoint'][1] - GOAL_START) > 1e-3:
         _set_parameters(client, {'method': 'zv'})
-        client.send_goal_and_wait([(2.0, GOAL_START)])
+        client.send_goal_and_wait([(2.0, GOAL_START)], timeout=30.0)
         client.wait_until_idle()
     _load_at_rest(client)
 
@@ -335,11 +335,14 @@ def print_goals(goals):
     """The goals part: unshaped vs shaped residual of the goal and of the operator."""
     path = ' -> '.join(f'{q:.2f}' for _, q in goals['path'])
     times = ', '.join(f'{t:g}' for t, _ in goals['path'])
-    script = ', '.join(f'{v:+.2f} m/s for {t:g} s' for t, v in goals['operator_script'])
-    print(f"\nGoals: a multi-waypoint goal {goals['start']:.2f} -> {path} m at {times} s "
-          f"(positions only) on the shaper's joint_trajectory; a scripted operator on its "
-          f"velocity_command ({script}, every {goals['operator_period_s']:g} s, then "
-          'silence). Each from rest; residual: the free swing after the motion.')
+    script = ', '.join(f'{v:+.2f} m/s for {t:g} s' if v else f'0 for {t:g} s'
+                       for t, v in goals['operator_script'])
+    print(f"\nGoals, each from rest at {goals['start']:.2f} m; residual: the free swing after "
+          'the motion.')
+    print(f"  multi-waypoint goal on the shaper's joint_trajectory: {goals['start']:.2f} -> "
+          f'{path} m at {times} s (positions only)')
+    print(f"  operator commands on its velocity_command every {goals['operator_period_s']:g} s: "
+          f'{script}, then silence')
     print(f"{'':<20} {'shaping':<18} {'total s':>7} {'peak':>7} {'residual':>9} "
           f"{'share of':>9} {'track':>7}")
     print(f"{'':<20} {'':<18} {'':>7} {'deg':>7} {'deg':>9} {'unshaped':>9} {'mm':>7}")
