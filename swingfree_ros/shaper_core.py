@@ -41,8 +41,11 @@ from swingfree_ros.shaping.trajectory import plan_trajectory, TrajectorySpec
 #: a replacing trajectory (stop, new goal) is planned for this long after the request:
 #: the worker answers within a few ms; the rest is margin for a busy machine.
 PLAN_LEAD_S = 0.05
-#: attempts to schedule a replacement whose plan came back too late.
-PLAN_RETRIES = 3
+#: attempts to schedule a replacement whose plan came back too late, the lead doubled
+#: each time (0.1 ... 1.6 s: a worker slowed down by other load still gets its stop).
+PLAN_RETRIES = 5
+#: the most servo periods the online shaper catches up in one tick after a stall (s).
+OPERATOR_CATCH_UP_S = 0.1
 #: the swing left by a move is measured from this long after its end ...
 SETTLE_S = 0.3
 #: ... over this many swing periods (metrics.swing_amplitude's fit needs one or more).
@@ -247,6 +250,7 @@ class ShaperCore:
         self.background = None      # the residual measurement after a move
         self.operator = None        # OnlineShaper while operator commands drive the link
         self._command = None        # (velocity, time) received while the shaper is made
+        self._operator_clock = 0.0  # the time the online shaper has advanced to
         self.move_id = 0
         self.refusals = 0
         self.last_refusal = ''
@@ -423,7 +427,7 @@ class ShaperCore:
             if running is not None:
                 self._poll(running, now)
         if self.operator is not None:
-            setpoint = self.operator.tick(now)
+            setpoint = self._advance_operator(now)
             if self.operator.state == IDLE:
                 self.hold = self.operator.position
                 self.operator = None
@@ -434,6 +438,22 @@ class ShaperCore:
         setpoint = self._sample(now)
         self.setpoint = setpoint
         return setpoint
+
+    def _advance_operator(self, now):
+        """Tick the online shaper once per servo period elapsed since it last advanced: a
+        late timer drops ticks, and a shaper ticked once per call would stretch its delays
+        (and lose its cancellation) by the share of ticks dropped."""
+        operator = self.operator
+        due = int((now - self._operator_clock) * self.rate_hz + 0.5)
+        due = min(due, int(OPERATOR_CATCH_UP_S * self.rate_hz))
+        if due <= 0:
+            return self.setpoint
+        self._operator_clock += due / self.rate_hz
+        if self._operator_clock < now - OPERATOR_CATCH_UP_S:
+            self._operator_clock = now      # a longer stall: its time is not caught up
+        for _ in range(due - 1):
+            operator.tick(self._operator_clock)
+        return operator.tick(self._operator_clock)
 
     def _sample(self, now):
         if self.switch is not None and now >= self.switch[0]:
@@ -486,6 +506,7 @@ class ShaperCore:
         result = pending.future.result()
         if pending.kind == 'operator':
             self.operator = result
+            self._operator_clock = now - 1.0 / self.rate_hz
             result.reset(self.hold, now)
             velocity, at = self._command
             result.command(velocity, at)
@@ -509,7 +530,7 @@ class ShaperCore:
                                                    f'its lead {PLAN_RETRIES + 1} times; the '
                                                    'move continues to its target')
             pending.retries += 1
-            pending.at = now + (pending.retries + 1) * PLAN_LEAD_S
+            pending.at = now + PLAN_LEAD_S * 2 ** pending.retries
             pending.future = pending.resubmit(pending.at)
             self.pending = pending
             return None

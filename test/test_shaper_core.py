@@ -30,13 +30,13 @@ class Loop(Events):
     and handed to the core, the core's setpoint goes to the controller, the axis steps.
     What the core logs is kept in ``logged``."""
 
-    def __init__(self, start=START):
+    def __init__(self, start=START, runner=None):
         self.logged = []
         self.axis = make_axis(RIG, 'full')
         self.axis.reset(x=start)
         self.pots = Potentiometers(RIG)
         self.controller = PositionController(ControllerGains.for_rig(RIG))
-        self.core = ShaperCore(RATE, InlineRunner(), events=self)
+        self.core = ShaperCore(RATE, runner or InlineRunner(), events=self)
         self.t = 0.0
         self.rows = []
         self.replies = []
@@ -48,14 +48,18 @@ class Loop(Events):
     def log(self, level, text):
         self.logged.append(text)
 
-    def run(self, seconds, each_tick=None):
+    def run(self, seconds, each_tick=None, skip=None):
+        """Run ``seconds``; ``skip(k)`` true: the core misses servo tick k (a late timer
+        drops it) and the controller keeps the last setpoint."""
         dt = 1.0 / RATE
-        for _ in range(int(round(seconds * RATE))):
+        setpoint = None
+        for k in range(int(round(seconds * RATE))):
             link, swing = self.pots.measure(self.axis.x, self.axis.th)
             self.core.on_measurement(self.t, link, swing, self.t)
             if each_tick is not None:
                 each_tick(self.t)
-            setpoint = self.core.tick(self.t)
+            if setpoint is None or skip is None or not skip(k):
+                setpoint = self.core.tick(self.t)
             u = self.controller.update(setpoint[0], setpoint[1], link, dt)
             self.rows.append((self.t, self.axis.x, swing, *setpoint))
             self.axis.step(u, dt)
@@ -160,7 +164,53 @@ def test_a_goal_during_a_goal_replaces_it_without_swing():
     assert loop.core.move_id == 3 and loop.core.hold == pytest.approx(0.2)
 
 
-def operator(loop, arguments, phases, period=0.05):
+class SlowRunner:
+    """Plans as InlineRunner does, but each answer arrives ``delay_s`` of loop time after
+    the request (a worker slowed down by other load)."""
+
+    def __init__(self, delay_s):
+        self.delay_s = delay_s
+        self.loop = None
+
+    def submit(self, function, *args):
+        return Late(InlineRunner.submit(function, *args), self.loop, self.loop.t + self.delay_s)
+
+
+class Late:
+    def __init__(self, future, loop, at):
+        self.future, self.loop, self.at = future, loop, at
+
+    def done(self):
+        return self.loop.t >= self.at
+
+    def exception(self):
+        return self.future.exception()
+
+    def result(self):
+        return self.future.result()
+
+
+def test_a_replacement_planned_slowly_is_scheduled_later_not_refused():
+    """The stop is planned from a lead ahead; when the answer comes later than that, the
+    lead doubles until it is long enough (0.3 s here: the fourth try, a 0.4 s lead)."""
+    runner = SlowRunner(0.3)
+    runner.loop = loop = Loop(runner=runner)
+    loop.core.request_goal(goal('zv'), LIMITS, loop.reply, loop.t)
+    loop.run(1.5)
+    requested = loop.t
+    loop.core.request_goal(goal('zv', (Waypoint(2.0, 0.2),)), LIMITS, loop.reply, loop.t)
+    end = loop.run_until_idle()
+    loop.run(4.0)
+    (success, message), = loop.replies[1:]
+    assert success and 'then zv to 0.2000 m' in message, message
+    assert loop.core.move_id == 3
+    t, swing = loop.series('t'), loop.series('swing')
+    built_up = np.abs(swing[(t > requested) & (t < requested + 1.0)]).max()
+    assert loop.swing_after(end + 0.3) < 0.1 * built_up
+    assert loop.core.hold == pytest.approx(0.2)
+
+
+def operator(loop, arguments, phases, period=0.05, skip=None):
     """Send ``phases`` [(seconds, m/s)] every ``period`` s from now, then nothing."""
     start, ends = loop.t, np.cumsum([seconds for seconds, _ in phases])
     rejected = []
@@ -173,7 +223,7 @@ def operator(loop, arguments, phases, period=0.05):
             problem = loop.core.on_velocity_command(velocity, t, arguments)
             if problem:
                 rejected.append(problem)
-    loop.run(ends[-1], each_tick)
+    loop.run(ends[-1], each_tick, skip)
     return rejected
 
 
@@ -195,6 +245,26 @@ def test_operator_commands_shaped_leave_ten_times_less_swing_after_release():
         assert loop.core.hold == pytest.approx(loop.series('position')[-1])
     assert math.degrees(swing['cycloid']) > 2.0
     assert 10.0 * swing['zv'] < swing['cycloid']
+
+
+def test_operator_commands_keep_their_timing_when_servo_ticks_are_dropped():
+    """A loaded computer drops timer ticks; the online shaper advances by the elapsed
+    periods, so its delays stay those of the shaper and the release stays swing-free."""
+    def every_fifth(k):
+        return k % 5 == 4
+    swing = {}
+    for method in ('cycloid', 'zv'):
+        loop = Loop()
+        operator(loop, shaper_arguments(method), [(1.5, 0.15), (1.2, -0.15), (0.5, 0.0)],
+                 skip=every_fifth)
+        end = loop.t
+        while loop.core.state != 'idle':
+            loop.run(0.01, skip=every_fifth)
+            end = loop.t
+        loop.run(3.0)
+        swing[method] = loop.swing_after(end + 0.3)
+    assert 10.0 * swing['zv'] < swing['cycloid']
+    assert math.degrees(swing['zv']) < 0.1
 
 
 def test_the_deadman_stops_the_link_swing_free():
