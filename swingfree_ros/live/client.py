@@ -468,14 +468,26 @@ class ShaperClient:
     def run_operator(self, phases, settle: float, omega_n: float, period: float = 0.05,
                      timeout: float = 60.0):
         """:meth:`drive`, recorded until ``settle`` s after the motion ends; (a description
-        of the motion as recorded, ``metrics.recorded_motion``, recording)."""
+        of the motion as recorded, ``metrics.recorded_motion``, recording).
+
+        The settle time is counted on the recorded streams' stamps, not on this process's
+        clock: a client that falls behind its subscriptions still records all of it.
+        """
         self.start_recording()
         try:
             self.drive(phases, period, timeout)
         except ValueError:
             self.take_recording()
             raise
-        time.sleep(settle)
+        streams = self._record & {'setpoint', 'joint_states'}
+        with self._lock:
+            until = self.latest['setpoint'][0] + settle
+
+        def recorded():
+            with self._lock:
+                return all(self.latest[topic][0] >= until for topic in streams)
+        self.wait_for(recorded, settle + timeout, f'{settle:g} s of the streams after the '
+                                                  'motion')
         recording = self.take_recording()
         return recorded_motion(recording, omega_n), recording
 
