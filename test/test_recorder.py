@@ -1,3 +1,17 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """recorder_node over DDS: message-for-message read-back with independent readers,
 clean stop on SIGINT/SIGTERM, and what SIGKILL loses (at most about the last second)."""
 import json
@@ -19,6 +33,8 @@ TOPICS = ['/joint_states', '/valve_command', '/shaper_node/move']
 SPLIT_PERIOD_S = 1.0
 # What SIGKILL may lose beyond one split period: the 10 Hz rotation timer and DDS latency.
 KILL_SLACK_S = 0.3
+#: how far one recorded stream's end may trail another's after a kill (50 ms at 1 kHz)
+TOPIC_SKEW_MESSAGES = 50
 
 
 def _start_recorder(process_group, bag_dir, **params):
@@ -186,7 +202,10 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
     print(f'sent {len(sent)}, recovered {len(recovered)}, newest receipt '
           f'{killed_at - newest:.3f} s before the kill; {report}')
     assert killed_at - newest <= SPLIT_PERIOD_S + KILL_SLACK_S
-    assert report.counts['/valve_command'] >= len(recovered) - 1
+    # the two topics have their own DDS readers: the split closes at whatever each received,
+    # so the command stream's end may trail the states' by a few of the recorder's ticks
+    commands = report.counts['/valve_command']
+    assert len(recovered) - TOPIC_SKEW_MESSAGES <= commands <= len(recovered) + 1
     assert report.lost and report.lost[-1]['reason'].startswith('no complete chunk')
     assert not any(p.is_dir() for p in Path(bag_dir).iterdir())
 
