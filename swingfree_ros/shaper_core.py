@@ -280,7 +280,7 @@ class ShaperCore:
     # -- state ------------------------------------------------------------------------------
     @property
     def state(self):
-        """waiting | idle | planning | moving | stopping | identifying."""
+        """waiting | idle | planning | moving | stopping | operating | identifying."""
         if self.hold is None and self.active is None:
             return 'waiting'
         if self.procedure is not None:
