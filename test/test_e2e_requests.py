@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """End to end over real DDS: bad requests are refused with the reason, the graph keeps
-streaming, and /shaper/stop brings the link to rest without leaving swing."""
+streaming, and shaper_node/stop brings the link to rest without leaving swing."""
 import math
 import time
 

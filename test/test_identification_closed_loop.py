@@ -151,7 +151,7 @@ def run_until(parts, t_end, delay):
 
 
 def identify_and_cancel(delay, compensate, policy=None):
-    """The node's /shaper/identify sequence on the offline loop with a setpoint delay.
+    """The node's identify sequence on the offline loop with a setpoint delay.
 
     Returns the canceller after its last pass, the measured lag and the last simulation.
     """

@@ -12,10 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""/shaper/identify over real DDS: shaper, simulated axis and controller as processes.
+"""The shaper's identify service over real DDS: shaper, axis and controller as processes.
 
 The shaper is told a swing period 20 % too long.  A ZV move with it leaves a clear swing;
-/shaper/identify then makes its small move, fits the free swing (the leftover included),
+shaper_node/identify then makes its small move, fits the free swing (the leftover included),
 answers with ωn and ζ, cancels the swing, and the same ZV move now uses the identified
 values (use_identified): its residual drops below 5 % of the unshaped cycloid's.  The
 sequence is client.identify_and_replan, the one the ROS demo runs; the nodes run under
