@@ -570,13 +570,13 @@ class ShaperClient:
             out[topic].update({field: data[:, i + 1] for i, field in enumerate(FIELDS[topic])})
         return out
 
-    def run_move(self, parameters: dict, settle: float, timeout: float = 60.0):
-        """Set ``parameters``, start a move, record it until ``settle`` s after its end.
+    def start_recorded_move(self, parameters: dict, timeout: float = 60.0):
+        """Set ``parameters``, start recording and a move; returns the shaper's ~/move dict.
 
-        Returns (move dict from the shaper's ~/move, recording); raises ValueError with
-        the node's reason if the parameters or the move are refused.  ``timeout`` bounds
-        the wait for the answer (the first plan waits for the planning workers to start,
-        seconds on a loaded computer) and then for the end of the move.
+        Raises ValueError with the node's reason if the parameters or the move are
+        refused (the recording is then dropped).  ``timeout`` bounds the wait for the
+        answer (the first plan waits for the planning workers to start, seconds on a
+        loaded computer).
         """
         ok, reason = self.set_parameters(parameters)
         if not ok:
@@ -586,6 +586,14 @@ class ShaperClient:
         if not success:
             self.take_recording()
             raise ValueError(f'move refused by {self.shaper}: {message}')
+        return move
+
+    def run_move(self, parameters: dict, settle: float, timeout: float = 60.0):
+        """:meth:`start_recorded_move`, recorded until ``settle`` s after the move's end.
+
+        Returns (move dict, recording); ``timeout`` also bounds the wait for the end.
+        """
+        move = self.start_recorded_move(parameters, timeout)
         self.wait_until_idle(settle=settle, timeout=timeout)
         return move, self.take_recording()
 

@@ -315,17 +315,9 @@ def _fresh_status(client, node, since, condition, what, timeout=10.0):
 
 def _recorded_move(client, method, distance, duration_s, period_s):
     """Start recording and a move of ``distance`` m from the held position; its dict."""
-    values = {'method': method, 'target_m': client.target_for(distance),
-              'duration_s': float(duration_s), 'period_s': float(period_s)}
-    ok, reason = client.set_parameters(values)
-    if not ok:
-        raise ValueError(f'move parameters refused: {reason}')
-    client.start_recording()
-    success, message, move = client.start_move(timeout=START_TIMEOUT_S)
-    if not success:
-        client.take_recording()
-        raise ValueError(f'move refused: {message}')
-    return move
+    return client.start_recorded_move(
+        {'method': method, 'target_m': client.target_for(distance),
+         'duration_s': float(duration_s), 'period_s': float(period_s)}, timeout=START_TIMEOUT_S)
 
 
 def _running_again(client, t_restart, topic):
