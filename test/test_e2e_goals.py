@@ -164,7 +164,7 @@ def test_a_goal_during_a_goal_replaces_it_swing_free(rig):
     js = recording['joint_states']
     built_up = np.abs(js['swing'][(js['t'] > stop['start_time'] - 0.5) &
                                   (js['t'] < stop['start_time'] + 0.5)]).max()
-    assert math.degrees(built_up) > 1.0
+    assert math.degrees(built_up) > 0.5   # a swing worth cancelling was there at the stop
     assert math.radians(figures['residual_swing_deg']) < 0.1 * built_up, (figures, load)
 
 

@@ -92,7 +92,7 @@ try:
     with ShaperClient('lan_watcher', record=('true_state',)) as client:
         client.wait_for(lambda: 'true_state' in client.latest, 120.0, 'the true state')
         while True:
-            t, link, swing, velocity, _ = client.latest['true_state']
+            t, link, swing, velocity = client.latest['true_state'][:4]   # then swing rate, spool
             print(json.dumps({'wall': time.time(), 'link': link, 'velocity': velocity}),
                   flush=True)
             time.sleep(0.02)
