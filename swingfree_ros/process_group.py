@@ -366,9 +366,11 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     """Start the graph's nodes (default GRAPH_NODES) with one parameter file, all in the
     rig's ``namespace`` (one rig per group: the children are named after their nodes).
 
-    ``overrides``: {param: value} for every node (e.g. servo_rate_hz) or
-    {node name: {param: value}} for one node; both may be mixed.
+    ``overrides``: {param: value} for every node that has the parameter (e.g.
+    servo_rate_hz: the servo nodes, not the recorder) or {node name: {param: value}} for
+    one node; both may be mixed.
     """
+    from swingfree_ros.nodes.parameters import NODE_TABLES
     params_file = check_params_file(default_params_file() if params_file is None
                                     else params_file)
     overrides = dict(overrides or {})
@@ -379,9 +381,16 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     if unknown:
         raise ValueError(f'overrides for unknown node(s) {sorted(unknown)}; '
                          f'nodes are {sorted(node_names)}')
+    names = {spec.name: set(NODE_TABLES[spec.name].names) for spec in nodes
+             if spec.name in NODE_TABLES}
+    nowhere = {k for k in shared if not any(k in n for n in names.values())}
+    if nowhere:
+        raise ValueError(f'no node of the graph has the parameter(s) {sorted(nowhere)}')
     children = []
     for spec in nodes:
-        values = {**shared, **overrides.get(spec.name, {})}
+        own = names.get(spec.name)
+        values = {**{k: v for k, v in shared.items() if own is None or k in own},
+                  **overrides.get(spec.name, {})}
         children.append(group.start_node(spec, params_file, values, namespace=namespace))
     return children
 

@@ -272,3 +272,27 @@ def test_stop_escalates_to_sigkill_for_a_child_that_ignores_signals(tmp_path):
     codes = group.stop(timeout_s=0.5)
     assert describe_exit(codes['stubborn']) == 'signal SIGKILL'
     assert child.returncode() is not None
+
+
+class _RecordingGroup(ProcessGroup):
+    """Records what start_graph would start instead of starting it."""
+
+    def __init__(self, tmp_path):
+        super().__init__({}, tmp_path)
+        self.started = {}
+
+    def start_node(self, spec, params_file=None, overrides=None, name=None, namespace='/'):
+        self.started[spec.name] = dict(overrides or {})
+
+
+def test_start_graph_gives_a_shared_override_to_the_nodes_that_have_it(tmp_path):
+    from swingfree_ros.process_group import start_graph
+    group = _RecordingGroup(tmp_path)
+    start_graph(group, overrides={'servo_rate_hz': 1000.0,
+                                  'recorder_node': {'bag_dir': str(tmp_path)}})
+    assert group.started['recorder_node'] == {'bag_dir': str(tmp_path)}
+    for name in ('shaper_node', 'controller_node', 'axis_sim_node'):
+        assert group.started[name] == {'servo_rate_hz': 1000.0}
+    with pytest.raises(ValueError, match=r"no node of the graph has the parameter\(s\) "
+                                         r"\['servo_rate'\]"):
+        start_graph(group, overrides={'servo_rate': 1000.0})

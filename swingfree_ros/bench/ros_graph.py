@@ -46,6 +46,7 @@ import numpy as np
 
 from swingfree_ros import graph, ros_env
 from swingfree_ros.bench import RATE, RT_PRIORITY, SECONDS
+from swingfree_ros.nodes.parameters import CONTROLLER_NODE
 from swingfree_ros.params import Int
 from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
 
@@ -64,6 +65,7 @@ BUSY_LOOP = 'while True: pass'
 #: busy-loop processes beside the graph: each takes a whole core, so more than a few only
 #: measure the scheduler
 LOAD = Int('load', 0, '', 'Busy-loop processes for the whole run.', low=0, high=16)
+COMPUTE_ON = CONTROLLER_NODE['compute_on']
 
 
 def add_arguments(parser):
@@ -76,6 +78,9 @@ def add_arguments(parser):
                        help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
     group.add_argument('--ros-load', type=LOAD.argument, default=0, metavar='N',
                        help='N busy-loop processes for the whole run (default 0)')
+    group.add_argument('--ros-compute-on', type=COMPUTE_ON.argument, default=COMPUTE_ON.default,
+                       metavar='TRIGGER', help="the controller's compute_on: measurement "
+                       '(default) or timer')
 
 
 def run(args):
@@ -83,6 +88,7 @@ def run(args):
     seconds = getattr(args, 'ros_seconds', 60.0)
     rt_priority = getattr(args, 'ros_rt_priority', 0)
     load = getattr(args, 'ros_load', 0)
+    compute_on = getattr(args, 'ros_compute_on', COMPUTE_ON.default)
     if not 1.0 <= seconds <= 3600.0:
         raise ValueError(f'--ros-seconds must be in [1, 3600], got {seconds:g}')
     if not 0 <= load <= 16:
@@ -95,11 +101,12 @@ def run(args):
     domain_id = ros_env.allocate_domain_id()
     os.environ.update(ros_env.ros_environment(domain_id))
     for rate in rates:
-        _print(measure(rate, seconds, rt_priority=rt_priority, load=load))
+        _print(measure(rate, seconds, rt_priority=rt_priority, load=load,
+                       compute_on=compute_on))
 
 
 def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0,
-            load: int = 0) -> dict:
+            load: int = 0, compute_on: str = COMPUTE_ON.default) -> dict:
     """Run the graph at ``rate_hz``: the four phases of the module docstring."""
     import rclpy   # rclpy only when the benchmark runs
 
@@ -107,13 +114,14 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
-           'cpus': os.cpu_count()}
+           'cpus': os.cpu_count(), 'compute_on': compute_on}
     with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group, \
             ProcessGroup(dict(os.environ), log_dir + '/load') as hogs:
         for index in range(load):
             hogs.start(f'busy_{index}', [sys.executable, '-c', BUSY_LOOP])
         children = {c.name: c for c in start_graph(group, overrides={
             'servo_rate_hz': rate_hz,
+            'controller_node': {'compute_on': compute_on},
             'recorder_node': {'bag_dir': os.path.join(log_dir, 'bag')}})}
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
@@ -298,6 +306,8 @@ def _latency_summary(latencies):
 def _print(result):
     sched = f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else 'normal'
     load = f', {result["load"]} busy-loop processes' if result['load'] else ''
+    if result['compute_on'] != COMPUTE_ON.default:
+        load += f', controller computing on its {result["compute_on"]}'
     print(f'-- {result["rate_hz"]:g} Hz ({sched} scheduling{load}): {result["moves"]} moves '
           f'in {result["seconds"]:.1f} s, load average {result["load_average_1min"]:.2f} on '
           f'{result["cpus"]} CPUs (logs {result["log_dir"]})')
