@@ -60,7 +60,10 @@ RESIDUAL_MOVES = ('zv', 'ramp_cycloid', 'zv', 'ramp_cycloid', 'zv', 'ramp_cycloi
 RESIDUAL_SETTLE_S = 2.5         # the free swing fitted after each move
 PLANNED = {'method': 'fastest_zvd', 'duration_s': 0.0, 'max_velocity_m_s': 0.29,
            'max_acceleration_m_s2': 90.0}
-BUSY_LOOP = 'while True: pass'
+#: normal scheduling even when the observer runs under SCHED_FIFO (a child inherits it, and a
+#: real-time busy loop would starve every node instead of competing with them)
+BUSY_LOOP = ('import os\nos.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n'
+             'while True: pass')
 
 #: busy-loop processes beside the graph: each takes a whole core, so more than a few only
 #: measure the scheduler
