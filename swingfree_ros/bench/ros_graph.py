@@ -26,7 +26,7 @@ started exactly as `swingfree bringup` starts it (swingfree_ros.process_group); 
    swingfree_ros.live.client: the residual of each (metrics.recording_metrics) and the
    controller's watchdog trips and the model time the axis paused meanwhile;
 3. planning: a fastest_zvd move (the LP planner, a second or more): the setpoints the
-   shaper published while it was planned, as a share of its nominal rate;
+   recorder took while it was planned, as a share of the nominal rate;
 4. latency: ten moves recorded for the end-to-end latency.
 
 Printed per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
@@ -141,13 +141,16 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
             client.wait_for_graph(timeout=60.0)
             out['residuals'] = _residuals(client, recording_metrics)
             out['planning'] = _planning(client)
-            latencies, target = [], ENDS[1]
+            # from wherever the phases before left the link, to the farther end first
+            held = client.latest['setpoint'][1]
+            latencies, target = [], max(ENDS, key=lambda end: abs(end - held))
             for _ in range(latency_moves):
                 move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
                 latencies.append(_latency(move, recording))
                 target = ENDS[0] if target == ENDS[1] else ENDS[1]
             out['latency_ms'] = _latency_summary(latencies)
         codes = group.stop()
+    out['planning'] = _stream_during(os.path.join(log_dir, 'bag'), out['planning'])
     for name in out['nodes']:
         out['nodes'][name]['exit_code'] = codes.get(name)
     return out
@@ -191,24 +194,32 @@ def _residuals(client, recording_metrics):
 
 
 def _planning(client):
-    """Setpoints published while a fastest_zvd move was planned, vs the nominal rate."""
+    """Ask for a fastest_zvd move (a second or more of LP) and wait for its end: the
+    request's time and the move's start (the setpoints between them: ``_stream_during``)."""
     defaults = client.get_parameters(list(PLANNED))
     ok, reason = client.set_parameters({**PLANNED, 'target_m': client.target_for(0.3)})
     if not ok:
         raise ValueError(f'the shaper refused the planning benchmark: {reason}')
-    client.start_recording()
     asked = client.now()
     success, message, move = client.start_move(timeout=120.0)
-    recording = client.take_recording()
     if not success:
         raise ValueError(f'the shaper refused the planned move: {message}')
     client.wait_until_idle(settle=0.5)
     client.set_parameters(defaults)
-    stamps = recording['setpoint']['t']
-    during = stamps[(stamps > asked) & (stamps < move['start_time'])]
-    seconds = move['start_time'] - asked
+    return {'asked': asked, 'start_time': move['start_time'], 'rate_hz': move['servo_rate_hz']}
+
+
+def _stream_during(bag_dir, planning):
+    """Setpoints the recorder took (by their stamps) while the move was planned: the
+    stream as a subscriber that keeps up receives it (the observer, a Python process
+    recording three streams, drops some under load and would count its own losses)."""
+    from swingfree_ros.bags.reader import open_bag
+    with open_bag(bag_dir) as bag:
+        stamps = bag.series(graph.resolve(graph.TOPIC_SETPOINT)).stamp
+    during = stamps[(stamps > planning['asked']) & (stamps < planning['start_time'])]
+    seconds = planning['start_time'] - planning['asked']
     return {'seconds': seconds, 'setpoints': int(during.size),
-            'share_of_rate': during.size / (seconds * move['servo_rate_hz']),
+            'share_of_rate': during.size / (seconds * planning['rate_hz']),
             'max_gap_ms': 1e3 * float(np.max(np.diff(during))) if during.size > 1 else None}
 
 
@@ -335,8 +346,8 @@ def _print(result):
             f'{sum(r["sim_dropped_s"] for r in residuals):.3f} s')
     planning = result['planning']
     gap = planning['max_gap_ms']
-    print(f'stream while a fastest_zvd move was planned ({planning["seconds"]:.2f} s): '
-          f'{planning["setpoints"]} setpoints, {100 * planning["share_of_rate"]:.1f} % of the '
+    print(f'setpoints recorded while a fastest_zvd move was planned ({planning["seconds"]:.2f} '
+          f's): {planning["setpoints"]}, {100 * planning["share_of_rate"]:.1f} % of the nominal '
           f'rate, longest gap {"-" if gap is None else f"{gap:.1f} ms"}')
     for name, figures in result['latency_ms'].items():
         if figures['n']:
