@@ -187,31 +187,48 @@ def loop_margins(params, gains=None, rate_hz=None):
             'crossover_hz': float(freq[crossover])}
 
 
+#: how much longer than their receipt times say the senders' stamps may make the interval
+#: between two messages of a stream (s): messages that reached a starved receiver together
+#: carry the motion of the time between their stamps, but a stamp buys no more than this
+STAMP_CREDIT_S = 0.05
+
+
+def motion_time(received_dt, stamped_dt):
+    """The time a stream's value may have moved in between two of its messages.
+
+    Their receipt times say it, unless they arrived bunched (a receiver short of CPU
+    takes several at once): then the senders' stamps, by at most STAMP_CREDIT_S more.
+    """
+    return max(received_dt, min(stamped_dt, received_dt + STAMP_CREDIT_S))
+
+
 class JumpFilter:
     """Tells a glitch of a position sensor from a move.
 
     A reading farther from the last accepted one than the axis could have moved since
-    (``speed_factor`` times its ``max_speed``, plus ``slack``) is refused; only when
-    ``confirmations`` readings in a row agree on the new place (a sensor or a simulated
-    axis restarted elsewhere) is it accepted — ``accept`` then says it was a jump, so a
-    loop can hold the new place instead of chasing anything.
+    (``speed_factor`` times its ``max_speed``, plus ``slack``; the time from
+    :func:`motion_time`) is refused; only when ``confirmations`` readings in a row agree
+    on the new place (a sensor or a simulated axis restarted elsewhere) is it accepted —
+    ``accept`` then says it was a jump, so a loop can hold the new place instead of
+    chasing anything.
     """
 
     def __init__(self, max_speed, speed_factor=2.0, slack=1e-3, confirmations=5):
         self.max_speed, self.speed_factor = float(max_speed), float(speed_factor)
         self.slack, self.confirmations = float(slack), int(confirmations)
-        self.position = self.time = None
+        self.position = self.time = self.stamp = None
         self._jumped = []
 
     def reset(self):
         """Forget the last reading (after a sensor outage any first reading is taken)."""
-        self.position = self.time = None
+        self.position = self.time = self.stamp = None
         self._jumped.clear()
 
-    def accept(self, position, time):
-        """(taken, jumped) for a reading at ``time`` (s)."""
+    def accept(self, position, time, stamp=0.0):
+        """(taken, jumped) for a reading received at ``time`` and stamped ``stamp`` (s)."""
         if self.position is not None:
-            allowed = self.speed_factor * self.max_speed * (time - self.time) + self.slack
+            elapsed = motion_time(time - self.time, stamp - self.stamp)
+            allowed = self.speed_factor * self.max_speed * elapsed + self.slack
             if abs(position - self.position) > allowed:
                 if self._jumped and abs(position - self._jumped[-1]) > self.slack:
                     self._jumped.clear()
@@ -219,8 +236,8 @@ class JumpFilter:
                 if len(self._jumped) < self.confirmations:
                     return False, False
                 self._jumped.clear()
-                self.position, self.time = position, time
+                self.position, self.time, self.stamp = position, time, stamp
                 return True, True
         self._jumped.clear()
-        self.position, self.time = position, time
+        self.position, self.time, self.stamp = position, time, stamp
         return True, False

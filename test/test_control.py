@@ -150,3 +150,19 @@ def test_a_position_glitch_is_refused_and_a_real_jump_confirmed():
     assert all(taken is False for taken, _ in jittery)
     readings.reset()
     assert readings.accept(0.05, 1.0) == (True, False)          # after a reset: any reading
+
+
+def test_readings_that_arrive_bunched_are_judged_by_their_stamps_within_a_credit():
+    """A receiver short of CPU takes several readings at once: what they moved in between
+    is what their stamps say, but a stamp buys at most STAMP_CREDIT_S of motion."""
+    from swingfree_ros.control import JumpFilter, motion_time, STAMP_CREDIT_S
+    assert motion_time(0.002, 0.0) == 0.002                    # no stamps: receipt times
+    assert motion_time(0.0, 0.004) == 0.004                    # bunched: the stamps
+    assert motion_time(0.0, 10.0) == STAMP_CREDIT_S            # a stamp buys no more
+    assert motion_time(0.002, -1.0) == 0.002                   # nor takes any away
+    readings = JumpFilter(max_speed=0.45)
+    assert readings.accept(0.30, 1.0, stamp=50.000) == (True, False)
+    # 1.2 mm in 4 ms of stamps (0.3 m/s), received in the same instant: a move
+    assert readings.accept(0.3012, 1.0, stamp=50.004) == (True, False)
+    # 10 cm claimed over 10 s of stamps, received at once: the credit allows 46 mm only
+    assert readings.accept(0.4012, 1.0, stamp=60.004) == (False, False)

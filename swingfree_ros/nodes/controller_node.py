@@ -54,7 +54,8 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros import graph
-from swingfree_ros.control import ControllerGains, GAINS, JumpFilter, PositionController
+from swingfree_ros.control import ControllerGains, GAINS, JumpFilter, motion_time, \
+    PositionController
 from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
@@ -96,7 +97,7 @@ class ControllerNode(Node):
         self.x_hold = None
         self.x_ref = None               # the latest accepted setpoint (position, velocity)
         self.v_ref = 0.0
-        self.setpoint_time = None
+        self.setpoint_time = self.setpoint_stamp = None
         self.x_meas = None
         self.measurement_time = None
         self.measurement_stamp = None
@@ -174,14 +175,15 @@ class ControllerNode(Node):
             return self.rejections.reject('setpoint', 'outside the stroke')
         if abs(velocity) > JUMP_SPEED_FACTOR * hard.max_velocity:
             return self.rejections.reject('setpoint', 'faster than the rig can move')
-        now = common.monotonic()
+        now, stamp = common.monotonic(), common.stamp_seconds(message.header.stamp)
         if self.mode == TRACKING and self.x_ref is not None:
-            allowed = JUMP_SPEED_FACTOR * hard.max_velocity * (now - self.setpoint_time) \
-                + JUMP_SLACK_M
+            elapsed = motion_time(now - self.setpoint_time, stamp - self.setpoint_stamp)
+            allowed = JUMP_SPEED_FACTOR * hard.max_velocity * elapsed + JUMP_SLACK_M
             if abs(position - self.x_ref) > allowed:
                 self._hold_measured(f'the setpoint jumped by {position - self.x_ref:+.4f} m')
                 return self.rejections.reject('setpoint', 'jumped farther than the rig moves')
-        self.x_ref, self.v_ref, self.setpoint_time = position, velocity, now
+        self.x_ref, self.v_ref = position, velocity
+        self.setpoint_time, self.setpoint_stamp = now, stamp
         if self.mode == HOLDING and self.x_meas is not None and not self.watchdog_active \
                 and abs(position - self.x_meas) <= self.capture_band:
             self.mode = TRACKING
@@ -204,7 +206,7 @@ class ControllerNode(Node):
                                                           'outside the sensor range')
         stamp = common.stamp_seconds(message.header.stamp)
         now = common.monotonic()
-        taken, jumped = self.measurements.accept(position, now)
+        taken, jumped = self.measurements.accept(position, now, stamp)
         if not taken:
             return self.rejections.reject('joint_states', 'link jumped farther than the rig '
                                                           'moves')

@@ -244,10 +244,11 @@ class ShaperNode(Node, Events):
         now = self._now()
         if self.core.hold is None and self.core.active is None:
             self.measurements.reset()       # waiting: the first reading is the truth
-        if not self.measurements.accept(link, now)[0]:
+        stamp = common.stamp_seconds(msg.header.stamp)
+        if not self.measurements.accept(link, now, stamp)[0]:
             return self.rejections.reject('joint_states', 'link jumped farther than the rig '
                                                           'moves')
-        self.core.on_measurement(common.stamp_seconds(msg.header.stamp), link, swing, now)
+        self.core.on_measurement(stamp, link, swing, now)
 
     def _on_goal(self, msg):
         try:
