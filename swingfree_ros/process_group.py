@@ -248,7 +248,10 @@ class Child:
         return self.process.pid
 
     def returncode(self):
-        return self.process.poll()
+        # Popen.poll takes a lock: a stop signal raised inside it would leave that lock
+        # held and the later wait() blocked for ever, so the signal waits until it returns
+        with _uninterrupted():
+            return self.process.poll()
 
 
 class ProcessGroup:
@@ -317,19 +320,22 @@ class ProcessGroup:
         return [(c.name, c.returncode()) for c in self.children if c.returncode() is not None]
 
     def stop_child(self, child: Child, timeout_s: float = 5.0) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if child.process.poll() is not None:
-                break
-            try:
-                os.kill(child.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                child.process.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                continue
-        return child.process.wait()
+        """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code.
+
+        A stop signal arriving meanwhile is held until the child is stopped."""
+        with _uninterrupted():
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                if child.process.poll() is not None:
+                    break
+                try:
+                    os.kill(child.pid, sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    child.process.wait(timeout=timeout_s)
+                except subprocess.TimeoutExpired:
+                    continue
+            return child.process.wait()
 
     def stop(self, timeout_s: float = 5.0) -> dict:
         """Stop every child (all signalled at once, in reverse start order); {name: exit code}.

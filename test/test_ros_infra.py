@@ -72,12 +72,12 @@ def test_domain_reserved_by_another_process_is_skipped(tmp_path):
         holder.wait()
 
 
-def test_profile_allows_only_loopback_udp_and_shared_memory():
+def test_profile_allows_only_loopback_udp():
     ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
     root = ET.parse(config_path('fastdds_loopback.xml')).getroot()
     kinds = {d.find('p:transport_id', ns).text: d.find('p:type', ns).text
              for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')}
-    assert sorted(kinds.values()) == ['SHM', 'UDPv4']
+    assert sorted(kinds.values()) == ['UDPv4']     # no shared memory: see the profile
     udp = [d for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')
            if d.find('p:type', ns).text == 'UDPv4'][0]
     assert [a.text for a in udp.iter(f'{{{ns["p"]}}}address')] == ['127.0.0.1']
