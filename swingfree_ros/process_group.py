@@ -277,12 +277,14 @@ class ProcessGroup:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.children = []
 
-    def start(self, name: str, argv: list) -> Child:
+    def start(self, name: str, argv: list, env: dict = None) -> Child:
+        """Start ``argv`` as child ``name``, with the group's environment or ``env``."""
         if any(child.name == name for child in self.children):
             raise ValueError(f'a process named {name!r} is already in this group')
         log_path = self.log_dir / f'{name}.log'
         with _uninterrupted(), open(log_path, 'ab') as log:
-            process = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+            process = subprocess.Popen(argv, env=self.env if env is None else env,
+                                       stdout=log, stderr=subprocess.STDOUT,
                                        stdin=subprocess.DEVNULL, start_new_session=True)
             child = Child(name, list(argv), log_path, process)
             self.children.append(child)

@@ -25,6 +25,7 @@ import os
 import socket
 import tempfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 from swingfree_ros.paths import config_path
 
@@ -138,6 +139,38 @@ def ros_environment(domain_id: int, base: dict = None) -> dict:
     env = _without_discovery_variables(base)
     env.update(ros_variables(domain_id))
     return env
+
+
+def without_shared_memory(env: dict) -> dict:
+    """``env`` with the loopback profile minus its shared-memory transport (UDP on
+    127.0.0.1 only), for a node started again where one was killed (SIGKILL).
+
+    A killed Fast DDS participant leaves its shared-memory port files behind; a
+    participant started on the same port may fail to take it over
+    (``RTPS_TRANSPORT_SHM Error ... open_and_lock_file failed``) and then receive
+    nothing at all.  Over UDP it cannot.  The rest of the graph keeps shared memory,
+    which carries the servo-rate streams at a fraction of UDP's cost.
+    """
+    path = Path(tempfile.gettempdir()) / f'swingfree_ros_{os.getuid()}_udp_only.xml'
+    namespace = 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'
+    ElementTree.register_namespace('', namespace)
+    tree = ElementTree.parse(config_path(PROFILE_FILE))
+    tag = f'{{{namespace}}}'
+    shared = set()
+    for parent in tree.getroot().iter(f'{tag}transport_descriptors'):
+        for descriptor in list(parent):
+            if descriptor.findtext(f'{tag}type') == 'SHM':
+                shared.add(descriptor.findtext(f'{tag}transport_id'))
+                parent.remove(descriptor)
+    for parent in tree.getroot().iter(f'{tag}userTransports'):
+        for used in list(parent):
+            if used.text in shared:
+                parent.remove(used)
+    written = path.with_name(f'{path.name}.{os.getpid()}')
+    tree.write(written, xml_declaration=True, encoding='UTF-8')
+    os.replace(written, path)       # whole, whoever else writes it at the same moment
+    return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path),
+            'FASTDDS_DEFAULT_PROFILES_FILE': str(path)}
 
 
 def lan_variables(domain_id: int) -> dict:

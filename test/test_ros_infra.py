@@ -72,12 +72,12 @@ def test_domain_reserved_by_another_process_is_skipped(tmp_path):
         holder.wait()
 
 
-def test_profile_allows_only_loopback_udp():
+def test_profile_allows_only_loopback_udp_and_shared_memory():
     ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
     root = ET.parse(config_path('fastdds_loopback.xml')).getroot()
     kinds = {d.find('p:transport_id', ns).text: d.find('p:type', ns).text
              for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')}
-    assert sorted(kinds.values()) == ['UDPv4']     # no shared memory: see the profile
+    assert sorted(kinds.values()) == ['SHM', 'UDPv4']
     udp = [d for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')
            if d.find('p:type', ns).text == 'UDPv4'][0]
     assert [a.text for a in udp.iter(f'{{{ns["p"]}}}address')] == ['127.0.0.1']
@@ -296,3 +296,16 @@ def test_start_graph_gives_a_shared_override_to_the_nodes_that_have_it(tmp_path)
     with pytest.raises(ValueError, match=r"no node of the graph has the parameter\(s\) "
                                          r"\['servo_rate'\]"):
         start_graph(group, overrides={'servo_rate': 1000.0})
+
+
+def test_without_shared_memory_keeps_the_loopback_udp_transport_alone():
+    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    env = ros_env.without_shared_memory(ros_env.ros_environment(7, base={'PATH': '/bin'}))
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == env['FASTDDS_DEFAULT_PROFILES_FILE']
+    assert env['ROS_DOMAIN_ID'] == '7' and env['PATH'] == '/bin'
+    root = ET.parse(env['FASTDDS_DEFAULT_PROFILES_FILE']).getroot()
+    kinds = [d.find('p:type', ns).text for d in root.iter(f'{{{ns["p"]}}}transport_descriptor')]
+    assert kinds == ['UDPv4']
+    used = [t.text for t in root.find('p:participant/p:rtps/p:userTransports', ns)]
+    assert used == ['swingfree_udp_loopback']
+    assert [a.text for a in root.iter(f'{{{ns["p"]}}}address')] == ['127.0.0.1', '127.0.0.1']

@@ -45,6 +45,7 @@ import time
 
 import numpy as np
 
+from swingfree_ros import ros_env
 from swingfree_ros.metrics import excited_swing, state_amplitude
 from swingfree_ros.process_group import check_params_file, write_overrides
 
@@ -70,7 +71,10 @@ _RESTART = '.restart'
 
 def restart(group, name, overrides=None):
     """Start the node of child ``name`` again with its command line (``overrides``
-    {parameter: value} win), as a child named ``<node>.restart<n>``; returns it."""
+    {parameter: value} win), as a child named ``<node>.restart<n>``; returns it.
+
+    The new node talks UDP only (ros_env.without_shared_memory): the killed one's
+    shared-memory port may be left unusable."""
     node = name.split(_RESTART)[0]
     count = sum(1 for child in group.children if child.name.split(_RESTART)[0] == node)
     new_name = f'{node}{_RESTART}{count}'
@@ -79,7 +83,7 @@ def restart(group, name, overrides=None):
         path = check_params_file(write_overrides(group.log_dir / f'{new_name}.overrides.yaml',
                                                  node, overrides))
         argv += ['--params-file', str(path)]
-    return group.start(new_name, argv)
+    return group.start(new_name, argv, env=ros_env.without_shared_memory(group.env))
 
 
 def kill(child):
