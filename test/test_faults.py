@@ -36,6 +36,10 @@ from swingfree_ros.process_group import rt_priority_if_permitted, start_graph
 FAILSAFE_S = 0.1
 #: the link stops within this of where it was when the controller died (0.3 m moves).
 STOP_DISTANCE_M = 0.015
+#: a frozen axis, when it runs again, may first integrate up to its max_catch_up_s (0.05 s)
+#: of backlog with the last command it had (the move's, about 0.3 m/s) before the
+#: controller's zeros reach it: that much more than a stop.
+SILENT_STOP_DISTANCE_M = STOP_DISTANCE_M + 0.05 * 0.3
 #: a restart adds less swing than this (deg), and moves the link less than this (m).
 SWING_ADDED_DEG = 0.5
 LINK_STILL_M = 1e-3
@@ -227,6 +231,6 @@ def test_a_silent_sensor_is_met_by_the_watchdog_and_nothing_steps(rig, process_g
                                                        abs=1e-5), described
     assert figures['resumed_offset_m'] < 2 * LINK_STILL_M, described
     assert figures['setpoint_spread_m'] < LINK_STILL_M, described
-    assert figures['stop_distance_m'] < STOP_DISTANCE_M, described
+    assert figures['stop_distance_m'] < SILENT_STOP_DISTANCE_M, described
     assert abs(figures['rest_position_m'] - figures['held_position_m']) < LINK_STILL_M
     _assert_stops_cleanly(process_group, set())

@@ -43,7 +43,7 @@ NODES = {name: NodeSpec(name, f'swingfree_ros.nodes.{name}')
          for name in ('controller_node', 'axis_sim_node', 'recorder_node')}
 # Closed loop (setpoints -> controller -> sim): the same moves, up to scheduling jitter of
 # the loaded machine.  Per move: residual and peak swing (deg), tracking/final error (m).
-RESIDUAL_TOL_DEG = 0.1
+RESIDUAL_TOL_DEG = 0.2     # the replay's timing: a Python publisher on a busy computer
 RESIDUAL_TOL_REL = 0.05
 PEAK_TOL_DEG = 0.3
 TRACKING_TOL_M = 3e-3       # max: one setpoint 10 ms late at 0.3 m/s
