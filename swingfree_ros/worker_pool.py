@@ -27,15 +27,17 @@ has a pipe, the caller sends a job down it and later polls it without blocking
 The workers fork from a fork server that has imported ``preload`` once (a clean
 process: the node's own threads are never forked), so starting them is cheap; the
 functions they run must live in importable modules, not in ``__main__``.  They run
-at normal scheduling priority (niceness +5) even when the node runs under SCHED_FIFO
-(the fork server is started from a thread that has dropped to normal scheduling), so
-a long plan never takes a CPU from a servo loop, and they die with the node
-(PR_SET_PDEATHSIG), also when the node is killed.
+at normal scheduling priority (niceness +5, in a session and so a scheduler task group
+of their own) even when the node runs under SCHED_FIFO (the fork server is started
+from a thread that has dropped to normal scheduling), so a long plan never takes a
+CPU from a servo loop, and they die with the node (PR_SET_PDEATHSIG), also when the
+node is killed.
 """
 import collections
 import concurrent.futures
 import ctypes
 import multiprocessing
+import multiprocessing.forkserver
 import os
 import signal
 import threading
@@ -54,13 +56,52 @@ def _normal_priority():
         pass        # not Linux, or already normal
 
 
+def _own_task_group():
+    """A session of its own, and so (Linux autogroup scheduling) a task group of its own,
+    at the worker's niceness.
+
+    Under autogroup a process's niceness counts only inside its session's group, and
+    the groups share the CPUs equally: a niced worker in the node's session would take
+    the node's own share, not the leftovers (a servo loop starved for 0.2 s at a time
+    while a plan ran, measured).  Its own group, niced, competes with the nodes'
+    groups at the worker's weight.  Without autogroup only the process's niceness acts.
+    """
+    try:
+        os.setsid()
+        with open('/proc/self/autogroup', 'w') as autogroup:
+            autogroup.write(str(_WORKER_NICENESS))
+    except OSError:
+        pass        # no autogroup (not Linux, or disabled): os.nice alone acts
+
+
+def _release_fork_server():
+    """Let the fork server end with the node, and the workers with it.
+
+    CPython's fork server gives every process it starts the write end of its "alive"
+    pipe (so that they could start processes of their own): while a worker holds it,
+    the server does not see the node die, and a worker busy with a long plan (its
+    PR_SET_PDEATHSIG is tied to the server, its parent) would run on until the plan
+    ends.  The workers start no processes, so they close it.
+    """
+    server = getattr(multiprocessing.forkserver, '_forkserver', None)
+    fd = getattr(server, '_forkserver_alive_fd', None)
+    if fd is not None:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+        server._forkserver_alive_fd = None
+
+
 def _worker_main(connection):
     """A worker: run the jobs that come down the pipe, send back (ok, result or error)."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     except (OSError, AttributeError):
         pass        # not Linux: the pipe's end still ends the worker
+    _release_fork_server()
     _normal_priority()
+    _own_task_group()
     os.nice(_WORKER_NICENESS)
     # Ctrl-C in a terminal reaches the whole process group: the node decides.
     signal.signal(signal.SIGINT, signal.SIG_IGN)

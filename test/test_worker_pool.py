@@ -1,0 +1,108 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The planning workers: jobs run in other processes and are polled without blocking, a
+failure comes back as the job's exception, the workers run niced in a session (and so a
+scheduler task group) of their own, and they die with the process that owns the pool."""
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from swingfree_ros.worker_pool import WorkerPool
+
+AUTOGROUP = Path('/proc/self/autogroup')
+
+
+@pytest.fixture
+def pool():
+    workers = WorkerPool(workers=2)
+    workers.warm_up()
+    try:
+        yield workers
+    finally:
+        workers.close()
+
+
+def _wait(job, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not job.done():
+        assert time.monotonic() < deadline, 'the job never finished'
+        time.sleep(0.01)
+    return job
+
+
+def test_a_job_runs_in_another_process_and_is_polled(pool):
+    started = time.monotonic()
+    job = pool.submit(time.sleep, 0.3)
+    assert time.monotonic() - started < 0.1          # submit does not wait for the job
+    assert not job.done()
+    _wait(job)
+    assert job.exception() is None
+    assert _wait(pool.submit(os.getpid)).result() != os.getpid()
+
+
+def test_a_failing_job_reports_its_exception(pool):
+    job = _wait(pool.submit(int, 'not a number'))
+    assert isinstance(job.exception(), ValueError)
+    with pytest.raises(ValueError):
+        job.result()
+    assert _wait(pool.submit(int, '7')).result() == 7       # the worker goes on
+
+
+def test_workers_run_niced_in_a_session_of_their_own(pool):
+    assert _wait(pool.submit(os.nice, 0)).result() == os.nice(0) + 5
+    assert _wait(pool.submit(os.getsid, 0)).result() != os.getsid(0)
+    if AUTOGROUP.exists():
+        line = _wait(pool.submit(AUTOGROUP.read_text)).result()
+        assert line.split()[-1] == '5', line             # '/autogroup-<id> nice 5'
+        assert line.split()[0] != AUTOGROUP.read_text().split()[0]
+
+
+def _alive(pid):
+    """Running (not gone, not a zombie waiting for its parent)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
+def test_the_workers_die_with_the_process_that_owns_them():
+    owner = subprocess.Popen(
+        [sys.executable, '-c',
+         'import os, sys, time\n'
+         'from swingfree_ros.worker_pool import WorkerPool\n'
+         'pool = WorkerPool(workers=1)\n'
+         'job = pool.submit(os.getpid)\n'
+         'while not job.done(): time.sleep(0.01)\n'
+         'print(job.result(), flush=True)\n'
+         'pool.submit(time.sleep, 60)\n'
+         'time.sleep(60)\n'],
+        stdout=subprocess.PIPE, text=True, cwd=Path(__file__).resolve().parents[1])
+    try:
+        worker = int(owner.stdout.readline())
+        os.kill(worker, 0)                               # running
+        owner.kill()
+        owner.wait()
+        deadline = time.monotonic() + 10.0
+        while _alive(worker):
+            assert time.monotonic() < deadline, 'the worker outlived its owner'
+            time.sleep(0.05)
+    finally:
+        if owner.poll() is None:
+            owner.kill()
+            owner.wait()
