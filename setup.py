@@ -48,6 +48,7 @@ setup(
             'axis_sim_node = swingfree_ros.nodes.axis_sim_node:main',
             'controller_node = swingfree_ros.nodes.controller_node:main',
             'recorder_node = swingfree_ros.nodes.recorder_node:main',
+            'servo_container = swingfree_ros.nodes.servo_container:main',
         ],
     },
 )

@@ -58,6 +58,11 @@ GRAPH_NODES = [
 ]
 
 
+#: servo_container composes these nodes into one process (nodes/servo_container.py)
+SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.nodes.servo_container')
+COMPOSED_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
+
+
 def default_params_file() -> Path:
     return config_path('swingfree.yaml')
 
@@ -300,12 +305,28 @@ class ProcessGroup:
         """
         name = name or spec.name
         files = [check_params_file(params_file)] if params_file is not None else []
-        if self.rt_priority is not None:
-            overrides = {'rt_priority': self.rt_priority, **(overrides or {})}
-        if overrides:
-            files.append(check_params_file(write_overrides(
-                self.log_dir / f'{name}.overrides.yaml', spec.name, overrides)))
+        files += self._override_files(name, {spec.name: overrides or {}})
         return self.start(name, node_command(spec, files, namespace=namespace))
+
+    def start_container(self, spec: NodeSpec, overrides: dict, params_file=None,
+                        namespace='/') -> Child:
+        """Start a process that composes several nodes (servo_container); ``overrides``
+        {node name: {param: value}} names every node it runs, each section its own."""
+        files = [check_params_file(params_file)] if params_file is not None else []
+        files += self._override_files(spec.name, overrides)
+        return self.start(spec.name, node_command(spec, files, namespace=namespace))
+
+    def _override_files(self, name, overrides):
+        """One checked override file per node (the group's rt_priority included)."""
+        files = []
+        for node, values in overrides.items():
+            if self.rt_priority is not None:
+                values = {'rt_priority': self.rt_priority, **values}
+            if values:
+                stem = name if node == name else f'{name}.{node}'
+                files.append(check_params_file(write_overrides(
+                    self.log_dir / f'{stem}.overrides.yaml', node, values)))
+        return files
 
     def child(self, name: str) -> Child:
         for child in self.children:
@@ -370,13 +391,14 @@ class ProcessGroup:
 
 
 def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None,
-                namespace='/') -> list:
+                namespace='/', composed=False) -> list:
     """Start the graph's nodes (default GRAPH_NODES) with one parameter file, all in the
     rig's ``namespace`` (one rig per group: the children are named after their nodes).
 
     ``overrides``: {param: value} for every node that has the parameter (e.g.
     servo_rate_hz: the servo nodes, not the recorder) or {node name: {param: value}} for
-    one node; both may be mixed.
+    one node; both may be mixed.  ``composed``: the servo nodes (COMPOSED_NODES, those
+    of ``nodes``) run in one servo_container process, the child named after it.
     """
     from swingfree_ros.nodes.parameters import NODE_TABLES
     params_file = check_params_file(default_params_file() if params_file is None
@@ -394,12 +416,21 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     nowhere = {k for k in shared if not any(k in n for n in names.values())}
     if nowhere:
         raise ValueError(f'no node of the graph has the parameter(s) {sorted(nowhere)}')
-    children = []
-    for spec in nodes:
+
+    def values(spec):
         own = names.get(spec.name)
-        values = {**{k: v for k, v in shared.items() if own is None or k in own},
-                  **overrides.get(spec.name, {})}
-        children.append(group.start_node(spec, params_file, values, namespace=namespace))
+        return {**{k: v for k, v in shared.items() if own is None or k in own},
+                **overrides.get(spec.name, {})}
+    composed = [spec for spec in nodes if spec.name in COMPOSED_NODES] if composed else []
+    children = []
+    if composed:
+        children.append(group.start_container(
+            SERVO_CONTAINER, {spec.name: values(spec) for spec in composed}, params_file,
+            namespace=namespace))
+    for spec in nodes:
+        if spec not in composed:
+            children.append(group.start_node(spec, params_file, values(spec),
+                                             namespace=namespace))
     return children
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros.process_group import GRAPH_NODES
+from swingfree_ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -44,11 +44,15 @@ def _launch_tree():
     return ast.parse((ROOT / 'launch' / 'swingfree_launch.py').read_text())
 
 
-def _launch_nodes():
+def _launch_constant(name):
     for node in _launch_tree().body:
-        if isinstance(node, ast.Assign) and node.targets[0].id == 'NODES':
+        if isinstance(node, ast.Assign) and node.targets[0].id == name:
             return ast.literal_eval(node.value)
-    raise AssertionError('launch file has no NODES tuple')
+    raise AssertionError(f'launch file has no {name}')
+
+
+def _launch_nodes():
+    return _launch_constant('NODES')
 
 
 def test_launch_nodes_are_setup_entry_points_with_main():
@@ -65,11 +69,17 @@ def test_launch_nodes_are_setup_entry_points_with_main():
 def test_launch_file_starts_each_node_by_package_executable_and_params():
     calls = [n for n in ast.walk(_launch_tree())
              if isinstance(n, ast.Call) and getattr(n.func, 'id', '') == 'Node']
-    assert len(calls) == 1   # one Node(...) inside the loop over NODES
-    keywords = {k.arg: k.value for k in calls[0].keywords}
+    assert len(calls) == 2   # one Node(...) inside the loop over NODES, the container
+    named = [c for c in calls if any(k.arg == 'name' for k in c.keywords)]
+    assert len(named) == 1
+    keywords = {k.arg: k.value for k in named[0].keywords}
     assert isinstance(keywords['package'], ast.Name) and keywords['package'].id == 'PACKAGE'
     assert keywords['executable'].id == keywords['name'].id == 'name'
     assert ast.unparse(keywords['parameters']) == '[params_file]'
+    (unnamed,) = [c for c in calls if c is not named[0]]
+    container = {k.arg: k.value for k in unnamed.keywords}
+    assert container['executable'].id == 'CONTAINER' and 'name' not in container
+    assert ast.unparse(container['parameters']) == '[params_file]'
     source = (ROOT / 'launch' / 'swingfree_launch.py').read_text()
     assert "PACKAGE = 'swingfree_ros'" in source
     assert "'config', 'swingfree.yaml'" in source and "'fastdds_loopback.xml'" in source
@@ -79,6 +89,15 @@ def test_bringup_starts_the_same_nodes_as_the_launch_file():
     assert set(_launch_nodes()) == {spec.name for spec in GRAPH_NODES}
     for spec in GRAPH_NODES:
         assert spec.module == f'swingfree_ros.nodes.{spec.name}'
+
+
+def test_the_container_composes_the_same_nodes_everywhere():
+    from swingfree_ros.nodes import servo_container
+    assert _launch_constant('COMPOSED') == COMPOSED_NODES
+    assert _launch_constant('CONTAINER') == SERVO_CONTAINER.name
+    assert _console_scripts()[SERVO_CONTAINER.name] == f'{SERVO_CONTAINER.module}:main'
+    node_modules = [cls.__module__ for cls in servo_container.NODE_CLASSES]
+    assert node_modules == [f'swingfree_ros.nodes.{name}' for name in COMPOSED_NODES]
 
 
 class _Recorded:
@@ -142,11 +161,20 @@ def test_the_launch_description_runs_every_node_in_the_namespace_argument(launch
     # PushRosNamespace first: it applies to the actions after it, up to the group's end.
     assert _kind(rig[0]) == 'PushRosNamespace'
     assert rig[0].args == (configuration('namespace'),)
-    nodes = rig[1:]
-    assert all(_kind(n) == 'Node' for n in nodes)
+    *nodes, container = rig[1:]
+    assert all(_kind(n) == 'Node' for n in rig[1:])
     assert [n.kwargs['name'] for n in nodes] == [spec.name for spec in GRAPH_NODES]
+    conditions = modules['launch.conditions']
+    composed = configuration('composed')
+    assert declared['composed'] == 'false'
     for node in nodes:
         assert node.kwargs['package'] == 'swingfree_ros'
         assert node.kwargs['executable'] == node.kwargs['name']
         assert node.kwargs['parameters'] == [configuration('params_file')]
         assert 'namespace' not in node.kwargs    # an absolute one would escape the push
+        assert node.kwargs['condition'] == (conditions.UnlessCondition(composed)
+                                            if node.kwargs['name'] in COMPOSED_NODES else None)
+    assert container.kwargs['executable'] == SERVO_CONTAINER.name
+    assert container.kwargs['condition'] == conditions.IfCondition(composed)
+    assert container.kwargs['parameters'] == [configuration('params_file')]
+    assert 'name' not in container.kwargs and 'namespace' not in container.kwargs

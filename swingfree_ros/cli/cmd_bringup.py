@@ -16,7 +16,8 @@
 
 Each node runs as its own process (``python -m swingfree_ros.nodes.<node> --ros-args
 --params-file ...``) in the loopback ROS environment of swingfree_ros.ros_env, with
-one log file per node.  Ctrl-C, SIGTERM or SIGHUP stops every node by PID (SIGINT,
+one log file per node; ``--composed`` runs the servo nodes in one servo_container
+process instead.  Ctrl-C, SIGTERM or SIGHUP stops every node by PID (SIGINT,
 then SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
 are stopped too: a graph without its controller or sim is not safe to keep running.
 """
@@ -63,6 +64,10 @@ def register(subparsers):
                         help='SCHED_FIFO priority P of every node (0 = normal scheduling); '
                              'default: the nodes\' rt_priority parameters (50 for the servo '
                              'nodes where permitted, else normal scheduling, logged)')
+    parser.add_argument('--composed', action='store_true',
+                        help='run the servo nodes (axis_sim_node, controller_node, '
+                             'shaper_node) in one servo_container process: fewer wake-ups '
+                             'per servo period, but a crash takes them together')
     parser.add_argument('--json', action='store_true',
                         help='print the start-up information and the exit codes as JSON lines')
     parser.set_defaults(func=_run)
@@ -118,7 +123,8 @@ def _run(args):
             ros_env.release_domain_id(domain_id)
         raise
     try:
-        children = start_graph(group, params, nodes, overrides, namespace)
+        children = start_graph(group, params, nodes, overrides, namespace,
+                               composed=args.composed)
         _report_start(args, domain_id, namespace, params, log_dir, children)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while deadline is None or time.monotonic() < deadline:

@@ -16,7 +16,9 @@
 
 A steady-clock timer at the servo rate advances the rig model (swingfree_ros.rig)
 to the wall time elapsed since the start, in fixed steps of one servo period, with
-the latest spool command held (zero-order hold).  After each tick it publishes
+the latest spool command held (zero-order hold; the commands that arrived since the
+last tick are taken at the tick, a polled subscription, so a servo period costs the
+node one wake-up).  After each tick it publishes
 
 - ``joint_states``: the potentiometer readings, joints ``link`` (m) and ``swing`` (rad);
 - ``~/true_state``: ground truth; joints ``link`` (position m, velocity m/s, effort =
@@ -132,8 +134,9 @@ class AxisSimNode(Node):
                               for name in (graph.TOPIC_PRESSURE_A, graph.TOPIC_PRESSURE_B)]
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) \
             if self.publish_clock else None
-        self.create_subscription(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
-                                 self._on_command, common.STREAM_QOS)
+        self.inbox = common.Inbox(self)
+        self.commands_in = self.inbox.subscribe(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
+                                                common.STREAM_QOS)
         self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset,
                             qos_profile=common.SERVICE_QOS)
         self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
@@ -164,8 +167,12 @@ class AxisSimNode(Node):
                                              f'the stroke [0, {self.stroke:g}] m')
         return result
 
+    def destroy_node(self):
+        self.inbox.destroy()
+        return super().destroy_node()
+
     # -- inputs ---------------------------------------------------------------------------
-    def _on_command(self, message):
+    def _take_command(self, message, now):
         if len(message.data) != 1:
             return self.rejections.reject('valve_command', f'{len(message.data)} values, '
                                                            'expected [u]')
@@ -174,7 +181,7 @@ class AxisSimNode(Node):
             return self.rejections.reject('valve_command', 'not a spool command in [-1, 1]')
         self.command = value
         self.commands_received += 1
-        self.last_command_time = common.monotonic()
+        self.last_command_time = now
         if self.failsafe_active:
             self.failsafe_active = False
             if self.failsafe_engagements:
@@ -201,6 +208,8 @@ class AxisSimNode(Node):
     def _tick(self):
         now = common.monotonic()
         self.stats.tick(now)
+        for message, _ in self.commands_in.take_all():
+            self._take_command(message, now)
         if self._start is None:
             self._start = now
             self._epoch_ns = self.get_clock().now().nanoseconds - int(self.axis.state.t * 1e9)

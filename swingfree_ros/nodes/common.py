@@ -13,8 +13,8 @@
 # limitations under the License.
 
 """What every swingfree node shares: QoS, parameter descriptors, the 1 Hz diagnostics,
-counted rejection of bad messages, answers that come later than their request, and the
-run/shutdown idiom on rclpy's EventsExecutor.
+counted rejection of bad messages, the inbox (polled subscriptions, answers that come
+later than their request), and the run/shutdown idiom on rclpy's EventsExecutor.
 
 QoS follows docs/ros.md: reliable everywhere (whatever reaches a bag must be
 reliable, and a best-effort publisher never meets a reliable subscriber); the plan
@@ -32,6 +32,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
     SetParametersResult
 from rclpy.exceptions import ParameterException
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -60,6 +61,9 @@ SERVICE_QOS = QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_L
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
+
+#: No QoS-event handlers on polled subscriptions (waitables nobody needs).
+NO_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 #: Signals that stop a node cleanly (SIGHUP: the terminal it ran in went away).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -244,29 +248,84 @@ def parse_diagnostic_values(status: DiagnosticStatus) -> dict:
     return out
 
 
+class Inbox:
+    """A companion node that no executor spins: what it receives waits to be taken.
+
+    The executor wakes up for every message and request of the nodes it spins, and at
+    the servo rate a wake-up costs as much as the work it delivers.  A stream the owner
+    needs only when it runs anyway (the measurements at the shaper's tick, the setpoint
+    at the controller's step, the spool command at the axis's tick, everything at the
+    recorder's drain) is subscribed here and taken then: one wake-up per servo period
+    instead of two.  Names are resolved by the owning node (its namespace and
+    remappings); the companion shows as ``<node>_inbox`` in ``ros2 node list``.
+    """
+
+    def __init__(self, node):
+        self.owner = node
+        self.node = rclpy.create_node(
+            f'{node.get_name()}_inbox', namespace=node.get_namespace(), context=node.context,
+            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+
+    def subscribe(self, msg_type, name, qos, raw=False) -> 'Mailbox':
+        """A subscription to ``name`` whose samples wait (up to the QoS depth) for a take."""
+        subscription = self.node.create_subscription(
+            msg_type, self.owner.resolve_topic_name(name), _never_called, qos, raw=raw,
+            event_callbacks=NO_EVENTS)
+        return Mailbox(subscription)
+
+    def destroy(self):
+        self.node.destroy_node()
+
+
+class Mailbox:
+    """One polled subscription of an :class:`Inbox`."""
+
+    __slots__ = ('subscription', '_handle', '_type', '_raw')
+
+    def __init__(self, subscription):
+        self.subscription = subscription
+        self._handle = subscription.handle
+        self._type = subscription.msg_type
+        self._raw = subscription.raw
+
+    @property
+    def topic(self) -> str:
+        return self.subscription.topic_name
+
+    def take_all(self) -> list:
+        """Every sample waiting, oldest first, as ``(message, receipt ns)``.
+
+        The receipt time is the middleware's (system clock; 0 where it reports none).
+        """
+        taken = []
+        handle, msg_type, raw = self._handle, self._type, self._raw
+        with handle:
+            while True:
+                sample = handle.take_message(msg_type, raw)
+                if sample is None:
+                    return taken
+                taken.append((sample[0], sample[1]['received_timestamp']))
+
+
 class LaterAnswers:
     """Services whose answer may come after the request returns.
 
     The EventsExecutor answers a service with whatever its callback returns, at once,
     and a callback must not wait (it would stop the servo loop).  So these services
-    live on a companion node that no executor spins (same namespace; names resolved
-    by the owning node, remappings included); :meth:`take` hands over the requests
-    waiting, each with an ``answer(success, message)`` to call when the outcome is
-    known.  The owning node calls :meth:`take` from a timer.
+    live on the owner's :class:`Inbox`; :meth:`take` hands over the requests waiting,
+    each with an ``answer(success, message)`` to call when the outcome is known.  The
+    owning node calls :meth:`take` from a timer.
     """
 
-    def __init__(self, node, suffix='_requests'):
-        self._owner = node
-        self._inbox = rclpy.create_node(
-            f'{node.get_name()}{suffix}', namespace=node.get_namespace(), context=node.context,
-            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+    def __init__(self, inbox: Inbox):
+        self._inbox = inbox
         self._services = []
 
     def add(self, srv_type, name, handler):
         """Serve ``name`` (resolved as the owning node would); ``handler(request, answer)``."""
-        full_name = self._owner.resolve_service_name(name)
-        service = self._inbox.create_service(srv_type, full_name, _never_called,
-                                             qos_profile=SERVICE_QOS)
+        full_name = self._inbox.owner.resolve_service_name(name)
+        service = self._inbox.node.create_service(srv_type, full_name, _never_called,
+                                                  qos_profile=SERVICE_QOS)
         self._services.append((service, handler))
         return full_name
 
@@ -280,9 +339,6 @@ class LaterAnswers:
                     break
                 request, header = taken
                 handler(request, _Answer(service, header))
-
-    def destroy(self):
-        self._inbox.destroy_node()
 
 
 class _Answer:
@@ -301,8 +357,8 @@ class _Answer:
         self._service.send_response(response, self._header)
 
 
-def _never_called(request, response):
-    raise AssertionError('the companion node is never spun')
+def _never_called(*message):
+    raise AssertionError('the inbox node is never spun')
 
 
 def _no_op():
@@ -332,17 +388,24 @@ def use_realtime_priority(node, priority):
 
 
 def run_node(node_factory, args=None) -> int:
-    """Create the node, spin it on the EventsExecutor, shut down cleanly on a signal.
+    """Create the node, spin it on the EventsExecutor, shut down cleanly on a signal."""
+    return run_nodes([node_factory], args)
+
+
+def run_nodes(node_factories, args=None) -> int:
+    """Create the nodes, spin them on one EventsExecutor, shut down cleanly on a signal.
 
     rclpy's own signal handlers are not installed (with them a signal shuts the
     context down under the executor's feet; with the EventsExecutor the spin then
     never returns).  Instead SIGINT/SIGTERM/SIGHUP complete a Future that the spin
     waits for: the handler runs between two callbacks (every node has timers), the
-    executor returns after the callback in progress, and the node is destroyed in
-    order (a recorder closes its bag, a shaper stops its workers).  Python runs a
-    signal handler only between bytecodes of the main thread, i.e. inside a callback,
-    so a 10 Hz no-op timer guarantees one even for a node that only listens.  A bad
-    parameter or file at start-up is reported in one line and exits with 2.
+    executor returns after the callback in progress, and the nodes are destroyed in
+    the reverse order of their creation (a recorder closes its bag, a shaper stops its
+    workers).  Python runs a signal handler only between bytecodes of the main thread,
+    i.e. inside a callback, so a 10 Hz no-op timer guarantees one even for a node that
+    only listens.  Several nodes in one process (servo_container) share the executor
+    and its thread, and the highest ``rt_priority`` among them schedules the process.  A
+    bad parameter or file at start-up is reported in one line and exits with 2.
     """
     stop = Future()
 
@@ -351,27 +414,33 @@ def run_node(node_factory, args=None) -> int:
             stop.set_result(signum)
     previous = {signum: signal.signal(signum, request_stop) for signum in STOP_SIGNALS}
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
-    node = executor = None
+    nodes, executor = [], None
     status = 0
+    factory = None
     try:
-        node = node_factory()
-        node.create_timer(_SIGNAL_CHECK_S, _no_op, clock=rclpy.clock.Clock(
+        for factory in node_factories:
+            nodes.append(factory())
+        nodes[0].create_timer(_SIGNAL_CHECK_S, _no_op, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         executor = EventsExecutor()
-        executor.add_node(node)
-        if node.has_parameter('rt_priority'):
-            use_realtime_priority(node, node.get_parameter('rt_priority').value)
+        for node in nodes:
+            executor.add_node(node)
+        priorities = [(node.get_parameter('rt_priority').value, node) for node in nodes
+                      if node.has_parameter('rt_priority')]
+        if priorities:
+            priority, node = max(priorities, key=lambda item: item[0])
+            use_realtime_priority(node, priority)
         while not stop.done() and rclpy.ok():
             executor.spin_until_future_complete(stop, timeout_sec=_SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ParameterException, ValueError, OSError) as error:
-        print(f'{getattr(node_factory, "__name__", "node")}: error: {error}', file=sys.stderr)
+        print(f'{getattr(factory, "__name__", "node")}: error: {error}', file=sys.stderr)
         status = 2
     finally:
         if executor is not None:
             executor.shutdown(timeout_sec=5.0)
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
         for signum, handler in previous.items():

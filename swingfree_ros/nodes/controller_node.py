@@ -20,9 +20,11 @@ ros2_control forward-command convention), computed by
 swingfree_ros.control.PositionController from the latest ``setpoint`` (joint
 ``link``: position and velocity).  Computing on the measurement instead of on a
 timer of its own takes one callback instead of two per period and answers with
-the least delay; the step dt comes from the measurements' stamps (the sensor's
-clock), so the loop is as deterministic as the sensor.  ``compute_on: timer``
-computes on a timer at the servo rate instead.
+the least delay; the setpoints that arrived meanwhile are taken at the step (a
+polled subscription, common.Inbox), so a servo period costs the node one wake-up.
+The step dt comes from the measurements' stamps (the sensor's clock), so the loop is
+as deterministic as the sensor.  ``compute_on: timer`` computes on a timer at the
+servo rate instead.
 
 Safety behaviour:
 - the reference is the setpoint only while the controller *tracks*: it starts
@@ -112,8 +114,10 @@ class ControllerNode(Node):
 
         self.command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
                                                  common.STREAM_QOS)
-        self.create_subscription(JointTrajectory, graph.TOPIC_SETPOINT, self._on_setpoint,
-                                 common.STREAM_QOS)
+        # Setpoints are taken when a step runs (one wake-up per servo period, not two).
+        self.inbox = common.Inbox(self)
+        self.setpoints_in = self.inbox.subscribe(JointTrajectory, graph.TOPIC_SETPOINT,
+                                                 common.STREAM_QOS)
         self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_measurement,
                                  common.STREAM_QOS)
         self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable,
@@ -154,8 +158,17 @@ class ControllerNode(Node):
             self.get_logger().info('gains changed: ' + ', '.join(
                 f'{p.name}={p.value:g}' for p in gains))
 
+    def destroy_node(self):
+        self.inbox.destroy()
+        return super().destroy_node()
+
     # -- inputs ---------------------------------------------------------------------------
-    def _on_setpoint(self, message):
+    def _take_setpoints(self, now):
+        """Every setpoint that arrived since the last step, in order."""
+        for message, _ in self.setpoints_in.take_all():
+            self._setpoint(message, now)
+
+    def _setpoint(self, message, now):
         names = message.joint_names
         if graph.SETPOINT_JOINT not in names:
             return self.rejections.reject('setpoint', f'no joint {graph.SETPOINT_JOINT!r} in '
@@ -175,7 +188,7 @@ class ControllerNode(Node):
             return self.rejections.reject('setpoint', 'outside the stroke')
         if abs(velocity) > JUMP_SPEED_FACTOR * hard.max_velocity:
             return self.rejections.reject('setpoint', 'faster than the rig can move')
-        now, stamp = common.monotonic(), common.stamp_seconds(message.header.stamp)
+        stamp = common.stamp_seconds(message.header.stamp)
         if self.mode == TRACKING and self.x_ref is not None:
             elapsed = motion_time(now - self.setpoint_time, stamp - self.setpoint_stamp)
             allowed = JUMP_SPEED_FACTOR * hard.max_velocity * elapsed + JUMP_SLACK_M
@@ -248,6 +261,7 @@ class ControllerNode(Node):
                                 'measurements back after the watchdog')
             if self.user_enabled:
                 self.controller.enable()
+        self._take_setpoints(common.monotonic())
         dt = min(max(dt, 0.1 * self.period), 10.0 * self.period)
         if self.mode == TRACKING and now - self.setpoint_time > self.watchdog_timeout:
             self.mode = HOLDING
@@ -273,8 +287,10 @@ class ControllerNode(Node):
 
     def _watchdog(self):
         """Centre the valve while measurements are missing (and say so once)."""
-        if not self._stale(common.monotonic()):
+        now = common.monotonic()
+        if not self._stale(now):
             return
+        self._take_setpoints(now)       # no step takes them meanwhile
         if not self.watchdog_active:
             self.watchdog_active = True
             self.watchdog_trips += 1

@@ -17,10 +17,11 @@
 Subscriptions are raw (``raw=True``): the serialized CDR bytes go into the bag
 as received, nothing is decoded or re-encoded.  QoS matches the publishers
 (reliable; transient-local for the plan and the move, so a recorder started
-after a move was planned still records it).  The subscriptions belong to a node
-that no executor spins; a 100 Hz timer takes what they hold (receipt time from the
-rmw), which costs a take per message instead of an executor wake-up, and their
-queues are deep (1000) so DDS keeps accepting samples between two drains.  Writing
+after a move was planned still records it).  The subscriptions belong to the
+node's inbox (common.Inbox, a node no executor spins); a 100 Hz timer takes what
+they hold (receipt time from the rmw), which costs a take per message instead of an
+executor wake-up, and their queues are deep (1000) so DDS keeps accepting samples
+between two drains.  Writing
 goes through :class:`swingfree_ros.bags.writer.SplitWriter` (splits of
 ``split_period`` seconds) in a writer thread: closing a split takes ~0.1 s of YAML
 and file work, which must not delay the receipt times or the subscriptions.  On
@@ -35,8 +36,6 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import rclpy
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -50,8 +49,6 @@ QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at
 DRAIN_RATE_HZ = 100.0
 ROTATE_RATE_HZ = 10.0
 DISCOVERY_PERIOD_S = 0.5
-# No QoS-event handlers on the subscriptions (waitables the graph does not need).
-NO_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 ROTATE = object()     # queue item: close the open split if it is due
 ADD_TOPIC = object()  # queue item head: (ADD_TOPIC, topic, type, qos)
 
@@ -60,10 +57,6 @@ def default_bag_dir():
     """bags/swingfree_<UTC time> under the working directory."""
     stamp = datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')
     return str(Path('bags') / f'swingfree_{stamp}')
-
-
-def _never_called(message):
-    raise AssertionError('the inbox node is never spun')
 
 
 def message_class(msgtype):
@@ -102,12 +95,8 @@ class RecorderNode(Node):
         self._queue = queue.SimpleQueue()
         self._writer_thread = threading.Thread(target=self._write_loop, daemon=True)
         self._writer_thread.start()
-        self._raw_subs = {}
-        # The subscriptions live on a node no executor spins: a timer drains them, so the
-        # cost per message is one take, not one executor wake-up (wait-set rebuild).
-        self._inbox = rclpy.create_node(
-            f'{graph.RECORDER_NODE}_inbox', namespace=namespace, context=self.context,
-            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+        self._mailboxes = {}
+        self._inbox = common.Inbox(self)
         self._sim_time = self.get_parameter('use_sim_time').value
         for topic in self.topics:
             if topic in known:
@@ -115,7 +104,7 @@ class RecorderNode(Node):
         self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
         self._rotate_stats = common.loop_stats(ROTATE_RATE_HZ)
         self.create_timer(1.0 / ROTATE_RATE_HZ, self._rotate)
-        if len(self._raw_subs) < len(self.topics):
+        if len(self._mailboxes) < len(self.topics):
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         self.diagnostics = common.Diagnostics(self, self._rotate_stats, self._status,
                                               HARDWARE_ID)
@@ -130,28 +119,21 @@ class RecorderNode(Node):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                          else DurabilityPolicy.VOLATILE)
         self._queue.put((ADD_TOPIC, topic, msgtype, [make_qos(reliable, latched, qos.depth)]))
-        self._raw_subs[topic] = self._inbox.create_subscription(
-            message_class(msgtype), topic, _never_called, qos, raw=True,
-            event_callbacks=NO_EVENTS)
+        self._mailboxes[topic] = self._inbox.subscribe(message_class(msgtype), topic, qos,
+                                                       raw=True)
 
     def _drain(self):
         """Take every message waiting in the subscriptions (receipt time from the rmw)."""
         put = self._queue.put
         sim_time = self._sim_time
-        for topic, subscription in list(self._raw_subs.items()):
-            handle = subscription.handle
-            taken = 0
-            with handle:
-                while True:
-                    message = handle.take_message(subscription.msg_type, True)
-                    if message is None:
-                        break
-                    stamp = 0 if sim_time else message[1]['received_timestamp']
-                    if not stamp:  # sim time, or an rmw that does not report receipt
-                        stamp = self.get_clock().now().nanoseconds
-                    put((topic, stamp, message[0]))
-                    taken += 1
-            self.received[topic] += taken
+        for topic, mailbox in list(self._mailboxes.items()):
+            taken = mailbox.take_all()
+            for data, received_ns in taken:
+                stamp = 0 if sim_time else received_ns
+                if not stamp:  # sim time, or an rmw that does not report receipt
+                    stamp = self.get_clock().now().nanoseconds
+                put((topic, stamp, data))
+            self.received[topic] += len(taken)
 
     def _write_loop(self):
         """Apply queued items in order: messages, ADD_TOPIC, ROTATE, and None (close).
@@ -178,7 +160,7 @@ class RecorderNode(Node):
         """Subscribe to requested topics of unknown type once a publisher exists."""
         types = dict(self.get_topic_names_and_types())
         for topic in self.topics:
-            if topic in self._raw_subs or topic not in types:
+            if topic in self._mailboxes or topic not in types:
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -206,7 +188,7 @@ class RecorderNode(Node):
         for topic in self.topics:
             values[f'received {topic}'] = self.received[topic]
             values[f'written {topic}'] = self.writer.written.get(topic, 0)
-        missing = [t for t in self.topics if t not in self._raw_subs]
+        missing = [t for t in self.topics if t not in self._mailboxes]
         if self.write_errors:
             return common.ERROR, f'{self.write_errors} messages could not be written', values
         if missing:
@@ -216,7 +198,7 @@ class RecorderNode(Node):
     def destroy_node(self):
         """Drain the queue and close the open split so everything received is in the bag."""
         self._drain()
-        self._inbox.destroy_node()
+        self._inbox.destroy()
         self._queue.put(None)
         self._writer_thread.join()
         self.get_logger().info(f'closed {self.writer.path}: '

@@ -126,13 +126,15 @@ class ShaperNode(Node, Events):
         self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, common.LATCHED_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
                                                common.STREAM_QOS)
-        self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_joint_states,
-                                 common.STREAM_QOS)
+        # The measurements are taken at each tick (one wake-up per servo period, not two).
+        self.inbox = common.Inbox(self)
+        self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
+                                                    common.STREAM_QOS)
         self.create_subscription(JointTrajectory, graph.TOPIC_GOAL, self._on_goal,
                                  common.STREAM_QOS)
         self.create_subscription(Float64MultiArray, graph.TOPIC_VELOCITY_COMMAND,
                                  self._on_velocity_command, common.STREAM_QOS)
-        self.answers = common.LaterAnswers(self)
+        self.answers = common.LaterAnswers(self.inbox)
         self.answers.add(Trigger, graph.SERVICE_START_MOVE, self._on_start_move)
         self.answers.add(Trigger, graph.SERVICE_STOP, self._on_stop)
         self.answers.add(Trigger, graph.SERVICE_IDENTIFY, self._on_identify)
@@ -148,7 +150,7 @@ class ShaperNode(Node, Events):
 
     def destroy_node(self):
         self.pool.close()
-        self.answers.destroy()
+        self.inbox.destroy()
         return super().destroy_node()
 
     # -- parameters -----------------------------------------------------------------------
@@ -224,7 +226,7 @@ class ShaperNode(Node, Events):
     def _now(self):
         return self._clock.now().nanoseconds * 1e-9
 
-    def _on_joint_states(self, msg):
+    def _take_measurement(self, msg, now):
         names = msg.name
         if 'link' not in names or 'swing' not in names:
             return self.rejections.reject('joint_states', f'joints {list(names)} lack link '
@@ -241,7 +243,6 @@ class ShaperNode(Node, Events):
                 or abs(swing) > math.pi:
             return self.rejections.reject('joint_states', 'a position is outside the sensor '
                                                           'range')
-        now = self._now()
         if self.core.hold is None and self.core.active is None:
             self.measurements.reset()       # waiting: the first reading is the truth
         stamp = common.stamp_seconds(msg.header.stamp)
@@ -402,7 +403,10 @@ class ShaperNode(Node, Events):
     def _tick(self):
         self.stats.tick(common.monotonic())
         now_ns = self._clock.now().nanoseconds
-        setpoint = self.core.tick(now_ns * 1e-9)
+        now = now_ns * 1e-9
+        for message, _ in self.measurements_in.take_all():
+            self._take_measurement(message, now)
+        setpoint = self.core.tick(now)
         if setpoint is not None:
             self.setpoint_pub.publish(self._setpoint.bytes_for(now_ns, setpoint))
         self._ticks += 1
