@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 GAP_PERIODS = 3.0
+BURST_PERIODS = 0.25    # StepClock: ticks closer than this are a burst, not the timer's phase
 BIN_S = 5e-6
 _PERCENTILES = (50.0, 99.0)
 
@@ -156,3 +157,46 @@ def _percentiles(hist):
         return [0.0] * len(_PERCENTILES)
     return [float(np.searchsorted(cumulative, pct / 100.0 * total, side='left')) * BIN_S
             for pct in _PERCENTILES]
+
+
+class StepClock:
+    """The fixed model steps a real-time simulation owes at each tick of its timer.
+
+    The model advances in steps of ``dt`` to keep up with the wall time since its first
+    tick.  The grid of step times follows the timer's own phase: a timer only fires late,
+    so a tick that comes earlier in its period than the grid (the first tick, which set
+    the grid, came late) moves the grid there instead of finding no step due — else
+    every tick that jitters across the grid would carry nothing and the next one two
+    steps, and a sensor fed by the model would lose that share of its readings.  A tick
+    less than a quarter period after the one before is a burst (timer events queued
+    while the loop was held up): it never moves the grid.  More than ``max_catch_up``
+    steps due: the excess is skipped, the model pauses instead of integrating a burst.
+    """
+
+    def __init__(self, dt: float, max_catch_up: int):
+        if not dt > 0.0 or not max_catch_up >= 1:
+            raise ValueError(f'dt must be > 0 and max_catch_up >= 1, got {dt!r}, '
+                             f'{max_catch_up!r}')
+        self.dt = float(dt)
+        self.max_catch_up = int(max_catch_up)
+        self.start = None
+        self.steps = 0
+        self._last = None
+
+    def due(self, now: float) -> tuple:
+        """(steps to integrate at this tick, steps skipped) for a tick at ``now``."""
+        if self.start is None:
+            self.start = self._last = now
+            return 0, 0
+        behind = (now - self.start) / self.dt - self.steps
+        if behind < 1.0 and now - self._last >= BURST_PERIODS * self.dt:
+            self.start -= (1.0 - behind) * self.dt
+            behind = 1.0
+        self._last = now
+        due = int(behind + 1e-6)
+        skipped = max(0, due - self.max_catch_up)
+        if skipped:
+            self.start += skipped * self.dt
+            due = self.max_catch_up
+        self.steps += due
+        return due, skipped

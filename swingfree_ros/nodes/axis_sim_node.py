@@ -15,7 +15,9 @@
 """axis_sim_node: the simulated hydraulic axis in real time (stand-in for the rig).
 
 A steady-clock timer at the servo rate advances the rig model (swingfree_ros.rig)
-to the wall time elapsed since the start, in fixed steps of one servo period, with
+to the wall time elapsed since the start, in fixed steps of one servo period on a grid
+that follows the timer's own phase (timing.StepClock: one step, one message per tick of
+a jittering timer), with
 the latest spool command held (zero-order hold; the commands that arrived since the
 last tick are taken at the tick, a polled subscription, so a servo period costs the
 node one wake-up).  After each tick it publishes
@@ -60,6 +62,7 @@ from swingfree_ros import graph
 from swingfree_ros.nodes import common, parameters
 from swingfree_ros.nodes.wire import Template
 from swingfree_ros.rig import make_axis, Potentiometers, RigParams
+from swingfree_ros.timing import StepClock
 
 TRUE_STATE_JOINTS = ['link', 'swing', 'spool']
 HARDWARE_ID = 'swingfree simulated hydraulic axis'
@@ -83,7 +86,7 @@ class AxisSimNode(Node):
         p = self._values()
         self.rate_hz = p['servo_rate_hz']
         self.dt = 1.0 / self.rate_hz
-        self.max_catch_up_steps = max(1, int(round(p['max_catch_up_s'] / self.dt)))
+        self.clock = StepClock(self.dt, max(1, int(round(p['max_catch_up_s'] / self.dt))))
         rig = RigParams.from_yaml(p['rig_file']) if p['rig_file'] else RigParams.default()
         overrides = {'period_s': p['pendulum_period_s'] or None,
                      'mass_kg': p['pendulum_mass_kg'] or None,
@@ -117,7 +120,6 @@ class AxisSimNode(Node):
         self.last_command_time = None
         self.failsafe_active = True     # until the first command arrives
         self.failsafe_engagements = 0
-        self.steps = 0
         self.ticks = 0
         self.dropped_s = 0.0
         self.drops = 0
@@ -141,7 +143,7 @@ class AxisSimNode(Node):
                             qos_profile=common.SERVICE_QOS)
         self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
                                               self.rejections)
-        self._start = None
+        self._epoch_ns = None
         self.timer = self.create_timer(self.dt, self._tick,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
@@ -210,8 +212,7 @@ class AxisSimNode(Node):
         self.stats.tick(now)
         for message, _ in self.commands_in.take_all():
             self._take_command(message, now)
-        if self._start is None:
-            self._start = now
+        if self._epoch_ns is None:
             self._epoch_ns = self.get_clock().now().nanoseconds - int(self.axis.state.t * 1e9)
         if not self.failsafe_active and now - self.last_command_time > self.failsafe_timeout:
             self.failsafe_active = True
@@ -220,23 +221,19 @@ class AxisSimNode(Node):
             self.get_logger().warning(
                 f'no spool command for {1e3 * self.failsafe_timeout:g} ms: spool to the '
                 f'fail-safe position {self.failsafe_command:.4g}', throttle_duration_sec=1.0)
-        due = int((now - self._start) / self.dt + 1e-6) - self.steps
-        if due > self.max_catch_up_steps:
-            skipped = due - self.max_catch_up_steps
-            self._start += skipped * self.dt
+        due, skipped = self.clock.due(now)
+        if skipped:
             self._epoch_ns += int(round(skipped * self.dt * 1e9))
             self.dropped_s += skipped * self.dt
             self.drops += 1
             self.get_logger().warning(
-                f'fell {1e3 * due * self.dt:.0f} ms behind real time: the model paused for '
-                f'{1e3 * skipped * self.dt:.0f} ms (the stamps show the gap)',
+                f'fell {1e3 * (due + skipped) * self.dt:.0f} ms behind real time: the model '
+                f'paused for {1e3 * skipped * self.dt:.0f} ms (the stamps show the gap)',
                 throttle_duration_sec=1.0)
-            due = self.max_catch_up_steps
         step, command, dt = self.axis.step, self.command, self.dt
         for _ in range(due):
             step(command, dt)
-        self.steps += due
-        if due:                 # one message per model state: a tick that came early waits
+        if due:                 # one message per model state: a burst tick waits
             self._publish(self.axis.state)
         self.stats.done(common.monotonic())
 
