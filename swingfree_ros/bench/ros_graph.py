@@ -15,15 +15,19 @@
 """The whole ROS graph in real time: loop timing per node, CPU use, residuals, the stream
 during a long plan, end-to-end latency.
 
-For each servo rate the whole graph (shaper, controller, simulated axis, recorder) is
-started exactly as `swingfree bringup` starts it (swingfree_ros.process_group); with
+For each servo rate, first a bare loop: one Python loop without ROS sleeping to each
+deadline at the rate for 20 s, measured like the nodes — what the computer itself gives
+a periodic task.  Then the whole graph (shaper, controller, simulated axis, recorder) is
+started exactly as `swingfree bringup` starts it (swingfree_ros.process_group;
+``--ros-composed``: the servo nodes in one servo_container process); with
 ``--ros-load N``, N busy-loop processes keep the CPUs busy for the whole run.  Then:
 
 1. timing: ramp_cycloid moves between 0.15 m and 0.45 m (the paper's 0.3 m in 1.8 s)
    back to back for the measurement time, started through the shaper's services by a
    driver that subscribes to /diagnostics only;
-2. residuals: zv and ramp_cycloid moves, each followed by a free swing, recorded by
-   swingfree_ros.live.client: the residual of each (metrics.recording_metrics) and the
+2. residuals: zv and ramp_cycloid moves, each from a load at rest (the axis's reset, so
+   no move inherits the swing of the ones before) and followed by a free swing, recorded
+   by swingfree_ros.live.client: the residual of each (metrics.recording_metrics) and the
    controller's watchdog trips and the model time the axis paused meanwhile;
 3. planning: a fastest_zvd move (the LP planner, a second or more): the setpoints the
    recorder took while it was planned, as a share of the nominal rate;
@@ -32,7 +36,9 @@ started exactly as `swingfree bringup` starts it (swingfree_ros.process_group); 
 Printed per node, from its /diagnostics (swingfree_ros.timing, whole run after a 2 s
 warm-up): achieved rate, period p50/p99/max, jitter |period - T| p99/max, overruns
 (callback longer than T), gaps (period > 3 T), and the CPU use over the timing phase
-from /proc/<pid>/stat (% of one core); then the phase figures.  Latency: from the
+from /proc/<pid>/stat (% of one core); with ``--ros-profile`` also where that CPU time
+went (swingfree_ros.bench.cpu_profile: perf samples by library layer and thread); then
+the phase figures.  Latency: from the
 shaper's first moving setpoint (its stamp) to the first spool command that reacts to
 it (receipt here, |du| > 0.05) and to the first potentiometer reading that shows the
 link moving (> 1 mm, sim stamp; includes the valve and cylinder response).
@@ -45,10 +51,12 @@ import time
 import numpy as np
 
 from swingfree_ros import graph, ros_env
-from swingfree_ros.bench import RATE, RT_PRIORITY, SECONDS
+from swingfree_ros.bench import cpu_profile, RATE, RT_PRIORITY, SECONDS
 from swingfree_ros.nodes.parameters import CONTROLLER_NODE
 from swingfree_ros.params import Int
-from swingfree_ros.process_group import cpu_seconds, ProcessGroup, start_graph
+from swingfree_ros.timing import LoopStats
+from swingfree_ros.process_group import COMPOSED_NODES, cpu_seconds, ProcessGroup, \
+    start_graph
 
 DESCRIPTION = ('whole ROS graph (with the recorder) at 500 Hz and 1 kHz: rate, jitter, CPU, '
                'residuals, the stream during an LP plan, latency; --ros-load N adds load')
@@ -56,6 +64,7 @@ NODE_NAMES = ('shaper_node', 'controller_node', 'axis_sim_node', 'recorder_node'
 MOVE = {'method': 'ramp_cycloid', 'duration_s': 1.8, 'period_s': 1.4}
 ENDS = (0.15, 0.45)
 SETTLE_S = 0.3
+BARE_LOOP_S = 20.0      # the reference loop without ROS, before the graph starts
 RESIDUAL_MOVES = ('zv', 'ramp_cycloid', 'zv', 'ramp_cycloid', 'zv', 'ramp_cycloid')
 RESIDUAL_SETTLE_S = 2.5         # the free swing fitted after each move
 PLANNED = {'method': 'fastest_zvd', 'duration_s': 0.0, 'max_velocity_m_s': 0.29,
@@ -84,6 +93,12 @@ def add_arguments(parser):
     group.add_argument('--ros-compute-on', type=COMPUTE_ON.argument, default=COMPUTE_ON.default,
                        metavar='TRIGGER', help="the controller's compute_on: measurement "
                        '(default) or timer')
+    group.add_argument('--ros-composed', action='store_true',
+                       help='run the servo nodes composed in one servo_container process '
+                       '(the recorder apart)')
+    group.add_argument('--ros-profile', action='store_true',
+                       help='sample every node with Linux perf during the timing phase and '
+                       'print where its CPU time goes (library layers, threads)')
 
 
 def run(args):
@@ -92,6 +107,8 @@ def run(args):
     rt_priority = getattr(args, 'ros_rt_priority', 0)
     load = getattr(args, 'ros_load', 0)
     compute_on = getattr(args, 'ros_compute_on', COMPUTE_ON.default)
+    profile = getattr(args, 'ros_profile', False)
+    composed = getattr(args, 'ros_composed', False)
     if not 1.0 <= seconds <= 3600.0:
         raise ValueError(f'--ros-seconds must be in [1, 3600], got {seconds:g}')
     if not 0 <= load <= 16:
@@ -105,11 +122,12 @@ def run(args):
     os.environ.update(ros_env.ros_environment(domain_id))
     for rate in rates:
         _print(measure(rate, seconds, rt_priority=rt_priority, load=load,
-                       compute_on=compute_on))
+                       compute_on=compute_on, profile=profile, composed=composed))
 
 
 def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0,
-            load: int = 0, compute_on: str = COMPUTE_ON.default) -> dict:
+            load: int = 0, compute_on: str = COMPUTE_ON.default, profile: bool = False,
+            composed: bool = False) -> dict:
     """Run the graph at ``rate_hz``: the four phases of the module docstring."""
     import rclpy   # rclpy only when the benchmark runs
 
@@ -117,22 +135,23 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
-           'cpus': os.cpu_count(), 'compute_on': compute_on}
+           'cpus': os.cpu_count(), 'compute_on': compute_on, 'composed': composed}
     with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group, \
             ProcessGroup(dict(os.environ), log_dir + '/load') as hogs:
         for index in range(load):
             hogs.start(f'busy_{index}', [sys.executable, '-c', BUSY_LOOP])
+        out['bare_loop'] = bare_loop(rate_hz, min(BARE_LOOP_S, seconds))
         children = {c.name: c for c in start_graph(group, overrides={
             'servo_rate_hz': rate_hz,
             'controller_node': {'compute_on': compute_on},
-            'recorder_node': {'bag_dir': os.path.join(log_dir, 'bag')}})}
+            'recorder_node': {'bag_dir': os.path.join(log_dir, 'bag')}}, composed=composed)}
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         try:
             driver = _Driver(context)
             driver.wait_ready(60.0)
             driver.spin_for(3.0)   # past the nodes' 2 s timing warm-up
-            out.update(_timing(driver, children, seconds))
+            out.update(_timing(driver, children, seconds, log_dir if profile else None))
             driver.close()
         finally:
             rclpy.try_shutdown(context=context)
@@ -151,12 +170,29 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
             out['latency_ms'] = _latency_summary(latencies)
         codes = group.stop()
     out['planning'] = _stream_during(os.path.join(log_dir, 'bag'), out['planning'])
-    for name in out['nodes']:
-        out['nodes'][name]['exit_code'] = codes.get(name)
+    for name in out['processes']:
+        out['processes'][name]['exit_code'] = codes.get(name)
     return out
 
 
-def _timing(driver, children, seconds):
+def bare_loop(rate_hz: float, seconds: float) -> dict:
+    """What the computer gives a loop without ROS: one Python loop in this process (its
+    scheduling, the busy loops if any, no graph yet) sleeping to each deadline at
+    ``rate_hz`` for ``seconds``, measured like the nodes (timing.LoopStats)."""
+    stats = LoopStats(rate_hz)
+    period = 1.0 / rate_hz
+    start = time.monotonic()
+    for index in range(1, int(seconds * rate_hz) + 1):
+        delay = start + index * period - time.monotonic()
+        if delay > 0.0:
+            time.sleep(delay)
+        stats.tick(time.monotonic())
+    return {**stats.snapshot(), 'seconds': seconds}
+
+
+def _timing(driver, children, seconds, profile_dir=None):
+    sampler = cpu_profile.Sampler({name: c.pid for name, c in children.items()},
+                                  profile_dir) if profile_dir else None
     cpu0 = {name: cpu_seconds(c.pid) for name, c in children.items()}
     wall0 = time.monotonic()
     moves, target = 0, ENDS[1]
@@ -168,17 +204,22 @@ def _timing(driver, children, seconds):
     load = os.getloadavg()[0]
     cpu = {name: 100.0 * (cpu_seconds(c.pid) - cpu0[name]) / wall
            for name, c in children.items()}
+    profiles = sampler.stop() if sampler else {}
+    processes = {name: {'cpu_percent': cpu[name], 'profile': profiles.get(name)}
+                 for name in children}
     driver.spin_for(1.2)   # one more diagnostics period covering the last move
-    nodes = {name: dict(driver.diagnostics.get(f'/{name}', {})) for name in children}
-    for name in nodes:
-        nodes[name]['cpu_percent'] = cpu[name]
-    return {'seconds': wall, 'moves': moves, 'load_average_1min': load, 'nodes': nodes}
+    nodes = {name: dict(driver.diagnostics.get(f'/{name}', {})) for name in NODE_NAMES}
+    return {'seconds': wall, 'moves': moves, 'load_average_1min': load, 'nodes': nodes,
+            'processes': processes}
 
 
 def _residuals(client, recording_metrics):
     """Residual (% of an unshaped step) of each move, watchdog trips and paused model time."""
     rows = []
     for method in RESIDUAL_MOVES:
+        ok, message = client.reset_axis()
+        if not ok:
+            raise RuntimeError(f'the axis refused its reset: {message}')
         before = client.health()
         move, recording = client.run_move(
             {**MOVE, 'method': method, 'target_m': client.target_for(0.3)}, RESIDUAL_SETTLE_S)
@@ -322,20 +363,35 @@ def _print(result):
     load = f', {result["load"]} busy-loop processes' if result['load'] else ''
     if result['compute_on'] != COMPUTE_ON.default:
         load += f', controller computing on its {result["compute_on"]}'
+    if result['composed']:
+        load += ', servo nodes composed in one process'
     print(f'-- {result["rate_hz"]:g} Hz ({sched} scheduling{load}): {result["moves"]} moves '
           f'in {result["seconds"]:.1f} s, load average {result["load_average_1min"]:.2f} on '
           f'{result["cpus"]} CPUs (logs {result["log_dir"]})')
     print(f'{"node":<16} {"rate Hz":>8} {"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} '
           f'{"jit99":>6} {"jitmax":>7} {"overrun":>7} {"gaps":>5} {"busy99":>7} {"CPU %":>6}')
+    bare = result['bare_loop']
+    print(f'{"bare loop":<16} {bare["rate_hz"]:>8.1f} {bare["period_p50_ms"]:>7.3f} '
+          f'{bare["period_p99_ms"]:>7.3f} {bare["period_max_ms"]:>7.2f} '
+          f'{bare["jitter_p99_ms"]:>6.3f} {bare["jitter_max_ms"]:>7.2f} {"-":>7} '
+          f'{bare["gaps"]:>5d} {"-":>7} {"-":>6}  (no ROS, before the graph, '
+          f'{bare["seconds"]:g} s)')
+    processes = result['processes']
     for name in NODE_NAMES:
         n = result['nodes'].get(name, {})
         if 'rate_hz' not in n:
             print(f'{name:<16} no diagnostics received')
             continue
+        cpu = f'{processes[name]["cpu_percent"]:>6.1f}' if name in processes else '     -'
         print(f'{name:<16} {n["rate_hz"]:>8.1f} {n["period_p50_ms"]:>7.3f} '
               f'{n["period_p99_ms"]:>7.3f} {n["period_max_ms"]:>7.2f} {n["jitter_p99_ms"]:>6.3f} '
               f'{n["jitter_max_ms"]:>7.2f} {n["overruns"]:>7d} {n["gaps"]:>5d} '
-              f'{n["busy_p99_ms"]:>7.3f} {n["cpu_percent"]:>6.1f}')
+              f'{n["busy_p99_ms"]:>7.3f} {cpu}')
+    for name, process in result['processes'].items():
+        if name not in NODE_NAMES:
+            print(f'{name:<16} CPU {process["cpu_percent"]:.1f} % of a core for '
+                  f'{", ".join(COMPOSED_NODES)} (one process)')
+    _print_profiles(result['processes'])
     residuals = result['residuals']
     measured = [r['residual_percent'] for r in residuals if 'residual_percent' in r]
     print(f'residuals of {len(residuals)} shaped moves: '
@@ -355,3 +411,20 @@ def _print(result):
                   f'  max {figures["max"]:6.2f} ms  ({figures["n"]} moves)')
         else:
             print(f'latency {name:<22} not observed')
+
+
+def _print_profiles(processes):
+    """Where each process's CPU time went (``--ros-profile``), as % of a core."""
+    profiled = {name: n for name, n in processes.items() if n['profile'] is not None}
+    if not profiled:
+        return
+    print('where the CPU time goes (perf samples of the timing phase, % of one core):')
+    for name, n in profiled.items():
+        profile, cpu = n['profile'], n['cpu_percent']
+        layers = sorted(profile.layers.items(), key=lambda item: -item[1])
+        threads = sorted(profile.threads.items(), key=lambda item: -item[1])[:4]
+        print(f'  {name:<16} {cpu:5.1f} %: '
+              + ', '.join(f'{layer} {cpu * share:.1f}' for layer, share in layers
+                          if share >= 0.005)
+              + f' ({profile.samples} samples); threads: '
+              + ', '.join(f'{thread} {cpu * share:.1f}' for thread, share in threads))
