@@ -422,6 +422,9 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
         return {**{k: v for k, v in shared.items() if own is None or k in own},
                 **overrides.get(spec.name, {})}
     composed = [spec for spec in nodes if spec.name in COMPOSED_NODES] if composed else []
+    if composed and len(composed) < len(COMPOSED_NODES):
+        raise ValueError(f'the servo container runs {", ".join(COMPOSED_NODES)} together: '
+                         f'start all three composed, or none')
     children = []
     if composed:
         children.append(group.start_container(

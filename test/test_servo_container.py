@@ -84,3 +84,10 @@ def test_the_container_stops_every_node_cleanly_on_a_signal(process_group, signu
     assert container.process.wait(timeout=15) == 0, process_group.log_text(container.name)
     log = process_group.log_text(container.name)
     assert 'Traceback' not in log and 'Exception' not in log, log
+
+
+def test_the_container_is_started_with_all_three_servo_nodes_or_not_at_all(process_group):
+    controller_only = [s for s in GRAPH_NODES if s.name == graph.CONTROLLER_NODE]
+    with pytest.raises(ValueError, match='together'):
+        start_graph(process_group, nodes=controller_only, composed=True)
+    assert process_group.children == []

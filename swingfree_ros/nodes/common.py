@@ -416,10 +416,12 @@ def run_nodes(node_factories, args=None) -> int:
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     nodes, executor = [], None
     status = 0
-    factory = None
+    label = 'node'
     try:
         for factory in node_factories:
+            label = getattr(factory, '__name__', 'node')     # a start-up error names its node
             nodes.append(factory())
+        label = ', '.join(type(node).__name__ for node in nodes)
         nodes[0].create_timer(_SIGNAL_CHECK_S, _no_op, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         executor = EventsExecutor()
@@ -435,7 +437,7 @@ def run_nodes(node_factories, args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ParameterException, ValueError, OSError) as error:
-        print(f'{getattr(factory, "__name__", "node")}: error: {error}', file=sys.stderr)
+        print(f'{label}: error: {error}', file=sys.stderr)
         status = 2
     finally:
         if executor is not None:
