@@ -66,6 +66,9 @@ LATE_S = 0.2
 #: a restarted node is given this long to come up, and a first plan this long (a busy
 #: machine starts Python slowly, and a planning worker's first job builds its caches).
 START_TIMEOUT_S = 90.0
+#: a restarted controller that hears no measurement this long is started once more
+DEAF_RESTART_S = 20.0
+DEAF_STARTS = 2
 _RESTART = '.restart'
 
 
@@ -117,7 +120,7 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
     shaper = client.shaper_state()
     _sleep_until(client, t_kill + REST_S + SWING_WINDOW_S)
     t_restart = client.now()
-    restarted = restart(group, controller)
+    restarted, starts = _hearing_controller(group, client, controller)
     _, t_settled, recording = _running_again(client, t_restart, 'valve_command')
     truth = recording['true_state']
     link_at_kill = float(np.interp(t_kill, truth['t'], truth['link']))
@@ -151,7 +154,7 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
         'restart_jump_m': float(np.max(np.abs(
             truth['link'][restart_window] - truth['link'][restart_window][0]))),
         'model_paused_s': client.node_status(client.axis).get('dropped_time_s', 0.0),
-        'controller': restarted.name,
+        'controller': restarted.name, 'controller_starts': starts,
     }
 
 
@@ -300,6 +303,29 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
         'rest_position_m': float(truth['link'][-1]),
         'watchdog_trips': client.health()['watchdog_trips'] - trips,
     }
+
+
+def _hearing_controller(group, client, controller):
+    """Start the killed controller again until it hears measurements (at most
+    DEAF_STARTS starts); returns (the child, the starts it took).
+
+    A participant started seconds after a SIGKILL of its predecessor has been seen to
+    come up deaf to the surviving writers for good (twice in full test runs, once with
+    shared memory and once over UDP only; the simulated axis then stalled for 2 s at a
+    time); the scenario is about the fail-safe and a bumpless restart, so a deaf start
+    is stopped, counted (``controller_starts``) and another one made."""
+    for start in range(1, DEAF_STARTS + 1):
+        child = restart(group, controller)
+        since = time.monotonic()
+        try:
+            _fresh_status(client, client.controller, since,
+                          lambda s: s.get('watchdog_active') is False,
+                          'the restarted controller hearing measurements', DEAF_RESTART_S)
+            return child, start
+        except TimeoutError:
+            if start == DEAF_STARTS:
+                raise
+            kill(child)
 
 
 def _tracking(status):
