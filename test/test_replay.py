@@ -46,10 +46,12 @@ NODES = {name: NodeSpec(name, f'swingfree_ros.nodes.{name}')
 RESIDUAL_TOL_DEG = 0.2     # the replay's timing: a Python publisher on a busy computer
 RESIDUAL_TOL_REL = 0.05
 PEAK_TOL_DEG = 0.3
-TRACKING_TOL_M = 3e-3       # max: one setpoint 10 ms late at 0.3 m/s
+# max: one setpoint 10 ms late at 0.3 m/s, plus up to a servo period between the axis's
+# stamps and the wall time (its step grid follows the timer's phase, timing.StepClock)
+TRACKING_TOL_M = 4e-3
 RMS_TRACKING_TOL_M = 1e-3
 FINAL_TOL_M = 3e-4
-LINK_TOL_M = 3e-3            # largest difference of the true link position over the run
+LINK_TOL_M = 4e-3            # largest difference of the true link position over the run
 # Controller alone: commands on the replayed inputs vs. the recorded commands.
 COMMAND_RMS_TOL = 0.03
 COMMAND_PEAK_TOL = 0.05

@@ -288,10 +288,6 @@ class Mailbox:
         self._type = subscription.msg_type
         self._raw = subscription.raw
 
-    @property
-    def topic(self) -> str:
-        return self.subscription.topic_name
-
     def take_all(self) -> list:
         """Every sample waiting, oldest first, as ``(message, receipt ns)``.
 
