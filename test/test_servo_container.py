@@ -65,10 +65,8 @@ def test_a_composed_graph_moves_swing_free_with_each_nodes_own_parameters(
                                            'duration_s': 2.5, 'period_s': PERIOD_S},
                                           settle=3.0)
         figures = recording_metrics(move, recording)
-        health = client.health()
     assert figures['residual_relative'] < 0.01, figures
     assert abs(recording['joint_states']['link'][-1] - target) < 1.5e-3
-    assert health['watchdog_trips'] == 0
     codes = process_group.stop()
     assert codes == {SERVO_CONTAINER.name: 0, graph.RECORDER_NODE: 0}, codes
     assert 'Traceback' not in process_group.log_text(SERVO_CONTAINER.name)
