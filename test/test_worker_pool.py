@@ -69,8 +69,11 @@ def test_workers_run_niced_in_a_session_of_their_own(pool):
     assert _wait(pool.submit(os.getsid, 0)).result() != os.getsid(0)
     if AUTOGROUP.exists():
         line = _wait(pool.submit(AUTOGROUP.read_text)).result()
-        assert line.split()[-1] == '5', line             # '/autogroup-<id> nice 5'
-        assert line.split()[0] != AUTOGROUP.read_text().split()[0]
+        assert line.split()[-1:] == ['5'], line          # '/autogroup-<id> nice 5'
+        # The owner's own line is empty when it sits in the root group (a process
+        # started by a service manager that never began a session): still different.
+        owner = AUTOGROUP.read_text().split() or ['']
+        assert line.split()[0] != owner[0], line
 
 
 def _alive(pid):
