@@ -124,6 +124,23 @@ def test_tracks_a_captured_setpoint_ramps_on_enable_and_centres_valve_on_watchdo
     assert 'watchdog: no measurement' in process_group.log_text('controller_node')
 
 
+def test_without_measurements_the_valve_is_held_centred_at_the_servo_rate(
+        process_group, probe):
+    # No axis: the controller waits for measurements with its watchdog active.  The centred
+    # command goes out at the servo rate, not at the watchdog's check rate (40 Hz with
+    # 0.1 s), so a valve amplifier's own command timeout (the simulated axis's 20 ms
+    # fail-safe) sees no gap and the spool does not toggle between the two positions.
+    process_group.start_node(NODES['controller_node'], default_params_file(),
+                             {'servo_rate_hz': RATE, 'watchdog_timeout_s': 0.1})
+    commands = probe.collect(Float64MultiArray, graph.resolve(graph.TOPIC_VALVE_COMMAND))
+    assert probe.spin_until(lambda: commands, 30.0), process_group.log_text('controller_node')
+    count, seconds = len(commands), 2.0
+    probe.spin_for(seconds)
+    received = commands[count:]
+    assert len(received) > 0.5 * RATE * seconds, len(received)
+    assert all(c.data[0] == 0.0 for c in received)
+
+
 def test_a_distant_setpoint_is_never_chased(process_group, probe):
     # A controller that starts while the setpoint stream says 0.45 m and the link is at
     # 0.15 m (a restarted controller, a stale shaper): it holds the measured position.

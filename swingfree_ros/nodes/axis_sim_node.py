@@ -187,7 +187,8 @@ class AxisSimNode(Node):
         if self.failsafe_active:
             self.failsafe_active = False
             if self.failsafe_engagements:
-                self.get_logger().info('fresh spool commands: fail-safe released')
+                self.get_logger().info('fresh spool commands: fail-safe released',
+                                       throttle_duration_sec=1.0)
 
     def _on_reset(self, request, response):
         state = self.axis.state

@@ -39,9 +39,10 @@ Safety behaviour:
   place (a sensor or simulation restarted elsewhere) is it taken, and the controller
   holds it;
 - watchdog: no measurement for ``watchdog_timeout_s`` → the command goes to 0 (spool
-  centred, the cylinder holds), repeated while it lasts, reported in the log and the
-  diagnostics; a setpoint stream that stops → hold its last position with zero
-  velocity feed-forward;
+  centred, the cylinder holds), repeated at the servo rate while it lasts (a valve
+  amplifier's own command timeout, e.g. the simulated axis's fail-safe, sees no gap and
+  does not toggle), reported in the log and the diagnostics; a setpoint stream that
+  stops → hold its last position with zero velocity feed-forward;
 - ``~/enable`` (std_srvs/SetBool) ramps the output in or out over ``enable_ramp_s``.
 """
 import dataclasses
@@ -128,6 +129,8 @@ class ControllerNode(Node):
         if self.compute_on_timer:
             self.create_timer(self.period, self._on_timer)
         self.create_timer(self.watchdog_timeout / 4.0, self._watchdog)
+        # The centred command goes out at the servo rate, but only while the watchdog lasts.
+        self.centring = self.create_timer(self.period, self._centre, autostart=False)
         self.get_logger().info(
             f'position controller on every {"tick" if self.compute_on_timer else "measurement"}'
             f' ({self.rate_hz:g} Hz), kp {self.controller.gains.kp_per_m:g} 1/m, watchdog '
@@ -257,6 +260,7 @@ class ControllerNode(Node):
         now = self.measurement_time
         if self.watchdog_active:
             self.watchdog_active = False
+            self.centring.cancel()
             self._hold_measured('measurements arrived' if not self.watchdog_trips else
                                 'measurements back after the watchdog')
             if self.user_enabled:
@@ -299,6 +303,12 @@ class ControllerNode(Node):
         self.controller.reset(enabled=False)
         self.measurements.reset()
         self.u = 0.0
+        if self.centring.is_canceled():
+            self._centre()
+            self.centring.reset()
+
+    def _centre(self):
+        """The centred valve command (the watchdog's, at the servo rate)."""
         self.command_pub.publish(self._command.bytes_for(0, (0.0,)))
 
     def _status(self):
