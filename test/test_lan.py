@@ -165,10 +165,26 @@ def hosts():
                         namespace=namespace)
             _checked_ip('link', 'set', links[role], 'up', namespace=namespace)
             _checked_ip('link', 'set', 'lo', 'up', namespace=namespace)
+        _wait_until_running(namespaces, links)
         yield Hosts(namespaces, links)
     finally:
         for name in created:
             _ip('netns', 'delete', name)
+
+
+def _wait_until_running(namespaces, links, timeout=10.0):
+    """Both veth ends operationally up.  A Fast DDS participant takes the list of
+    interfaces once, when it is created: one created while the pair is still coming up
+    (a few ms after `ip link set up`) never talks over it, so the nodes start only then."""
+    deadline = time.monotonic() + timeout
+    while True:
+        states = {role: json.loads(_checked_ip('-j', 'link', 'show', links[role],
+                                               namespace=namespaces[role]))[0]['operstate']
+                  for role in namespaces}
+        if set(states.values()) == {'UP'}:
+            return
+        assert time.monotonic() < deadline, f'the veth pair did not come up: {states}'
+        time.sleep(0.01)
 
 
 def _events(group, name):
