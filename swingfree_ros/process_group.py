@@ -139,6 +139,10 @@ def _check_values(path, where, values):
 
 #: The signals that stop a command owning node processes (demo, bringup).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: A node that ignored the stop signals gets this before SIGKILL: every node writes every
+#: thread's Python stack to its log on it (faulthandler), and the dump is given this long.
+STACK_DUMP_SIGNAL = signal.SIGUSR1
+STACK_DUMP_WAIT_S = 1.0
 
 
 class Interrupted(KeyboardInterrupt):
@@ -239,6 +243,14 @@ def write_overrides(path, node_name: str, overrides: dict) -> Path:
     path.write_text(yaml.safe_dump({graph.parameter_section(node_name):
                                     {'ros__parameters': dict(overrides)}}))
     return path
+
+
+def _dump_stacks(child):
+    try:
+        os.kill(child.pid, STACK_DUMP_SIGNAL)
+        child.process.wait(timeout=STACK_DUMP_WAIT_S)     # the dump is written meanwhile
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        pass
 
 
 @dataclass
@@ -345,11 +357,15 @@ class ProcessGroup:
     def stop_child(self, child: Child, timeout_s: float = 5.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code.
 
-        A stop signal arriving meanwhile is held until the child is stopped."""
+        Before the SIGKILL a child still running gets STACK_DUMP_SIGNAL: a node writes
+        every thread's Python stack to its log then (a hang shows where it hangs).  A stop
+        signal arriving meanwhile is held until the child is stopped."""
         with _uninterrupted():
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
                 if child.process.poll() is not None:
                     break
+                if sig == signal.SIGKILL:
+                    _dump_stacks(child)
                 try:
                     os.kill(child.pid, sig)
                 except ProcessLookupError:

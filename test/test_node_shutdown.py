@@ -13,13 +13,15 @@
 # limitations under the License.
 
 """Every node stops cleanly on SIGINT, SIGTERM and SIGHUP under the EventsExecutor: exit 0,
-no traceback, no hang, again and again (the graph is started and signalled in a loop)."""
+no traceback, no hang, again and again (the graph is started and signalled in a loop); a
+child that does not stop has its stacks written to its log before the SIGKILL."""
 import signal
+import sys
 import time
 
 import pytest
 
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.process_group import default_params_file, GRAPH_NODES, STACK_DUMP_SIGNAL
 
 #: each node's log line once it is built and spinning (the signal then meets the spin)
 READY = {'axis_sim_node': 'axis model', 'controller_node': 'position controller',
@@ -51,3 +53,39 @@ def test_every_node_stops_cleanly_on_a_signal_every_time(process_group, tmp_path
             log = process_group.log_text(child.name)
             assert 'Traceback' not in log and 'Exception' not in log, log
         assert (tmp_path / f'bag_{round_}' / 'metadata.yaml').is_file()   # bag closed
+
+
+def test_a_node_writes_its_stacks_on_the_dump_signal_and_runs_on(process_group):
+    spec = next(spec for spec in GRAPH_NODES if spec.name == 'controller_node')
+    child = process_group.start_node(spec, default_params_file())
+    deadline = time.monotonic() + 60.0
+    while READY['controller_node'] not in process_group.log_text(child.name):
+        assert time.monotonic() < deadline, process_group.log_text(child.name)[-300:]
+        time.sleep(0.05)
+    child.process.send_signal(STACK_DUMP_SIGNAL)
+    while ' in <module>' not in process_group.log_text(child.name):    # the main thread's end
+        assert time.monotonic() < deadline, process_group.log_text(child.name)[-300:]
+        time.sleep(0.05)
+    log = process_group.log_text(child.name)
+    assert 'most recent call first' in log and ' in run_nodes' in log, log[-2000:]
+    assert child.returncode() is None
+    assert process_group.stop_child(child) == 0
+
+
+def test_a_child_that_ignores_the_stop_signals_has_its_stacks_written_before_sigkill(
+        process_group):
+    script = ('import faulthandler, signal, time\n'
+              f'faulthandler.register({int(STACK_DUMP_SIGNAL)}, all_threads=True)\n'
+              'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
+              'signal.signal(signal.SIGTERM, signal.SIG_IGN)\n'
+              'print("ignoring", flush=True)\n'
+              'def stuck_here():\n'
+              '    time.sleep(120)\n'
+              'stuck_here()\n')
+    child = process_group.start('stubborn', [sys.executable, '-c', script])
+    deadline = time.monotonic() + 30.0
+    while 'ignoring' not in process_group.log_text(child.name):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    assert process_group.stop_child(child, timeout_s=0.5) == -signal.SIGKILL
+    assert 'stuck_here' in process_group.log_text(child.name)

@@ -22,6 +22,7 @@ and the move description are transient-local depth 1, so a recorder or tool that
 starts late still gets the current move.
 """
 import collections
+import faulthandler
 import os
 import signal
 import sys
@@ -40,6 +41,7 @@ from rclpy.task import Future
 
 from swingfree_ros import graph
 from swingfree_ros.params import ParameterError
+from swingfree_ros.process_group import STACK_DUMP_SIGNAL
 from swingfree_ros.timing import LoopStats
 
 
@@ -399,9 +401,11 @@ def run_nodes(node_factories, args=None) -> int:
     the reverse order of their creation (a recorder closes its bag, a shaper stops its
     workers).  Python runs a signal handler only between bytecodes of the main thread,
     i.e. inside a callback, so a 10 Hz no-op timer guarantees one even for a node that
-    only listens.  Several nodes in one process (servo_container) share the executor
-    and its thread, and the highest ``rt_priority`` among them schedules the process.  A
-    bad parameter or file at start-up is reported in one line and exits with 2.
+    only listens.  STACK_DUMP_SIGNAL writes every thread's Python stack to stderr (for
+    a node stuck where no signal handler runs).  Several nodes in one process
+    (servo_container) share the executor and its thread, and the highest
+    ``rt_priority`` among them schedules the process.  A bad parameter or file at
+    start-up is reported in one line and exits with 2.
     """
     stop = Future()
 
@@ -409,6 +413,7 @@ def run_nodes(node_factories, args=None) -> int:
         if not stop.done():
             stop.set_result(signum)
     previous = {signum: signal.signal(signum, request_stop) for signum in STOP_SIGNALS}
+    faulthandler.register(STACK_DUMP_SIGNAL, all_threads=True)
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     nodes, executor = [], None
     status = 0
