@@ -245,7 +245,22 @@ def write_overrides(path, node_name: str, overrides: dict) -> Path:
     return path
 
 
+def _catches(pid, signum) -> bool:
+    """Whether process ``pid`` has a handler for ``signum`` (Linux: SigCgt of its status)."""
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return False
+    caught = next((line.split()[1] for line in status.splitlines()
+                   if line.startswith('SigCgt:')), '0')
+    return bool(int(caught, 16) >> (signum - 1) & 1)
+
+
 def _dump_stacks(child):
+    """STACK_DUMP_SIGNAL to a child that handles it (every node does); any other child
+    it would kill, and the SIGKILL that follows is the one to report."""
+    if not _catches(child.pid, STACK_DUMP_SIGNAL):
+        return
     try:
         os.kill(child.pid, STACK_DUMP_SIGNAL)
         child.process.wait(timeout=STACK_DUMP_WAIT_S)     # the dump is written meanwhile
@@ -357,8 +372,9 @@ class ProcessGroup:
     def stop_child(self, child: Child, timeout_s: float = 5.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code.
 
-        Before the SIGKILL a child still running gets STACK_DUMP_SIGNAL: a node writes
-        every thread's Python stack to its log then (a hang shows where it hangs).  A stop
+        Before the SIGKILL a child still running that handles STACK_DUMP_SIGNAL (every
+        node) gets it and writes every thread's Python stack to its log (a hang shows
+        where it hangs).  A stop
         signal arriving meanwhile is held until the child is stopped."""
         with _uninterrupted():
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
