@@ -156,7 +156,8 @@ def test_a_distant_setpoint_is_never_chased(process_group, probe):
     # once the stream comes to where the link is, it is captured and followed
     source.position, source.goal = 0.151, 0.2
     assert probe.spin_until(lambda: abs(truth[-1].position[0] - 0.2) < 1e-3, 20.0)
-    assert _status(probe)[2]['captures'] >= 1
+    # diagnostics go out once a second: the status that counts the capture may come after
+    assert probe.spin_until(lambda: _status(probe)[2]['captures'] >= 1, 5.0), _status(probe)
 
 
 def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group, probe):
@@ -184,7 +185,8 @@ def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group
         probe.spin_for(0.02)
     probe.spin_for(0.5)
     assert abs(truth[-1].position[0] - 0.15) < 2e-3
-    assert probe.spin_until(lambda: _status(probe)[2].get('rejected_messages', 0) >= 28, 10.0)
+    assert probe.spin_until(lambda: _status(probe)[2].get('rejected_messages', 0) >= 28
+                            and _status(probe)[2]['captures'] >= 2, 10.0), _status(probe)
     values = _status(probe)[2]
     for reason in ("setpoint: no joint 'link' in ['arm']", 'setpoint: not finite',
                    'setpoint: outside the stroke', 'setpoint: faster than the rig can move',
@@ -192,6 +194,6 @@ def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group
                    'joint_states: link position not finite or outside the sensor range'):
         assert values[f'rejected {reason}'] >= 4, (reason, values)
     # the 0.5 m setpoint between the stream's 0.15 m ones is a jump: the controller went
-    # back to holding the link, and captured the stream again once it was back
+    # back to holding the link, and captured the stream again once it was back (the
+    # second capture waited for above)
     assert values['rejected setpoint: jumped farther than the rig moves'] >= 1
-    assert values['captures'] >= 2
