@@ -148,7 +148,9 @@ def test_a_distant_setpoint_is_never_chased(process_group, probe):
     truth = probe.collect(JointState, TRUE_STATE)
     probe.watch_diagnostics()
     source = SetpointSource(probe, 0.45)
-    assert probe.spin_until(lambda: _status(probe)[2].get('output_ramp') == 1.0, 30.0)
+    # the probe matches each node on its own: the axis's stream may come after the status
+    assert probe.spin_until(lambda: truth and _status(probe)[2].get('output_ramp') == 1.0,
+                            30.0), (len(truth), _status(probe))
     probe.spin_for(1.0)
     assert abs(truth[-1].position[0] - 0.15) < 1e-3
     level, message, values = _status(probe)
@@ -165,7 +167,8 @@ def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group
     truth = probe.collect(JointState, TRUE_STATE)
     probe.watch_diagnostics()
     SetpointSource(probe, 0.15)          # keeps streaming 0.15 m between the bad ones
-    assert probe.spin_until(lambda: _status(probe)[2].get('mode') == 'tracking', 30.0)
+    assert probe.spin_until(lambda: truth and _status(probe)[2].get('mode') == 'tracking',
+                            30.0), (len(truth), _status(probe))
     publisher = probe.node.create_publisher(JointTrajectory, graph.resolve(
         graph.TOPIC_SETPOINT), STREAM_QOS)
     measurement = probe.node.create_publisher(JointState, graph.resolve(
