@@ -7,6 +7,12 @@
   Used with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private
   ROS_DOMAIN_ID (see swingfree_ros/ros_env.py).  On a real rig spread over
   several computers, do not use this profile (docs/ros.md, Networking).
+
+  Each participant announces itself every 0.5 s instead of Fast DDS's 3 s: a
+  participant that starts while others run learns of them from their next
+  announcement, so a restarted node or a new observer finds the graph within
+  half a second instead of up to three.  The lease (how long a silent
+  participant is kept) stays at its default, 20 s.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -31,6 +37,12 @@
         <transport_id>swingfree_shm</transport_id>
       </userTransports>
       <builtin>
+        <discovery_config>
+          <leaseAnnouncement>
+            <sec>0</sec>
+            <nanosec>500000000</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
         <initialPeersList>
           <locator>
             <udpv4>

@@ -90,6 +90,18 @@ def test_profile_allows_only_loopback_udp_and_shared_memory():
     assert peers == ['127.0.0.1']
 
 
+def test_profile_announces_every_half_second_and_keeps_the_default_lease():
+    # A participant that starts while others run learns of them from their next
+    # announcement: every 0.5 s here, not Fast DDS's 3 s.  The lease is not shortened.
+    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ET.parse(config_path('fastdds_loopback.xml')).getroot()
+    discovery = root.find('p:participant/p:rtps/p:builtin/p:discovery_config', ns)
+    period = discovery.find('p:leaseAnnouncement', ns)
+    assert int(period.find('p:sec', ns).text) + int(period.find('p:nanosec', ns).text) * 1e-9 \
+        == 0.5
+    assert discovery.find('p:leaseDuration', ns) is None
+
+
 def test_loop_stats_figures_for_a_known_sequence():
     stats = LoopStats(1000.0)
     t = 0.0
