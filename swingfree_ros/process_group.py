@@ -374,8 +374,8 @@ class ProcessGroup:
 
         Before the SIGKILL a child still running that handles STACK_DUMP_SIGNAL (every
         node) gets it and writes every thread's Python stack to its log (a hang shows
-        where it hangs).  A stop
-        signal arriving meanwhile is held until the child is stopped."""
+        where it hangs).  A stop signal arriving meanwhile is held until the child is
+        stopped."""
         with _uninterrupted():
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
                 if child.process.poll() is not None:
