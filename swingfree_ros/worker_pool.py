@@ -42,6 +42,8 @@ import os
 import signal
 import threading
 
+from swingfree_ros import scheduling
+
 #: worker processes: one may be busy with a long plan while another plans a stop.
 DEFAULT_WORKERS = 2
 _PR_SET_PDEATHSIG = 1
@@ -49,11 +51,16 @@ _WORKER_NICENESS = 5
 
 
 def _normal_priority():
-    """The calling thread (Linux: a thread's own policy) to SCHED_OTHER."""
+    """The calling thread (Linux: a thread's own policy) to SCHED_OTHER with the kernel's
+    default time slice: a servo node's short slice would let a long plan preempt it."""
     try:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     except (AttributeError, OSError):
         pass        # not Linux, or already normal
+    try:
+        scheduling.set_fair_slice(0)
+    except OSError:
+        pass        # no slices of a task's own here
 
 
 def _own_task_group():

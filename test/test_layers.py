@@ -18,8 +18,9 @@ Every import of every module is checked, including the ones inside functions (a 
 import is still a dependency).  The order, lowest first, and why each boundary is where
 it is (docs/architecture.md gives the same order):
 
-0. foundations — physics, graph, timing, paths, params, plots, procedure, worker_pool:
-   facts, names and tools every layer shares; they import nothing else of the package.
+0. foundations — physics, graph, timing, scheduling, paths, params, plots, procedure,
+   worker_pool: facts, names and tools every layer shares; they import nothing else of
+   the package.
 1. shaping — the reference inputs: profiles, shapers, the method registry, the residual
    definition they are designed against, the time-optimal profile.  A move is planned
    without analysis, rig or ROS; the LP planner is loaded only when a fastest move is.
@@ -48,7 +49,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / 'swingfree_ros'
 LAYERS = (
     (0, ('swingfree_ros', 'swingfree_ros.physics', 'swingfree_ros.graph',
          'swingfree_ros.timing', 'swingfree_ros.paths', 'swingfree_ros.params',
-         'swingfree_ros.plots', 'swingfree_ros.procedure', 'swingfree_ros.worker_pool')),
+         'swingfree_ros.plots', 'swingfree_ros.procedure', 'swingfree_ros.worker_pool',
+         'swingfree_ros.scheduling')),
     (1, ('swingfree_ros.shaping',)),
     (2, ('swingfree_ros.analysis', 'swingfree_ros.optimal', 'swingfree_ros.identification',
          'swingfree_ros.metrics', 'swingfree_ros.recommend')),

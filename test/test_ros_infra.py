@@ -22,6 +22,7 @@ import sys
 import textwrap
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 import yaml
@@ -268,6 +269,51 @@ def test_nodes_run_under_sched_fifo_where_permitted(process_group, probe):
     for thread in threads:
         assert os.sched_getscheduler(int(thread)) == os.SCHED_FIFO
         assert os.sched_getparam(int(thread)).sched_priority == 7
+
+
+def _descendants(pid):
+    """Every process started by ``pid``, and by those, and so on."""
+    found, todo = [], [pid]
+    while todo:
+        process = todo.pop()
+        for task in os.listdir(f'/proc/{process}/task'):
+            try:
+                children = Path(f'/proc/{process}/task/{task}/children').read_text().split()
+            except FileNotFoundError:
+                continue
+            found += map(int, children)
+            todo += map(int, children)
+    return found
+
+
+def test_nodes_under_normal_scheduling_ask_for_a_short_time_slice(process_group):
+    """rt_priority 0 (the test group's): every thread of the node runs under normal
+    scheduling with its fair_slice_us (100 µs), its planning workers with the kernel's
+    default; a kernel without slices of a task's own is named in the log."""
+    from swingfree_ros import scheduling
+    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+    shaper = next(spec for spec in GRAPH_NODES if spec.name == 'shaper_node')
+    child = process_group.start_node(shaper, default_params_file())
+    deadline = time.monotonic() + 30.0
+    while 'time slice' not in process_group.log_text('shaper_node'):
+        assert time.monotonic() < deadline, process_group.log_text('shaper_node')
+        time.sleep(0.1)
+    log = process_group.log_text('shaper_node')
+    if 'keeps its own time slice' in log:
+        pytest.skip(f'this kernel gives a fair task no slice of its own: {log}')
+    assert 'running under normal scheduling with a 100 µs time slice' in log
+    threads = os.listdir(f'/proc/{child.pid}/task')
+    assert len(threads) > 3            # the middleware's threads are covered too
+    for thread in threads:
+        assert os.sched_getscheduler(int(thread)) == os.SCHED_OTHER
+        assert scheduling.fair_slice_ns(int(thread)) == 100_000
+    while len(_descendants(child.pid)) < 3:            # the fork server and two workers
+        assert time.monotonic() < deadline, 'the shaper started no planning workers'
+        time.sleep(0.1)
+    default = scheduling.fair_slice_ns()
+    assert default != 100_000
+    for process in _descendants(child.pid):
+        assert scheduling.fair_slice_ns(process) == default
 
 
 def test_stop_escalates_to_sigkill_for_a_child_that_ignores_signals(tmp_path):

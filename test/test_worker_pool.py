@@ -109,3 +109,28 @@ def test_the_workers_die_with_the_process_that_owns_them():
         if owner.poll() is None:
             owner.kill()
             owner.wait()
+
+
+def test_the_workers_keep_the_default_time_slice_of_an_owner_with_a_short_one():
+    """A servo node asks for a short time slice for its threads; a long plan with the same
+    slice would preempt it as readily, so the workers run with the kernel's default."""
+    owner = subprocess.run(
+        [sys.executable, '-c',
+         'import time\n'
+         'from swingfree_ros import scheduling\n'
+         'from swingfree_ros.worker_pool import WorkerPool\n'
+         'default = scheduling.fair_slice_ns()\n'
+         'print(default, scheduling.set_fair_slice_of_process(100_000))\n'
+         'pool = WorkerPool(workers=1)\n'
+         'job = pool.submit(scheduling.fair_slice_ns)\n'
+         'while not job.done(): time.sleep(0.01)\n'
+         'print(job.result(), scheduling.fair_slice_ns(), flush=True)\n'
+         'pool.close()\n'],
+        capture_output=True, text=True, timeout=60, cwd=Path(__file__).resolve().parents[1])
+    assert owner.returncode == 0, owner.stderr
+    (default, asked), (worker, owner_after) = (map(int, line.split())
+                                               for line in owner.stdout.splitlines())
+    if asked != 100_000:
+        pytest.skip('this kernel gives a fair task no slice of its own (Linux 6.12+ does)')
+    assert owner_after == 100_000
+    assert worker == default != 100_000

@@ -168,12 +168,13 @@ def _report_start(args, domain_id, namespace, params, log_dir, children):
 def _scheduling(priority):
     """One line on how the nodes will be scheduled."""
     wanted = SERVO_PRIORITY.default if priority is None else priority
+    normal = 'normal scheduling with their fair_slice_us time slice (default 100 µs)'
     if not wanted:
-        return 'scheduling: normal (--rt-priority 0)'
+        return f'scheduling: {normal} (--rt-priority 0)'
     if rt_priority_if_permitted(wanted):
         return f'scheduling: SCHED_FIFO priority {wanted} for the servo nodes'
     return (f'scheduling: SCHED_FIFO {wanted} not permitted here (needs root, CAP_SYS_NICE or '
-            'an rtprio limit): the nodes run with normal scheduling')
+            f'an rtprio limit): the nodes run with {normal}')
 
 
 def _report_stop(args, codes, failed, signum):

@@ -39,7 +39,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-from swingfree_ros import graph
+from swingfree_ros import graph, scheduling
 from swingfree_ros.params import ParameterError
 from swingfree_ros.process_group import STACK_DUMP_SIGNAL
 from swingfree_ros.timing import LoopStats
@@ -369,10 +369,11 @@ def use_realtime_priority(node, priority):
     Done once the node and its executor exist, so the middleware's threads are covered
     too; processes the node started (the planning workers) keep normal scheduling.
     Where the system does not permit it (not root, no CAP_SYS_NICE or rtprio limit) the
-    node says so in its log and runs with normal scheduling.
+    node says so in its log and runs with normal scheduling.  Returns whether the
+    threads run under SCHED_FIFO.
     """
     if not priority:
-        return
+        return False
     try:
         for thread in os.listdir('/proc/self/task'):
             os.sched_setscheduler(int(thread), os.SCHED_FIFO, os.sched_param(priority))
@@ -381,8 +382,50 @@ def use_realtime_priority(node, priority):
             f'rt_priority {priority}: SCHED_FIFO not permitted here ({error.strerror}); '
             'running with normal scheduling (run as root or grant CAP_SYS_NICE or an rtprio '
             'limit, or set rt_priority 0 to silence this)')
-        return
+        return False
     node.get_logger().info(f'running under SCHED_FIFO priority {priority}')
+    return True
+
+
+def use_fair_slice(node, slice_us):
+    """Every thread of this process under normal scheduling with a ``slice_us`` time
+    slice (0: leave the kernel's default; swingfree_ros.scheduling says why).
+
+    A kernel that gives a fair task no slice of its own (older than 6.12) keeps its
+    default, and the node says so in its log.
+    """
+    if not slice_us:
+        return
+    try:
+        granted_us = scheduling.set_fair_slice_of_process(slice_us * 1000) / 1000.0
+    except OSError as error:
+        node.get_logger().warning(f'fair_slice_us {slice_us}: not available here ({error}); '
+                                  "running with the kernel's default time slice")
+        return
+    if granted_us != min(max(slice_us, 100), 100000):
+        node.get_logger().warning(
+            f'fair_slice_us {slice_us}: this kernel keeps its own time slice '
+            f'({granted_us:g} µs; a slice of a task\'s own needs Linux 6.12 or newer)')
+        return
+    node.get_logger().info(f'running under normal scheduling with a {granted_us:g} µs '
+                           'time slice')
+
+
+def _schedule(nodes):
+    """SCHED_FIFO at the highest ``rt_priority`` of the process's nodes where permitted,
+    else normal scheduling with the shortest ``fair_slice_us`` among them."""
+    def asked(name):
+        return [(node.get_parameter(name).value, node) for node in nodes
+                if node.has_parameter(name) and node.get_parameter(name).value]
+    priorities = asked('rt_priority')
+    if priorities:
+        priority, node = max(priorities, key=lambda item: item[0])
+        if use_realtime_priority(node, priority):
+            return
+    slices = asked('fair_slice_us')
+    if slices:
+        slice_us, node = min(slices, key=lambda item: item[0])
+        use_fair_slice(node, slice_us)
 
 
 def run_node(node_factory, args=None) -> int:
@@ -403,8 +446,8 @@ def run_nodes(node_factories, args=None) -> int:
     i.e. inside a callback, so a 10 Hz no-op timer guarantees one even for a node that
     only listens.  STACK_DUMP_SIGNAL writes every thread's Python stack to stderr (for
     a node stuck where no signal handler runs).  Several nodes in one process
-    (servo_container) share the executor and its thread, and the highest
-    ``rt_priority`` among them schedules the process.  A bad parameter or file at
+    (servo_container) share the executor and its thread, and the process is scheduled
+    for the most demanding of them (``_schedule``).  A bad parameter or file at
     start-up is reported in one line and exits with 2.
     """
     stop = Future()
@@ -428,11 +471,7 @@ def run_nodes(node_factories, args=None) -> int:
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)
-        priorities = [(node.get_parameter('rt_priority').value, node) for node in nodes
-                      if node.has_parameter('rt_priority')]
-        if priorities:
-            priority, node = max(priorities, key=lambda item: item[0])
-            use_realtime_priority(node, priority)
+        _schedule(nodes)
         while not stop.done() and rclpy.ok():
             executor.spin_until_future_complete(stop, timeout_sec=_SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):

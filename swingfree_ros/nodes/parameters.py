@@ -48,12 +48,19 @@ SERVO_RATE = Float('servo_rate_hz', 500.0, 'Hz', 'Servo rate: setpoint stream, c
 SERVO_PRIORITY = Int('rt_priority', 50, '', 'SCHED_FIFO priority of the node\'s threads where '
                      'permitted (root, CAP_SYS_NICE or an rtprio limit); 0 = normal '
                      'scheduling.', low=0, high=99, read_only=True)
+#: under normal scheduling a servo tick that wakes up preempts a running task only if its
+#: own time slice is shorter (swingfree_ros.scheduling; Linux 6.12 or newer).
+SERVO_SLICE = Int('fair_slice_us', 100, 'µs', "Time slice the node's threads ask of the "
+                  "fair scheduler when they run under normal scheduling, so that a tick "
+                  "preempts a busy CPU on waking (the kernel clamps it to 100..100000; "
+                  "0 = the kernel's default).", low=0, high=100000, read_only=True)
 #: base profiles an impulse shaper can be convolved with (no velocity step at the start).
 BASES = tuple(name for name, profile in PROFILES.items() if not profile.start_jump)
 
 SHAPER_NODE = Table(graph.SHAPER_NODE, [
     SERVO_RATE,
     SERVO_PRIORITY,
+    SERVO_SLICE,
     Text('rig_file', '', 'Rig YAML whose stroke, speed and force are the hard limits; empty = '
          "the package's config/rig_default.yaml.", read_only=True),
     Text('method', 'ramp_cycloid', 'Shaping method of the next move (`swingfree methods`).',
@@ -118,6 +125,7 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
          read_only=True),
     SERVO_RATE,
     SERVO_PRIORITY,
+    SERVO_SLICE,
     Float('initial_position_m', -1.0, 'm', "Where the link starts; negative = the rig file's "
           'start position.', low=-1.0, high=10.0, read_only=True),
     Float('max_catch_up_s', 0.05, 's', 'Largest backlog integrated in one tick; beyond it the '
@@ -153,6 +161,7 @@ _RIG_GAINS = ControllerGains.for_rig(RigParams.default())
 CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
     SERVO_RATE,
     SERVO_PRIORITY,
+    SERVO_SLICE,
     Text('compute_on', 'measurement', 'What triggers a control step.',
          choices=('measurement', 'timer'), read_only=True),
     Float('watchdog_timeout_s', 0.1, 's', 'No measurement for this long centres the valve.',
