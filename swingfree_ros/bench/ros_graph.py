@@ -78,6 +78,7 @@ BUSY_LOOP = ('import os\nos.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param
 #: measure the scheduler
 LOAD = Int('load', 0, '', 'Busy-loop processes for the whole run.', low=0, high=16)
 COMPUTE_ON = CONTROLLER_NODE['compute_on']
+FAIR_SLICE = CONTROLLER_NODE['fair_slice_us']
 
 
 def add_arguments(parser):
@@ -88,6 +89,9 @@ def add_arguments(parser):
                        help='timing phase per rate (default: 60)')
     group.add_argument('--ros-rt-priority', type=RT_PRIORITY.argument, default=0, metavar='P',
                        help='run the nodes under SCHED_FIFO priority P (default 0: normal)')
+    group.add_argument('--ros-fair-slice', type=FAIR_SLICE.argument, default=None,
+                       metavar='US', help="the servo nodes' fair_slice_us under normal "
+                       "scheduling (default: theirs, 100; 0: the kernel's default slice)")
     group.add_argument('--ros-load', type=LOAD.argument, default=0, metavar='N',
                        help='N busy-loop processes for the whole run (default 0)')
     group.add_argument('--ros-compute-on', type=COMPUTE_ON.argument, default=COMPUTE_ON.default,
@@ -109,6 +113,7 @@ def run(args):
     compute_on = getattr(args, 'ros_compute_on', COMPUTE_ON.default)
     profile = getattr(args, 'ros_profile', False)
     composed = getattr(args, 'ros_composed', False)
+    fair_slice_us = getattr(args, 'ros_fair_slice', None)
     if not 1.0 <= seconds <= 3600.0:
         raise ValueError(f'--ros-seconds must be in [1, 3600], got {seconds:g}')
     if not 0 <= load <= 16:
@@ -122,27 +127,31 @@ def run(args):
     os.environ.update(ros_env.ros_environment(domain_id))
     for rate in rates:
         _print(measure(rate, seconds, rt_priority=rt_priority, load=load,
-                       compute_on=compute_on, profile=profile, composed=composed))
+                       compute_on=compute_on, profile=profile, composed=composed,
+                       fair_slice_us=fair_slice_us))
 
 
 def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority: int = 0,
             load: int = 0, compute_on: str = COMPUTE_ON.default, profile: bool = False,
-            composed: bool = False) -> dict:
-    """Run the graph at ``rate_hz``: the four phases of the module docstring."""
+            composed: bool = False, fair_slice_us: int = None) -> dict:
+    """Run the graph at ``rate_hz``: the four phases of the module docstring
+    (``fair_slice_us``: the servo nodes', None: their parameter's)."""
     import rclpy   # rclpy only when the benchmark runs
 
     from swingfree_ros.live.client import recording_metrics, ShaperClient
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
-           'cpus': os.cpu_count(), 'compute_on': compute_on, 'composed': composed}
+           'cpus': os.cpu_count(), 'compute_on': compute_on, 'composed': composed,
+           'fair_slice_us': FAIR_SLICE.default if fair_slice_us is None else fair_slice_us}
+    servo = {} if fair_slice_us is None else {'fair_slice_us': fair_slice_us}
     with ProcessGroup(dict(os.environ), log_dir, rt_priority) as group, \
             ProcessGroup(dict(os.environ), log_dir + '/load') as hogs:
         for index in range(load):
             hogs.start(f'busy_{index}', [sys.executable, '-c', BUSY_LOOP])
         out['bare_loop'] = bare_loop(rate_hz, min(BARE_LOOP_S, seconds))
         children = {c.name: c for c in start_graph(group, overrides={
-            'servo_rate_hz': rate_hz,
+            'servo_rate_hz': rate_hz, **servo,
             'controller_node': {'compute_on': compute_on},
             'recorder_node': {'bag_dir': os.path.join(log_dir, 'bag')}}, composed=composed)}
         context = rclpy.Context()
@@ -359,7 +368,9 @@ def _latency_summary(latencies):
 
 
 def _print(result):
-    sched = f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else 'normal'
+    sched = (f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else
+             f'normal, {result["fair_slice_us"]} µs slice' if result['fair_slice_us'] else
+             "normal, the kernel's slice")
     load = f', {result["load"]} busy-loop processes' if result['load'] else ''
     if result['compute_on'] != COMPUTE_ON.default:
         load += f', controller computing on its {result["compute_on"]}'
