@@ -29,6 +29,8 @@ import ctypes
 import os
 import platform
 
+#: the range the kernel clamps a requested slice to (ns)
+SLICE_RANGE_NS = (100_000, 100_000_000)
 #: x86_64 and aarch64 system call numbers.
 _SYSCALLS = {'x86_64': (314, 315), 'aarch64': (274, 275)}
 _SCHED_ATTR_SIZE = 48       # SCHED_ATTR_SIZE_VER0: no utilisation clamps
@@ -68,6 +70,11 @@ def fair_slice_ns(thread_id: int = 0) -> int:
     attr = _SchedAttr()
     _syscall(1, int(thread_id), ctypes.byref(attr), _SCHED_ATTR_SIZE, 0)
     return attr.sched_runtime
+
+
+def slice_granted_ns(slice_ns: int) -> int:
+    """The slice a kernel with slices of a task's own gives for a request of ``slice_ns``."""
+    return min(max(int(slice_ns), SLICE_RANGE_NS[0]), SLICE_RANGE_NS[1])
 
 
 def set_fair_slice_of_process(slice_ns: int) -> int:

@@ -246,20 +246,25 @@ def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
     assert set(destinations) == {'127.0.0.1'}
 
 
+def _start_until_logged(process_group, name, marker, timeout=30.0):
+    """Start graph node ``name``; return its child and log once ``marker`` is in the log."""
+    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+    spec = next(spec for spec in GRAPH_NODES if spec.name == name)
+    child = process_group.start_node(spec, default_params_file())
+    deadline = time.monotonic() + timeout
+    while marker not in process_group.log_text(name):
+        assert time.monotonic() < deadline, process_group.log_text(name)
+        time.sleep(0.1)
+    return child, process_group.log_text(name)
+
+
 def test_nodes_run_under_sched_fifo_where_permitted(process_group, probe):
     """rt_priority (ProcessGroup passes it to every node) puts every thread of the node under
     SCHED_FIFO; where that is not permitted the node says so and runs normally."""
-    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
     with pytest.raises(ValueError, match='0..99'):
         ProcessGroup({}, process_group.log_dir, rt_priority=100)
-    sim = next(spec for spec in GRAPH_NODES if spec.name == 'axis_sim_node')
     process_group.rt_priority = 7
-    child = process_group.start_node(sim, default_params_file())
-    deadline = time.monotonic() + 30.0
-    while 'SCHED_FIFO' not in process_group.log_text('axis_sim_node'):
-        assert time.monotonic() < deadline, process_group.log_text('axis_sim_node')
-        time.sleep(0.1)
-    log = process_group.log_text('axis_sim_node')
+    child, log = _start_until_logged(process_group, 'axis_sim_node', 'SCHED_FIFO')
     if 'not permitted' in log:
         assert 'running with normal scheduling' in log
         return
@@ -291,14 +296,7 @@ def test_nodes_under_normal_scheduling_ask_for_a_short_time_slice(process_group)
     scheduling with its fair_slice_us (100 µs), its planning workers with the kernel's
     default; a kernel without slices of a task's own is named in the log."""
     from swingfree_ros import scheduling
-    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
-    shaper = next(spec for spec in GRAPH_NODES if spec.name == 'shaper_node')
-    child = process_group.start_node(shaper, default_params_file())
-    deadline = time.monotonic() + 30.0
-    while 'time slice' not in process_group.log_text('shaper_node'):
-        assert time.monotonic() < deadline, process_group.log_text('shaper_node')
-        time.sleep(0.1)
-    log = process_group.log_text('shaper_node')
+    child, log = _start_until_logged(process_group, 'shaper_node', 'time slice')
     if 'keeps its own time slice' in log:
         pytest.skip(f'this kernel gives a fair task no slice of its own: {log}')
     assert 'running under normal scheduling with a 100 µs time slice' in log
@@ -307,6 +305,7 @@ def test_nodes_under_normal_scheduling_ask_for_a_short_time_slice(process_group)
     for thread in threads:
         assert os.sched_getscheduler(int(thread)) == os.SCHED_OTHER
         assert scheduling.fair_slice_ns(int(thread)) == 100_000
+    deadline = time.monotonic() + 30.0
     while len(_descendants(child.pid)) < 3:            # the fork server and two workers
         assert time.monotonic() < deadline, 'the shaper started no planning workers'
         time.sleep(0.1)

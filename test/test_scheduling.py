@@ -71,8 +71,10 @@ def test_zero_restores_the_default_and_the_kernel_clamps_to_its_range(default_sl
         scheduling.set_fair_slice(ask)
         return scheduling.fair_slice_ns()
     assert _in_a_thread(lambda: run(0)) == default_slice
-    assert _in_a_thread(lambda: run(1)) == 100_000                  # 0.1 ms at least
-    assert _in_a_thread(lambda: run(10**9)) == 100_000_000          # 100 ms at most
+    for ask in (1, 250_000, 10**9):                 # 0.1 ms at least, 100 ms at most
+        assert _in_a_thread(lambda: run(ask)) == scheduling.slice_granted_ns(ask)
+    assert scheduling.slice_granted_ns(1) == 100_000
+    assert scheduling.slice_granted_ns(10**9) == 100_000_000
 
 
 def test_another_thread_is_set_by_its_id_and_keeps_its_niceness(default_slice):

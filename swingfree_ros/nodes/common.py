@@ -397,12 +397,13 @@ def use_fair_slice(node, slice_us):
     if not slice_us:
         return
     try:
-        granted_us = scheduling.set_fair_slice_of_process(slice_us * 1000) / 1000.0
+        granted_ns = scheduling.set_fair_slice_of_process(slice_us * 1000)
     except OSError as error:
         node.get_logger().warning(f'fair_slice_us {slice_us}: not available here ({error}); '
                                   "running with the kernel's default time slice")
         return
-    if granted_us != min(max(slice_us, 100), 100000):
+    granted_us = granted_ns / 1000.0
+    if granted_ns != scheduling.slice_granted_ns(slice_us * 1000):
         node.get_logger().warning(
             f'fair_slice_us {slice_us}: this kernel keeps its own time slice '
             f'({granted_us:g} µs; a slice of a task\'s own needs Linux 6.12 or newer)')
