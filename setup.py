@@ -43,12 +43,12 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'swingfree = swingfree_ros.cli.main:main',
-            'shaper_node = swingfree_ros.nodes.shaper_node:main',
-            'axis_sim_node = swingfree_ros.nodes.axis_sim_node:main',
-            'controller_node = swingfree_ros.nodes.controller_node:main',
-            'recorder_node = swingfree_ros.nodes.recorder_node:main',
-            'servo_container = swingfree_ros.nodes.servo_container:main',
+            'swingfree = swingfree_ros.frontends.cli.main:main',
+            'shaper_node = swingfree_ros.ros.nodes.shaper_node:main',
+            'axis_sim_node = swingfree_ros.ros.nodes.axis_sim_node:main',
+            'controller_node = swingfree_ros.ros.nodes.controller_node:main',
+            'recorder_node = swingfree_ros.ros.nodes.recorder_node:main',
+            'servo_container = swingfree_ros.ros.nodes.servo_container:main',
         ],
     },
 )

@@ -5,7 +5,7 @@
   (127.0.0.1) and shared memory.  The builtin transports (UDP on every
   interface) are off, and discovery starts from loopback unicast peers.
   Used with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private
-  ROS_DOMAIN_ID (see swingfree_ros/ros_env.py).  On a real rig spread over
+  ROS_DOMAIN_ID (see swingfree_ros/ros/environment.py).  On a real rig spread over
   several computers, do not use this profile (docs/ros.md, Networking).
 
   Each participant announces itself every 0.5 s instead of Fast DDS's 3 s: a

@@ -14,15 +14,15 @@
 
 """swingfree_ros: swing-free transport of suspended loads with a hydraulic link.
 
-Layout (the math never imports rclpy):
-  shaping/      reference profiles, shapers, the method registry and the residual
-                definition (paper section 3)
-  analysis.py   residual sweeps and band widths
-  params.py     the parameter schema (one table per configurable thing)
-  rig/          simulated hydraulic axis, pendulum and potentiometers
-  control.py    closed-loop position controller (paper Fig. 12)
-  simulation.py offline closed loop; metrics.py move metrics from time series
-  bags/         rosbag2 recording, repair, reading, comparison
-  nodes/        thin rclpy wrappers (shaper, axis sim, controller, recorder)
-  cli/          the `swingfree` command
+One folder per layer, lowest first; a module imports only from its own layer or below
+(docs/architecture.md, test/test_layers.py), and nothing below ``ros/`` imports rclpy:
+
+  foundation/  physics, parameter schema, graph names, paths, timing, scheduling, signals
+  shaping/     reference profiles, shapers, the method registry, the residual definition
+  estimation/  residual sweeps, move metrics, swing identification, method comparison
+  rig/         the simulated hydraulic axis, pendulum and potentiometers; axis limits
+  servo/       shaper, controller and simulated-axis cores; offline closed loop; workers
+  bags/        rosbag2 recording, integrity, repair, reading, comparison
+  ros/         the nodes, the DDS environment, the launcher, the live client
+  frontends/   the `swingfree` command, benchmarks and reports
 """

@@ -19,8 +19,8 @@ import time
 
 import pytest
 
-from swingfree_ros import ros_env
-from swingfree_ros.process_group import ProcessGroup
+from swingfree_ros.ros import environment as ros_env
+from swingfree_ros.ros.process_group import ProcessGroup
 
 
 def alive(pid):
@@ -84,8 +84,8 @@ class Probe:
         """Keep the latest status per node in ``self.diagnostics``: name -> (level, msg, dict)."""
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from swingfree_ros.graph import TOPIC_DIAGNOSTICS
-        from swingfree_ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
+        from swingfree_ros.foundation.graph import TOPIC_DIAGNOSTICS
+        from swingfree_ros.ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
 
         self.diagnostics = {}
 
@@ -97,7 +97,7 @@ class Probe:
 
     def collect(self, message_type, topic, qos=None):
         """Append every message on ``topic`` to the returned list."""
-        from swingfree_ros.nodes.common import STREAM_QOS
+        from swingfree_ros.ros.nodes.common import STREAM_QOS
 
         received = []
         self.node.create_subscription(message_type, topic, received.append, qos or STREAM_QOS)

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from swingfree_ros import analysis
-from swingfree_ros.analysis import complex_frequency
+from swingfree_ros.estimation import analysis
+from swingfree_ros.estimation.analysis import complex_frequency
 from swingfree_ros.shaping import MoveSpec, plan_move, shaper
 
 

@@ -20,7 +20,7 @@ traceback, print inf or nan with exit 0, or run longer than TIME_LIMIT_S.  Files
 rows name are made by the test in its temporary directory: damaged copies of the
 shipped bag test/data/paper_moves, broken rig and ROS parameter files.
 
-The rows run in-process through ``swingfree_ros.cli.main.main`` (fast, stderr captured);
+The rows run in-process through ``swingfree_ros.frontends.cli.main.main`` (fast, stderr captured);
 the few that used to hang run as subprocesses, so a regression is killed at the limit.
 The last tests stop `swingfree bringup` and `swingfree demo` with SIGTERM, SIGHUP and
 SIGINT and check that every node process they started is gone.
@@ -41,8 +41,8 @@ import pytest
 import yaml
 
 from conftest import alive
-from swingfree_ros.cli.main import main
-from swingfree_ros.paths import config_path
+from swingfree_ros.frontends.cli.main import main
+from swingfree_ros.foundation.paths import config_path
 
 DATA = Path(__file__).parent / 'data' / 'paper_moves'
 # Generous for a loaded machine; every row here finishes in well under a second or two.
@@ -527,7 +527,7 @@ def test_the_corpus_is_large():
 
 
 def _swingfree(*argv):
-    return [sys.executable, '-m', 'swingfree_ros.cli.main', *argv]
+    return [sys.executable, '-m', 'swingfree_ros.frontends.cli.main', *argv]
 
 
 @pytest.mark.parametrize('case', FORMER_HANGS, ids=str)
@@ -619,8 +619,8 @@ class RosGraph:
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
-        from swingfree_ros import graph
-        from swingfree_ros.nodes.common import STREAM_QOS
+        from swingfree_ros.foundation import graph
+        from swingfree_ros.ros.nodes.common import STREAM_QOS
         self.group, self.probe, self.client = group, probe, client
         names = {'setpoint': (graph.resolve(graph.TOPIC_SETPOINT), JointTrajectory),
                  'joint_states': (graph.resolve(graph.TOPIC_JOINT_STATES), JointState),
@@ -645,9 +645,9 @@ class RosGraph:
 @pytest.fixture(scope='module')
 def ros_graph(ros_environment, tmp_path_factory):
     from conftest import Probe
-    from swingfree_ros.live.client import ShaperClient
-    from swingfree_ros.live.demo import CONTROL_NODES
-    from swingfree_ros.process_group import ProcessGroup, start_graph
+    from swingfree_ros.ros.live.client import ShaperClient
+    from swingfree_ros.ros.live.demo import CONTROL_NODES
+    from swingfree_ros.ros.process_group import ProcessGroup, start_graph
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('bad_ros'), rt_priority=0) \
             as group, ShaperClient('bad_input_client', record=('setpoint',)) as client:
         start_graph(group, nodes=CONTROL_NODES)

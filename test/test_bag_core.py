@@ -26,7 +26,7 @@ from swingfree_ros.bags.common import BagError, jazzy_typestore
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import repair
 from swingfree_ros.bags.writer import SplitWriter
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli.main import main
 
 STATE = '/axis/joint_states'
 COMMAND = '/controller/commands'

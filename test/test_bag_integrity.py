@@ -33,7 +33,7 @@ from swingfree_ros.bags.mcap_storage import scan_mcap
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import add_crcs, repair
 from swingfree_ros.bags.writer import SplitWriter
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli.main import main
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'
 CUT_BEFORE_S = 0.6   # the unverified copy starts this long before the last move

@@ -18,8 +18,8 @@ import json
 import numpy as np
 import pytest
 
-from swingfree_ros.cli import cmd_fastest
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli import cmd_fastest
+from swingfree_ros.frontends.cli.main import main
 
 
 def run(capsys, *argv):
@@ -161,10 +161,10 @@ def _write_bag(path, t, link, swing, moves):
 
 
 def test_identify_from_a_bag(tmp_path, capsys):
-    from swingfree_ros.control import ControllerGains
+    from swingfree_ros.servo.control import ControllerGains
     from swingfree_ros.rig import RigParams
     from swingfree_ros.shaping import MoveSpec, plan_move
-    from swingfree_ros.simulation import simulate_closed_loop
+    from swingfree_ros.servo.simulation import simulate_closed_loop
     rig = RigParams.default().with_pendulum(period_s=1.7)
     plan = plan_move(MoveSpec('cycloid', duration=0.6, start=0.15, distance=0.05,
                               omega_n=4.5))

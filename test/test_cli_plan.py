@@ -20,7 +20,7 @@ import sys
 
 import pytest
 
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli.main import main
 from swingfree_ros.shaping import METHODS
 
 
@@ -113,8 +113,8 @@ def test_bad_input_one_line_exit_2(capsys, argv, message):
 
 def test_console_script_bad_input_no_traceback():
     # A separate process through the module entry point: stderr and exit status as a user sees.
-    proc = subprocess.run([sys.executable, '-m', 'swingfree_ros.cli.main', 'plan', '--method',
-                           'zv', '--period', 'nan'], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, '-m', 'swingfree_ros.frontends.cli.main', 'plan',
+                           '--method', 'zv', '--period', 'nan'], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 2 and proc.stdout == ''
     assert proc.stderr.strip() == 'swingfree plan: error: period must be finite, got nan'

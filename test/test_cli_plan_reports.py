@@ -18,9 +18,9 @@ import math
 
 import pytest
 
-from swingfree_ros.reports.demo import offline_demo
-from swingfree_ros.cli.main import main
-from swingfree_ros.reports import paper
+from swingfree_ros.frontends.reports.demo import offline_demo
+from swingfree_ros.frontends.cli.main import main
+from swingfree_ros.frontends.reports import paper
 from swingfree_ros.shaping import METHODS, natural_frequency
 
 

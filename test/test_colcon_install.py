@@ -26,8 +26,8 @@ import pytest
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from swingfree_ros.graph import resolve, TOPIC_JOINT_STATES, TOPIC_SETPOINT
-from swingfree_ros.nodes.common import STREAM_QOS
+from swingfree_ros.foundation.graph import resolve, TOPIC_JOINT_STATES, TOPIC_SETPOINT
+from swingfree_ros.ros.nodes.common import STREAM_QOS
 
 ROOT = Path(__file__).resolve().parent.parent
 COLCON = Path(sys.executable).parent / 'colcon'
@@ -85,7 +85,7 @@ def test_shaper_node_runs_as_ros2_run_finds_it(colcon_install, ros_environment, 
     env = _run_env(colcon_install, ros_environment)
     lookup = subprocess.run(
         [sys.executable, '-c',
-         'import json, swingfree_ros, swingfree_ros.paths as p\n'
+         'import json, swingfree_ros, swingfree_ros.foundation.paths as p\n'
          'from ament_index_python.packages import get_package_prefix\n'
          'print(json.dumps({"prefix": get_package_prefix("swingfree_ros"),\n'
          '                  "module": swingfree_ros.__file__,\n'

@@ -22,11 +22,11 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros import analysis
+from swingfree_ros.estimation import analysis
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.writer import SplitWriter
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli.main import main
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'

@@ -19,7 +19,7 @@ in a parameter file, so a typo or a stale key would otherwise go unnoticed).
 The declared parameters come from constructing each node of process_group.GRAPH_NODES
 from its own entry point (``main`` with common.run_node intercepted to hand back the
 node factory), without a parameter file and without spinning, in one child process on
-a private loopback domain (swingfree_ros.ros_env): the node classes take no context
+a private loopback domain (swingfree_ros.ros.environment): the node classes take no context
 argument, so they are built in rclpy's default context, which there is the child's own.
 """
 import json
@@ -29,9 +29,9 @@ import sys
 import pytest
 import yaml
 
-from swingfree_ros.graph import parameter_section
-from swingfree_ros.paths import config_path
-from swingfree_ros.process_group import GRAPH_NODES
+from swingfree_ros.foundation.graph import parameter_section
+from swingfree_ros.foundation.paths import config_path
+from swingfree_ros.ros.process_group import GRAPH_NODES
 
 CONFIG = config_path('swingfree.yaml')
 #: section key -> node name: every node section is keyed to apply under any namespace.
@@ -43,8 +43,8 @@ YAML_TYPES = ((bool, 'BOOL'), (int, 'INTEGER'), (float, 'DOUBLE'), (str, 'STRING
 DECLARED_SCRIPT = '''
 import importlib, json, sys
 import rclpy
-from swingfree_ros.nodes import common
-from swingfree_ros.process_group import GRAPH_NODES
+from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.process_group import GRAPH_NODES
 
 common.run_node = lambda factory, args=None: factory    # main() hands back its factory
 rclpy.init(args=['--ros-args', '-p', f'bag_dir:={sys.argv[1]}'],    # the recorder opens one

@@ -18,8 +18,8 @@ import math
 import numpy as np
 import pytest
 
-from swingfree_ros.control import (compensate_overlap, ControllerGains, loop_margins,
-                                   PositionController)
+from swingfree_ros.servo.control import (compensate_overlap, ControllerGains, loop_margins,
+                                         PositionController)
 from swingfree_ros.rig import make_axis, RigParams
 
 
@@ -135,7 +135,7 @@ def test_measured_closed_loop_bandwidth_is_near_3_7_hz(rig):
 
 
 def test_a_position_glitch_is_refused_and_a_real_jump_confirmed():
-    from swingfree_ros.control import JumpFilter
+    from swingfree_ros.servo.control import JumpFilter
     readings = JumpFilter(max_speed=0.5, confirmations=5)
     assert readings.accept(0.15, 0.0) == (True, False)
     assert readings.accept(0.1508, 0.002) == (True, False)     # 0.4 m/s: the axis can
@@ -155,7 +155,7 @@ def test_a_position_glitch_is_refused_and_a_real_jump_confirmed():
 def test_readings_that_arrive_bunched_are_judged_by_their_stamps_within_a_credit():
     """A receiver short of CPU takes several readings at once: what they moved in between
     is what their stamps say, but a stamp buys at most STAMP_CREDIT_S of motion."""
-    from swingfree_ros.control import JumpFilter, motion_time, STAMP_CREDIT_S
+    from swingfree_ros.servo.control import JumpFilter, motion_time, STAMP_CREDIT_S
     assert motion_time(0.002, 0.0) == 0.002                    # no stamps: receipt times
     assert motion_time(0.0, 0.004) == 0.004                    # bunched: the stamps
     assert motion_time(0.0, 10.0) == STAMP_CREDIT_S            # a stamp buys no more

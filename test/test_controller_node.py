@@ -24,9 +24,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from swingfree_ros import graph
-from swingfree_ros.nodes.common import ERROR, STREAM_QOS, WARN
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation import graph
+from swingfree_ros.ros.nodes.common import ERROR, STREAM_QOS, WARN
+from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 
 NODES = {n.name: n for n in GRAPH_NODES}
 RATE = 250.0

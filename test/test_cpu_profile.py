@@ -21,7 +21,7 @@ import time
 
 import pytest
 
-from swingfree_ros.bench import cpu_profile
+from swingfree_ros.frontends.bench import cpu_profile
 
 REPORT = """\
 # To display the perf.data header info, please use --header/--header-only options.

@@ -29,7 +29,7 @@ What is checked, in README.md and every docs/*.md:
 Convention for the commands: a command written as a synopsis — with ``[optional]`` parts,
 ``a|b`` alternatives or ``…`` — is only checked for its subcommands and flags.  Any other
 command with arguments is parsed whole by the real parser
-(``swingfree_ros.cli.main.build_parser``), without running it, after replacing its
+(``swingfree_ros.frontends.cli.main.build_parser``), without running it, after replacing its
 placeholders: a placeholder is a word in capitals (``BAG``,
 ``DIR``, ``FILE``, ``YAML``, ``ID``, ``N``, ``HZ``, …) and stands for a value of the kind
 named in ``PLACEHOLDERS``; a capitalised word not listed there fails the test, so a new
@@ -45,7 +45,7 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros.cli.main import build_parser
+from swingfree_ros.frontends.cli.main import build_parser
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCUMENTS = [ROOT / 'README.md'] + sorted((ROOT / 'docs').glob('*.md'))
@@ -237,7 +237,7 @@ def test_a_wrong_link_heading_or_path_is_caught(tmp_path):
     page = tmp_path / 'page.md'
     page.write_text('# A `swingfree` title: (1)\n\n[a](missing.md) [b](page.md#no-such) '
                     '[c](page.md#a-swingfree-title-1) [d](https://example.org/x.md) '
-                    '`[e](in-code.md)` and `swingfree_ros/nodes/missing.py`\n')
+                    '`[e](in-code.md)` and `swingfree_ros/ros/nodes/missing.py`\n')
     found = [target for _, target in links(page)]
     assert found == ['missing.md', 'page.md#no-such', 'page.md#a-swingfree-title-1']
     with pytest.raises(AssertionError, match='no such file'):

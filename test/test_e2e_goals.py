@@ -17,7 +17,7 @@ points, one replacing another) and a scripted operator on ~/velocity_command, on
 shaper + controller + simulated axis as separate processes.
 
 The residual is the free swing after the motion on the swing potentiometer
-(swingfree_ros.metrics, as recording_metrics fits it); between runs the simulated axis's
+(swingfree_ros.estimation.metrics, as recording_metrics fits it); between runs the simulated axis's
 ~/reset brings the load to rest where the link is, so every run starts from a still load.
 """
 import math
@@ -26,9 +26,9 @@ import time
 import numpy as np
 import pytest
 
-from swingfree_ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 
 PERIOD_S = 1.4
 OMEGA = 2 * math.pi / PERIOD_S

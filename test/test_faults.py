@@ -16,7 +16,7 @@
 shaper restarted, services under concurrent calls, a silent sensor.
 
 Each test starts shaper, controller and simulated axis as processes (SCHED_FIFO where
-permitted, as the demo does), makes the fault through swingfree_ros.live.faults and
+permitted, as the demo does), makes the fault through swingfree_ros.ros.live.faults and
 asserts on what the graph ends in.  The bounds are the stated ones of
 docs/reliability.md; `swingfree bench --only faults` prints the measured figures.
 """
@@ -27,10 +27,10 @@ import time
 import numpy as np
 import pytest
 
-from swingfree_ros.live import faults
-from swingfree_ros.live.client import ShaperClient
-from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.process_group import rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.live import faults
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.process_group import rt_priority_if_permitted, start_graph
 
 #: the fail-safe (20 ms without a command) plus the spool's travel: well under this.
 FAILSAFE_S = 0.1

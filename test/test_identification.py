@@ -16,7 +16,7 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.identification import estimate_swing, free_swing_start, TrustPolicy
+from swingfree_ros.estimation.identification import estimate_swing, free_swing_start, TrustPolicy
 
 COUNT = np.radians(0.08)  # docs/design.md §4: swing potentiometer ≈ 0.08°/count
 
@@ -126,8 +126,8 @@ def test_constant_signal_raises():
 
 
 def test_measure_swing_at_a_known_frequency_matches_the_metrics_definition():
-    from swingfree_ros.identification import measure_swing
-    from swingfree_ros.metrics import swing_amplitude
+    from swingfree_ros.estimation.identification import measure_swing
+    from swingfree_ros.estimation.metrics import swing_amplitude
     t, theta, omega = quantised_swing(1.4, 0.0, amplitude_deg=0.5, duration=2.1, seed=7)
     left = measure_swing(t, theta, omega, quantum=COUNT)
     assert np.degrees(left.amplitude) == pytest.approx(0.5, abs=0.01)
@@ -142,7 +142,7 @@ def test_measure_swing_at_a_known_frequency_matches_the_metrics_definition():
 
 
 def test_tracking_lag_of_a_delayed_link():
-    from swingfree_ros.identification import tracking_lag
+    from swingfree_ros.estimation.identification import tracking_lag
     from swingfree_ros.shaping import MoveSpec, plan_move
     plan = plan_move(MoveSpec('cycloid', duration=0.6, start=0.15, distance=0.05, omega_n=4.5))
     t = np.arange(0.0, 1.0, 2e-3)
@@ -161,13 +161,13 @@ def test_tracking_lag_of_a_delayed_link():
                                  dict(max_passes=2.5), dict(record_periods=0.5),
                                  dict(settle=-1.0), dict(max_share_left=0.0)])
 def test_cancel_policy_rejects_bad_values(bad):
-    from swingfree_ros.identification import CancelPolicy
+    from swingfree_ros.estimation.identification import CancelPolicy
     with pytest.raises(ValueError, match=next(iter(bad))):
         CancelPolicy(**bad)
 
 
 def test_canceller_measures_before_the_next_pass():
-    from swingfree_ros.identification import SwingCanceller
+    from swingfree_ros.estimation.identification import SwingCanceller
     t, theta, _ = quantised_swing(1.4, 0.0, amplitude_deg=3.0)
     estimate = estimate_swing(t, theta, quantum=COUNT)
     canceller = SwingCanceller(estimate)
@@ -187,9 +187,10 @@ def _identify_on_a_slow_planner(plan_delay_s, rate=500.0):
     ready only ``plan_delay_s`` after it was asked for (a busy machine); the load swings
     freely after the identification move and each cancelling pass leaves 0.01 deg.
     Returns the outcome and the lead (s) of every cancelling move planned."""
-    from swingfree_ros.identification import IdentificationSession, identification_procedure
-    from swingfree_ros.procedure import Compute, Plan, Record, Start, TooLate, WaitIdle
-    from swingfree_ros.shaper_core import prepare
+    from swingfree_ros.estimation.identification import IdentificationSession, \
+        identification_procedure
+    from swingfree_ros.foundation.steps import Compute, PlanStep, Record, Start, TooLate, WaitIdle
+    from swingfree_ros.servo.shaper_core import prepare
     from swingfree_ros.shaping import Limits
 
     omega = 4.5
@@ -198,7 +199,7 @@ def _identify_on_a_slow_planner(plan_delay_s, rate=500.0):
     step = next(procedure)
     try:
         while True:
-            if isinstance(step, Plan):
+            if isinstance(step, PlanStep):
                 now += plan_delay_s
                 step = procedure.send(prepare(step.function, step.args, rate))
             elif isinstance(step, Compute):

@@ -16,11 +16,11 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.control import ControllerGains
-from swingfree_ros.identification import estimate_swing, plan_identification_move
+from swingfree_ros.servo.control import ControllerGains
+from swingfree_ros.estimation.identification import estimate_swing, plan_identification_move
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
-from swingfree_ros.simulation import simulate_closed_loop
+from swingfree_ros.servo.simulation import simulate_closed_loop
 
 RIG = RigParams.default()
 GAINS = ControllerGains.for_rig(RIG)
@@ -107,8 +107,8 @@ class Sequence:
 
 
 def test_the_excited_swing_is_cancelled_with_the_identified_frequency():
-    from swingfree_ros.identification import plan_swing_cancel
-    from swingfree_ros.metrics import swing_amplitude
+    from swingfree_ros.estimation.identification import plan_swing_cancel
+    from swingfree_ros.estimation.metrics import swing_amplitude
     omega = RIG.pendulum.omega_n
     ident = plan_identification_move(1.2 * omega, 0.15, LIMITS)
     sim = simulate_closed_loop(ident, RIG, GAINS, settle_s=SETTLE + RECORD + 0.1)
@@ -126,7 +126,7 @@ def test_the_excited_swing_is_cancelled_with_the_identified_frequency():
 
 
 def test_session_collects_the_window_and_estimates():
-    from swingfree_ros.identification import IdentificationSession
+    from swingfree_ros.estimation.identification import IdentificationSession
     omega = RIG.pendulum.omega_n
     plan = plan_identification_move(omega, 0.15, LIMITS)
     sim = simulate_closed_loop(plan, RIG, GAINS, settle_s=SETTLE + RECORD + 0.1)
@@ -155,7 +155,7 @@ def identify_and_cancel(delay, compensate, policy=None):
 
     Returns the canceller after its last pass, the measured lag and the last simulation.
     """
-    from swingfree_ros.identification import IdentificationSession, SwingCanceller
+    from swingfree_ros.estimation.identification import IdentificationSession, SwingCanceller
     omega = RIG.pendulum.omega_n
     ident = plan_identification_move(1.2 * omega, 0.15, LIMITS)
     session = IdentificationSession(ident, LEAD, settle=SETTLE, record=RECORD)
@@ -181,7 +181,7 @@ def identify_and_cancel(delay, compensate, policy=None):
 
 
 def true_swing_left_deg(canceller, sim):
-    from swingfree_ros.metrics import swing_amplitude
+    from swingfree_ros.estimation.metrics import swing_amplitude
     return np.degrees(swing_amplitude(sim.t, sim.theta, canceller.window.t_from,
                                       RIG.pendulum.omega_n, search=0.0))
 
@@ -203,7 +203,7 @@ def test_a_second_pass_removes_what_a_late_cancel_left():
 
 
 def test_the_passes_are_bounded():
-    from swingfree_ros.identification import CancelPolicy
+    from swingfree_ros.estimation.identification import CancelPolicy
     canceller, _, _ = identify_and_cancel(0.04, compensate=False,
                                           policy=CancelPolicy(max_passes=1))
     assert canceller.passes == 1

@@ -38,10 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from swingfree_ros import graph, ros_env
+from swingfree_ros.foundation import graph
+
+from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.process_group import check_params_file, default_params_file, GRAPH_NODES, \
+from swingfree_ros.ros.process_group import check_params_file, default_params_file, GRAPH_NODES, \
     node_command, ProcessGroup, write_overrides
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
@@ -60,7 +62,7 @@ REST_UNTIL_S = 4.0
 
 CLIENT = '''
 import json, time
-from swingfree_ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
 
 def emit(event, **values):
     print(json.dumps({'event': event, **values}), flush=True)
@@ -86,7 +88,7 @@ except KeyboardInterrupt:
 
 WATCHER = '''
 import json, time
-from swingfree_ros.live.client import ShaperClient
+from swingfree_ros.ros.live.client import ShaperClient
 
 try:
     with ShaperClient('lan_watcher', record=('true_state',)) as client:

@@ -12,29 +12,29 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The package's layers point one way: a module imports only from its own layer or below.
+"""The package's layers are its folders, and they point one way; no module is in a cycle.
 
-Every import of every module is checked, including the ones inside functions (a lazy
-import is still a dependency).  The order, lowest first, and why each boundary is where
-it is (docs/architecture.md gives the same order):
+A module imports only from its own layer or below, and the imports between modules
+form no cycle, inside a layer too.  Every import of every module is checked, including
+the ones inside functions (a lazy import is still a dependency).  The layers, lowest
+first (docs/architecture.md gives the same order and the rule of each folder):
 
-0. foundations — physics, graph, timing, scheduling, paths, params, plots, procedure,
-   worker_pool: facts, names and tools every layer shares; they import nothing else of
-   the package.
-1. shaping — the reference inputs: profiles, shapers, the method registry, the residual
+0. foundation/ — physics, the parameter schema, graph names, paths, timing, scheduling,
+   signals, validation, the steps of a procedure: what every layer shares.
+1. shaping/ — the reference inputs: profiles, shapers, the method registry, the residual
    definition they are designed against, the time-optimal profile.  A move is planned
-   without analysis, rig or ROS; the LP planner is loaded only when a fastest move is.
-2. analysis, optimal, identification, metrics, recommend — what is computed *about*
-   moves (sweeps, comparisons, estimates, scores), from plans and time series; no rig
-   model, so they hold for a real axis as for the simulated one.
-3. rig, control, shaper_core, simulation — the servo loop: the simulated hydraulic axis,
-   the position controller, the shaper's tick-by-tick decisions and the offline closed
-   loop, which build on the planned moves, their metrics and the identification.
-4. bags — storage, reading, repair and comparison of recordings: ROS-free (rosbags), so
+   without estimation, rig or ROS; the LP planner is loaded only when a fastest move is.
+2. estimation/ — what is computed *about* moves (sweeps, metrics, swing estimates, the
+   identification procedure, method comparison, recommendation); no rig model, so it
+   holds for a real axis as for the simulated one.
+3. rig/ — the simulated hydraulic axis and pendulum, the potentiometers, the axis limits.
+4. servo/ — the shaper's, controller's and simulated axis's ROS-free cores, the position
+   controller, the offline closed loop, the worker pool.
+5. bags/ — storage, reading, repair and comparison of recordings: ROS-free (rosbags), so
    a bag can be read without the nodes that wrote it.
-5. ROS — nodes, ros_env, process_group, live: rclpy and the running graph.
-6. front-ends — cli, bench, reports: they put the layers below together for a user and
-   are imported by nothing in the package (a benchmark does not import the CLI).
+6. ros/ — nodes, DDS environment, launcher, live client: rclpy and the running graph.
+7. frontends/ — cli, bench, reports: they put the layers below together for a user and
+   are imported by nothing in the package.
 """
 import ast
 import subprocess
@@ -45,33 +45,21 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / 'swingfree_ros'
 
-#: (layer, module prefixes); a module belongs to the layer of its longest matching prefix.
-LAYERS = (
-    (0, ('swingfree_ros', 'swingfree_ros.physics', 'swingfree_ros.graph',
-         'swingfree_ros.timing', 'swingfree_ros.paths', 'swingfree_ros.params',
-         'swingfree_ros.plots', 'swingfree_ros.procedure', 'swingfree_ros.worker_pool',
-         'swingfree_ros.scheduling')),
-    (1, ('swingfree_ros.shaping',)),
-    (2, ('swingfree_ros.analysis', 'swingfree_ros.optimal', 'swingfree_ros.identification',
-         'swingfree_ros.metrics', 'swingfree_ros.recommend')),
-    (3, ('swingfree_ros.rig', 'swingfree_ros.control', 'swingfree_ros.shaper_core',
-         'swingfree_ros.simulation')),
-    (4, ('swingfree_ros.bags',)),
-    (5, ('swingfree_ros.nodes', 'swingfree_ros.ros_env', 'swingfree_ros.process_group',
-         'swingfree_ros.live')),
-    (6, ('swingfree_ros.cli', 'swingfree_ros.bench', 'swingfree_ros.reports')),
-)
-_PREFIXES = {prefix: layer for layer, prefixes in LAYERS for prefix in prefixes}
+#: Layer folders, lowest first: a module's layer is the folder it lives in.
+LAYERS = ('foundation', 'shaping', 'estimation', 'rig', 'servo', 'bags', 'ros', 'frontends')
 
 
 def layer_of(module):
-    """Layer of a dotted module name (None if no prefix but the bare package matches)."""
+    """Layer index of a dotted module name: its top folder's place in LAYERS (or None).
+
+    The bare package ``swingfree_ros`` (a docstring only) counts as the foundation.
+    """
     parts = module.split('.')
-    for end in range(len(parts), 1, -1):
-        prefix = '.'.join(parts[:end])
-        if prefix in _PREFIXES:
-            return _PREFIXES[prefix]
-    return _PREFIXES['swingfree_ros'] if module == 'swingfree_ros' else None
+    if parts == ['swingfree_ros']:
+        return 0
+    if parts[0] != 'swingfree_ros' or parts[1] not in LAYERS:
+        return None
+    return LAYERS.index(parts[1])
 
 
 def module_name(path):
@@ -106,7 +94,7 @@ def imports_of(source, name, is_package=False):
                 anchor = package.split('.')[:len(package.split('.')) - node.level + 1]
                 base = '.'.join(anchor + ([base] if base else []))
             for alias in node.names:
-                # `from swingfree_ros.nodes import common` imports the module common
+                # `from swingfree_ros.ros.nodes import common` imports the module common
                 full = f'{base}.{alias.name}'
                 out.append((node.lineno, full if _is_module(full) else base))
     return sorted({(line, target) for line, target in out
@@ -118,7 +106,7 @@ SOURCES = sorted(PACKAGE.rglob('*.py'))
 
 def test_every_module_has_a_layer():
     missing = [module_name(p) for p in SOURCES if layer_of(module_name(p)) is None]
-    assert not missing, f'modules without a layer (add them to LAYERS): {missing}'
+    assert not missing, f'modules outside the layer folders {LAYERS}: {missing}'
 
 
 @pytest.mark.parametrize('path', SOURCES, ids=lambda p: module_name(p))
@@ -134,14 +122,73 @@ def test_no_import_points_up(path):
     assert not upward, '\n'.join(upward)
 
 
+def import_graph():
+    """{module: {imported module}} of every module of the package, lazy imports included."""
+    return {module_name(path): {target for _, target in package_imports(path)
+                                if target != module_name(path)}
+            for path in SOURCES}
+
+
+def cycles(graph):
+    """The import cycles of ``graph``: each strongly connected component of more than one
+    module, sorted (Tarjan's algorithm, iterative so a deep package cannot overflow)."""
+    index, low, on_stack, stack, found = {}, {}, set(), [], []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph.get(root, ()))))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, targets = work[-1]
+            for target in targets:
+                if target not in index:
+                    index[target] = low[target] = len(index)
+                    stack.append(target)
+                    on_stack.add(target)
+                    work.append((target, iter(sorted(graph.get(target, ())))))
+                    break
+                if target in on_stack:
+                    low[node] = min(low[node], index[target])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    component = []
+                    while True:
+                        member = stack.pop()
+                        on_stack.discard(member)
+                        component.append(member)
+                        if member == node:
+                            break
+                    if len(component) > 1:
+                        found.append(sorted(component))
+    return sorted(found)
+
+
+def test_no_import_cycle_anywhere():
+    found = cycles(import_graph())
+    assert not found, 'import cycles (each line: the modules of one cycle):\n' + '\n'.join(
+        ' <-> '.join(component) for component in found)
+
+
+def test_the_cycle_finder_finds_cycles_and_only_cycles():
+    graph = {'a': {'b'}, 'b': {'c'}, 'c': {'a', 'd'}, 'd': {'e'}, 'e': set(),
+             'f': {'g'}, 'g': {'f'}, 'h': {'a'}}
+    assert cycles(graph) == [['a', 'b', 'c'], ['f', 'g']]
+    assert cycles({'a': {'b'}, 'b': set()}) == []
+
+
 def test_the_checker_sees_lazy_and_relative_imports():
     source = ('import numpy\n'
               'def f():\n    from swingfree_ros.rig import RigParams\n    return RigParams\n'
               'from .profiles import PROFILES\n'
-              'from swingfree_ros import analysis\n')
+              'from swingfree_ros.estimation import analysis\n')
     assert imports_of(source, 'swingfree_ros.shaping.probe') == [
         (3, 'swingfree_ros.rig'), (5, 'swingfree_ros.shaping.profiles'),
-        (6, 'swingfree_ros.analysis')]
+        (6, 'swingfree_ros.estimation.analysis')]
     assert layer_of('swingfree_ros.shaping.probe') == 1
     assert layer_of('swingfree_ros.rig.params') == 3 and layer_of('numpy') is None
 
@@ -150,8 +197,9 @@ def test_the_lp_planner_is_loaded_only_when_a_fastest_move_is_planned():
     code = """
 import sys
 from swingfree_ros.shaping import Limits, MoveRejected, MoveSpec, plan_move
-heavy = ('swingfree_ros.shaping.time_optimal', 'swingfree_ros.optimal', 'swingfree_ros.rig',
-         'swingfree_ros.analysis')
+heavy = ('swingfree_ros.shaping.time_optimal', 'swingfree_ros.estimation.method_comparison',
+         'swingfree_ros.rig',
+         'swingfree_ros.estimation.analysis')
 def loaded():
     return [m for m in heavy if m in sys.modules]
 steps = [loaded()]

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from swingfree_ros.metrics import align_recording, move_metrics, recorded_motion, \
+from swingfree_ros.estimation.metrics import align_recording, move_metrics, recorded_motion, \
     recording_metrics, residual_from_amplitude, swing_amplitude
 
 OMEGA = 4.5
@@ -185,8 +185,8 @@ def test_recording_metrics_fit_with_the_moves_model_damping():
 
 
 def test_excited_swing_of_a_measured_motion_is_the_residual_definition():
-    from swingfree_ros.metrics import excited_swing
-    from swingfree_ros.physics import swing_per_deflection
+    from swingfree_ros.estimation.metrics import excited_swing
+    from swingfree_ros.foundation.physics import swing_per_deflection
     from swingfree_ros.shaping import MoveSpec, plan_move
     from swingfree_ros.shaping.residual import residual
     t = np.arange(-0.5, 2.5, 2e-3)
@@ -204,7 +204,7 @@ def test_excited_swing_of_a_measured_motion_is_the_residual_definition():
 
 
 def test_state_amplitude_of_a_free_swing_is_its_amplitude_at_every_sample():
-    from swingfree_ros.metrics import state_amplitude
+    from swingfree_ros.estimation.metrics import state_amplitude
     t = np.arange(0.0, 3.0, 1e-3)
     theta = 0.1 * np.sin(OMEGA * t + 0.3)
     rate = 0.1 * OMEGA * np.cos(OMEGA * t + 0.3)

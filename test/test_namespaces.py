@@ -31,11 +31,11 @@ import numpy as np
 import pytest
 import yaml
 
-from swingfree_ros import graph
+from swingfree_ros.foundation import graph
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
+from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
     start_graph
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
@@ -247,7 +247,8 @@ def test_every_node_of_both_rigs_shut_down_cleanly(rigs):
 # -- swingfree bringup --namespace --------------------------------------------------------
 def _bringup(ros_environment, tmp_path, *args):
     return subprocess.Popen(
-        [sys.executable, '-m', 'swingfree_ros.cli.main', 'bringup', '--json', '--rate', '200',
+        [sys.executable, '-m', 'swingfree_ros.frontends.cli.main', 'bringup', '--json',
+         '--rate', '200',
          '--log-dir', str(tmp_path), '--domain-id', ros_environment['ROS_DOMAIN_ID'], *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ros_environment)
 

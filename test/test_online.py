@@ -21,14 +21,14 @@ import re
 import numpy as np
 import pytest
 
-from swingfree_ros import analysis
-from swingfree_ros.control import ControllerGains
-from swingfree_ros.metrics import swing_amplitude
+from swingfree_ros.estimation import analysis
+from swingfree_ros.servo.control import ControllerGains
+from swingfree_ros.estimation.metrics import swing_amplitude
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.shaping import Limits, MoveRejected
 from swingfree_ros.shaping.online import (
     DRIVING, IDLE, STOPPING, OnlineShaper, delay_taps, run_commands)
-from swingfree_ros.simulation import simulate_closed_loop
+from swingfree_ros.servo.simulation import simulate_closed_loop
 
 RIG = RigParams.default()
 OMEGA = RIG.pendulum.omega_n

@@ -16,8 +16,8 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.analysis import residual, residual_vs_ratio
-from swingfree_ros.optimal import candidates
+from swingfree_ros.estimation.analysis import residual, residual_vs_ratio
+from swingfree_ros.estimation.method_comparison import candidates
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.rig.hydraulics import full_spool_speeds
 from swingfree_ros.shaping import Limits, METHODS, MoveRejected, MoveSpec, plan_move

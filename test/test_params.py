@@ -20,17 +20,17 @@ from pathlib import Path
 import pytest
 import yaml
 
-from swingfree_ros.cli.cmd_params import document
-from swingfree_ros.control import ControllerGains, GAINS
-from swingfree_ros.graph import parameter_section
-from swingfree_ros.identification import CANCEL_POLICY, CancelPolicy
-from swingfree_ros.nodes.parameters import NODE_TABLES, SHAPER_NODE
-from swingfree_ros.params import (
+from swingfree_ros.frontends.cli.cmd_params import document
+from swingfree_ros.servo.control import ControllerGains, GAINS
+from swingfree_ros.foundation.graph import parameter_section
+from swingfree_ros.estimation.identification import CANCEL_POLICY, CancelPolicy
+from swingfree_ros.ros.nodes.parameters import NODE_TABLES, SHAPER_NODE
+from swingfree_ros.foundation.params import (
     Bool, Float, Int, ParameterError, setting, Table, table_of, Text, TextList,
     validate_fields)
-from swingfree_ros.paths import config_path
-from swingfree_ros.process_group import GRAPH_NODES
-from swingfree_ros.reports.paper import PaperCase
+from swingfree_ros.foundation.paths import config_path
+from swingfree_ros.ros.process_group import GRAPH_NODES
+from swingfree_ros.frontends.reports.paper import PaperCase
 from swingfree_ros.rig.params import POTENTIOMETER, RigParameterError
 
 
@@ -177,7 +177,7 @@ def test_declared_descriptors_and_the_callback_enforce_the_table(ros_environment
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from swingfree_ros.nodes import common
+    from swingfree_ros.ros.nodes import common
 
     context = Context()
     rclpy.init(context=context)

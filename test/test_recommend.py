@@ -16,8 +16,8 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.analysis import residual_vs_ratio
-from swingfree_ros.recommend import recommend
+from swingfree_ros.estimation.analysis import residual_vs_ratio
+from swingfree_ros.estimation.recommendation import recommend
 from swingfree_ros.shaping import Limits, MoveSpec, plan_move
 
 PAPER = MoveSpec('zv', duration=1.8, distance=0.3, period=1.4, start=0.15)

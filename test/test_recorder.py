@@ -26,9 +26,9 @@ import yaml
 
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import repair
-from swingfree_ros.process_group import NodeSpec
+from swingfree_ros.ros.process_group import NodeSpec
 
-RECORDER = NodeSpec('recorder_node', 'swingfree_ros.nodes.recorder_node')
+RECORDER = NodeSpec('recorder_node', 'swingfree_ros.ros.nodes.recorder_node')
 TOPICS = ['/joint_states', '/valve_command', '/shaper_node/move']
 SPLIT_PERIOD_S = 1.0
 # What SIGKILL may lose beyond one split period: the 10 Hz rotation timer and DDS latency.
@@ -47,7 +47,7 @@ def _publishers(probe):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
 
-    from swingfree_ros.nodes import common
+    from swingfree_ros.ros.nodes import common
     node = probe.node
     return {
         'state': node.create_publisher(JointState, '/joint_states', common.STREAM_QOS),
@@ -157,7 +157,7 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
 def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from swingfree_ros.nodes import common
+    from swingfree_ros.ros.nodes import common
     statuses = []
     probe.node.create_subscription(
         DiagnosticArray, '/diagnostics',
@@ -213,9 +213,9 @@ def test_sigkill_loses_at_most_the_last_split(process_group, probe, tmp_path):
 def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp_path):
     """The whole graph: the recorder is killed 1.2 s into a 1.8 s move; after repair the
     bag identifies the move and holds its measurements up to at most ~1 s before."""
-    from swingfree_ros.live.record_test_data import wait_recorder_receiving
-    from swingfree_ros.live.client import ShaperClient
-    from swingfree_ros.process_group import GRAPH_NODES, start_graph
+    from swingfree_ros.ros.live.record_test_data import wait_recorder_receiving
+    from swingfree_ros.ros.live.client import ShaperClient
+    from swingfree_ros.ros.process_group import GRAPH_NODES, start_graph
     bag_dir = tmp_path / 'bag'
     start_graph(process_group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
     recorder = process_group.start_node(RECORDER, overrides={'bag_dir': str(bag_dir)})

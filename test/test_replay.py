@@ -29,9 +29,9 @@ import pytest
 
 from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
 from swingfree_ros.bags.reader import Move, open_bag
-from swingfree_ros.graph import recorded_topics, TOPIC_DIAGNOSTICS
-from swingfree_ros.process_group import rt_priority_if_permitted
-from swingfree_ros.process_group import default_params_file, NodeSpec, ProcessGroup
+from swingfree_ros.foundation.graph import recorded_topics, TOPIC_DIAGNOSTICS
+from swingfree_ros.ros.process_group import rt_priority_if_permitted
+from swingfree_ros.ros.process_group import default_params_file, NodeSpec, ProcessGroup
 
 TOPICS = recorded_topics('/')
 TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (
@@ -39,7 +39,7 @@ TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (
 
 
 BAG = Path(__file__).parent / 'data' / 'paper_moves'
-NODES = {name: NodeSpec(name, f'swingfree_ros.nodes.{name}')
+NODES = {name: NodeSpec(name, f'swingfree_ros.ros.nodes.{name}')
          for name in ('controller_node', 'axis_sim_node', 'recorder_node')}
 # Closed loop (setpoints -> controller -> sim): the same moves, up to scheduling jitter of
 # the loaded machine.  Per move: residual and peak swing (deg), tracking/final error (m).
@@ -80,7 +80,7 @@ def _publishers(probe, topics):
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
-    from swingfree_ros.nodes import common
+    from swingfree_ros.ros.nodes import common
     types = {TOPIC_SETPOINT: JointTrajectory, TOPIC_JOINT_STATES: JointState}
     return {t: probe.node.create_publisher(types[t], t, common.STREAM_QOS) for t in topics}
 
@@ -146,7 +146,7 @@ def _wait_recording(probe, topics, timeout_s=30.0):
     of the nodes' streams can take seconds on a loaded machine)."""
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from swingfree_ros.nodes import common
+    from swingfree_ros.ros.nodes import common
     received = {}
 
     def on_diagnostics(message):

@@ -19,7 +19,7 @@ import math
 import pytest
 import yaml
 
-from swingfree_ros.paths import config_path
+from swingfree_ros.foundation.paths import config_path
 from swingfree_ros.rig import make_axis, RigParameterError, RigParams
 
 

@@ -27,11 +27,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from swingfree_ros import ros_env
-from swingfree_ros.paths import config_path
-from swingfree_ros.process_group import cpu_seconds, describe_exit, node_command, NodeSpec, \
+from swingfree_ros.ros import environment as ros_env
+from swingfree_ros.foundation.paths import config_path
+from swingfree_ros.ros.process_group import cpu_seconds, describe_exit, node_command, NodeSpec, \
     ProcessGroup, write_overrides
-from swingfree_ros.timing import LoopStats
+from swingfree_ros.foundation.timing import LoopStats
 
 
 def test_ros_variables_keep_discovery_on_loopback():
@@ -170,7 +170,7 @@ def test_node_command_and_overrides_file(tmp_path):
 _TALKER = textwrap.dedent('''
     import sys, rclpy
     from std_msgs.msg import String
-    from swingfree_ros.nodes.common import STREAM_QOS, run_node
+    from swingfree_ros.ros.nodes.common import STREAM_QOS, run_node
     def make():
         node = rclpy.create_node(sys.argv[1])
         if sys.argv[1] == 'talker':
@@ -248,7 +248,7 @@ def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
 
 def _start_until_logged(process_group, name, marker, timeout=30.0):
     """Start graph node ``name``; return its child and log once ``marker`` is in the log."""
-    from swingfree_ros.process_group import default_params_file, GRAPH_NODES
+    from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
     spec = next(spec for spec in GRAPH_NODES if spec.name == name)
     child = process_group.start_node(spec, default_params_file())
     deadline = time.monotonic() + timeout
@@ -295,7 +295,7 @@ def test_nodes_under_normal_scheduling_ask_for_a_short_time_slice(process_group)
     """rt_priority 0 (the test group's): every thread of the node runs under normal
     scheduling with its fair_slice_us (100 µs), its planning workers with the kernel's
     default; a kernel without slices of a task's own is named in the log."""
-    from swingfree_ros import scheduling
+    from swingfree_ros.foundation import scheduling
     child, log = _start_until_logged(process_group, 'shaper_node', 'time slice')
     if 'keeps its own time slice' in log:
         pytest.skip(f'this kernel gives a fair task no slice of its own: {log}')
@@ -343,7 +343,7 @@ class _RecordingGroup(ProcessGroup):
 
 
 def test_start_graph_gives_a_shared_override_to_the_nodes_that_have_it(tmp_path):
-    from swingfree_ros.process_group import start_graph
+    from swingfree_ros.ros.process_group import start_graph
     group = _RecordingGroup(tmp_path)
     start_graph(group, overrides={'servo_rate_hz': 1000.0,
                                   'recorder_node': {'bag_dir': str(tmp_path)}})

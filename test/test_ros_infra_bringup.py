@@ -28,7 +28,8 @@ NODES = 'axis_sim_node,controller_node'
 
 
 def _bringup(tmp_path, *extra):
-    argv = [sys.executable, '-m', 'swingfree_ros.cli.main', 'bringup', '--json', '--nodes', NODES,
+    argv = [sys.executable, '-m', 'swingfree_ros.frontends.cli.main', 'bringup', '--json',
+            '--nodes', NODES,
             '--rate', '200', '--log-dir', str(tmp_path), *extra]
     return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

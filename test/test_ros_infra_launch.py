@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
+from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -60,8 +60,8 @@ def test_launch_nodes_are_setup_entry_points_with_main():
     nodes = _launch_nodes()
     assert len(nodes) == len(set(nodes)), f'duplicate node in the launch file: {nodes}'
     for name in nodes:
-        assert scripts[name] == f'swingfree_ros.nodes.{name}:main'
-        spec = importlib.util.find_spec(f'swingfree_ros.nodes.{name}')
+        assert scripts[name] == f'swingfree_ros.ros.nodes.{name}:main'
+        spec = importlib.util.find_spec(f'swingfree_ros.ros.nodes.{name}')
         assert spec is not None, f'{name}: module missing'
         assert 'def main(' in Path(spec.origin).read_text()
 
@@ -88,16 +88,16 @@ def test_launch_file_starts_each_node_by_package_executable_and_params():
 def test_bringup_starts_the_same_nodes_as_the_launch_file():
     assert set(_launch_nodes()) == {spec.name for spec in GRAPH_NODES}
     for spec in GRAPH_NODES:
-        assert spec.module == f'swingfree_ros.nodes.{spec.name}'
+        assert spec.module == f'swingfree_ros.ros.nodes.{spec.name}'
 
 
 def test_the_container_composes_the_same_nodes_everywhere():
-    from swingfree_ros.nodes import servo_container
+    from swingfree_ros.ros.nodes import servo_container
     assert _launch_constant('COMPOSED') == COMPOSED_NODES
     assert _launch_constant('CONTAINER') == SERVO_CONTAINER.name
     assert _console_scripts()[SERVO_CONTAINER.name] == f'{SERVO_CONTAINER.module}:main'
     node_modules = [cls.__module__ for cls in servo_container.NODE_CLASSES]
-    assert node_modules == [f'swingfree_ros.nodes.{name}' for name in COMPOSED_NODES]
+    assert node_modules == [f'swingfree_ros.ros.nodes.{name}' for name in COMPOSED_NODES]
 
 
 class _Recorded:

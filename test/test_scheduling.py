@@ -20,7 +20,7 @@ import threading
 
 import pytest
 
-from swingfree_ros import scheduling
+from swingfree_ros.foundation import scheduling
 
 
 def _in_a_thread(function):

@@ -21,9 +21,9 @@ import time
 
 import pytest
 
-from swingfree_ros import graph
-from swingfree_ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER, \
+from swingfree_ros.foundation import graph
+from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER, \
     start_graph
 
 NAMESPACE = '/crane_c'

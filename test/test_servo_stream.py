@@ -24,10 +24,10 @@ import time
 import numpy as np
 import pytest
 
-from swingfree_ros import metrics
-from swingfree_ros.live.client import ShaperClient
-from swingfree_ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.estimation import metrics
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import RigParams
 
 RIG_OMEGA = RigParams.default().pendulum.omega_n
@@ -130,7 +130,7 @@ def test_a_gap_cannot_shift_the_fitted_phase():
 
     Fitted across the gap as one segment the phase would jump; per gap-free segment the
     frequency is found and the amplitude measured as without a gap."""
-    from swingfree_ros.identification import estimate_swing
+    from swingfree_ros.estimation.identification import estimate_swing
     omega, pause = RIG_OMEGA, 0.35
     t = np.arange(0.0, 3.0, 0.002)
     model_time = np.where(t < 1.2, t, t - pause)

@@ -20,15 +20,15 @@ import math
 import numpy as np
 import pytest
 
-from swingfree_ros.control import ControllerGains, PositionController
-from swingfree_ros.metrics import swing_amplitude
+from swingfree_ros.servo.control import ControllerGains, PositionController
+from swingfree_ros.estimation.metrics import swing_amplitude
 from swingfree_ros.rig.hydraulics import make_axis
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.rig.sensors import Potentiometers
-from swingfree_ros.shaper_core import Events, Goal, ShaperCore
+from swingfree_ros.servo.shaper_core import Events, Goal, ShaperCore
 from swingfree_ros.shaping import Limits
 from swingfree_ros.shaping.trajectory import Waypoint
-from swingfree_ros.worker_pool import InlineRunner
+from swingfree_ros.servo.worker_pool import InlineRunner
 
 RIG = RigParams.default()
 RATE = 500.0

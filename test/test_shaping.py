@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from swingfree_ros import analysis
+from swingfree_ros.estimation import analysis
 from swingfree_ros.shaping import (
     METHODS, PROFILES, SHAPERS, Limits, MoveRejected, MoveSpec, natural_frequency, plan_move,
     ramp_split, shaper)

@@ -16,10 +16,10 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.control import ControllerGains
+from swingfree_ros.servo.control import ControllerGains
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
-from swingfree_ros.simulation import simulate_closed_loop
+from swingfree_ros.servo.simulation import simulate_closed_loop
 
 
 @pytest.fixture(scope='module')

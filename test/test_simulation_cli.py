@@ -15,7 +15,7 @@
 """`swingfree simulate` end to end (quasi-static model to stay fast)."""
 import json
 
-from swingfree_ros.cli.main import main
+from swingfree_ros.frontends.cli.main import main
 
 
 def test_simulate_prints_the_move_figures(capsys):

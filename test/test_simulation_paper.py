@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """Closed-loop figures of `swingfree paper` (Figs 4, 5, 7, 8 on the rig; 13-16 layout)."""
-from swingfree_ros.reports import paper
+from swingfree_ros.frontends.reports import paper
 
 CLOSED_LOOP = ('fig04c_closed_loop_ramp_cycloid.png', 'fig05c_closed_loop_ramp_custom_0p15.png',
                'fig07c_closed_loop_zv_cycloid.png', 'fig08c_closed_loop_cycloid.png',

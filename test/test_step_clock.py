@@ -17,7 +17,7 @@ late the first tick came; a stall is caught up to the limit and the rest skipped
 import numpy as np
 import pytest
 
-from swingfree_ros.timing import StepClock
+from swingfree_ros.foundation.timing import StepClock
 
 DT = 0.002
 

@@ -21,14 +21,14 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from swingfree_ros import analysis
-from swingfree_ros.control import ControllerGains
-from swingfree_ros.metrics import swing_amplitude
+from swingfree_ros.estimation import analysis
+from swingfree_ros.servo.control import ControllerGains
+from swingfree_ros.estimation.metrics import swing_amplitude
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.shaping import SHAPERS, Limits, MoveRejected
 from swingfree_ros.shaping.trajectory import (
     START_TOLERANCE, TrajectorySpec, Waypoint, plan_trajectory)
-from swingfree_ros.simulation import simulate_closed_loop
+from swingfree_ros.servo.simulation import simulate_closed_loop
 
 OMEGA = 2 * math.pi / 1.4
 START = 0.15

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from swingfree_ros.bags.common import jazzy_typestore
-from swingfree_ros.nodes.wire import trajectory_bytes
+from swingfree_ros.ros.nodes.wire import trajectory_bytes
 
 TYPE = 'trajectory_msgs/msg/JointTrajectory'
 

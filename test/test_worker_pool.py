@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros.worker_pool import WorkerPool
+from swingfree_ros.servo.worker_pool import WorkerPool
 
 AUTOGROUP = Path('/proc/self/autogroup')
 
@@ -88,7 +88,7 @@ def test_the_workers_die_with_the_process_that_owns_them():
     owner = subprocess.Popen(
         [sys.executable, '-c',
          'import os, sys, time\n'
-         'from swingfree_ros.worker_pool import WorkerPool\n'
+         'from swingfree_ros.servo.worker_pool import WorkerPool\n'
          'pool = WorkerPool(workers=1)\n'
          'job = pool.submit(os.getpid)\n'
          'while not job.done(): time.sleep(0.01)\n'
@@ -118,7 +118,7 @@ def test_the_workers_keep_the_default_time_slice_of_an_owner_with_a_short_one():
         [sys.executable, '-c',
          'import time\n'
          'from swingfree_ros import scheduling\n'
-         'from swingfree_ros.worker_pool import WorkerPool\n'
+         'from swingfree_ros.servo.worker_pool import WorkerPool\n'
          'default = scheduling.fair_slice_ns()\n'
          'print(default, scheduling.set_fair_slice_of_process(100_000))\n'
          'pool = WorkerPool(workers=1)\n'

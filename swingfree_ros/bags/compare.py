@@ -14,20 +14,21 @@
 
 """Offline comparison of the moves in recorded bags (``swingfree compare``).
 
-Every figure comes from :func:`swingfree_ros.metrics.recording_metrics`, the function
+Every figure comes from :func:`swingfree_ros.estimation.metrics.recording_metrics`, the function
 the live client (demo, ROS tests) uses on the same topics, and through it from
 ``move_metrics``, which the offline simulation uses: the residual swing and the
 alignment on the potentiometer time base have one definition.
 "The unshaped move at the same distance and duration" is the base profile alone
 (cycloid, or 3-4-5 polynomial for poly345 bases): its measured residual if one of the
-bags holds such a move, otherwise its residual from :func:`swingfree_ros.analysis.residual`.
+bags holds such a move, otherwise its residual from
+:func:`swingfree_ros.estimation.analysis.residual`.
 """
 import math
 from pathlib import Path
 
 import numpy as np
 
-from swingfree_ros import analysis, metrics
+from swingfree_ros.estimation import analysis, metrics
 from swingfree_ros.bags.common import BagError
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.shaping import MoveSpec, plan_move
@@ -221,7 +222,7 @@ def format_table(rows):
 
 def plot_rows(rows, out_dir):
     """Per-move figures in the layout of the paper's Figs 13-16 and a method overlay."""
-    from swingfree_ros.plots import pyplot
+    from swingfree_ros.foundation.plots import pyplot
     plt = pyplot()
 
     out = Path(out_dir)

@@ -21,7 +21,7 @@ summary whose CRC fails raises :class:`BagIntegrityError` naming the file and th
 chunk, and ``Bag.integrity`` says whether the rest was verified or could not be.
 Messages are decoded with the definitions the bag carries (rosbags' AnyReader),
 falling back to the ROS 2 Jazzy typestore.  The graph's topics are found by their
-role (swingfree_ros.graph.RECORDED) in the namespace the rig ran under, which the
+role (swingfree_ros.foundation.graph.RECORDED) in the namespace the rig ran under, which the
 bag's topic names show (``Bag.topics``).
 """
 import json
@@ -39,7 +39,7 @@ from rosbags.typesys import TypesysError
 from swingfree_ros.bags.common import SUFFIXES, BagError, BagIntegrityError, bag_files, \
     jazzy_typestore
 from swingfree_ros.bags.integrity import BagIntegrity, check_files
-from swingfree_ros.graph import recorded_topics, TOPIC_JOINT_STATES
+from swingfree_ros.foundation.graph import recorded_topics, TOPIC_JOINT_STATES
 
 PROGRESS_MIN_MESSAGES = 50_000
 # What damaged message bytes raise in rosbags' reader and deserializer.

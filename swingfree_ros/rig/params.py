@@ -22,10 +22,10 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import math
 from pathlib import Path
 
-from swingfree_ros import physics
-from swingfree_ros.params import (
+from swingfree_ros.foundation import physics
+from swingfree_ros.foundation.params import (
     Float, Int, ParameterError, setting, Table, table_of, validate_fields)
-from swingfree_ros.paths import config_path, load_yaml
+from swingfree_ros.foundation.paths import config_path, load_yaml
 
 DEFAULT_FILE = 'rig_default.yaml'
 # Upper ends of the pendulum's parameters: beyond any suspended load, and small enough

@@ -27,8 +27,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from swingfree_ros import physics
-from swingfree_ros.physics import GRAVITY
+from swingfree_ros.foundation import physics
+from swingfree_ros.foundation.physics import GRAVITY
 from swingfree_ros.shaping.methods import METHODS, MoveRejected, method
 from swingfree_ros.shaping.profiles import PROFILES
 from swingfree_ros.shaping.residual import check_evaluable, impulse_transform, residual

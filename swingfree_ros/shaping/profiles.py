@@ -19,7 +19,7 @@ fraction ``p(x)``, its derivatives, its running integral (used by the corner-smo
 filter) and the Laplace transform of its velocity ``L(s) = int_0^1 p'(x) exp(-s x) dx``
 in closed form.  A move of distance ``D`` and duration ``tau`` then has the velocity
 transform ``D * L(p * tau)`` at the complex frequency ``p`` (the residual swing of
-docs/design.md §2 is built from it in ``swingfree_ros.analysis``).
+docs/design.md §2 is built from it in ``swingfree_ros.estimation.analysis``).
 
 Profiles: the cycloid (paper eq. 7), the ramp (paper eq. 8) and the 3-4-5 polynomial
 (the classic smooth cam law, zero velocity and acceleration at both ends).

@@ -34,7 +34,7 @@ Swing amplitude in rad = residual * |Y| * w^2 / g.  Plans supply ``V`` in closed
 (``Plan.velocity_transform``), so a sweep over 1000 frequency ratios is one numpy call.
 
 The shapers, the ramp split and the stop are designed against these functions; the
-sweeps and band widths of ``swingfree_ros.analysis`` and every consumer of a residual
+sweeps and band widths of ``swingfree_ros.estimation.analysis`` and every consumer of a residual
 (metrics, reports, comparisons) are built on them, so there is one formula.
 """
 import numpy as np

@@ -15,7 +15,7 @@
 """A swing-free stop from any setpoint state, also cancelling the swing already there.
 
 The linearised swing obeys ``e'' + 2 zeta w e' + w^2 e = -y''`` (``e = xe - y``, the
-analogous system of paper eq. 6, see ``swingfree_ros.analysis``).  Once the reference
+analogous system of paper eq. 6, see ``swingfree_ros.estimation.analysis``).  Once the reference
 acceleration has ended, ``e(t) = -Im(exp(p t) S) / wd`` with ``p`` the swing pole and the
 phasor ``S = int y''(t) exp(-p t) dt`` over the whole history (velocity steps included).
 No swing remains exactly when ``S = 0``.

@@ -30,7 +30,7 @@ The returned profile's residual is then checked with
 fails the check is re-solved tighter.  The method registry
 (:mod:`swingfree_ros.shaping.methods`) loads this module only when a ``fastest`` move is
 planned; the comparison of every method against this optimum is
-:mod:`swingfree_ros.optimal`.
+:mod:`swingfree_ros.estimation.method_comparison`.
 """
 from dataclasses import dataclass
 import math

@@ -1,0 +1,157 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Node faults on the live graph: what the fail-safe, the watchdog and a restart give.
+
+The servo graph (shaper, controller, simulated axis) is started as the demo starts it
+(SCHED_FIFO where permitted; this process, which makes the faults, one priority
+below), then the scenarios of swingfree_ros.ros.live.faults run on it in turn:
+
+- ``--faults-runs`` times: from 0.15 m a ZV move of 0.3 m in 1.8 s (period 1.4 s), the
+  controller killed (SIGKILL) 30 % of the way (the move's top speed), then started
+  again with its command line:
+  time from the kill to the spool at its fail-safe position, distance the link went
+  after the kill, closest approach to an end stop, the swing the stop left, and what
+  the restart did (link motion, swing excited by it, change of the swing amplitude);
+- the simulated axis stopped (SIGSTOP) for 1 s at the same point of a move: the
+  controller's watchdog, the shaper's measurement timeout, where the link stops;
+- the shaper killed and restarted while it holds: setpoint step, link motion, swing;
+- the simulated axis killed while the shaper holds, a new one started 0.3 m away:
+  the setpoint stream's pause, the first setpoint, link motion, swing.
+
+The load is put at rest (the axis's ~/reset) before each scenario, so each one's
+swing is its own.
+"""
+import json
+import os
+import tempfile
+
+from swingfree_ros.ros import environment as ros_env
+from swingfree_ros.ros.live import faults
+from swingfree_ros.foundation.params import Int
+from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+
+DESCRIPTION = ('node faults on the live graph: controller killed mid-move (fail-safe, '
+               'restart), a silent axis, shaper and axis restarted')
+START_M = 0.15
+MOVE = {'method': 'zv', 'duration_s': 1.8, 'period_s': 1.4}
+#: each kill takes about 15 s (a move, the stop, a restart, two swing windows).
+RUNS = Int('runs', 3, '', 'Controller kills.', low=1, high=20)
+
+
+def add_arguments(parser):
+    group = parser.add_argument_group('faults')
+    group.add_argument('--faults-runs', type=RUNS.argument, default=RUNS.default, metavar='N',
+                       help=f'controller kills (default {RUNS.default}, at most {RUNS.high})')
+
+
+def run(args):
+    runs = getattr(args, 'faults_runs', RUNS.default)
+    os.environ.update(ros_env.ros_environment(ros_env.allocate_domain_id()))
+    priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
+    if priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority - 1))
+    try:
+        result = measure(runs, priority)
+    finally:
+        if priority:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    if getattr(args, 'json', False):
+        print(json.dumps(result, indent=2))
+        return
+    _print(result)
+
+
+def measure(runs, priority):
+    """Every scenario on one graph; returns their figures."""
+    from swingfree_ros.ros.live.client import ShaperClient    # rclpy only when it runs
+
+    log_dir = tempfile.mkdtemp(prefix='swingfree_bench_faults_')
+    with ProcessGroup(dict(os.environ), log_dir, priority) as group:
+        start_graph(group, nodes=CONTROL_NODES)
+        with ShaperClient('bench_faults', record=faults.RECORD) as client:
+            client.wait_for_graph(timeout=faults.START_TIMEOUT_S)
+            controller, kills = 'controller_node', []
+            for _ in range(runs):
+                _at_rest(client, START_M)
+                kills.append(faults.kill_controller_mid_move(group, client, controller,
+                                                             distance=0.3, **MOVE))
+                controller = kills[-1]['controller']
+            _at_rest(client, START_M)
+            silent = faults.freeze_axis_mid_move(group, client, distance=0.3, **MOVE)
+            _at_rest(client, START_M + 0.3)
+            shaper = faults.restart_shaper(group, client)
+            axis = faults.restart_axis(group, client, new_position_m=START_M)
+            health = client.health()
+        codes = group.stop()
+    return {'rt_priority': priority, 'load_average_1min': os.getloadavg()[0],
+            'cpus': os.cpu_count(), 'log_dir': log_dir, 'controller_kills': kills,
+            'silent_axis': silent, 'shaper_restart': shaper, 'axis_restart': axis,
+            'health': health, 'exit_codes': codes}
+
+
+def _at_rest(client, position):
+    """The link at ``position`` (a move there if it is elsewhere), the load at rest."""
+    if abs(client.latest['setpoint'][1] - position) > 1e-3:
+        client.run_move({**MOVE, 'target_m': position}, settle=0.3,
+                        timeout=faults.START_TIMEOUT_S)
+    ok, message = client.reset_axis()
+    if not ok:
+        raise RuntimeError(f'the axis refused its reset: {message}')
+
+
+def _print(result):
+    sched = f'SCHED_FIFO {result["rt_priority"]}' if result['rt_priority'] else 'normal'
+    print(f'-- {sched} scheduling, load average {result["load_average_1min"]:.2f} on '
+          f'{result["cpus"]} CPUs (logs {result["log_dir"]}); the simulated axis paused '
+          f'{result["health"]["sim_dropped_s"]:.3f} s behind real time')
+    kills = result['controller_kills']
+    first = kills[0]
+    print(f'controller killed (SIGKILL) {100 * first["kill_at"]:.0f} % through a '
+          f'{first["method"]} move of {first["distance_m"]:g} m, then restarted:')
+    print(f'{"run":>3} {"speed m/s":>9} {"fail-safe ms":>12} {"stop mm":>8} {"margin mm":>9} '
+          f'{"swing deg":>9} | {"jump mm":>7} {"excited deg":>11} {"change deg":>10}')
+    for index, k in enumerate(kills, 1):
+        print(f'{index:>3} {k["speed_at_kill_m_s"]:>9.3f} {1e3 * k["failsafe_s"]:>12.1f} '
+              f'{1e3 * k["stop_distance_m"]:>8.2f} {1e3 * k["stroke_margin_m"]:>9.1f} '
+              f'{k["swing_before_deg"]:>9.2f} | {1e3 * k["restart_jump_m"]:>7.2f} '
+              f'{k["restart_excited_deg"]:>11.3f} {k["swing_change_deg"]:>+10.3f}')
+    print(f'    shaper after the kill: {first["shaper_state"]} ({first["shaper_fault"]})')
+    s = result['silent_axis']
+    print(f'axis silent (SIGSTOP) {s["frozen_s"]:.2f} s mid-move: watchdog after '
+          f'{1e3 * s["watchdog_after_s"]:.0f} ms ({s["watchdog_trips"]} trip), then '
+          f'{s["commands_while_silent"]} commands, largest |u| '
+          f'{s["largest_command_while_silent"]:g}; setpoint stream paused '
+          f'{1e3 * s["stream_paused_after_s"]:.0f} ms after the stop, resumed '
+          f'{1e3 * s["stream_resumed_after_s"]:.0f} ms after SIGCONT at '
+          f'{s["resumed_setpoint_m"]:.4f} m ({1e3 * s["resumed_offset_m"]:.2f} mm from the '
+          f'link, then moved {1e3 * s["setpoint_spread_m"]:.2f} mm); link stopped within '
+          f'{1e3 * s["stop_distance_m"]:.2f} mm ({s["shaper_fault"]})')
+    r = result['shaper_restart']
+    print(f'shaper restarted while holding {r["held_before_m"]:.4f} m: first setpoint '
+          f'{r["first_setpoint_m"]:.4f} m ({1e3 * r["first_setpoint_offset_m"]:.2f} mm from '
+          f'the link), link moved {1e3 * r["link_motion_m"]:.2f} mm, swing excited '
+          f'{r["restart_excited_deg"]:.3f} deg, amplitude change '
+          f'{r["swing_change_deg"]:+.3f} deg')
+    a = result['axis_restart']
+    print(f'axis restarted at {a["new_position_m"]:.2f} m while the shaper held '
+          f'{a["held_before_m"]:.4f} m: no setpoint for {a["stream_gap_s"]:.2f} s '
+          f'({a["waiting_fault"]}), then {a["first_setpoint_m"]:.4f} m (within '
+          f'{1e3 * a["setpoint_offset_m"]:.2f} mm of the link), link moved '
+          f'{1e3 * a["link_motion_m"]:.2f} mm, swing peak {a["swing_peak_deg"]:.3f} deg')
+    codes = result['exit_codes']
+    print('killed by the benchmark: ' + ', '.join(n for n, c in codes.items() if c == -9)
+          + '; stopped by SIGINT: ' + ', '.join(f'{n} (exit {c})' for n, c in codes.items()
+                                                if c != -9))

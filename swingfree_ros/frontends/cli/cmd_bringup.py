@@ -1,0 +1,191 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""`swingfree bringup`: start the ROS graph without `ros2 launch`.
+
+Each node runs as its own process (``python -m swingfree_ros.ros.nodes.<node> --ros-args
+--params-file ...``) in the loopback ROS environment of swingfree_ros.ros.environment, with
+one log file per node; ``--composed`` runs the servo nodes in one servo_container
+process instead.  Ctrl-C, SIGTERM or SIGHUP stops every node by PID (SIGINT,
+then SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
+are stopped too: a graph without its controller or sim is not safe to keep running.
+"""
+import json
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from swingfree_ros.foundation import graph
+
+from swingfree_ros.ros import environment as ros_env
+from swingfree_ros.ros.nodes.parameters import SERVO_PRIORITY
+from swingfree_ros.ros.process_group import check_params_file, default_params_file, \
+    describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, rt_priority_if_permitted, start_graph
+
+
+# Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.
+MAX_DURATION_S = 7 * 24 * 3600.0
+
+
+def register(subparsers):
+    names = [spec.name for spec in GRAPH_NODES]
+    parser = subparsers.add_parser(
+        'bringup', help='start the ROS nodes as separate processes (no ros2 launch needed)',
+        description='Start the swingfree ROS graph (' + ', '.join(names) + ') as separate '
+                    'processes on a private loopback DDS domain; Ctrl-C stops them.')
+    parser.add_argument('--params', type=Path, default=None, metavar='YAML',
+                        help='ROS parameter file (default: the installed config/swingfree.yaml)')
+    parser.add_argument('--rate', type=float, default=None, metavar='HZ',
+                        help='servo rate for every node (overrides the parameter file)')
+    parser.add_argument('--log-dir', type=Path, default=None, metavar='DIR',
+                        help='where the node logs go (default: $ROS_LOG_DIR or ~/.ros/log, '
+                             'subdirectory swingfree_bringup_<time>)')
+    parser.add_argument('--domain-id', type=int, default=None, metavar='N',
+                        help='ROS_DOMAIN_ID (default: a free private one)')
+    parser.add_argument('--namespace', default='/', metavar='NS',
+                        help='run the rig under this ROS namespace, e.g. /crane_a (every '
+                             'topic and service then resolves under it; default: /)')
+    parser.add_argument('--nodes', default=','.join(names), metavar='LIST',
+                        help=f'comma-separated nodes to start (default: {",".join(names)})')
+    parser.add_argument('--duration', type=float, default=None, metavar='S',
+                        help='stop by itself after S seconds (scripts, tests)')
+    parser.add_argument('--rt-priority', type=int, default=None, metavar='P',
+                        help='SCHED_FIFO priority P of every node (0 = normal scheduling); '
+                             'default: the nodes\' rt_priority parameters (50 for the servo '
+                             'nodes where permitted, else normal scheduling, logged)')
+    parser.add_argument('--composed', action='store_true',
+                        help='run the servo nodes (axis_sim_node, controller_node, '
+                             'shaper_node) in one servo_container process: fewer wake-ups '
+                             'per servo period, but a crash takes them together')
+    parser.add_argument('--json', action='store_true',
+                        help='print the start-up information and the exit codes as JSON lines')
+    parser.set_defaults(func=_run)
+
+
+def _select_nodes(text):
+    by_name = {spec.name: spec for spec in GRAPH_NODES}
+    chosen = [name.strip() for name in text.split(',') if name.strip()]
+    unknown = [name for name in chosen if name not in by_name]
+    if unknown or not chosen:
+        raise ValueError(f'--nodes: unknown node(s) {", ".join(unknown) or "(none given)"}; '
+                         f'choose from {", ".join(by_name)}')
+    return [by_name[name] for name in chosen]
+
+
+def _default_log_dir():
+    base = Path(os.environ.get('ROS_LOG_DIR') or Path.home() / '.ros' / 'log')
+    return base / time.strftime(f'swingfree_bringup_%Y%m%d-%H%M%S_{os.getpid()}')
+
+
+def _run(args):
+    nodes = _select_nodes(args.nodes)
+    try:
+        namespace = graph.normalize_namespace(args.namespace)
+    except ValueError as error:
+        raise ValueError(f'--namespace: {error}') from None
+    if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
+        raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
+    if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
+        raise ValueError(f'--rt-priority must be in 0..99, got {args.rt_priority}')
+    if args.duration is not None and not 0.0 < args.duration <= MAX_DURATION_S:
+        raise ValueError(f'--duration must be in (0, {MAX_DURATION_S:g}] s, got '
+                         f'{args.duration:g} (leave it out to run until stopped)')
+    try:
+        params = check_params_file(default_params_file() if args.params is None
+                                   else args.params)
+    except ValueError as error:
+        raise ValueError(f'--params: {error}') from None
+    if args.domain_id is None:
+        domain_id = ros_env.allocate_domain_id()
+    else:
+        domain_id = ros_env.validate_domain_id(args.domain_id)
+    log_dir = args.log_dir or _default_log_dir()
+    overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
+
+    # the `swingfree` entry point turns SIGINT, SIGTERM and SIGHUP into Interrupted
+    # (process_group.unwind_on_signals): here that is the normal way to stop
+    failed, stopped_by = None, None
+    try:
+        group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
+    except BaseException:
+        if args.domain_id is None:
+            ros_env.release_domain_id(domain_id)
+        raise
+    try:
+        children = start_graph(group, params, nodes, overrides, namespace,
+                               composed=args.composed)
+        _report_start(args, domain_id, namespace, params, log_dir, children)
+        deadline = None if args.duration is None else time.monotonic() + args.duration
+        while deadline is None or time.monotonic() < deadline:
+            exited = group.exited()
+            if exited:
+                failed = exited
+                break
+            time.sleep(0.1)
+    except Interrupted as stop:
+        stopped_by = stop.signum
+    finally:
+        codes = group.stop()
+        if args.domain_id is None:
+            ros_env.release_domain_id(domain_id)
+    _report_stop(args, codes, failed, stopped_by)
+    if failed:
+        print('swingfree bringup: error: node(s) exited: '
+              + ', '.join(f'{name} ({describe_exit(code)}, log {group.child(name).log_path})'
+                          for name, code in failed), file=sys.stderr)
+    return 1 if failed or any(code != 0 for code in codes.values()) else 0
+
+
+def _report_start(args, domain_id, namespace, params, log_dir, children):
+    if args.json:
+        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'namespace': namespace,
+                          'params': str(params),
+                          'log_dir': str(log_dir),
+                          'nodes': {c.name: {'pid': c.pid, 'log': str(c.log_path)}
+                                    for c in children}}), flush=True)
+        return
+    print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
+          f'{ros_env.PROFILE_FILE})')
+    print(f'namespace: {namespace}')
+    print(f'parameters: {params}')
+    print(_scheduling(args.rt_priority))
+    for child in children:
+        print(f'  {child.name:<16} pid {child.pid:<8} log {child.log_path}')
+    print('Ctrl-C stops all nodes.', flush=True)
+
+
+def _scheduling(priority):
+    """One line on how the nodes will be scheduled."""
+    wanted = SERVO_PRIORITY.default if priority is None else priority
+    normal = 'normal scheduling with their fair_slice_us time slice (default 100 µs)'
+    if not wanted:
+        return f'scheduling: {normal} (--rt-priority 0)'
+    if rt_priority_if_permitted(wanted):
+        return f'scheduling: SCHED_FIFO priority {wanted} for the servo nodes'
+    return (f'scheduling: SCHED_FIFO {wanted} not permitted here (needs root, CAP_SYS_NICE or '
+            f'an rtprio limit): the nodes run with {normal}')
+
+
+def _report_stop(args, codes, failed, signum):
+    reason = (f'{signal.Signals(signum).name} received' if signum else
+              'node(s) exited: ' + ', '.join(f'{n} ({describe_exit(c)})' for n, c in failed)
+              if failed else 'duration elapsed')
+    if args.json:
+        print(json.dumps({'event': 'stopped', 'reason': reason, 'exit_codes': codes}), flush=True)
+        return
+    print(f'stopping ({reason}); exit codes:')
+    for name, code in codes.items():
+        print(f'  {name:<16} {describe_exit(code)}')

@@ -1,0 +1,61 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""`swingfree compare BAG...`: per-move metrics of recorded bags, as a table, JSON or CSV,
+with plots in the layout of the paper's Figs 13-16 (see swingfree_ros.bags.compare)."""
+import csv
+import json
+from pathlib import Path
+
+from swingfree_ros.bags.compare import compare_bags, format_table, plot_rows, public
+from swingfree_ros.frontends.cli.common import reading_bags
+
+
+def register(subparsers):
+    parser = subparsers.add_parser(
+        'compare', help='compare the moves recorded in bags (table, JSON, CSV, plots)',
+        description='For every move in the bags: method, parameters, duration, peak and '
+                    'residual swing (potentiometer and ground truth), residual relative to '
+                    'the unshaped move, tracking and final position error, peak spool '
+                    'command and saturation time.')
+    parser.add_argument('bags', nargs='+', type=Path, metavar='BAG', help='bag directories')
+    parser.add_argument('--json', action='store_true', help='print the rows as JSON')
+    parser.add_argument('--csv', type=Path, metavar='FILE', help='also write the rows as CSV')
+    parser.add_argument('--plot', type=Path, metavar='DIR',
+                        help='write per-move figures and a method overlay (PNG) to DIR')
+    parser.add_argument('--progress', action='store_true',
+                        help='show a progress bar while reading (default: on a terminal, '
+                             'for large bags)')
+    parser.set_defaults(func=_run)
+
+
+def _run(args):
+    with reading_bags(args.bags):
+        rows = compare_bags(args.bags, progress=True if args.progress else None)
+    table = [public(r) for r in rows]
+    if args.json:
+        print(json.dumps(table, indent=2))
+    else:
+        print(format_table(rows))
+    if args.csv:
+        keys = list(dict.fromkeys(k for row in table for k in row))
+        with open(args.csv, 'w', newline='') as handle:
+            writer = csv.DictWriter(handle, fieldnames=keys)
+            writer.writeheader()
+            writer.writerows(table)
+    if args.plot:
+        written = plot_rows(rows, args.plot)
+        if not args.json:
+            print(f'{len(written)} plot(s) in {args.plot}')
+    return 0

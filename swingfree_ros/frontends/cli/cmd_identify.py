@@ -1,0 +1,158 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""`swingfree identify`: the swing's ωn and ζ from a bag or a simulated identification move.
+
+The estimator is :func:`swingfree_ros.estimation.identification.estimate_swing` (the same one the
+shaper node's identify service uses); this command only picks the free-swing
+window: after a move of the bag (the shaper's ``~/move``) until the next move starts, or after
+the link stops when the bag has no move descriptions.
+"""
+import json
+import math
+
+import numpy as np
+
+from swingfree_ros.bags.reader import open_bag
+from swingfree_ros.frontends.cli.common import reading_bags
+from swingfree_ros.servo.control import ControllerGains
+from swingfree_ros.estimation.identification import (
+    estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
+from swingfree_ros.rig import axis_limits, RigParams
+from swingfree_ros.servo.simulation import simulate_closed_loop
+
+SETTLE_S = 0.3     # after a move ends, the position loop's last transient
+
+
+def register(subparsers):
+    parser = subparsers.add_parser(
+        'identify', help='estimate the swing frequency and damping (bag or simulation)',
+        description='Fit a damped sinusoid to the free swing in the swing potentiometer '
+                    'signal and report omega_n and zeta with their uncertainty and whether '
+                    'the estimate can be trusted (and why not). From a bag: the free swing '
+                    'after a move; with --simulate: one identification move on the '
+                    'simulated rig in closed loop. Exit status 1 when the estimate is not '
+                    'trusted.')
+    parser.add_argument('bag', nargs='?', metavar='BAG', help='bag directory or .mcap/.db3')
+    parser.add_argument('--move', type=int, metavar='ID',
+                        help='move id whose free swing to use (default: the last move)')
+    parser.add_argument('--settle', type=float, default=SETTLE_S, metavar='S',
+                        help=f'skip this long after the move ends (s), default {SETTLE_S}')
+    parser.add_argument('--record', type=float, metavar='S',
+                        help='use at most this much free swing (s); default: until the next '
+                             'move (bag) or 3 s (simulation)')
+    parser.add_argument('--quantum-deg', type=float, metavar='DEG',
+                        help='swing potentiometer count size (deg); default: from the signal')
+    sim = parser.add_argument_group('simulation (--simulate)')
+    sim.add_argument('--simulate', action='store_true',
+                     help='run one identification move on the simulated rig instead of a bag')
+    sim.add_argument('--rig', metavar='YAML', help='rig file (default: the default rig)')
+    sim.add_argument('--true-period', type=float, metavar='S',
+                     help="the simulated pendulum's period (s); default: the rig's")
+    sim.add_argument('--guess-period', type=float, metavar='S',
+                     help='the period the identification move is planned for (s); '
+                          "default: the rig's nominal period")
+    sim.add_argument('--amplitude-deg', type=float, default=IDENT_AMPLITUDE_DEG, metavar='DEG',
+                     help=f'swing the move aims at (deg), default {IDENT_AMPLITUDE_DEG:g}')
+    sim.add_argument('--seed', type=int, default=0, help='potentiometer noise seed')
+    parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.set_defaults(func=_run)
+
+
+def _run(args):
+    if (args.bag is None) == (not args.simulate):
+        raise ValueError('give a BAG or --simulate (exactly one)')
+    if not args.settle >= 0:
+        raise ValueError(f'--settle must be >= 0 s, got {args.settle}')
+    if args.record is not None and not args.record > 0:
+        raise ValueError(f'--record must be > 0 s, got {args.record}')
+    quantum = None if args.quantum_deg is None else math.radians(args.quantum_deg)
+    if quantum is not None and not quantum > 0:
+        raise ValueError(f'--quantum-deg must be > 0, got {args.quantum_deg}')
+    result = _simulate(args, quantum) if args.simulate else _from_bag(args, quantum)
+    estimate = result.pop('estimate')
+    out = {**result, **estimate.summary()}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0 if estimate.trusted else 1
+    for key, value in result.items():
+        print(f'{key}: {value:.6g}' if isinstance(value, float) else f'{key}: {value}')
+    print(estimate.describe())
+    if estimate.trusted:
+        print(f'use: omega_n = {estimate.omega_n:.4f} rad/s (period {estimate.period:.4f} s), '
+              f'damping = {estimate.zeta_for_shaping:.4f}')
+    return 0 if estimate.trusted else 1
+
+
+def _from_bag(args, quantum):
+    with reading_bags([args.bag]), open_bag(args.bag) as bag:
+        topic = bag.topics['joint_states']
+        states = bag.series(topic)
+        moves = bag.moves()
+        integrity = bag.integrity.describe()
+    names = list(states.names)
+    if 'swing' not in names or 'link' not in names:
+        raise ValueError(f'{args.bag}: {topic} has joints {names}, '
+                         "needs 'link' and 'swing'")
+    t = states.stamp if np.all(np.diff(states.stamp) > 0) else states.t
+    swing = states.position[:, names.index('swing')]
+    link = states.position[:, names.index('link')]
+    info = {'bag': str(args.bag), 'integrity': integrity}
+    if moves:
+        if args.move is None:
+            move = moves[-1]
+        else:
+            chosen = [m for m in moves if m.move_id == args.move]
+            if not chosen:
+                raise ValueError(f'{args.bag}: no move {args.move}; moves: '
+                                 f'{", ".join(str(m.move_id) for m in moves)}')
+            move = chosen[0]
+        t_from = move.start_time + float(move.info.get('duration', 0.0)) + args.settle
+        t_to = move.end_time
+        info.update(move_id=move.move_id, method=move.info.get('method'),
+                    planned_omega_n=move.info.get('omega_n'))
+    else:
+        if args.move is not None:
+            raise ValueError(f'{args.bag}: no move descriptions of the shaper, cannot pick move '
+                             f'{args.move}')
+        t_from = free_swing_start(t, link, settle=args.settle)
+        t_to = t[-1]
+        info['window'] = 'after the link stopped (no move descriptions in the bag)'
+    if args.record is not None:
+        t_to = min(t_to, t_from + args.record)
+    info['estimate'] = estimate_swing(t, swing, t_from, t_to, quantum=quantum)
+    return info
+
+
+def _simulate(args, quantum):
+    nominal = RigParams.default() if args.rig is None else RigParams.from_yaml(args.rig)
+    rig = nominal if args.true_period is None else nominal.with_pendulum(
+        period_s=args.true_period)
+    guess = nominal.pendulum.period_s if args.guess_period is None else args.guess_period
+    if not guess > 0:
+        raise ValueError(f'--guess-period must be > 0 s, got {guess}')
+    record = 3.0 if args.record is None else args.record
+    plan = plan_identification_move(2 * math.pi / guess, rig.cylinder.start_position_m,
+                                    axis_limits(rig).for_move(1.0), args.amplitude_deg)
+    sim = simulate_closed_loop(plan, rig, ControllerGains.for_rig(rig), seed=args.seed,
+                               settle_s=args.settle + record + 0.05)
+    t_from = sim.move_start + plan.duration + args.settle
+    estimate = estimate_swing(sim.t, sim.theta_measured, t_from, t_from + record,
+                              quantum=rig.swing_pot.resolution if quantum is None else quantum)
+    true = rig.pendulum.omega_n
+    return {'simulated_true_omega_n': true, 'guess_period': guess,
+            'identification_move': f'{plan.method} {plan.distance:+.4f} m in '
+                                   f'{plan.duration:.3f} s from {plan.start:g} m',
+            'omega_n_error_percent': 100 * (estimate.omega_n / true - 1),
+            'estimate': estimate}

@@ -1,0 +1,503 @@
+# Copyright 2026 swingfree_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Start the ROS graph as separate processes and stop them by PID (no rclpy import).
+
+The bring-up command, the demo, the end-to-end tests and the benchmarks all
+start nodes through this module, so they run the same way everywhere: one
+``python -m swingfree_ros.ros.nodes.<node> --ros-args --params-file ...`` process
+per node, the loopback ROS environment of ros_env, one log file per node, the
+rig's namespace given to every node (``-r __ns:=...``).
+Only processes started here are ever signalled, and only by their PID.
+
+A command that owns node processes runs inside :func:`unwind_on_signals`: SIGINT,
+SIGTERM and SIGHUP then raise :class:`Interrupted`, so every ``with ProcessGroup``
+block unwinds and stops its children instead of the process dying with them running.
+"""
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from swingfree_ros.foundation import graph
+from swingfree_ros.foundation.paths import config_path, load_yaml
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node of the graph: its name (also the console script) and its module."""
+
+    name: str
+    module: str
+
+
+# The standard graph; other components append to it (e.g. recorder_node).
+GRAPH_NODES = [
+    NodeSpec('axis_sim_node', 'swingfree_ros.ros.nodes.axis_sim_node'),
+    NodeSpec('controller_node', 'swingfree_ros.ros.nodes.controller_node'),
+    NodeSpec('shaper_node', 'swingfree_ros.ros.nodes.shaper_node'),
+    NodeSpec('recorder_node', 'swingfree_ros.ros.nodes.recorder_node'),
+]
+
+
+#: servo_container composes these nodes into one process (nodes/servo_container.py)
+SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.ros.nodes.servo_container')
+COMPOSED_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
+
+
+def default_params_file() -> Path:
+    return config_path('swingfree.yaml')
+
+
+#: parameters every rclpy node has besides its own (not in the schema tables).
+_RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+_ROS_TYPES = {float: 'a double', int: 'an integer', bool: 'true or false', str: 'a string',
+              list: 'a list of strings'}
+
+
+def check_params_file(path) -> Path:
+    """``path`` if it is a valid ROS parameter file for the graph, else ValueError (one line).
+
+    Checks what every node would otherwise fail on at start-up, each in its own log:
+    the file exists, parses as YAML, and every section is a mapping that ends in a
+    ``ros__parameters`` mapping (``node:`` or ``namespace: node:``, ``/**`` included);
+    and, for the graph's nodes (swingfree_ros.ros.nodes.parameters), that every value has
+    the parameter's ROS type and lies in its range and that no name is unknown.  rcl
+    merges several files silently: a value of another type in a later file is dropped
+    without a word, which this check is there to catch.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f'{path}: ' + ('not a file' if path.exists() else 'no such file'))
+    data = load_yaml(path)
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f'{path}: not a ROS parameter file: expected a mapping of node '
+                         f'names to {{ros__parameters: {{...}}}}, got {type(data).__name__}')
+
+    def check(section, where):
+        if not isinstance(section, dict) or not section:
+            raise ValueError(f'{path}: {where} must be a mapping with ros__parameters, got '
+                             f'{section!r:.60}')
+        if 'ros__parameters' in section:
+            if not isinstance(section['ros__parameters'], dict):
+                raise ValueError(f'{path}: {where}.ros__parameters must be a mapping of '
+                                 f'parameter names to values')
+            _check_values(path, where, section['ros__parameters'])
+            return
+        for name, inner in section.items():
+            check(inner, f'{where}.{name}')
+    for name, section in data.items():
+        check(section, str(name))
+    return path
+
+
+def _check_values(path, where, values):
+    """The values of one node section against the node's schema table, if it is ours."""
+    from swingfree_ros.ros.nodes.parameters import NODE_TABLES
+    node = where.rsplit('.', 1)[-1].rsplit('/', 1)[-1]
+    tables = list(NODE_TABLES.values()) if node == '**' else \
+        [NODE_TABLES[node]] if node in NODE_TABLES else []
+    for name, value in values.items():
+        owners = [table for table in tables if name in table]
+        if not owners:
+            if tables and node != '**' and name not in _RCLPY_PARAMETERS:
+                raise ValueError(f'{path}: {where}: unknown parameter {name!r} (see '
+                                 '`swingfree params`)')
+            continue
+        param = owners[0][name]
+        expected = param.type
+        ok = isinstance(value, expected) and not (expected is int and isinstance(value, bool))
+        if expected is list:
+            ok = isinstance(value, list)
+        if not ok:
+            hint = ' (write 1.0, not 1)' if expected is float and isinstance(value, int) else ''
+            raise ValueError(f'{path}: {where}.{name} must be {_ROS_TYPES[expected]}{hint}, '
+                             f'got {value!r:.60}')
+        try:
+            param.check(value)
+        except ValueError as error:
+            raise ValueError(f'{path}: {where}: {error}') from None
+
+
+#: The signals that stop a command owning node processes (demo, bringup).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: A node that ignored the stop signals gets this before SIGKILL: every node writes every
+#: thread's Python stack to its log on it (faulthandler), and the dump is given this long.
+STACK_DUMP_SIGNAL = signal.SIGUSR1
+STACK_DUMP_WAIT_S = 1.0
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop signal turned into an exception by :func:`unwind_on_signals`.
+
+    A KeyboardInterrupt, so ``except Exception`` does not swallow it; ``exit_status`` is
+    the shell's 128 + signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
+    """
+
+    def __init__(self, signum):
+        self.signum = int(signum)
+        super().__init__(signal.Signals(self.signum).name)
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + self.signum
+
+
+class _SignalState:
+    """What :func:`unwind_on_signals` has seen: its handler raises only once, and not inside
+    a :func:`_uninterrupted` section (starting or stopping children), where the signal is
+    held until the section ends."""
+
+    active = False
+    raised = False
+    pending = None
+    depth = 0
+
+
+def _on_stop_signal(signum, frame):
+    state = _SignalState
+    if state.raised:
+        return                      # already unwinding: the stop in progress must finish
+    if state.depth:
+        state.pending = state.pending or signum
+        return
+    state.raised = True
+    raise Interrupted(signum)
+
+
+@contextmanager
+def unwind_on_signals(signals=STOP_SIGNALS):
+    """Within this block, the first of ``signals`` raises :class:`Interrupted` in the main
+    thread; later ones are ignored until the block is left, so the unwinding ``with
+    ProcessGroup`` blocks always finish stopping their children (by PID).  A no-op
+    outside the main thread (signals are delivered only there)."""
+    if threading.current_thread() is not threading.main_thread() or _SignalState.active:
+        yield
+        return
+    state = _SignalState
+    state.active, state.raised, state.pending, state.depth = True, False, None, 0
+    previous = {signum: signal.signal(signum, _on_stop_signal) for signum in signals}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+        state.active = False
+
+
+@contextmanager
+def _uninterrupted():
+    """Hold a stop signal while children are started or stopped (a child spawned but not
+    yet listed would be missed by the stop); raise it when the outermost section ends."""
+    state = _SignalState
+    state.depth += 1
+    try:
+        yield
+    finally:
+        state.depth -= 1
+        if not state.depth and state.pending is not None and not state.raised:
+            signum, state.pending = state.pending, None
+            state.raised = True
+            raise Interrupted(signum)
+
+
+def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
+    """argv of one node process with the given parameter files (later files win), in
+    ``namespace`` (ValueError for a name ROS would refuse)."""
+    argv = [python or sys.executable, '-m', spec.module, '--ros-args']
+    for path in params_files:
+        argv += ['--params-file', str(path)]
+    namespace = graph.normalize_namespace(namespace)
+    if namespace != '/':
+        argv += ['-r', f'__ns:={namespace}']
+    return argv
+
+
+def write_overrides(path, node_name: str, overrides: dict) -> Path:
+    """A parameter file with ``overrides`` for one node.
+
+    ``-p name:=value`` would not do: rcl stores it under the ``/**`` wildcard, and a
+    node-specific entry in the main parameter file beats the wildcard.  A second
+    file with a node-specific section, given after the first, does win; it is keyed
+    for the node under any namespace (graph.parameter_section).
+    """
+    path = Path(path)
+    path.write_text(yaml.safe_dump({graph.parameter_section(node_name):
+                                    {'ros__parameters': dict(overrides)}}))
+    return path
+
+
+def _catches(pid, signum) -> bool:
+    """Whether process ``pid`` has a handler for ``signum`` (Linux: SigCgt of its status)."""
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return False
+    caught = next((line.split()[1] for line in status.splitlines()
+                   if line.startswith('SigCgt:')), '0')
+    return bool(int(caught, 16) >> (signum - 1) & 1)
+
+
+def _dump_stacks(child):
+    """STACK_DUMP_SIGNAL to a child that handles it (every node does); any other child
+    it would kill, and the SIGKILL that follows is the one to report."""
+    if not _catches(child.pid, STACK_DUMP_SIGNAL):
+        return
+    try:
+        os.kill(child.pid, STACK_DUMP_SIGNAL)
+        child.process.wait(timeout=STACK_DUMP_WAIT_S)     # the dump is written meanwhile
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        pass
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list
+    log_path: Path
+    process: subprocess.Popen = field(repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def returncode(self):
+        # Popen.poll takes a lock: a stop signal raised inside it would leave that lock
+        # held and the later wait() blocked for ever, so the signal waits until it returns
+        with _uninterrupted():
+            return self.process.poll()
+
+
+class ProcessGroup:
+    """Children started with one environment, each logging to ``log_dir/<name>.log``.
+
+    Children get their own session, so a terminal's Ctrl-C reaches only the
+    parent, which forwards it (``stop``).  Use as a context manager so the
+    children are always stopped.
+
+    ``rt_priority``: the SCHED_FIFO priority every node started here gets (its
+    ``rt_priority`` parameter; 0 = normal scheduling); None leaves each node its own
+    (the parameter file's, by default 50 for the servo nodes where permitted).  The
+    kernel's RT throttling still leaves 5 % of each CPU to everything else.
+    """
+
+    def __init__(self, env: dict, log_dir, rt_priority: int = None):
+        if rt_priority is not None and (not isinstance(rt_priority, int)
+                                        or not 0 <= rt_priority <= 99):
+            raise ValueError(f'rt_priority must be an integer in 0..99, got {rt_priority!r}')
+        self.rt_priority = rt_priority
+        self.env = dict(env)
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.children = []
+
+    def start(self, name: str, argv: list, env: dict = None) -> Child:
+        """Start ``argv`` as child ``name``, with the group's environment or ``env``."""
+        if any(child.name == name for child in self.children):
+            raise ValueError(f'a process named {name!r} is already in this group')
+        log_path = self.log_dir / f'{name}.log'
+        with _uninterrupted(), open(log_path, 'ab') as log:
+            process = subprocess.Popen(argv, env=self.env if env is None else env,
+                                       stdout=log, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, start_new_session=True)
+            child = Child(name, list(argv), log_path, process)
+            self.children.append(child)
+        return child
+
+    def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None,
+                   namespace='/') -> Child:
+        """Start a node process in ``namespace``; ``overrides`` {param: value} beat
+        ``params_file``.
+
+        Both files are checked first (check_params_file): rcl would drop an override of
+        another type without a word.
+        """
+        name = name or spec.name
+        files = [check_params_file(params_file)] if params_file is not None else []
+        files += self._override_files(name, {spec.name: overrides or {}})
+        return self.start(name, node_command(spec, files, namespace=namespace))
+
+    def start_container(self, spec: NodeSpec, overrides: dict, params_file=None,
+                        namespace='/') -> Child:
+        """Start a process that composes several nodes (servo_container); ``overrides``
+        {node name: {param: value}} names every node it runs, each section its own."""
+        files = [check_params_file(params_file)] if params_file is not None else []
+        files += self._override_files(spec.name, overrides)
+        return self.start(spec.name, node_command(spec, files, namespace=namespace))
+
+    def _override_files(self, name, overrides):
+        """One checked override file per node (the group's rt_priority included)."""
+        files = []
+        for node, values in overrides.items():
+            if self.rt_priority is not None:
+                values = {'rt_priority': self.rt_priority, **values}
+            if values:
+                stem = name if node == name else f'{name}.{node}'
+                files.append(check_params_file(write_overrides(
+                    self.log_dir / f'{stem}.overrides.yaml', node, values)))
+        return files
+
+    def child(self, name: str) -> Child:
+        for child in self.children:
+            if child.name == name:
+                return child
+        raise KeyError(name)
+
+    def log_text(self, name: str) -> str:
+        """What a child has written so far (for error messages and tests)."""
+        return self.child(name).log_path.read_text(errors='replace')
+
+    def exited(self) -> list:
+        """Children that have already ended, as (name, return code)."""
+        return [(c.name, c.returncode()) for c in self.children if c.returncode() is not None]
+
+    def stop_child(self, child: Child, timeout_s: float = 5.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL, each after ``timeout_s``; returns the exit code.
+
+        Before the SIGKILL a child still running that handles STACK_DUMP_SIGNAL (every
+        node) gets it and writes every thread's Python stack to its log (a hang shows
+        where it hangs).  A stop signal arriving meanwhile is held until the child is
+        stopped."""
+        with _uninterrupted():
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                if child.process.poll() is not None:
+                    break
+                if sig == signal.SIGKILL:
+                    _dump_stacks(child)
+                try:
+                    os.kill(child.pid, sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    child.process.wait(timeout=timeout_s)
+                except subprocess.TimeoutExpired:
+                    continue
+            return child.process.wait()
+
+    def stop(self, timeout_s: float = 5.0) -> dict:
+        """Stop every child (all signalled at once, in reverse start order); {name: exit code}.
+
+        A stop signal arriving meanwhile is held until every child is stopped."""
+        with _uninterrupted():
+            return self._stop(timeout_s)
+
+    def _stop(self, timeout_s):
+        running = [c for c in reversed(self.children) if c.process.poll() is None]
+        for child in running:
+            try:
+                os.kill(child.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout_s
+        for child in running:
+            try:
+                child.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        return {c.name: self.stop_child(c, timeout_s) for c in self.children}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
+
+def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=None,
+                namespace='/', composed=False) -> list:
+    """Start the graph's nodes (default GRAPH_NODES) with one parameter file, all in the
+    rig's ``namespace`` (one rig per group: the children are named after their nodes).
+
+    ``overrides``: {param: value} for every node that has the parameter (e.g.
+    servo_rate_hz: the servo nodes, not the recorder) or {node name: {param: value}} for
+    one node; both may be mixed.  ``composed``: the servo nodes (COMPOSED_NODES, those
+    of ``nodes``) run in one servo_container process, the child named after it.
+    """
+    from swingfree_ros.ros.nodes.parameters import NODE_TABLES
+    params_file = check_params_file(default_params_file() if params_file is None
+                                    else params_file)
+    overrides = dict(overrides or {})
+    nodes = list(GRAPH_NODES if nodes is None else nodes)
+    node_names = {spec.name for spec in nodes}
+    shared = {k: v for k, v in overrides.items() if not isinstance(v, dict)}
+    unknown = {k for k, v in overrides.items() if isinstance(v, dict)} - node_names
+    if unknown:
+        raise ValueError(f'overrides for unknown node(s) {sorted(unknown)}; '
+                         f'nodes are {sorted(node_names)}')
+    names = {spec.name: set(NODE_TABLES[spec.name].names) for spec in nodes
+             if spec.name in NODE_TABLES}
+    nowhere = {k for k in shared if not any(k in n for n in names.values())}
+    if nowhere:
+        raise ValueError(f'no node of the graph has the parameter(s) {sorted(nowhere)}')
+
+    def values(spec):
+        own = names.get(spec.name)
+        return {**{k: v for k, v in shared.items() if own is None or k in own},
+                **overrides.get(spec.name, {})}
+    composed = [spec for spec in nodes if spec.name in COMPOSED_NODES] if composed else []
+    if composed and len(composed) < len(COMPOSED_NODES):
+        raise ValueError(f'the servo container runs {", ".join(COMPOSED_NODES)} together: '
+                         f'start all three composed, or none')
+    children = []
+    if composed:
+        children.append(group.start_container(
+            SERVO_CONTAINER, {spec.name: values(spec) for spec in composed}, params_file,
+            namespace=namespace))
+    for spec in nodes:
+        if spec not in composed:
+            children.append(group.start_node(spec, params_file, values(spec),
+                                             namespace=namespace))
+    return children
+
+
+def rt_priority_if_permitted(priority: int) -> int:
+    """``priority`` if processes started from here may run under SCHED_FIFO, else 0.
+
+    Probed on a short-lived child, as ProcessGroup sets it on its children.
+    """
+    if not priority:
+        return 0
+    child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(1)'])
+    try:
+        os.sched_setscheduler(child.pid, os.SCHED_FIFO, os.sched_param(priority))
+        return priority
+    except (PermissionError, OSError):
+        return 0
+    finally:
+        child.kill()
+        child.wait()
+
+
+def describe_exit(code: int) -> str:
+    """'0', '2' or 'signal SIGKILL' for a Popen return code."""
+    if code is not None and code < 0:
+        return f'signal {signal.Signals(-code).name}'
+    return str(code)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process from /proc/<pid>/stat (Linux)."""
+    with open(f'/proc/{pid}/stat') as handle:
+        fields = handle.read().rsplit(')', 1)[1].split()
+    # Fields after the command: state is index 0, utime 11, stime 12 (proc(5) 14 and 15).
+    ticks = int(fields[11]) + int(fields[12])
+    return ticks / os.sysconf('SC_CLK_TCK')
