@@ -60,8 +60,9 @@ def test_domain_ids_are_private_and_validated():
 
 def test_domain_reserved_by_another_process_is_skipped(tmp_path):
     holder = subprocess.Popen(
-        [sys.executable, '-c', 'from swingfree_ros import ros_env; import sys, time; '
-         'print(ros_env.allocate_domain_id(seed=60), flush=True); time.sleep(30)'],
+        [sys.executable, '-c', 'from swingfree_ros.ros import environment as ros_env; '
+         'import sys, time; print(ros_env.allocate_domain_id(seed=60), flush=True); '
+         'time.sleep(30)'],
         stdout=subprocess.PIPE, text=True)
     try:
         held = int(holder.stdout.readline())

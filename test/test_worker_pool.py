@@ -117,7 +117,7 @@ def test_the_workers_keep_the_default_time_slice_of_an_owner_with_a_short_one():
     owner = subprocess.run(
         [sys.executable, '-c',
          'import time\n'
-         'from swingfree_ros import scheduling\n'
+         'from swingfree_ros.foundation import scheduling\n'
          'from swingfree_ros.servo.worker_pool import WorkerPool\n'
          'default = scheduling.fair_slice_ns()\n'
          'print(default, scheduling.set_fair_slice_of_process(100_000))\n'

@@ -21,17 +21,15 @@ per node, the loopback ROS environment of ros_env, one log file per node, the
 rig's namespace given to every node (``-r __ns:=...``).
 Only processes started here are ever signalled, and only by their PID.
 
-A command that owns node processes runs inside :func:`unwind_on_signals`: SIGINT,
-SIGTERM and SIGHUP then raise :class:`Interrupted`, so every ``with ProcessGroup``
-block unwinds and stops its children instead of the process dying with them running.
+A command that owns node processes runs inside
+:func:`~swingfree_ros.foundation.signals.unwind_on_signals`, so every ``with ProcessGroup``
+block unwinds and stops its children on a stop signal.
 """
 import os
 import signal
 import subprocess
 import sys
-import threading
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +37,8 @@ import yaml
 
 from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.paths import config_path, load_yaml
+from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL, STACK_DUMP_WAIT_S, \
+    uninterrupted
 
 
 @dataclass(frozen=True)
@@ -137,88 +137,6 @@ def _check_values(path, where, values):
             raise ValueError(f'{path}: {where}: {error}') from None
 
 
-#: The signals that stop a command owning node processes (demo, bringup).
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-#: A node that ignored the stop signals gets this before SIGKILL: every node writes every
-#: thread's Python stack to its log on it (faulthandler), and the dump is given this long.
-STACK_DUMP_SIGNAL = signal.SIGUSR1
-STACK_DUMP_WAIT_S = 1.0
-
-
-class Interrupted(KeyboardInterrupt):
-    """A stop signal turned into an exception by :func:`unwind_on_signals`.
-
-    A KeyboardInterrupt, so ``except Exception`` does not swallow it; ``exit_status`` is
-    the shell's 128 + signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
-    """
-
-    def __init__(self, signum):
-        self.signum = int(signum)
-        super().__init__(signal.Signals(self.signum).name)
-
-    @property
-    def exit_status(self) -> int:
-        return 128 + self.signum
-
-
-class _SignalState:
-    """What :func:`unwind_on_signals` has seen: its handler raises only once, and not inside
-    a :func:`_uninterrupted` section (starting or stopping children), where the signal is
-    held until the section ends."""
-
-    active = False
-    raised = False
-    pending = None
-    depth = 0
-
-
-def _on_stop_signal(signum, frame):
-    state = _SignalState
-    if state.raised:
-        return                      # already unwinding: the stop in progress must finish
-    if state.depth:
-        state.pending = state.pending or signum
-        return
-    state.raised = True
-    raise Interrupted(signum)
-
-
-@contextmanager
-def unwind_on_signals(signals=STOP_SIGNALS):
-    """Within this block, the first of ``signals`` raises :class:`Interrupted` in the main
-    thread; later ones are ignored until the block is left, so the unwinding ``with
-    ProcessGroup`` blocks always finish stopping their children (by PID).  A no-op
-    outside the main thread (signals are delivered only there)."""
-    if threading.current_thread() is not threading.main_thread() or _SignalState.active:
-        yield
-        return
-    state = _SignalState
-    state.active, state.raised, state.pending, state.depth = True, False, None, 0
-    previous = {signum: signal.signal(signum, _on_stop_signal) for signum in signals}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
-        state.active = False
-
-
-@contextmanager
-def _uninterrupted():
-    """Hold a stop signal while children are started or stopped (a child spawned but not
-    yet listed would be missed by the stop); raise it when the outermost section ends."""
-    state = _SignalState
-    state.depth += 1
-    try:
-        yield
-    finally:
-        state.depth -= 1
-        if not state.depth and state.pending is not None and not state.raised:
-            signum, state.pending = state.pending, None
-            state.raised = True
-            raise Interrupted(signum)
-
-
 def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
     """argv of one node process with the given parameter files (later files win), in
     ``namespace`` (ValueError for a name ROS would refuse)."""
@@ -282,7 +200,7 @@ class Child:
     def returncode(self):
         # Popen.poll takes a lock: a stop signal raised inside it would leave that lock
         # held and the later wait() blocked for ever, so the signal waits until it returns
-        with _uninterrupted():
+        with uninterrupted():
             return self.process.poll()
 
 
@@ -314,7 +232,7 @@ class ProcessGroup:
         if any(child.name == name for child in self.children):
             raise ValueError(f'a process named {name!r} is already in this group')
         log_path = self.log_dir / f'{name}.log'
-        with _uninterrupted(), open(log_path, 'ab') as log:
+        with uninterrupted(), open(log_path, 'ab') as log:
             process = subprocess.Popen(argv, env=self.env if env is None else env,
                                        stdout=log, stderr=subprocess.STDOUT,
                                        stdin=subprocess.DEVNULL, start_new_session=True)
@@ -376,7 +294,7 @@ class ProcessGroup:
         node) gets it and writes every thread's Python stack to its log (a hang shows
         where it hangs).  A stop signal arriving meanwhile is held until the child is
         stopped."""
-        with _uninterrupted():
+        with uninterrupted():
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
                 if child.process.poll() is not None:
                     break
@@ -396,7 +314,7 @@ class ProcessGroup:
         """Stop every child (all signalled at once, in reverse start order); {name: exit code}.
 
         A stop signal arriving meanwhile is held until every child is stopped."""
-        with _uninterrupted():
+        with uninterrupted():
             return self._stop(timeout_s)
 
     def _stop(self, timeout_s):

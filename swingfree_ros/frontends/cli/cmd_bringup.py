@@ -32,8 +32,9 @@ from swingfree_ros.foundation import graph
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.nodes.parameters import SERVO_PRIORITY
+from swingfree_ros.foundation.signals import Interrupted
 from swingfree_ros.ros.process_group import check_params_file, default_params_file, \
-    describe_exit, GRAPH_NODES, Interrupted, ProcessGroup, rt_priority_if_permitted, start_graph
+    describe_exit, GRAPH_NODES, ProcessGroup, rt_priority_if_permitted, start_graph
 
 
 # Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.
@@ -116,7 +117,7 @@ def _run(args):
     overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
 
     # the `swingfree` entry point turns SIGINT, SIGTERM and SIGHUP into Interrupted
-    # (process_group.unwind_on_signals): here that is the normal way to stop
+    # (foundation.signals.unwind_on_signals): here that is the normal way to stop
     failed, stopped_by = None, None
     try:
         group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)

@@ -28,7 +28,7 @@ import sys
 
 import swingfree_ros.frontends.cli as cli_package
 from swingfree_ros.frontends.cli.common import CliError, one_line
-from swingfree_ros.ros.process_group import Interrupted, unwind_on_signals
+from swingfree_ros.foundation.signals import Interrupted, unwind_on_signals
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -41,7 +41,7 @@ from rclpy.task import Future
 
 from swingfree_ros.foundation import graph, scheduling
 from swingfree_ros.foundation.params import ParameterError
-from swingfree_ros.ros.process_group import STACK_DUMP_SIGNAL
+from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL, STOP_SIGNALS
 from swingfree_ros.foundation.timing import LoopStats
 
 
@@ -67,8 +67,6 @@ ERROR = DiagnosticStatus.ERROR
 #: No QoS-event handlers on polled subscriptions (waitables nobody needs).
 NO_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 
-#: Signals that stop a node cleanly (SIGHUP: the terminal it ran in went away).
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: EventsExecutor.spin() without a timeout never dispatches in rclpy 7.1 (measured); the
 #: spin loop therefore waits in long finite slices.
 _SPIN_SLICE_S = 3600.0
