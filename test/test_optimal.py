@@ -20,9 +20,9 @@ from swingfree_ros.estimation.analysis import residual, residual_vs_ratio
 from swingfree_ros.estimation.method_comparison import candidates
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.rig.hydraulics import full_spool_speeds
-from swingfree_ros.shaping import Limits, METHODS, MoveRejected, MoveSpec, plan_move
+from swingfree_ros.shaping import Limits, METHODS, MoveRejected, MoveSpec, Plan, plan_move
 from swingfree_ros.shaping.time_optimal import (
-    optimal_plan, parse_fraction, rigid_time, Robustness, shaped_rigid_time, time_optimal)
+    optimal_parts, parse_fraction, rigid_time, Robustness, shaped_rigid_time, time_optimal)
 
 W = 2 * np.pi / 1.4   # the paper's pendulum
 
@@ -81,10 +81,10 @@ def test_zvd_requirement_flattens_the_residual_at_the_design_frequency():
 def test_band_requirement_holds_over_the_whole_band():
     limits = Limits(max_velocity=0.5, max_acceleration=2.0)
     spec = MoveSpec('fastest', duration=0.0, distance=0.3, omega_n=W)
-    plan = optimal_plan(spec, limits, Robustness.parse('band:10%', tolerance=0.05))
+    plan = Plan(spec, optimal_parts(spec, limits, Robustness.parse('band:10%', tolerance=0.05)))
     ratios = np.linspace(0.9, 1.1, 401)
     assert np.max(residual_vs_ratio(plan, ratios)) <= 0.05
-    zvd = optimal_plan(spec, limits, 'zvd')
+    zvd = Plan(spec, optimal_parts(spec, limits, 'zvd'))
     assert plan.duration < zvd.duration
     assert not limits.violations(plan)
 
@@ -102,7 +102,7 @@ def test_fastest_is_registered_and_plans_only_within_explicit_limits():
     assert rig_limits.violations(plan) == []
     assert plan.peak_velocity == pytest.approx(rig_limits.max_velocity, rel=1e-3)
     with pytest.raises(MoveRejected, match='max_velocity'):
-        optimal_plan(spec, Limits(max_acceleration=2.0))
+        optimal_parts(spec, Limits(max_acceleration=2.0))
     with pytest.raises(MoveRejected, match='smoothing'):
         plan_move(spec.replace(smoothing=0.1), Limits(max_velocity=0.5, max_acceleration=2.0))
     with pytest.raises(ValueError, match='duration must be > 0'):

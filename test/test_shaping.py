@@ -13,6 +13,7 @@
 # limitations under the License.
 
 """Shaping library: profiles, shapers, moves and limits against independent computations."""
+import dataclasses
 import math
 
 import numpy as np
@@ -95,7 +96,7 @@ def test_shaper_amplitudes_positive_sum_to_one(name, zeta):
     assert np.all(amps > 0) and times[0] == 0.0 and np.all(np.diff(times) > 0)
 
 
-@pytest.mark.parametrize('name', sorted(n for n, s in SHAPERS.items() if s[2]))
+@pytest.mark.parametrize('name', sorted(n for n, s in SHAPERS.items() if s.exact))
 @pytest.mark.parametrize('zeta', [0.0, 0.02, 0.1, 0.2])
 def test_exact_shapers_zero_residual_at_design(name, zeta):
     amps, times = shaper(name, 4.5, zeta)
@@ -149,6 +150,29 @@ def test_damped_ei_unreachable_damping_is_refused_clearly():
 def test_shaper_bad_input(args):
     with pytest.raises(ValueError, match='natural frequency|damping'):
         shaper('zv', *args)
+
+
+def test_shaper_records_name_their_tolerance_and_exactness():
+    assert all(entry.name == name for name, entry in SHAPERS.items())
+    assert [n for n, e in SHAPERS.items() if e.takes_tolerance] == ['ei', 'ei2', 'ei3']
+    assert [n for n, e in SHAPERS.items() if not e.exact] == ['ei', 'ei3']
+    assert all(e.damping_range == (0.0, 1.0) for e in SHAPERS.values())
+    amps, times = SHAPERS['ei'].impulses(4.5, 0.05, tolerance=0.1)
+    assert np.array_equal(amps, shaper('ei', 4.5, 0.05, 0.1)[0])
+    assert analysis.impulse_residual(amps, times, 4.5, 0.05) == pytest.approx(0.1, abs=1e-9)
+
+
+def test_a_shaper_is_checked_against_its_own_ranges():
+    with pytest.raises(ValueError, match=r'^EI tolerance must be in \(0, 0\.5\), got 0\.5$'):
+        shaper('ei2', 4.5, 0.0, 0.5)
+    assert shaper('zv', 4.5, 0.0, 0.5)[0].size == 2        # a ZV shaper takes no tolerance
+    narrow = dataclasses.replace(SHAPERS['zvd'], damping_range=(0.0, 0.2))
+    assert narrow.impulses(4.5, 0.19)[0].size == 3
+    with pytest.raises(ValueError, match=r'^damping ratio must be in \[0, 0\.2\), got 0\.3$'):
+        narrow.impulses(4.5, 0.3)
+    strict = dataclasses.replace(SHAPERS['ei'], tolerance_range=(0.01, 0.1))
+    with pytest.raises(ValueError, match=r'^EI tolerance must be in \(0\.01, 0\.1\), got 0\.2'):
+        strict.impulses(4.5, 0.0, 0.2)
 
 
 # ---------------------------------------------------------------- the paper's numbers

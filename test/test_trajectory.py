@@ -111,13 +111,13 @@ def _leftover(trajectory, omega, zeta):
 def test_shaped_residual_vanishes_at_the_design_frequency(zeta):
     unshaped = plan('cycloid', damping=zeta)
     assert unshaped.residual() > 0.05
-    for name, (_, _, exact, _) in SHAPERS.items():
+    for name, entry in SHAPERS.items():
         if name.startswith('ei') and zeta:
             continue            # the damped EI solves are covered by the shaper tests
         shaped = plan(name, damping=zeta)
         assert shaped.duration == pytest.approx(
             REVERSAL[-1][0] + shaped.impulses[0][-1])
-        if exact:
+        if entry.exact:
             assert shaped.residual() <= 1e-6, name
     # the transform-based residual agrees with a direct integration of the swing
     for trajectory in (unshaped, plan('zv', damping=zeta)):

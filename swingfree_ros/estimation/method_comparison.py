@@ -32,10 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from swingfree_ros.estimation.analysis import impulse_residual, residual_vs_ratio
-from swingfree_ros.shaping import Limits, MoveSpec, plan_move, shaper
-from swingfree_ros.shaping.methods import require_speed_limits
+from swingfree_ros.shaping import Limits, MoveSpec, Plan, plan_move, shaper
+from swingfree_ros.shaping.parts import require_speed_limits
 from swingfree_ros.shaping.time_optimal import (
-    damped_frequency, GRID, optimal_plan, rigid_time, Robustness, shaped_rigid_time)
+    damped_frequency, GRID, optimal_parts, rigid_time, Robustness, shaped_rigid_time)
 
 
 #: ratios ω'/ωn of the comparison tables (docs/beyond.md, ``swingfree fastest``).
@@ -166,12 +166,12 @@ def candidates(distance, omega_n, zeta, limits, robustness='zv', grid=GRID):
             rows.append(_from_plan('cycloid k periods', plan, limits, f'k = {periods}'))
             break
     spec = MoveSpec('fastest', duration=0.0, **base)
-    optimum = optimal_plan(spec, limits, robustness, grid)
+    optimum = Plan(spec, optimal_parts(spec, limits, robustness, grid))
     label = 'fastest (LP)' if robustness.kind == 'zv' else f'fastest (LP, {robustness.label()})'
     rows.append(_from_plan(label, optimum, limits,
                            f'grid step {optimum.info["lp_grid_step"]:.4g} s'))
     if robustness.kind == 'zv':
-        zvd_plan = optimal_plan(spec, limits, Robustness('zvd'), grid)
+        zvd_plan = Plan(spec, optimal_parts(spec, limits, Robustness('zvd'), grid))
         rows.append(_from_plan('fastest_zvd (LP)', zvd_plan, limits,
                                'zero residual and slope'))
     return tr, optimum.duration, rows

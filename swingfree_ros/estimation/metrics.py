@@ -36,7 +36,10 @@ import numpy as np
 
 from swingfree_ros.foundation.physics import GRAVITY, swing_per_deflection
 from swingfree_ros.foundation.timing import GAP_PERIODS
+from swingfree_ros.foundation.validation import damping_ratio, positive_number
 
+#: what a swing frequency must be, for refusals.
+_FREQUENCY = 'a positive frequency in rad/s'
 #: samples of the coarse frequency search on each side of the expected ω (2.5 % apart
 #: at the default search: far finer than the width of the fit's minimum).
 _SEARCH_POINTS = 12
@@ -124,10 +127,8 @@ def swing_amplitude(t, theta, t_from, omega, zeta=0.0, search=0.3):
     theta = np.asarray(theta, dtype=float)
     if t.shape != theta.shape or t.ndim != 1:
         raise ValueError('t and theta must be 1-D arrays of the same length')
-    if not omega > 0.0 or not math.isfinite(omega):
-        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
-    if not 0.0 <= zeta < 1.0:
-        raise ValueError(f'zeta must be in [0, 1), got {zeta!r}')
+    omega = positive_number('omega', omega, _FREQUENCY)
+    zeta = damping_ratio(zeta, 'zeta')
     if not 0.0 <= search < 0.9:
         raise ValueError(f'search must be in [0, 0.9), got {search!r}')
     keep = t >= t_from
@@ -166,8 +167,7 @@ def state_amplitude(theta, theta_rate, omega):
     theta_rate = np.asarray(theta_rate, dtype=float)
     if theta.shape != theta_rate.shape:
         raise ValueError('theta and theta_rate must have the same shape')
-    if not omega > 0.0 or not math.isfinite(omega):
-        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
+    omega = positive_number('omega', omega, _FREQUENCY)
     return np.hypot(theta, theta_rate / omega)
 
 
@@ -186,8 +186,7 @@ def excited_swing(t, position, omega, g=GRAVITY):
     position = np.asarray(position, dtype=float)
     if t.shape != position.shape or t.ndim != 1 or t.size < 2:
         raise ValueError('t and position must be 1-D arrays of the same length (2 or more)')
-    if not omega > 0.0 or not math.isfinite(omega):
-        raise ValueError(f'omega must be a positive frequency in rad/s, got {omega!r}')
+    omega = positive_number('omega', omega, _FREQUENCY)
     moved = position - position[0]
     turn = np.exp(-1j * omega * (t - t[0]))
     transform = moved[-1] * turn[-1] + 1j * omega * np.trapezoid(moved * turn, t)
@@ -198,8 +197,7 @@ def residual_from_amplitude(amp_rad, distance, omega_n, g=GRAVITY):
     """Relative residual (1.0 = unshaped step) from a swing amplitude: θ = (ωn²/g)(xe − y)."""
     if distance == 0.0:
         raise ValueError('distance must be non-zero')
-    if not omega_n > 0.0:
-        raise ValueError(f'omega_n must be positive, got {omega_n!r}')
+    omega_n = positive_number('omega_n', omega_n, 'positive')
     return float(amp_rad) / (swing_per_deflection(omega_n, g) * abs(distance))
 
 

@@ -14,7 +14,11 @@
 
 """Impulse shapers as small pure functions ``(omega, zeta[, tolerance]) -> (amplitudes, times)``.
 
-Amplitudes are positive and sum to 1; times start at 0 (seconds).  Sources:
+Amplitudes are positive and sum to 1; times start at 0 (seconds).  ``SHAPERS`` lists one
+``Shaper`` record per shaper (its function, description, whether it is exact at the
+design frequency, the damping and tolerance ranges it is designed for); ``shaper(name,
+...)`` checks the inputs against those ranges and calls the function, which takes them
+as checked.  Sources:
 
 * ZV (the paper's two-impulse sequence, section 3.2; Singer & Seering 1990), ZVD and ZVDD
   (Singer & Seering 1990): ``A_k ~ binomial(n, k) K^k``, ``t_k = k pi / wd``,
@@ -32,29 +36,20 @@ Amplitudes are positive and sum to 1; times start at 0 (seconds).  Sources:
   zero residual at the notches between humps, one hump or notch at the design frequency)
   are solved numerically, starting from the undamped solution.
 """
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 from scipy.optimize import fsolve
 
+from swingfree_ros.foundation.validation import (
+    DAMPING_RANGE, TOLERANCE_RANGE, damping_ratio, ei_tolerance, positive_number)
 from swingfree_ros.shaping.residual import impulse_residual, impulse_transform, complex_frequency
-
-
-def _check(omega, zeta):
-    if not (np.isfinite(omega) and omega > 0.0):
-        raise ValueError(f'natural frequency must be a positive finite number, got {omega}')
-    if not (np.isfinite(zeta) and 0.0 <= zeta < 1.0):
-        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
-
-
-def _check_tolerance(tolerance):
-    if not (np.isfinite(tolerance) and 0.0 < tolerance < 0.5):
-        raise ValueError(f'EI tolerance must be in (0, 0.5), got {tolerance}')
 
 
 def _equally_spaced(omega, zeta, weights, phase_step):
     """Exact damped form of an undamped shaper with impulses ``phase_step`` apart."""
-    _check(omega, zeta)
     wd = omega * np.sqrt(1.0 - zeta * zeta)
     times = np.arange(len(weights)) * phase_step / wd
     amplitudes = np.asarray(weights, dtype=float) * np.exp(-zeta * omega * times)
@@ -182,8 +177,6 @@ class _NoSolution(Exception):
 
 
 def _ei_family(kind, omega, zeta, tolerance):
-    _check(omega, zeta)
-    _check_tolerance(tolerance)
     try:
         solution = _ei_solution(kind, float(zeta), float(tolerance))
     except _NoSolution as failure:
@@ -211,24 +204,55 @@ def ei3(omega, zeta=0.0, tolerance=0.05):
     return _ei_family('ei3', omega, zeta, tolerance)
 
 
-# name -> (function, one-line description, exact at the design frequency, uses tolerance)
-SHAPERS = {
-    'zv': (zv, 'ZV: two impulses, +0.5 period (the paper\'s sequence)', True, False),
-    'mzv': (mzv, 'MZV: three impulses 3/8 period apart, +0.75 period', True, False),
-    'zvd': (zvd, 'ZVD: three impulses, +1 period, robust to frequency error', True, False),
-    'zvdd': (zvdd, 'ZVDD: four impulses, +1.5 periods, more robust', True, False),
-    'ei': (ei, 'EI: three impulses, +1 period, residual <= tolerance over a wide band',
-           False, True),
-    'ei2': (ei2, '2-hump EI: four impulses, +1.5 periods, wider band', True, True),
-    'ei3': (ei3, '3-hump EI: five impulses, +2 periods, widest band', False, True),
-}
+@dataclass(frozen=True)
+class Shaper:
+    """One impulse shaper: how it is built, what it is, the inputs it is designed for.
+
+    ``build(omega, zeta[, tolerance]) -> (amplitudes, times)`` takes checked inputs;
+    :meth:`impulses` checks them against the shaper's ranges first.  ``exact``: zero
+    residual at the design frequency (the EI and 3-hump EI shapers leave the tolerance
+    there by design).  ``tolerance_range`` is None for a shaper without a tolerance.
+    """
+
+    name: str
+    build: Callable
+    description: str
+    exact: bool
+    damping_range: Tuple[float, float] = DAMPING_RANGE
+    tolerance_range: Optional[Tuple[float, float]] = None
+
+    @property
+    def takes_tolerance(self):
+        """Whether the shaper is designed for a residual tolerance (the EI family)."""
+        return self.tolerance_range is not None
+
+    def impulses(self, omega, zeta=0.0, tolerance=0.05):
+        """(amplitudes, times) for swing frequency ``omega`` (rad/s) and damping ``zeta``;
+        ``tolerance`` is used only by a shaper that takes one."""
+        omega = positive_number('natural frequency', omega)
+        zeta = damping_ratio(zeta, valid=self.damping_range)
+        if not self.takes_tolerance:
+            return self.build(omega, zeta)
+        return self.build(omega, zeta, ei_tolerance(tolerance, valid=self.tolerance_range))
+
+
+#: name -> Shaper, in the order the methods list them.
+SHAPERS = {entry.name: entry for entry in (
+    Shaper('zv', zv, 'ZV: two impulses, +0.5 period (the paper\'s sequence)', exact=True),
+    Shaper('mzv', mzv, 'MZV: three impulses 3/8 period apart, +0.75 period', exact=True),
+    Shaper('zvd', zvd, 'ZVD: three impulses, +1 period, robust to frequency error', exact=True),
+    Shaper('zvdd', zvdd, 'ZVDD: four impulses, +1.5 periods, more robust', exact=True),
+    Shaper('ei', ei, 'EI: three impulses, +1 period, residual <= tolerance over a wide band',
+           exact=False, tolerance_range=TOLERANCE_RANGE),
+    Shaper('ei2', ei2, '2-hump EI: four impulses, +1.5 periods, wider band', exact=True,
+           tolerance_range=TOLERANCE_RANGE),
+    Shaper('ei3', ei3, '3-hump EI: five impulses, +2 periods, widest band', exact=False,
+           tolerance_range=TOLERANCE_RANGE),
+)}
 
 
 def shaper(name, omega, zeta=0.0, tolerance=0.05):
-    """(amplitudes, times) of the named shaper."""
+    """(amplitudes, times) of the named shaper, its inputs checked (Shaper.impulses)."""
     if name not in SHAPERS:
         raise ValueError(f'unknown shaper {name!r}; choose one of {", ".join(SHAPERS)}')
-    function, _, _, uses_tolerance = SHAPERS[name]
-    if uses_tolerance:
-        return function(omega, zeta, tolerance)
-    return function(omega, zeta)
+    return SHAPERS[name].impulses(omega, zeta, tolerance)

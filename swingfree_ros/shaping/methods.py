@@ -15,10 +15,10 @@
 """The method registry: every way to plan a move, one entry each (``METHOD_TABLE``).
 
 A method turns a MoveSpec into ``PlanParts`` — pieces, each a scaled and delayed base
-profile — or refuses with ``MoveRejected``.  Everything that offers a choice of method
-(the CLI, recommend, the reports, the demo, the shaper node) lists ``METHODS`` and checks
-a name with :func:`method` or :func:`select_methods`, so a method added here is offered
-everywhere.
+profile — or refuses with ``MoveRejected`` (both of :mod:`swingfree_ros.shaping.parts`).
+Everything that offers a choice of method (the CLI, recommend, the reports, the demo, the
+shaper node) lists ``METHODS`` and checks a name with :func:`method` or
+:func:`select_methods`, so a method added here is offered everywhere.
 
 Adding a method is one entry in :func:`_table`: ``Method(description, build)`` with
 ``build(spec) -> PlanParts``; a limits-aware method (``limits_aware=True``) is built as
@@ -29,50 +29,12 @@ The time-optimal methods ``fastest``/``fastest_zvd`` solve a linear program
 (:mod:`swingfree_ros.shaping.time_optimal`), which is imported only when such a move
 is planned.  They plan only within explicit velocity and acceleration limits.
 """
-from dataclasses import dataclass, field
-from typing import Callable, Optional, Tuple
-
-import numpy as np
+from dataclasses import dataclass
+from typing import Callable
 
 from swingfree_ros.shaping.impulse import SHAPERS, shaper
-from swingfree_ros.shaping.profiles import PROFILES
+from swingfree_ros.shaping.parts import MoveRejected, Piece, PlanParts, require_speed_limits
 from swingfree_ros.shaping.ramp import ramp_split
-
-
-class MoveRejected(ValueError):
-    """A move that cannot be planned as asked (too short, over a limit)."""
-
-
-@dataclass(frozen=True)
-class Piece:
-    """``distance`` times a normalised profile, starting at ``t0`` and lasting ``tau``.
-
-    ``profile`` is a name in PROFILES or a ``profiles.Profile`` instance (so a new method
-    can bring its own normalised shape).
-    """
-
-    profile: object
-    distance: float
-    t0: float
-    tau: float
-
-    @property
-    def shape(self):
-        return PROFILES[self.profile] if isinstance(self.profile, str) else self.profile
-
-
-@dataclass
-class PlanParts:
-    """What a method builder returns: pieces plus the method's own numbers."""
-
-    pieces: list
-    y1: Optional[float] = None
-    y2: Optional[float] = None
-    impulses: Optional[Tuple[np.ndarray, np.ndarray]] = None
-    info: dict = field(default_factory=dict)
-    smoothing: Optional[float] = None     # a builder's own smoothing, overrides the spec's
-    # the step the residual is relative to (m); None: |distance|
-    reference_distance: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -121,30 +83,10 @@ def _build_shaped(name):
         tau = _time_left(spec, times[-1])
         pieces = [Piece(spec.base, spec.distance * a, t, tau) for a, t in zip(amps, times)]
         info = {'base': spec.base, 'base_duration': tau, 'shaper_duration': float(times[-1])}
-        if SHAPERS[name][3]:
+        if SHAPERS[name].takes_tolerance:
             info['tolerance'] = spec.tolerance
         return PlanParts(pieces, impulses=(times, amps), info=info)
     return build
-
-
-#: where the limits of a time-optimal move come from, for the refusal without them.
-LIMITS_HINT = ('swingfree: --max-velocity and --max-acceleration, or --rig FILE for the '
-               'limits of a rig file (plan, recommend, fastest); shaper node: the '
-               'max_velocity_m_s and max_acceleration_m_s2 parameters')
-
-
-def require_speed_limits(limits, what):
-    """Refuse (MoveRejected) ``what`` unless ``limits`` bound velocity and acceleration.
-
-    A time-optimal move runs at the limits, so they must be the axis' own, stated by
-    the user: never a default of some other (e.g. the simulated) axis.
-    """
-    missing = [name for name in ('max_velocity', 'max_acceleration')
-               if limits is None or getattr(limits, name) is None]
-    if missing:
-        raise MoveRejected(f'{what} plans only within explicit limits and '
-                           f'{" and ".join(missing)} {"is" if len(missing) == 1 else "are"} '
-                           f'not given; give them ({LIMITS_HINT})')
 
 
 def _build_fastest(robustness):
@@ -171,8 +113,8 @@ def _table():
                               _build_ramp('cycloid', custom=True)),
     }
     # every impulse shaper of shaping.impulse, convolved with a base profile
-    for name, (_, description, _, _) in SHAPERS.items():
-        table[name] = Method(f'{description}, convolved with the base profile (method 2)',
+    for name, entry in SHAPERS.items():
+        table[name] = Method(f'{entry.description}, convolved with the base profile (method 2)',
                              _build_shaped(name))
     table['fastest'] = Method(
         'time-optimal swing-free move within explicit velocity/acceleration limits (LP, '

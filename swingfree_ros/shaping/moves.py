@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Moves: what a user asks for (MoveSpec), limits and the planned Plan.
+"""Moves: what a user asks for (MoveSpec), the planned Plan and plan_move, which checks it
+against the Limits (``shaping.parts``).
 
 A plan is a sum of *pieces* (a scaled, delayed base profile each, built by a method of
 the registry in ``methods``), optionally passed through a unit-area moving-average
@@ -29,70 +30,26 @@ import numpy as np
 
 from swingfree_ros.foundation import physics
 from swingfree_ros.foundation.physics import GRAVITY
-from swingfree_ros.shaping.methods import METHODS, MoveRejected, method
+from swingfree_ros.foundation.validation import finite, nonnegative, positive, within
+from swingfree_ros.shaping.methods import METHODS, method
+from swingfree_ros.shaping.parts import (
+    DURATION_RANGE_S, LIMIT_UNITS, MIN_DISTANCE_M, OMEGA_RANGE_RAD_S, MoveRejected,
+    move_damping, move_tolerance, plausible_position)
 from swingfree_ros.shaping.profiles import PROFILES
 from swingfree_ros.shaping.residual import check_evaluable, impulse_transform, residual
-
-
-# Plausible ranges of a move and its limits, checked by MoveSpec and Limits.  They lie far
-# beyond any suspended-load transport (the shaper node's parameters are narrower), yet far
-# enough inside the floating-point range that every derived figure stays finite: a
-# kilometre in a millisecond gives 6e9 m/s^2, and omega_n * duration stays below 1e8 rad.
-MAX_POSITION_M = 1.0e3              # |start|, |target|, |distance|, |Y1|, position limits
-MIN_DISTANCE_M = 1.0e-6             # a micrometre: far below any potentiometer's resolution
-DURATION_RANGE_S = (1.0e-3, 1.0e4)  # one 1 kHz servo period .. almost three hours
-OMEGA_RANGE_RAD_S = (1.0e-3, 1.0e4)  # swing periods from 0.6 ms to 1.7 hours
-MAX_VELOCITY_M_S = 1.0e3
-MAX_ACCELERATION_M_S2 = 1.0e6
 
 
 def natural_frequency(m, r, ig, g=GRAVITY):
     """Swing natural frequency of a compound pendulum, paper eq. 5, with its inputs checked."""
     for name, value in (('mass m', m), ('distance r', r), ('g', g)):
-        _positive(name, value)
-    _finite_nonnegative('inertia IG', ig)
+        positive(name, value)
+    nonnegative('inertia IG', ig)
     omega = physics.natural_frequency(m, r, ig, g)
     low, high = OMEGA_RANGE_RAD_S
     if not (math.isfinite(omega) and low <= omega <= high):
         raise ValueError(f'pendulum (m {m:g} kg, r {r:g} m, IG {ig:g} kg m^2) gives omega_n '
                          f'{omega:g} rad/s, outside [{low:g}, {high:g}] rad/s')
     return omega
-
-
-def _finite(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a number, got {value!r}') from None
-    if not math.isfinite(value):
-        raise ValueError(f'{name} must be finite, got {value}')
-    return value
-
-
-def _positive(name, value):
-    value = _finite(name, value)
-    if value <= 0.0:
-        raise ValueError(f'{name} must be > 0, got {value}')
-    return value
-
-
-def _finite_nonnegative(name, value):
-    value = _finite(name, value)
-    if value < 0.0:
-        raise ValueError(f'{name} must be >= 0, got {value}')
-    return value
-
-
-def _within(name, value, low, high, unit):
-    """``value`` as a float if finite and in [low, high], else ValueError naming the range."""
-    value = _finite(name, value)
-    if not low <= value <= high:
-        raise ValueError(f'{name} {value:g} {unit} is outside [{low:g}, {high:g}] {unit}')
-    return value
-
-
-def _position(name, value):
-    return _within(name, value, -MAX_POSITION_M, MAX_POSITION_M, 'm')
 
 
 def swing_frequency(omega_n=None, period=None, pendulum=None):
@@ -104,28 +61,14 @@ def swing_frequency(omega_n=None, period=None, pendulum=None):
     low, high = OMEGA_RANGE_RAD_S
     if omega_n is not None:
         name = 'natural frequency omega_n'
-        return _within(name, _positive(name, omega_n), low, high, 'rad/s')
+        return within(name, positive(name, omega_n), low, high, 'rad/s')
     if period is not None:
-        period = _within('period', _positive('period', period), 2 * math.pi / high,
-                         2 * math.pi / low, 's')
+        period = within('period', positive('period', period), 2 * math.pi / high,
+                        2 * math.pi / low, 's')
         return 2 * math.pi / period
     if len(pendulum) != 3:
         raise ValueError('pendulum must be (m, r, IG)')
     return natural_frequency(*pendulum)
-
-
-def _damping(value):
-    value = _finite('damping', value)
-    if not 0.0 <= value < 1.0:
-        raise ValueError(f'damping must be in [0, 1), got {value}')
-    return value
-
-
-def _tolerance(value):
-    value = _finite('tolerance', value)
-    if not 0.0 < value < 0.5:
-        raise ValueError(f'tolerance must be in (0, 0.5), got {value}')
-    return value
 
 
 @dataclass(frozen=True)
@@ -156,19 +99,19 @@ class MoveSpec:
         limits_aware = method(self.method).limits_aware
         set_ = object.__setattr__
         # a limits-aware method (fastest) picks its own duration: 0 is allowed there
-        duration = _finite('duration', self.duration)
+        duration = finite('duration', self.duration)
         if not (duration == 0.0 and limits_aware):
-            duration = _within('duration', _positive('duration', duration),
-                               *DURATION_RANGE_S, 's')
+            duration = within('duration', positive('duration', duration),
+                              *DURATION_RANGE_S, 's')
         set_(self, 'duration', duration)
-        set_(self, 'start', _position('start', self.start))
+        set_(self, 'start', plausible_position('start', self.start))
         if (self.distance is None) == (self.target is None):
             raise ValueError('give exactly one of distance and target')
         if self.distance is not None:
-            set_(self, 'distance', _position('distance', self.distance))
-            set_(self, 'target', _position('target', self.start + self.distance))
+            set_(self, 'distance', plausible_position('distance', self.distance))
+            set_(self, 'target', plausible_position('target', self.start + self.distance))
         else:
-            set_(self, 'target', _position('target', self.target))
+            set_(self, 'target', plausible_position('target', self.target))
             set_(self, 'distance', self.target - self.start)
         if self.distance == 0.0:
             raise ValueError('distance must be non-zero (target equals start)')
@@ -176,16 +119,16 @@ class MoveSpec:
             raise ValueError(f'distance {self.distance:g} m is shorter than the shortest move, '
                              f'{MIN_DISTANCE_M:g} m')
         set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum))
-        set_(self, 'damping', _damping(self.damping))
+        set_(self, 'damping', move_damping(self.damping))
         check_evaluable(self.omega_n, self.damping, duration)   # plan_move checks a chosen one
-        set_(self, 'smoothing', _finite_nonnegative('smoothing', self.smoothing))
+        set_(self, 'smoothing', nonnegative('smoothing', self.smoothing))
         if self.base not in PROFILES or PROFILES[self.base].start_jump:
             smooth = [n for n, p in PROFILES.items() if not p.start_jump]
             raise ValueError(f'unknown base profile {self.base!r}; choose one of '
                              f'{", ".join(smooth)}')
         if self.y1 is not None:
-            set_(self, 'y1', _position('y1', self.y1))
-        set_(self, 'tolerance', _tolerance(self.tolerance))
+            set_(self, 'y1', plausible_position('y1', self.y1))
+        set_(self, 'tolerance', move_tolerance(self.tolerance))
 
     @property
     def period_n(self):
@@ -354,50 +297,6 @@ class Plan:
         return out
 
 
-@dataclass(frozen=True)
-class Limits:
-    """Admissible motion; any field left None is not checked."""
-
-    min_position: Optional[float] = None
-    max_position: Optional[float] = None
-    max_velocity: Optional[float] = None
-    max_acceleration: Optional[float] = None
-
-    def __post_init__(self):
-        for name in ('min_position', 'max_position'):
-            if getattr(self, name) is not None:
-                object.__setattr__(self, name, _position(name, getattr(self, name)))
-        for name, high in (('max_velocity', MAX_VELOCITY_M_S),
-                           ('max_acceleration', MAX_ACCELERATION_M_S2)):
-            if getattr(self, name) is not None:
-                value = _positive(name, getattr(self, name))
-                object.__setattr__(self, name, _within(name, value, 0.0, high, _UNITS[name]))
-        if None not in (self.min_position, self.max_position) \
-                and self.min_position >= self.max_position:
-            raise ValueError('min_position must be below max_position')
-
-    def violations(self, plan):
-        """[(limit name, value, limit, excess)] of the plan."""
-        out = []
-        low, high = plan.position_range
-        if self.min_position is not None and low < self.min_position:
-            out.append(('min_position', low, self.min_position, self.min_position - low))
-        if self.max_position is not None and high > self.max_position:
-            out.append(('max_position', high, self.max_position, high - self.max_position))
-        if self.max_velocity is not None and plan.peak_velocity > self.max_velocity:
-            out.append(('max_velocity', plan.peak_velocity, self.max_velocity,
-                        plan.peak_velocity - self.max_velocity))
-        if self.max_acceleration is not None and plan.peak_acceleration > \
-                self.max_acceleration:
-            out.append(('max_acceleration', plan.peak_acceleration, self.max_acceleration,
-                        plan.peak_acceleration - self.max_acceleration))
-        return out
-
-
-_UNITS = {'min_position': 'm', 'max_position': 'm', 'max_velocity': 'm/s',
-          'max_acceleration': 'm/s^2'}
-
-
 def _plan_unchecked(spec, limits=None):
     entry = method(spec.method)
     return Plan(spec, entry.build(spec, limits) if entry.limits_aware else entry.build(spec))
@@ -445,7 +344,7 @@ def plan_move(spec, limits=None):
         return plan
     parts = []
     for name, value, limit, excess in problems:
-        unit = _UNITS[name]
+        unit = LIMIT_UNITS[name]
         if math.isinf(value):
             smoothing = _smallest_passing(spec, limits, 'smoothing', 0.01)
             hint = ('no smoothing time passes at this duration' if smoothing is None

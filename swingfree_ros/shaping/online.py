@@ -49,8 +49,9 @@ import math
 
 import numpy as np
 
+from swingfree_ros.foundation.validation import finite, positive
 from swingfree_ros.shaping.impulse import SHAPERS, shaper
-from swingfree_ros.shaping.moves import _damping, _finite, _positive, _tolerance
+from swingfree_ros.shaping.parts import move_damping, move_tolerance
 from swingfree_ros.shaping.trajectory import path_shaper, segments_plan
 
 IDLE, DRIVING, STOPPING = 'idle', 'driving', 'stopping'
@@ -95,13 +96,13 @@ class OnlineShaper:
                              'the link in the stroke and limits the command)')
         self.method = method
         self.shaper = path_shaper(method)
-        self.omega_n = _positive('natural frequency omega_n', omega_n)
-        self.damping = _damping(damping)
-        self.tolerance = _tolerance(tolerance)
-        rate = _positive('rate_hz', rate_hz)
+        self.omega_n = positive('natural frequency omega_n', omega_n)
+        self.damping = move_damping(damping)
+        self.tolerance = move_tolerance(tolerance)
+        rate = positive('rate_hz', rate_hz)
         if not 10.0 <= rate <= 1.0e5:
             raise ValueError(f'rate_hz must be in [10, 100000], got {rate_hz}')
-        self.timeout_s = _positive('timeout_s', timeout_s)
+        self.timeout_s = positive('timeout_s', timeout_s)
         self.limits = limits
         self.period = 1.0 / rate
         if self.shaper is None:
@@ -121,7 +122,7 @@ class OnlineShaper:
 
     def reset(self, position, now=None):
         """Rest at ``position`` (m, inside the stroke) with an empty delay line, no command."""
-        position = _finite('position', position)
+        position = finite('position', position)
         low, high = self.limits.min_position, self.limits.max_position
         if not low <= position <= high:
             raise ValueError(f'position {position:.6g} m is outside the stroke '
@@ -143,7 +144,7 @@ class OnlineShaper:
 
         Beyond ``max_velocity`` it is clamped (``clamped`` says so); not finite: ValueError.
         """
-        velocity = _finite('velocity command', velocity)
+        velocity = finite('velocity command', velocity)
         vmax = self.limits.max_velocity
         self.clamped = abs(velocity) > vmax
         self.command_value = max(-vmax, min(vmax, velocity))
@@ -283,7 +284,7 @@ def run_commands(online, commands, until, now=0.0):
     spec = _Recording(online.method, start, float(positions[-1]), online.omega_n,
                       online.damping, float(times[-1]))
     shaped = online.shaper is not None
-    description = (f'operator commands shaped online by {SHAPERS[online.shaper][1]}'
+    description = (f'operator commands shaped online by {SHAPERS[online.shaper].description}'
                    if shaped else 'operator commands, limited, unshaped')
     return segments_plan(spec, times, coefficients, None,
                          {'kind': 'online', 'description': description,

@@ -32,10 +32,11 @@ import numpy as np
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
-_QUADRATURE_RADIUS = 4.0
+#: |s| below which the closed forms lose digits and ``laplace`` uses :func:`quadrature`.
+QUADRATURE_RADIUS = 4.0
 
 
-def _quadrature(velocity, s):
+def quadrature(velocity, s):
     """int_0^1 velocity(x) exp(-s x) dx by Gauss-Legendre, vectorised over s."""
     s = np.asarray(s, dtype=complex)
     # (elementwise product + sum: a complex-by-real matmul is several times slower here)
@@ -73,7 +74,7 @@ class Profile:
         raise NotImplementedError
 
     def _needs_quadrature(self, s):
-        return np.abs(s) < _QUADRATURE_RADIUS
+        return np.abs(s) < QUADRATURE_RADIUS
 
     def laplace(self, s):
         """Velocity transform int_0^1 p'(x) exp(-s x) dx, incl. end steps, vectorised."""
@@ -83,7 +84,7 @@ class Profile:
             out = np.asarray(self._closed_laplace(np.where(near, 1.0, s)), dtype=complex)
         if np.any(near):
             out = out.copy()
-            out[near] = _quadrature(self.velocity, s[near])
+            out[near] = quadrature(self.velocity, s[near])
         return out
 
     def sample(self, x):
@@ -122,7 +123,7 @@ class Cycloid(Profile):
         return 0.5 * x ** 2 + (np.cos(2 * np.pi * x) - 1.0) / (4 * np.pi ** 2)
 
     def _needs_quadrature(self, s):
-        return (np.abs(s) < _QUADRATURE_RADIUS) | (np.abs(s * s + 4 * np.pi ** 2) < 1.0)
+        return (np.abs(s) < QUADRATURE_RADIUS) | (np.abs(s * s + 4 * np.pi ** 2) < 1.0)
 
     def _closed_laplace(self, s):
         # (1 - e^-s) * 4 pi^2 / (s (s^2 + 4 pi^2))

@@ -39,17 +39,13 @@ sweeps and band widths of ``swingfree_ros.estimation.analysis`` and every consum
 """
 import numpy as np
 
+from swingfree_ros.foundation.validation import damping_ratio
+
 
 def complex_frequency(omega, zeta=0.0):
     """p = -zeta w + i w sqrt(1 - zeta^2): the free-oscillation pole of the swing."""
     omega = np.asarray(omega, dtype=float)
     return omega * (-zeta + 1j * np.sqrt(1.0 - zeta * zeta))
-
-
-def check_damping(zeta):
-    """Refuse a damping ratio outside [0, 1) (the free swing must oscillate)."""
-    if not (np.isfinite(zeta) and 0.0 <= zeta < 1.0):
-        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
 
 
 #: Largest zeta * omega * T the residual is evaluated for.  The transform V(p) grows like
@@ -64,7 +60,7 @@ def check_evaluable(omega, zeta, duration):
     """ValueError unless the residual of a move of ``duration`` can be evaluated at the
     swing frequencies ``omega`` (finite, >= 0) with damping ``zeta``: within
     MAX_PHASE_RAD and MAX_DECAY_EXPONENT, so no figure overflows into inf or nan."""
-    check_damping(zeta)
+    damping_ratio(zeta)
     omega = np.asarray(omega, dtype=float)
     if omega.size == 0:
         return

@@ -37,9 +37,10 @@ import math
 
 import numpy as np
 
-from swingfree_ros.shaping.residual import complex_frequency
-from swingfree_ros.shaping.methods import MoveRejected
+from swingfree_ros.foundation.validation import damping_ratio, finite, positive_number
+from swingfree_ros.shaping.parts import MoveRejected
 from swingfree_ros.shaping.profiles import PROFILES
+from swingfree_ros.shaping.residual import complex_frequency
 
 DROPS = 4
 _SAMPLES = 1201
@@ -152,19 +153,14 @@ def plan_stop(position, velocity, omega, zeta=0.0, phasor=0j, limits=None, min_t
     acceleration and positions, else MoveRejected says which limit it cannot keep.
     ``min_tau`` (s): shortest velocity drop, default a quarter period.
     """
-    for name, value in (('position', position), ('velocity', velocity)):
-        if not math.isfinite(value):
-            raise ValueError(f'{name} must be finite, got {value}')
-    if not (math.isfinite(omega) and omega > 0.0):
-        raise ValueError(f'natural frequency must be a positive finite number, got {omega}')
-    if not (math.isfinite(zeta) and 0.0 <= zeta < 1.0):
-        raise ValueError(f'damping ratio must be in [0, 1), got {zeta}')
+    position, velocity = finite('position', position), finite('velocity', velocity)
+    omega = positive_number('natural frequency', omega)
+    zeta = damping_ratio(zeta)
     p = complex_frequency(omega, zeta)
     period = 2.0 * math.pi / omega
     times = np.arange(DROPS) * period / DROPS
-    tau = period / 4.0 if min_tau is None else float(min_tau)
-    if not (math.isfinite(tau) and tau > 0.0):
-        raise ValueError(f'min_tau must be a positive number of seconds, got {min_tau}')
+    tau = period / 4.0 if min_tau is None else \
+        positive_number('min_tau', min_tau, 'a positive number of seconds')
     if velocity == 0.0 and phasor == 0j:
         return StopPlan(position, 0.0, omega, zeta, tau, np.zeros(DROPS), 0j)
     problems = []

@@ -26,8 +26,10 @@ integrated against the reference acceleration), so
   each modulus bounded by a circumscribed 16-gon.
 
 The returned profile's residual is then checked with
-:func:`swingfree_ros.shaping.residual.residual`, the project's one definition; a band that
-fails the check is re-solved tighter.  The method registry
+:func:`swingfree_ros.shaping.residual.residual_from_transform`, the project's one
+definition; a band that fails the check is re-solved tighter.  :func:`optimal_parts`
+returns the profile as ``PlanParts``, which ``moves.Plan`` (or ``plan_move`` with a
+``fastest`` method) makes a move of.  The method registry
 (:mod:`swingfree_ros.shaping.methods`) loads this module only when a ``fastest`` move is
 planned; the comparison of every method against this optimum is
 :mod:`swingfree_ros.estimation.method_comparison`.
@@ -39,11 +41,12 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import linprog
 
+from swingfree_ros.foundation.validation import damping_ratio, positive_number
 from swingfree_ros.shaping.impulse import shaper
-from swingfree_ros.shaping.methods import MoveRejected, Piece, PlanParts, require_speed_limits
-from swingfree_ros.shaping.moves import DURATION_RANGE_S, Plan
+from swingfree_ros.shaping.parts import (
+    DURATION_RANGE_S, MoveRejected, Piece, PlanParts, require_speed_limits)
 from swingfree_ros.shaping.profiles import Profile
-from swingfree_ros.shaping.residual import residual
+from swingfree_ros.shaping.residual import residual_from_transform
 
 #: LP grid intervals at the ZV-shaped rigid duration (duration resolution ≈ 0.2-0.4 %).
 GRID = 256
@@ -69,8 +72,7 @@ def rigid_time(distance, vmax, amax):
 
 def _check_positive(**values):
     for name, value in values.items():
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f'{name} must be a finite number > 0, got {value}')
+        positive_number(name, value, 'a finite number > 0')
 
 
 @dataclass(frozen=True)
@@ -133,8 +135,7 @@ def shaped_rigid_time(distance, vmax, amax, omega_n, zeta=0.0, robustness='zv'):
 def damped_frequency(omega_n, zeta):
     """ωd = ωn √(1 − ζ²) with both checked."""
     _check_positive(omega_n=omega_n)
-    if not 0.0 <= zeta < 1.0:
-        raise ValueError(f'damping ratio zeta must be in [0, 1), got {zeta}')
+    damping_ratio(zeta, 'damping ratio zeta')
     return omega_n * np.sqrt(1.0 - zeta ** 2)
 
 
@@ -366,8 +367,9 @@ class PiecewiseAcceleration(Profile):
         return self.h * (g * (kernel @ self.v[:-1]) + self.h * f * (kernel @ self.a))
 
 
-def optimal_plan(spec, limits, robustness='zv', grid=GRID):
-    """The time-optimal swing-free :class:`Plan` of ``spec`` (distance, ωn, ζ) under ``limits``.
+def optimal_parts(spec, limits, robustness='zv', grid=GRID):
+    """PlanParts of the time-optimal swing-free move of ``spec`` (distance, ωn, ζ) under
+    ``limits``: one piece, the LP's profile (what the registry's ``fastest`` methods build).
 
     A band requirement is checked with the residual over the whole band and re-solved with
     a tighter tolerance until it passes.
@@ -389,18 +391,15 @@ def optimal_plan(spec, limits, robustness='zv', grid=GRID):
         shape = PiecewiseAcceleration(profile.accel * profile.duration ** 2 / profile.distance)
         info = {'robustness': robustness.label(), 'lp_grid_step': profile.step,
                 'lp_intervals': int(profile.accel.size), 'lp_solves': profile.lp_solves}
-        plan = Plan(spec, PlanParts([Piece(shape, spec.distance, 0.0, profile.duration)],
-                                    info=info, smoothing=0.0))
+        parts = PlanParts([Piece(shape, spec.distance, 0.0, profile.duration)], info=info,
+                          smoothing=0.0)
         if robustness.kind != 'band':
-            return plan
-        worst = float(np.max(residual(plan, ratios * spec.omega_n, spec.damping)))
+            return parts
+        # the residual of the one piece, as the Plan of these parts will report it
+        worst = float(np.max(residual_from_transform(
+            lambda p: spec.distance * shape.laplace(p * profile.duration), profile.duration,
+            spec.distance, ratios * spec.omega_n, spec.damping)))
         if worst <= robustness.tolerance:
-            return plan
+            return parts
         tolerance *= 0.98 * robustness.tolerance / worst
     raise MoveRejected(f'could not meet {robustness.label()} (worst {100 * worst:.2f} %)')
-
-
-def optimal_parts(spec, limits, robustness):
-    """PlanParts of the time-optimal move (what the registry's ``fastest`` methods build)."""
-    plan = optimal_plan(spec, limits, Robustness(robustness))
-    return PlanParts(plan.pieces, info=plan.info, smoothing=plan.smoothing)

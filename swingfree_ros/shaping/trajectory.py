@@ -50,12 +50,15 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from swingfree_ros.foundation.validation import finite as _finite
 from swingfree_ros.shaping import impulse
 from swingfree_ros.shaping.impulse import SHAPERS
-from swingfree_ros.shaping.methods import (
-    method as registry_entry, MoveRejected, Piece, PlanParts)
-from swingfree_ros.shaping.moves import Plan, _damping, _finite, _tolerance, swing_frequency
-from swingfree_ros.shaping.profiles import Profile, _QUADRATURE_RADIUS, _quadrature
+from swingfree_ros.shaping.methods import method as registry_entry
+from swingfree_ros.shaping.moves import Plan, swing_frequency
+from swingfree_ros.shaping.parts import (
+    MoveRejected, Piece, PlanParts, move_damping as _damping, move_tolerance as _tolerance)
+from swingfree_ros.shaping.profiles import (
+    Profile, QUADRATURE_RADIUS as _QUADRATURE_RADIUS, quadrature as _quadrature)
 
 #: the package's unshaped methods: a trajectory planned with one of them runs unshaped.
 UNSHAPED_METHODS = ('cycloid', 'poly345')
@@ -465,14 +468,14 @@ def plan_trajectory(spec, limits=None):
     impulses = spec.impulses()
     info = {
         'kind': 'trajectory',
-        'description': (f'{SHAPERS[spec.shaper][1]}, convolved with the interpolated path'
+        'description': (f'{SHAPERS[spec.shaper].description}, convolved with the interpolated path'
                         if shaped else 'interpolated path, unshaped'),
         'shaper': spec.shaper, 'interpolation': path.interpolation,
         'base_duration': spec.base_duration, 'shaper_duration': float(impulses[0][-1]),
         'knots': [[float(t), float(q), float(v)] for t, q, v in
                   zip(path.times, path.positions, path.velocities)],
     }
-    if shaped and SHAPERS[spec.shaper][3]:
+    if shaped and SHAPERS[spec.shaper].takes_tolerance:
         info['tolerance'] = spec.tolerance
     return segments_plan(spec, path.times, path.coefficients, impulses if shaped else None,
                          info)
