@@ -16,7 +16,7 @@
 import numpy as np
 import pytest
 
-from swingfree_ros.estimation.identification import estimate_swing, free_swing_start, TrustPolicy
+from swingfree_ros.estimation.swing_estimate import estimate_swing, free_swing_start, TrustPolicy
 
 COUNT = np.radians(0.08)  # docs/design.md §4: swing potentiometer ≈ 0.08°/count
 
@@ -126,7 +126,7 @@ def test_constant_signal_raises():
 
 
 def test_measure_swing_at_a_known_frequency_matches_the_metrics_definition():
-    from swingfree_ros.estimation.identification import measure_swing
+    from swingfree_ros.estimation.swing_estimate import measure_swing
     from swingfree_ros.estimation.metrics import swing_amplitude
     t, theta, omega = quantised_swing(1.4, 0.0, amplitude_deg=0.5, duration=2.1, seed=7)
     left = measure_swing(t, theta, omega, quantum=COUNT)
@@ -142,7 +142,7 @@ def test_measure_swing_at_a_known_frequency_matches_the_metrics_definition():
 
 
 def test_tracking_lag_of_a_delayed_link():
-    from swingfree_ros.estimation.identification import tracking_lag
+    from swingfree_ros.estimation.swing_estimate import tracking_lag
     from swingfree_ros.shaping import MoveSpec, plan_move
     plan = plan_move(MoveSpec('cycloid', duration=0.6, start=0.15, distance=0.05, omega_n=4.5))
     t = np.arange(0.0, 1.0, 2e-3)

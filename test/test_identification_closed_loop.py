@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from swingfree_ros.servo.control import ControllerGains
-from swingfree_ros.estimation.identification import estimate_swing, plan_identification_move
+from swingfree_ros.estimation.identification import plan_identification_move
+from swingfree_ros.estimation.swing_estimate import estimate_swing
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.servo.simulation import simulate_closed_loop

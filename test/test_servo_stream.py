@@ -130,7 +130,7 @@ def test_a_gap_cannot_shift_the_fitted_phase():
 
     Fitted across the gap as one segment the phase would jump; per gap-free segment the
     frequency is found and the amplitude measured as without a gap."""
-    from swingfree_ros.estimation.identification import estimate_swing
+    from swingfree_ros.estimation.swing_estimate import estimate_swing
     omega, pause = RIG_OMEGA, 0.35
     t = np.arange(0.0, 3.0, 0.002)
     model_time = np.where(t < 1.2, t, t - pause)

@@ -44,7 +44,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from swingfree_ros.estimation.identification import measure_swing, SwingWindow
+from swingfree_ros.estimation.swing_estimate import measure_swing, SwingWindow
 from swingfree_ros.estimation.metrics import residual_from_amplitude
 from swingfree_ros.foundation.steps import Compute, PlanStep, Record, Start, TooLate, WaitIdle
 from swingfree_ros.shaping import MoveSpec, plan_move

@@ -27,7 +27,8 @@ import time
 import numpy as np
 
 from swingfree_ros.frontends.bench import REPEATS
-from swingfree_ros.estimation.identification import estimate_swing, plan_identification_move
+from swingfree_ros.estimation.identification import plan_identification_move
+from swingfree_ros.estimation.swing_estimate import estimate_swing
 from swingfree_ros.rig import axis_limits, Potentiometers, RigParams
 from swingfree_ros.shaping.time_optimal import rigid_time, time_optimal
 

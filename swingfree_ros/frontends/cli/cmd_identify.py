@@ -14,7 +14,7 @@
 
 """`swingfree identify`: the swing's ωn and ζ from a bag or a simulated identification move.
 
-The estimator is :func:`swingfree_ros.estimation.identification.estimate_swing` (the same one the
+The estimator is :func:`swingfree_ros.estimation.swing_estimate.estimate_swing` (the same one the
 shaper node's identify service uses); this command only picks the free-swing
 window: after a move of the bag (the shaper's ``~/move``) until the next move starts, or after
 the link stops when the bag has no move descriptions.
@@ -27,8 +27,8 @@ import numpy as np
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.frontends.cli.common import reading_bags
 from swingfree_ros.servo.control import ControllerGains
-from swingfree_ros.estimation.identification import (
-    estimate_swing, free_swing_start, IDENT_AMPLITUDE_DEG, plan_identification_move)
+from swingfree_ros.estimation.identification import IDENT_AMPLITUDE_DEG, plan_identification_move
+from swingfree_ros.estimation.swing_estimate import estimate_swing, free_swing_start
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.servo.simulation import simulate_closed_loop
 
