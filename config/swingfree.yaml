@@ -74,4 +74,4 @@
     compression: none             # none | zstd (MCAP chunks / sqlite3 per message)
     split_period: 1.0             # s per split: the most a crash (SIGKILL) can lose
     split_messages: 20000
-    # topics: the seven graph topics by default (see `ros2 param describe`)
+    # topics: the ten graph topics by default (see `ros2 param describe`)

@@ -131,7 +131,7 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
     Float('max_catch_up_s', 0.05, 's', 'Largest backlog integrated in one tick; beyond it the '
           'model pauses.', low=0.001, high=1.0, read_only=True),
     Float('failsafe_timeout_s', 0.02, 's', 'No valid spool command for this long: the spool '
-          'goes to failsafe_command.', low=0.001, high=10.0, read_only=True),
+          'goes to failsafe_position.', low=0.001, high=10.0, read_only=True),
     Text('failsafe_position', 'hydraulic_null', 'Where the spool goes in the fail-safe: the '
          'hydraulic null (the cylinder holds the link at rest) or mechanically centred '
          '(leakage lets the asymmetric cylinder creep).', choices=FAILSAFE_POSITIONS,
@@ -154,8 +154,9 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
          read_only=True),
 ])
 
-#: the gains' defaults on the node: feed-forward and overlap of the default rig (a node on
-#: another rig file declares that rig's, declare_parameters(..., defaults)).
+#: the gains' defaults on the node: feed-forward and overlap of the default rig, whatever the
+#: node's rig_file (that file bounds only a plausible setpoint; another rig's gains are set as
+#: parameters).
 _RIG_GAINS = ControllerGains.for_rig(RigParams.default())
 
 CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
