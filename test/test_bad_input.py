@@ -649,7 +649,7 @@ def ros_graph(ros_environment, tmp_path_factory):
     from swingfree_ros.ros.live.demo import CONTROL_NODES
     from swingfree_ros.ros.process_group import ProcessGroup, start_graph
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('bad_ros'), rt_priority=0) \
-            as group, ShaperClient('bad_input_client', record=('setpoint',)) as client:
+            as group, ShaperClient('bad_input_client') as client:
         start_graph(group, nodes=CONTROL_NODES)
         client.wait_for_graph(timeout=60.0)
         probe = Probe('bad_input_probe')

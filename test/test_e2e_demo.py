@@ -22,6 +22,7 @@ import pytest
 
 from swingfree_ros.ros.live import demo as live_demo
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY, ros_demo
+from swingfree_ros.ros.live.demo_tables import print_goals, print_ros_table
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.frontends.cli.main import main
 from swingfree_ros.rig import RigParams
@@ -72,7 +73,7 @@ def test_ros_demo_goals_part_shapes_the_goal_and_the_operator(demo, capsys):
     (operator,) = goals['operator']
     assert operator['shaping'] == 'zv' and 'share_of_unshaped' not in operator
     assert operator['residual_swing_deg'] < 0.1 * operator['peak_swing_deg'], operator
-    live_demo.print_goals(goals)
+    print_goals(goals)
     out = capsys.readouterr().out
     assert 'multi-waypoint goal  cycloid (unshaped)' in out
     assert f"{100 * shaped['share_of_unshaped']:8.2f}%" in out
@@ -98,7 +99,7 @@ def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped
     assert ident['identified']['share_of_unshaped'] < 0.05, load
     assert ident['passed'] is True
     json.dumps(result)                                  # what --json prints
-    live_demo.print_ros_table(result)
+    print_ros_table(result)
     out = capsys.readouterr().out
     assert 'PASS: after one identification move the residual is' in out
     assert f"{ident['omega_n_rad_s']:.4f} ± {ident['omega_n_std_rad_s']:.4f} rad/s" in out

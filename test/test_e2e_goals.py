@@ -17,8 +17,8 @@ points, one replacing another) and a scripted operator on ~/velocity_command, on
 shaper + controller + simulated axis as separate processes.
 
 The residual is the free swing after the motion on the swing potentiometer
-(swingfree_ros.estimation.metrics, as recording_metrics fits it); between runs the simulated axis's
-~/reset brings the load to rest where the link is, so every run starts from a still load.
+(swingfree_ros.estimation.metrics, as recording_metrics fits it); between runs the simulated
+axis's ~/reset brings the load to rest where the link is, so every run starts from a still load.
 """
 import math
 import time
@@ -26,8 +26,11 @@ import time
 import numpy as np
 import pytest
 
-from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.estimation.metrics import recording_metrics
+from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.scenarios import run_goal, run_operator, send_goal_and_wait
 from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 
 PERIOD_S = 1.4
@@ -45,24 +48,27 @@ STEP_HOLD_REVERSE_RELEASE = [(1.5, 0.15), (1.2, -0.15), (0.5, 0.0)]
 
 @pytest.fixture(scope='module')
 def rig(ros_environment, tmp_path_factory):
-    """The graph and a client with the shaper's model and limits set; (client, log dir)."""
+    """The graph and a client with the shaper's model and limits set; (client, its
+    recorder, log dir)."""
     log_dir = tmp_path_factory.mktemp('e2e_goals')
     with ProcessGroup(ros_environment, log_dir,
                       rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_goals', record=('joint_states', 'setpoint')) as client:
+        with ShaperClient('e2e_goals') as client:
+            recorder = Recorder(client, ('joint_states', 'setpoint'))
             client.wait_for_graph(timeout=60.0)
+            recorder.wait_for_streams(timeout=60.0)
             ok, reason = client.set_parameters({'period_s': PERIOD_S, 'omega_n_rad_s': 0.0,
                                                 **LIMITS})
             assert ok, reason
-            yield client, log_dir
+            yield client, recorder, log_dir
 
 
 def at_rest_at_start(client):
     """Bring the link back to START (a swing-free one-point goal), then the load to rest."""
     assert client.set_parameters({'method': 'zv'})[0]
-    if abs(client.latest['setpoint'][1] - START) > 1e-3:
-        client.send_goal_and_wait([(2.0, START)], timeout=30.0)
+    if abs(client.latest_setpoint()[1] - START) > 1e-3:
+        send_goal_and_wait(client, [(2.0, START)], timeout=30.0)
         client.wait_until_idle()
     success, message = client.reset_axis()
     assert success, message
@@ -71,20 +77,20 @@ def at_rest_at_start(client):
 
 def load_note(client, before):
     """What the simulated axis dropped and the watchdog did since ``before`` (for messages)."""
-    return {k: v - before[k] for k, v in client.health().items()}
+    return {k: v - before[k] for k, v in client.status.health().items()}
 
 
 @pytest.fixture(scope='module')
 def trajectory_runs(rig):
     """The four-waypoint goal unshaped (cycloid), with ZV and with ZVD:
     {method: (move, recording, figures, load)}."""
-    client, _ = rig
+    client, recorder, _ = rig
     out = {}
     for method in ('cycloid', 'zv', 'zvd'):
         at_rest_at_start(client)
         assert client.set_parameters({'method': method})[0]
-        before = client.health()
-        move, recording = client.run_goal(PATH, settle=SETTLE_S)
+        before = client.status.health()
+        move, recording = run_goal(client, recorder, PATH, settle=SETTLE_S)
         out[method] = (move, recording, recording_metrics(move, recording),
                        load_note(client, before))
     return out
@@ -116,10 +122,10 @@ def test_the_trajectory_keeps_the_stroke_and_the_limits_and_ends_at_the_last_poi
 
 
 def test_a_one_point_goal_is_a_swing_free_point_to_point_move(rig):
-    client, _ = rig
+    client, recorder, _ = rig
     at_rest_at_start(client)
-    before = client.health()
-    move, recording = client.run_goal([(1.8, 0.45)], settle=SETTLE_S)
+    before = client.status.health()
+    move, recording = run_goal(client, recorder, [(1.8, 0.45)], settle=SETTLE_S)
     figures = recording_metrics(move, recording)
     assert move['method'] == 'zv' and move['goal_points'] == 1
     assert move['duration'] == pytest.approx(1.8)
@@ -128,32 +134,32 @@ def test_a_one_point_goal_is_a_swing_free_point_to_point_move(rig):
 
 
 def test_a_point_to_point_method_refuses_a_multi_point_goal_everywhere(rig):
-    client, log_dir = rig
+    client, _, log_dir = rig
     assert client.set_parameters({'method': 'ramp_cycloid'})[0]
-    held = client.latest['setpoint'][1]
+    held = client.latest_setpoint()[1]
     with pytest.raises(ValueError, match='ramp_cycloid is point-to-point only'):
-        client.send_goal_and_wait(PATH)
-    state = client.shaper_state()
+        send_goal_and_wait(client, PATH)
+    state = client.status.shaper_state()
     assert state['last_goal'].startswith('refused: ramp_cycloid is point-to-point only')
-    assert state['state'] == 'idle' and client.latest['setpoint'][1] == held
-    client.wait_for(lambda: 'point-to-point only' in client.shaper_status().get(
+    assert state['state'] == 'idle' and client.latest_setpoint()[1] == held
+    client.wait_for(lambda: 'point-to-point only' in client.status.shaper_status().get(
         'last_refusal', ''), 3.0, 'the refusal on /diagnostics')
     assert 'last refusal: ramp_cycloid is point-to-point only' in \
-        client.shaper_status()['message']
+        client.status.shaper_status()['message']
     client.wait_for(lambda: 'refused: ramp_cycloid is point-to-point only' in
                     (log_dir / 'shaper_node.log').read_text(), 3.0, 'the refusal in the log')
 
 
 def test_a_goal_during_a_goal_replaces_it_swing_free(rig):
-    client, _ = rig
+    client, recorder, _ = rig
     at_rest_at_start(client)
-    before = client.health()
-    client.start_recording()
-    first = client.send_goal_and_wait(PATH)
+    before = client.status.health()
+    recorder.start()
+    first = send_goal_and_wait(client, PATH)
     time.sleep(1.5)                        # on the way to the second waypoint
-    stop = client.send_goal_and_wait([(2.0, 0.2)])
+    stop = send_goal_and_wait(client, [(2.0, 0.2)])
     client.wait_until_idle(settle=SETTLE_S)
-    recording = client.take_recording()
+    recording = recorder.take()
     load = load_note(client, before)
     goal = client.moves[-1]
     assert stop['method'] == 'stop' and stop['stopped_move_id'] == first['move_id']
@@ -172,13 +178,14 @@ def test_a_goal_during_a_goal_replaces_it_swing_free(rig):
 def operator_runs(rig):
     """The scripted operator with velocity_shaper cycloid (limited, unshaped) and zv:
     {shaper: (motion, recording, figures, load)}."""
-    client, _ = rig
+    client, recorder, _ = rig
     out = {}
     for shaper in ('cycloid', 'zv'):
         at_rest_at_start(client)
         assert client.set_parameters({'velocity_shaper': shaper})[0]
-        before = client.health()
-        motion, recording = client.run_operator(STEP_HOLD_REVERSE_RELEASE, SETTLE_S, OMEGA)
+        before = client.status.health()
+        motion, recording = run_operator(client, recorder, STEP_HOLD_REVERSE_RELEASE,
+                                         SETTLE_S, OMEGA)
         out[shaper] = (motion, recording, recording_metrics(motion, recording),
                        load_note(client, before))
     return out
@@ -197,13 +204,13 @@ def test_a_shaped_operator_leaves_ten_times_less_swing_after_release(operator_ru
 
 
 def test_the_deadman_stops_the_operator_swing_free(rig):
-    client, _ = rig
+    client, recorder, _ = rig
     at_rest_at_start(client)
     assert client.set_parameters({'velocity_shaper': 'zv'})[0]
     timeout = client.get_parameters(['velocity_command_timeout_s'])[
         'velocity_command_timeout_s']
-    before = client.health()
-    motion, recording = client.run_operator([(1.5, 0.15)], SETTLE_S, OMEGA)
+    before = client.status.health()
+    motion, recording = run_operator(client, recorder, [(1.5, 0.15)], SETTLE_S, OMEGA)
     figures = recording_metrics(motion, recording)
     load = load_note(client, before)
     # it kept going for the deadman's timeout after the last command, then stopped
@@ -213,12 +220,13 @@ def test_the_deadman_stops_the_operator_swing_free(rig):
 
 
 def test_pushing_toward_the_stroke_end_stops_the_link_before_it(rig):
-    client, _ = rig
+    client, recorder, _ = rig
     at_rest_at_start(client)
     end = 0.4          # 3 s at 0.15 m/s from START would take the link to 0.6 m
     assert client.set_parameters({'velocity_shaper': 'zv', 'max_position_m': end})[0]
     try:
-        motion, recording = client.run_operator([(3.0, 0.15), (0.5, 0.0)], 1.0, OMEGA)
+        motion, recording = run_operator(client, recorder, [(3.0, 0.15), (0.5, 0.0)], 1.0,
+                                         OMEGA)
     finally:
         assert client.set_parameters({'max_position_m': LIMITS['max_position_m']})[0]
     position = recording['setpoint']['position']
@@ -229,18 +237,18 @@ def test_pushing_toward_the_stroke_end_stops_the_link_before_it(rig):
 
 
 def test_operator_commands_during_a_move_are_rejected_and_counted(rig):
-    client, _ = rig
+    client, _, _ = rig
     key = 'rejected velocity_command: a move is running; wait for its end or stop it'
     assert client.set_parameters({'method': 'zv'})[0]
-    before = client.shaper_status().get(key, 0)
-    target = 0.45 if client.latest['setpoint'][1] < 0.3 else START
-    client.send_goal_and_wait([(2.5, target)])
+    before = client.status.shaper_status().get(key, 0)
+    target = 0.45 if client.latest_setpoint()[1] < 0.3 else START
+    send_goal_and_wait(client, [(2.5, target)])
     time.sleep(0.2)
     for _ in range(10):
         client.send_velocity(0.1)
         time.sleep(0.05)
-    client.wait_for(lambda: client.shaper_status().get(key, 0) >= before + 10, 3.0,
+    client.wait_for(lambda: client.status.shaper_status().get(key, 0) >= before + 10, 3.0,
                     f'{key!r} on /diagnostics')
-    assert client.shaper_state()['state'] == 'moving'
+    assert client.status.shaper_state()['state'] == 'moving'
     client.wait_until_idle()
-    assert client.latest['setpoint'][1] == pytest.approx(target)
+    assert client.latest_setpoint()[1] == pytest.approx(target)

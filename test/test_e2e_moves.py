@@ -23,7 +23,10 @@ import pytest
 
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
-from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.estimation.metrics import recording_metrics
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
 DISTANCE = 0.3
@@ -41,17 +44,20 @@ def runs(ros_environment, tmp_path_factory):
     priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     with ProcessGroup(ros_environment, log_dir, priority) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_moves', record=('joint_states', 'setpoint')) as client:
+        with ShaperClient('e2e_moves') as client:
+            recorder = Recorder(client, ('joint_states', 'setpoint'))
             client.wait_for_graph(timeout=60.0)
+            recorder.wait_for_streams(timeout=60.0)
             for method in METHODS:
-                start = client.latest['setpoint'][1]
+                start = client.latest_setpoint()[1]
                 target = start + DISTANCE if start < 0.3 else start - DISTANCE
-                before = client.health()
-                move, recording = client.run_move(
+                before = client.status.health()
+                move, recording = run_move(
+                    client, recorder,
                     {'method': method, 'target_m': target, 'duration_s': 1.8,
                      'period_s': 1.4}, settle=SETTLE_S)
                 figures = recording_metrics(move, recording)
-                figures['health'] = {k: v - before[k] for k, v in client.health().items()}
+                figures['health'] = {k: v - before[k] for k, v in client.status.health().items()}
                 results[method] = (move, figures)
         codes = group.stop()
     yield results, codes, log_dir

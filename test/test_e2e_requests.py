@@ -24,6 +24,7 @@ from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
 PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
@@ -35,20 +36,27 @@ def graph(ros_environment, tmp_path_factory):
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests'),
                       rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'valve_command')) \
-                as client:
+        with ShaperClient('e2e_requests') as client:
             client.wait_for_graph(timeout=60.0)
             yield client
 
 
-def _assert_streaming(client, seconds=1.0):
+@pytest.fixture(scope='module')
+def recorder(graph):
+    """A recorder of the setpoints, measurements and commands, on the graph's client."""
+    recorder = Recorder(graph, ('joint_states', 'setpoint', 'valve_command'))
+    recorder.wait_for_streams(timeout=60.0)
+    return recorder
+
+
+def _assert_streaming(client, recorder, seconds=1.0):
     """Setpoints, measurements and commands keep coming: no gap over half the window.
 
     (Not a rate check: on a loaded machine the client itself stalls and drops messages.)
     """
-    client.start_recording()
+    recorder.start()
     time.sleep(seconds)
-    recording = client.take_recording()
+    recording = recorder.take()
     for topic in ('setpoint', 'joint_states', 'valve_command'):
         stamps = np.concatenate([[client.now() - seconds], recording[topic]['t'],
                                  [client.now()]])
@@ -63,13 +71,13 @@ def _assert_streaming(client, seconds=1.0):
     ({'method': 3.0}, 'Wrong parameter type'),
     ({'servo_rate_hz': 1000.0}, 'read-only'),
 ])
-def test_bad_parameters_are_refused_with_the_reason(graph, values, reason):
+def test_bad_parameters_are_refused_with_the_reason(graph, recorder, values, reason):
     before = graph.get_parameters(list(values))
     ok, message = graph.set_parameters(values)
     assert not ok
     assert reason in message
     assert graph.get_parameters(list(values)) == before
-    _assert_streaming(graph)
+    _assert_streaming(graph, recorder)
 
 
 @pytest.mark.parametrize('values,reason', [
@@ -78,22 +86,24 @@ def test_bad_parameters_are_refused_with_the_reason(graph, values, reason):
     ({'duration_s': 0.9}, 'max_velocity 0.45 m/s exceeded'),
     ({'period_s': 1.4, 'omega_n_rad_s': 4.5}, 'exactly one of omega_n, period'),
 ])
-def test_impossible_moves_are_refused_with_the_library_reason(graph, values, reason):
+def test_impossible_moves_are_refused_with_the_library_reason(
+        graph, recorder, values, reason):
     assert graph.set_parameters({**PAPER_MOVE, 'omega_n_rad_s': 0.0, **values})[0]
     success, message, move = graph.start_move()
     assert not success
     assert reason in message
     assert move is None
-    _assert_streaming(graph)
+    _assert_streaming(graph, recorder)
 
 
-def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(graph):
+def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(
+        graph, recorder):
     assert graph.set_parameters({**PAPER_MOVE, 'omega_n_rad_s': 0.0})[0]
-    start = graph.latest['setpoint'][1]
+    start = graph.latest_setpoint()[1]
     target = start + 0.3 if start < 0.3 else start - 0.3
     assert graph.set_parameters({'target_m': target})[0]
-    health = graph.health()
-    graph.start_recording()
+    health = graph.status.health()
+    recorder.start()
     success, message, move = graph.start_move()
     assert success, message
     time.sleep(0.2)
@@ -105,8 +115,8 @@ def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(gr
     assert stopped, message
     assert stop['method'] == 'stop' and stop['stopped_move_id'] == move['move_id']
     graph.wait_until_idle(settle=3.0)
-    recording = graph.take_recording()
-    health = {k: v - health[k] for k, v in graph.health().items()}
+    recording = recorder.take()
+    health = {k: v - health[k] for k, v in graph.status.health().items()}
 
     js = recording['joint_states']
     end = stop['start_time'] + stop['duration']
@@ -120,12 +130,12 @@ def test_a_move_request_during_a_move_is_refused_and_the_stop_leaves_no_swing(gr
     residual = metrics.swing_amplitude(js['t'], js['swing'], end + 0.3, move['omega_n'])
     assert peak > math.radians(3.0)
     assert residual < 0.1 * peak, f'{math.degrees(residual):.2f} deg ({health})'
-    _assert_streaming(graph)
+    _assert_streaming(graph, recorder)
 
 
-def test_stop_without_a_move_keeps_holding(graph):
+def test_stop_without_a_move_keeps_holding(graph, recorder):
     success, message, move = graph.stop()
     assert success
     assert 'no move running' in message
     assert move is None
-    _assert_streaming(graph)
+    _assert_streaming(graph, recorder)

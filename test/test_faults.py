@@ -29,6 +29,9 @@ import pytest
 
 from swingfree_ros.ros.live import faults
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.restarts import START_TIMEOUT_S
+from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted, start_graph
 
@@ -61,7 +64,8 @@ TARGET_TOLERANCE_M = 1.5e-3
 
 @pytest.fixture
 def rig(process_group):
-    """start(axis overrides) -> a ShaperClient on a freshly started graph (closed after).
+    """start(axis overrides) -> (a ShaperClient on a freshly started graph, closed after,
+    and a Recorder of faults.RECORD on it).
 
     Where SCHED_FIFO is permitted the nodes get the demo's priority and this process
     (the client that makes the faults, its threads) one below, so the fault comes when
@@ -74,10 +78,12 @@ def rig(process_group):
         process_group.rt_priority = priority
         start_graph(process_group, nodes=CONTROL_NODES,
                     overrides={'axis_sim_node': axis} if axis else None)
-        client = ShaperClient(f'faults_{len(clients)}', record=faults.RECORD)
+        client = ShaperClient(f'faults_{len(clients)}')
         clients.append(client)
-        client.wait_for_graph(timeout=faults.START_TIMEOUT_S)
-        return client
+        recorder = Recorder(client, faults.RECORD)
+        client.wait_for_graph(timeout=START_TIMEOUT_S)
+        recorder.wait_for_streams(timeout=START_TIMEOUT_S)
+        return client, recorder
     if priority:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority - 1))
     try:
@@ -108,9 +114,9 @@ def _final_link(recording):
 
 def test_a_killed_controller_fails_safe_and_its_restart_resumes_without_a_step(
         rig, process_group):
-    client = rig()
-    start = client.latest['setpoint'][1]
-    figures = faults.kill_controller_mid_move(process_group, client, method='zv',
+    client, recorder = rig()
+    start = client.latest_setpoint()[1]
+    figures = faults.kill_controller_mid_move(process_group, client, recorder, method='zv',
                                               distance=0.3)
     described = _described(figures)
     assert figures['speed_at_kill_m_s'] > 0.1, described      # killed while moving fast
@@ -129,15 +135,15 @@ def test_a_killed_controller_fails_safe_and_its_restart_resumes_without_a_step(
     assert abs(figures['swing_change_deg']) < SWING_ADDED_DEG, described
     assert figures['swing_before_deg'] > 1.0, described   # the stop itself swings the load
     # and a new move works (with the load still swinging from the stop)
-    move, recording = client.run_move({'target_m': start}, settle=0.5)
+    move, recording = run_move(client, recorder, {'target_m': start}, settle=0.5)
     assert move['start'] == pytest.approx(figures['held_position_m'], abs=1e-3)
     assert abs(_final_link(recording) - start) < TARGET_TOLERANCE_M
     _assert_stops_cleanly(process_group, {'controller_node'})
 
 
 def test_an_axis_restarted_elsewhere_is_held_where_it_is(rig, process_group):
-    client = rig(initial_position_m=0.45)
-    figures = faults.restart_axis(process_group, client, new_position_m=0.15)
+    client, recorder = rig(initial_position_m=0.45)
+    figures = faults.restart_axis(process_group, client, recorder, new_position_m=0.15)
     described = _described(figures)
     assert figures['held_before_m'] == pytest.approx(0.45, abs=1e-3), described
     assert 'no measurement' in figures['waiting_fault'], described
@@ -153,8 +159,8 @@ def test_an_axis_restarted_elsewhere_is_held_where_it_is(rig, process_group):
 
 
 def test_a_restarted_shaper_holds_the_measured_position(rig, process_group):
-    client = rig(initial_position_m=0.45)
-    figures = faults.restart_shaper(process_group, client)
+    client, recorder = rig(initial_position_m=0.45)
+    figures = faults.restart_shaper(process_group, client, recorder)
     described = _described(figures)
     assert figures['held_after_m'] == pytest.approx(0.45, abs=LINK_STILL_M), described
     assert figures['first_setpoint_offset_m'] < LINK_STILL_M, described
@@ -179,11 +185,11 @@ def _answer_times(client, futures, timeout):
 
 def test_services_answer_concurrent_calls_and_refuse_a_second_identification(
         rig, process_group):
-    client = rig()
+    client, _ = rig()
     # a rig that has worked (a planning worker's first plan also builds its caches)
     assert client.set_parameters({'method': 'zv', 'target_m': client.target_for(0.3),
                                   'duration_s': 1.8, 'period_s': 1.4})[0]
-    assert client.start_move(timeout=faults.START_TIMEOUT_S)[0]
+    assert client.start_move(timeout=START_TIMEOUT_S)[0]
     client.wait_until_idle(settle=0.5)
     assert client.set_parameters({'target_m': client.target_for(0.3)})[0]
     moves = len(client.moves)
@@ -199,22 +205,22 @@ def test_services_answer_concurrent_calls_and_refuse_a_second_identification(
     assert len(client.moves) == moves + 1
     # an identification during an identification is refused at once; the first goes on
     first = client.call_async('identify')
-    client.wait_for(lambda: client.shaper_state().get('state') == 'identifying', 10.0,
+    client.wait_for(lambda: client.status.shaper_state().get('state') == 'identifying', 10.0,
                     'the identification')
     second = client.call_async('identify')
     refused = _answer_times(client, [second], REFUSE_S)[0]
     assert refused is not None, f'no answer within {REFUSE_S} s'
     assert not second.result().success
     assert 'identification is running' in second.result().message
-    assert client.shaper_state().get('state') == 'identifying'
+    assert client.status.shaper_state().get('state') == 'identifying'
     client.wait_for(first.done, 120.0, 'the first identification')
     assert 'omega_n' in first.result().message, first.result().message
     _assert_stops_cleanly(process_group, set())
 
 
 def test_a_silent_sensor_is_met_by_the_watchdog_and_nothing_steps(rig, process_group):
-    client = rig()
-    figures = faults.freeze_axis_mid_move(process_group, client, frozen_s=1.0)
+    client, recorder = rig()
+    figures = faults.freeze_axis_mid_move(process_group, client, recorder, frozen_s=1.0)
     described = _described(figures)
     # the controller's watchdog centres the valve while no measurement comes ...
     assert figures['watchdog_trips'] >= 1, described

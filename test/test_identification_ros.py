@@ -18,7 +18,7 @@ The shaper is told a swing period 20 % too long.  A ZV move with it leaves a cle
 shaper_node/identify then makes its small move, fits the free swing (the leftover included),
 answers with ωn and ζ, cancels the swing, and the same ZV move now uses the identified
 values (use_identified): its residual drops below 5 % of the unshaped cycloid's.  The
-sequence is client.identify_and_replan, the one the ROS demo runs; the nodes run under
+sequence is scenarios.identify_and_replan, the one the ROS demo runs; the nodes run under
 SCHED_FIFO where permitted, as in the demo (other load otherwise stretches the simulated
 swing in wall time and spoils the estimate).
 """
@@ -26,8 +26,10 @@ import pytest
 
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
-from swingfree_ros.ros.live.client import (
-    identify_and_replan, recording_metrics, share_of_unshaped, ShaperClient)
+from swingfree_ros.estimation.metrics import recording_metrics
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.scenarios import identify_and_replan, run_move, share_of_unshaped
 from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import axis_limits, RigParams
 
@@ -48,25 +50,29 @@ def session(ros_environment, tmp_path_factory):
     rt_priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     with ProcessGroup(ros_environment, log_dir, rt_priority) as group:
         start_graph(group)
-        with ShaperClient('identify_ros', record=('joint_states', 'setpoint')) as client:
+        with ShaperClient('identify_ros') as client:
+            recorder = Recorder(client, ('joint_states', 'setpoint'))
             client.wait_for_graph(timeout=60.0)
+            recorder.wait_for_streams(timeout=60.0)
             # false while identifying: the answer must say the estimate is kept, not used;
             # identify_and_replan switches it on for the re-planned move
             out['set_false'] = client.set_parameters({'use_identified': False})
-            sequence = identify_and_replan(client, {**MOVE, 'method': 'zv'}, DISTANCE,
-                                           SETTLE_S)
+            sequence = identify_and_replan(client, recorder, {**MOVE, 'method': 'zv'},
+                                           DISTANCE, SETTLE_S)
             out['wrong'] = sequence['wrong'][1]
             out['identify'] = sequence['identify']
             out['diagnostics'] = sequence['diagnostics']
             out['identified'] = sequence['identified']
             # the unshaped reference right after the re-planned (nearly swing-free) move:
             # the pendulum is undamped, so whatever swing a move starts with stays in its fit
-            move, recording = client.run_move(
+            move, recording = run_move(
+                client, recorder,
                 {**MOVE, 'method': 'cycloid', 'target_m': client.target_for(DISTANCE)},
                 settle=SETTLE_S)
             out['unshaped'] = recording_metrics(move, recording)
             target = client.target_for(DISTANCE)
-            move, recording = client.run_move(
+            move, recording = run_move(
+                client, recorder,
                 {'method': 'fastest', 'duration_s': 0.0, 'target_m': target,
                  'max_acceleration_m_s2': MAX_ACCELERATION}, settle=0.5)
             out['fastest'] = (move, recording['setpoint'], target)

@@ -62,17 +62,22 @@ REST_UNTIL_S = 4.0
 
 CLIENT = '''
 import json, time
-from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.estimation.metrics import recording_metrics
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.scenarios import run_move
 
 def emit(event, **values):
     print(json.dumps({'event': event, **values}), flush=True)
 
 try:
-    with ShaperClient('lan_client', record=('joint_states', 'setpoint')) as client:
+    with ShaperClient('lan_client') as client:
+        recorder = Recorder(client, ('joint_states', 'setpoint'))
         client.wait_for_graph(timeout=120.0)
-        move, recording = client.run_move(
-            {'method': 'zv', 'target_m': client.target_for(%(distance)r), 'duration_s': 1.8,
-             'period_s': %(period)r}, settle=3.0)
+        recorder.wait_for_streams(timeout=120.0)
+        move, recording = run_move(
+            client, recorder, {'method': 'zv', 'target_m': client.target_for(%(distance)r),
+                               'duration_s': 1.8, 'period_s': %(period)r}, settle=3.0)
         figures = recording_metrics(move, recording)
         emit('moved', move=move, figures={k: float(figures[k]) for k in (
             'residual_relative', 'residual_swing_deg', 'final_position_error_m')})
@@ -89,12 +94,14 @@ except KeyboardInterrupt:
 WATCHER = '''
 import json, time
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
 
 try:
-    with ShaperClient('lan_watcher', record=('true_state',)) as client:
-        client.wait_for(lambda: 'true_state' in client.latest, 120.0, 'the true state')
+    with ShaperClient('lan_watcher') as client:
+        recorder = Recorder(client, ('true_state',))
+        recorder.wait_for_streams(timeout=120.0)
         while True:
-            t, link, swing, velocity = client.latest['true_state'][:4]   # then swing rate, spool
+            t, link, swing, velocity = recorder.latest['true_state'][:4]   # then swing rate, spool
             print(json.dumps({'wall': time.time(), 'link': link, 'velocity': velocity}),
                   flush=True)
             time.sleep(0.02)

@@ -34,7 +34,10 @@ import yaml
 from swingfree_ros.foundation import graph
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+from swingfree_ros.estimation.metrics import recording_metrics
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
+from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
     start_graph
 
@@ -88,20 +91,21 @@ def _rig_overrides(namespace, rig, bag_dir):
     return overrides
 
 
-def _move(client, rig, distance_m):
+def _move(client, recorder, rig, distance_m):
     """A ZV move planned for the rig's own period; (move, recording, metrics)."""
     target = client.target_for(distance_m)
-    move, recording = client.run_move(
+    move, recording = run_move(
+        client, recorder,
         {'method': 'zv', 'target_m': target, 'duration_s': rig['duration_s'],
          'period_s': rig['period_s']}, settle=SETTLE_S)
     return move, recording, recording_metrics(move, recording)
 
 
-def _on_both_at_once(clients, distance_m=None):
+def _on_both_at_once(clients, recorders, distance_m=None):
     """_move on every rig at the same moment (one thread per rig), over ``distance_m`` or
     the rig's own distance; {namespace: (move, recording, metrics)}."""
     with concurrent.futures.ThreadPoolExecutor(len(RIGS)) as pool:
-        moves = {ns: pool.submit(_move, clients[ns], RIGS[ns],
+        moves = {ns: pool.submit(_move, clients[ns], recorders[ns], RIGS[ns],
                                  distance_m or RIGS[ns]['distance_m'])
                  for ns in RIGS}
         return {ns: future.result() for ns, future in moves.items()}
@@ -146,10 +150,12 @@ def rigs(ros_environment, tmp_path_factory):
             start_graph(groups[namespace], nodes=nodes, namespace=namespace,
                         overrides=_rig_overrides(namespace, rig, out['bag']))
         clients = {ns: stack.enter_context(
-            ShaperClient(f'client_{ns.strip("/")}', record=('joint_states', 'setpoint'),
-                         namespace=ns)) for ns in RIGS}
-        for client in clients.values():
+            ShaperClient(f'client_{ns.strip("/")}', namespace=ns)) for ns in RIGS}
+        recorders = {ns: Recorder(client, ('joint_states', 'setpoint'))
+                     for ns, client in clients.items()}
+        for client, recorder in zip(clients.values(), recorders.values()):
             client.wait_for_graph(timeout=90.0)
+            recorder.wait_for_streams(timeout=90.0)
         observer = clients['/rig_a']
         observer.wait_for(lambda: _all_nodes_seen(observer.node), 30.0, 'every node')
         out['endpoints'] = _endpoints(observer.node)
@@ -157,12 +163,13 @@ def rigs(ros_environment, tmp_path_factory):
         # A shaper's first plan waits for its planning workers to start (seconds on a
         # loaded computer): a short move on each first, so the measured ones start together,
         # each from a load at rest (the simulated axis's reset: the pendulum is undamped).
-        _on_both_at_once(clients, WARM_UP_DISTANCE_M)
+        _on_both_at_once(clients, recorders, WARM_UP_DISTANCE_M)
         for client in clients.values():
             success, message = client.reset_axis()
             assert success, message
-        out['moves'] = _on_both_at_once(clients)
-        out['diagnostics'] = {ns: dict(client.diagnostics) for ns, client in clients.items()}
+        out['moves'] = _on_both_at_once(clients, recorders)
+        out['diagnostics'] = {ns: dict(client.status.diagnostics)
+                              for ns, client in clients.items()}
         for namespace, group in groups.items():
             out['codes'][namespace] = group.stop()
     yield out

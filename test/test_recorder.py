@@ -219,7 +219,7 @@ def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp
     bag_dir = tmp_path / 'bag'
     start_graph(process_group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
     recorder = process_group.start_node(RECORDER, overrides={'bag_dir': str(bag_dir)})
-    with ShaperClient('sigkill_mid_move', record=()) as client:
+    with ShaperClient('sigkill_mid_move') as client:
         client.wait_for_graph(timeout=60.0)
         wait_recorder_receiving(client, bag_dir)
         ok, reason = client.set_parameters({'method': 'zv', 'target_m': 0.45,

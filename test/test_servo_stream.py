@@ -26,6 +26,7 @@ import pytest
 
 from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import RigParams
@@ -42,13 +43,14 @@ def _graph(ros_environment, log_dir, **axis):
 def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
     # The link rests at 0.42 m; the configuration's old start position was 0.15 m.
     with _graph(ros_environment, tmp_path, initial_position_m=0.42) as group, \
-            ShaperClient('bumpless', record=('joint_states', 'setpoint', 'true_state')) \
-            as client:
-        client.start_recording()
+            ShaperClient('bumpless') as client:
+        recorder = Recorder(client, ('joint_states', 'setpoint', 'true_state'))
+        recorder.start()
         client.wait_for_graph(timeout=60.0)
+        recorder.wait_for_streams(timeout=60.0)
         time.sleep(2.0)
-        recording = client.take_recording()
-        assert client.shaper_state()['held_position_m'] == pytest.approx(0.42, abs=1e-3)
+        recording = recorder.take()
+        assert client.status.shaper_state()['held_position_m'] == pytest.approx(0.42, abs=1e-3)
         codes = group.stop()
     assert codes == {name: 0 for name in codes}
     true = recording['true_state']
@@ -65,16 +67,17 @@ def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
 
 def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
-            ShaperClient('planning', record=('setpoint',)) as client:
+            ShaperClient('planning') as client:
+        recorder = Recorder(client, ('setpoint',))
         client.wait_for_graph(timeout=60.0)
         # fastest_zvd: the LP planner, a second or more; the stream must not wait for it
         assert client.set_parameters({
             'method': 'fastest_zvd', 'target_m': client.target_for(0.3), 'duration_s': 0.0,
             'max_velocity_m_s': 0.29, 'max_acceleration_m_s2': 90.0})[0]
-        client.start_recording()
+        recorder.start()
         asked = client.now()
         success, message, move = client.start_move(timeout=60.0)
-        recording = client.take_recording()
+        recording = recorder.take()
         assert success, message
         client.wait_until_idle(settle=0.5)
         group.stop()
@@ -92,13 +95,15 @@ def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment
 def test_a_stall_of_the_simulation_does_not_corrupt_the_identification(
         ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
-            ShaperClient('stalled', record=('joint_states',)) as client:
+            ShaperClient('stalled') as client:
+        recorder = Recorder(client, ('joint_states',))
         client.wait_for_graph(timeout=60.0)
+        recorder.wait_for_streams(timeout=60.0)
         # the shaper believes a period 20 % too long; the rig's is RIG_OMEGA
         assert client.set_parameters({'period_s': 1.2 * 2 * math.pi / RIG_OMEGA,
                                       'omega_n_rad_s': 0.0})[0]
         axis = group.child('axis_sim_node')
-        client.start_recording()
+        recorder.start()
         answer = {}
         thread = threading.Thread(target=lambda: answer.update(result=client.identify(90.0)))
         thread.start()
@@ -114,8 +119,8 @@ def test_a_stall_of_the_simulation_does_not_corrupt_the_identification(
         time.sleep(0.4)
         os.kill(axis.pid, signal.SIGCONT)
         thread.join(timeout=120.0)
-        recording = client.take_recording()
-        status = client.shaper_status()
+        recording = recorder.take()
+        status = client.status.shaper_status()
         group.stop()
     success, message = answer['result']
     stamps = recording['joint_states']['t']

@@ -25,6 +25,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.nodes.common import LATCHED_QOS
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 from swingfree_ros.shaping import MoveSpec, plan_move
@@ -36,12 +37,14 @@ OPEN_LOOP = {'tracking_fault_m': 1.0}
 
 @pytest.fixture
 def shaper(process_group):
-    """A running shaper_node (default parameters) fed by the simulated axis, and a client."""
+    """A running shaper_node (default parameters) fed by the simulated axis, a client and
+    a recorder of the setpoint on it; (client, recorder, process group)."""
     process_group.start_node(NODES['axis_sim_node'], default_params_file())
-    child = process_group.start_node(NODES['shaper_node'], default_params_file(), OPEN_LOOP)
-    with ShaperClient('test_shaper_client', record=('setpoint',)) as client:
-        client.wait_for_graph(timeout=30.0, topics=('setpoint',), controller=False)
-        yield client, child, process_group
+    process_group.start_node(NODES['shaper_node'], default_params_file(), OPEN_LOOP)
+    with ShaperClient('test_shaper_client') as client:
+        recorder = Recorder(client, ('setpoint',))
+        client.wait_for_graph(timeout=30.0, controller=False)
+        yield client, recorder, process_group
 
 
 def test_parameters_are_described_with_ranges_and_read_only_flags(shaper):
@@ -58,19 +61,20 @@ def test_parameters_are_described_with_ranges_and_read_only_flags(shaper):
 
 def test_no_setpoint_before_a_measurement_then_the_measured_position_is_held(process_group):
     child = process_group.start_node(NODES['shaper_node'], default_params_file(), OPEN_LOOP)
-    with ShaperClient('test_shaper_waiting', record=('setpoint',)) as client:
-        client.wait_for(lambda: client.shaper_state().get('state') == 'waiting', 30.0,
+    with ShaperClient('test_shaper_waiting') as client:
+        recorder = Recorder(client, ('setpoint',))
+        client.wait_for(lambda: client.status.shaper_state().get('state') == 'waiting', 30.0,
                         'the shaper waiting for measurements')
-        client.start_recording()
+        recorder.start()
         time.sleep(0.5)
-        assert client.take_recording()['setpoint']['t'].size == 0
+        assert recorder.take()['setpoint']['t'].size == 0
         assert client.start_move()[0] is False
         process_group.start_node(NODES['axis_sim_node'], default_params_file(),
                                  {'initial_position_m': 0.4})
-        client.wait_for_graph(timeout=30.0, topics=('setpoint',), controller=False)
-        client.start_recording()
+        client.wait_for_graph(timeout=30.0, controller=False)
+        recorder.start()
         time.sleep(0.5)
-        setpoints = client.take_recording()['setpoint']
+        setpoints = recorder.take()['setpoint']
     assert setpoints['t'].size > 20
     assert np.all(np.diff(setpoints['t']) > 0.0)
     assert np.allclose(setpoints['position'], 0.4, atol=1e-3)   # the pot's reading of 0.4 m
@@ -80,14 +84,14 @@ def test_no_setpoint_before_a_measurement_then_the_measured_position_is_held(pro
 
 
 def test_a_move_streams_the_plan_sampled_by_clock_time_and_is_published(shaper, probe):
-    client, _, _ = shaper
+    client, recorder, _ = shaper
     values = {'method': 'zvd', 'target_m': 0.35, 'duration_s': 2.5, 'period_s': 1.2}
     assert client.set_parameters(values) == (True, '')
-    client.start_recording()
+    recorder.start()
     success, message, move = client.start_move()
     assert success and 'zvd' in message, message
     client.wait_until_idle(settle=0.2)
-    setpoints = client.take_recording()['setpoint']
+    setpoints = recorder.take()['setpoint']
 
     plan = plan_move(MoveSpec(method='zvd', duration=2.5, start=move['start'], target=0.35,
                               period=1.2))
@@ -116,9 +120,9 @@ def test_a_move_streams_the_plan_sampled_by_clock_time_and_is_published(shaper, 
 
 
 def test_stop_ends_the_move_at_rest_and_is_published_as_a_move(shaper):
-    client, _, _ = shaper
+    client, recorder, _ = shaper
     assert client.set_parameters({'method': 'zv', 'target_m': 0.45})[0]
-    client.start_recording()
+    recorder.start()
     _, _, move = client.start_move()
     time.sleep(0.8)
     # The next move's parameters may be inconsistent (two swing models): the stop is not.
@@ -128,7 +132,7 @@ def test_stop_ends_the_move_at_rest_and_is_published_as_a_move(shaper):
     again, reason, _ = client.stop()
     assert again and 'already in progress' in reason
     client.wait_until_idle(settle=0.2)
-    setpoints = client.take_recording()['setpoint']
+    setpoints = recorder.take()['setpoint']
     assert stop['stopped_move_id'] == move['move_id']
     assert stop['start'] < stop['target'] < 0.6
     # The stream is continuous through the switch (no step in position or velocity beyond
@@ -184,20 +188,20 @@ def test_state_and_diagnostics_report_the_move_and_the_last_refusal(shaper):
     assert not success
 
     def reported():
-        status = client.diagnostics.get('/shaper_node', {})
+        status = client.status.diagnostics.get('/shaper_node', {})
         return status.get('last_refusal') == message
     client.wait_for(reported, 15.0, 'the refusal on /diagnostics')
-    status = client.diagnostics['/shaper_node']
+    status = client.status.diagnostics['/shaper_node']
     assert status['state'] == 'idle' and status['refusals'] == 1
     assert status['nominal_rate_hz'] == 500.0
     assert {'rate_hz', 'period_p99_ms', 'jitter_max_ms', 'overruns'} <= set(status)
     assert message in status['message']
-    assert client.shaper_state()['last_refusal'] == message
+    assert client.status.shaper_state()['last_refusal'] == message
     # during a move ~/state says which, how far and how long
     assert client.set_parameters({'duration_s': 2.0, 'target_m': 0.3})[0]
     assert client.start_move()[0]
-    client.wait_for(lambda: client.shaper_state().get('state') == 'moving', 5.0, 'moving')
-    state = client.shaper_state()
+    client.wait_for(lambda: client.status.shaper_state().get('state') == 'moving', 5.0, 'moving')
+    state = client.status.shaper_state()
     assert state['method'] == 'zv' and 0.0 <= state['progress'] <= 1.0
     assert 0.0 < state['time_left_s'] <= 2.0 and state['target_m'] == 0.3
     client.wait_until_idle(settle=0.2)

@@ -41,6 +41,8 @@ from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.live import faults
 from swingfree_ros.foundation.params import Int
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
+from swingfree_ros.ros.live.restarts import START_TIMEOUT_S
+from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 
 DESCRIPTION = ('node faults on the live graph: controller killed mid-move (fail-safe, '
@@ -77,24 +79,27 @@ def run(args):
 def measure(runs, priority):
     """Every scenario on one graph; returns their figures."""
     from swingfree_ros.ros.live.client import ShaperClient    # rclpy only when it runs
+    from swingfree_ros.ros.live.recording import Recorder
 
     log_dir = tempfile.mkdtemp(prefix='swingfree_bench_faults_')
     with ProcessGroup(dict(os.environ), log_dir, priority) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('bench_faults', record=faults.RECORD) as client:
-            client.wait_for_graph(timeout=faults.START_TIMEOUT_S)
+        with ShaperClient('bench_faults') as client:
+            recorder = Recorder(client, faults.RECORD)
+            client.wait_for_graph(timeout=START_TIMEOUT_S)
+            recorder.wait_for_streams(timeout=START_TIMEOUT_S)
             controller, kills = 'controller_node', []
             for _ in range(runs):
-                _at_rest(client, START_M)
-                kills.append(faults.kill_controller_mid_move(group, client, controller,
+                _at_rest(client, recorder, START_M)
+                kills.append(faults.kill_controller_mid_move(group, client, recorder, controller,
                                                              distance=0.3, **MOVE))
                 controller = kills[-1]['controller']
-            _at_rest(client, START_M)
-            silent = faults.freeze_axis_mid_move(group, client, distance=0.3, **MOVE)
-            _at_rest(client, START_M + 0.3)
-            shaper = faults.restart_shaper(group, client)
-            axis = faults.restart_axis(group, client, new_position_m=START_M)
-            health = client.health()
+            _at_rest(client, recorder, START_M)
+            silent = faults.freeze_axis_mid_move(group, client, recorder, distance=0.3, **MOVE)
+            _at_rest(client, recorder, START_M + 0.3)
+            shaper = faults.restart_shaper(group, client, recorder)
+            axis = faults.restart_axis(group, client, recorder, new_position_m=START_M)
+            health = client.status.health()
         codes = group.stop()
     return {'rt_priority': priority, 'load_average_1min': os.getloadavg()[0],
             'cpus': os.cpu_count(), 'log_dir': log_dir, 'controller_kills': kills,
@@ -102,11 +107,11 @@ def measure(runs, priority):
             'health': health, 'exit_codes': codes}
 
 
-def _at_rest(client, position):
+def _at_rest(client, recorder, position):
     """The link at ``position`` (a move there if it is elsewhere), the load at rest."""
-    if abs(client.latest['setpoint'][1] - position) > 1e-3:
-        client.run_move({**MOVE, 'target_m': position}, settle=0.3,
-                        timeout=faults.START_TIMEOUT_S)
+    if abs(client.latest_setpoint()[1] - position) > 1e-3:
+        run_move(client, recorder, {**MOVE, 'target_m': position}, settle=0.3,
+                 timeout=START_TIMEOUT_S)
     ok, message = client.reset_axis()
     if not ok:
         raise RuntimeError(f'the axis refused its reset: {message}')

@@ -27,8 +27,9 @@ started exactly as `swingfree bringup` starts it (swingfree_ros.ros.process_grou
    driver that subscribes to /diagnostics only;
 2. residuals: zv and ramp_cycloid moves, each from a load at rest (the axis's reset, so
    no move inherits the swing of the ones before) and followed by a free swing, recorded
-   by swingfree_ros.ros.live.client: the residual of each (metrics.recording_metrics) and the
-   controller's watchdog trips and the model time the axis paused meanwhile;
+   by swingfree_ros.ros.live.scenarios.run_move: the residual of each
+   (metrics.recording_metrics) and the controller's watchdog trips and the model time the
+   axis paused meanwhile;
 3. planning: a fastest_zvd move (the LP planner, a second or more): the setpoints the
    recorder took while it was planned, as a share of the nominal rate;
 4. latency: ten moves recorded for the end-to-end latency.
@@ -50,10 +51,12 @@ import time
 
 import numpy as np
 
+from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.foundation import graph
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.frontends.bench import cpu_profile, RATE, RT_PRIORITY, SECONDS
+from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.nodes.parameters import CONTROLLER_NODE
 from swingfree_ros.foundation.params import Int
 from swingfree_ros.foundation.timing import LoopStats
@@ -140,7 +143,8 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
     (``fair_slice_us``: the servo nodes', None: their parameter's)."""
     import rclpy   # rclpy only when the benchmark runs
 
-    from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
+    from swingfree_ros.ros.live.client import ShaperClient
+    from swingfree_ros.ros.live.recording import Recorder
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
@@ -166,16 +170,18 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
             driver.close()
         finally:
             rclpy.try_shutdown(context=context)
-        with ShaperClient('bench_ros', record=('joint_states', 'setpoint', 'valve_command')) \
-                as client:
+        with ShaperClient('bench_ros') as client:
+            recorder = Recorder(client, ('joint_states', 'setpoint', 'valve_command'))
             client.wait_for_graph(timeout=60.0)
-            out['residuals'] = _residuals(client, recording_metrics)
+            recorder.wait_for_streams(timeout=60.0)
+            out['residuals'] = _residuals(client, recorder)
             out['planning'] = _planning(client)
             # from wherever the phases before left the link, to the farther end first
-            held = client.latest['setpoint'][1]
+            held = client.latest_setpoint()[1]
             latencies, target = [], max(ENDS, key=lambda end: abs(end - held))
             for _ in range(latency_moves):
-                move, recording = client.run_move({**MOVE, 'target_m': target}, SETTLE_S)
+                move, recording = run_move(client, recorder, {**MOVE, 'target_m': target},
+                                           SETTLE_S)
                 latencies.append(_latency(move, recording))
                 target = ENDS[0] if target == ENDS[1] else ENDS[1]
             out['latency_ms'] = _latency_summary(latencies)
@@ -224,17 +230,18 @@ def _timing(driver, children, seconds, profile_dir=None):
             'processes': processes}
 
 
-def _residuals(client, recording_metrics):
+def _residuals(client, recorder):
     """Residual (% of an unshaped step) of each move, watchdog trips and paused model time."""
     rows = []
     for method in RESIDUAL_MOVES:
         ok, message = client.reset_axis()
         if not ok:
             raise RuntimeError(f'the axis refused its reset: {message}')
-        before = client.health()
-        move, recording = client.run_move(
+        before = client.status.health()
+        move, recording = run_move(
+            client, recorder,
             {**MOVE, 'method': method, 'target_m': client.target_for(0.3)}, RESIDUAL_SETTLE_S)
-        health = {k: v - before[k] for k, v in client.health().items()}
+        health = {k: v - before[k] for k, v in client.status.health().items()}
         try:
             figures = recording_metrics(move, recording)
         except ValueError as error:     # the observer lost samples (an overloaded machine)

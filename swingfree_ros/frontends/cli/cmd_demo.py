@@ -16,6 +16,7 @@
 import json
 
 from swingfree_ros.ros.live import demo
+from swingfree_ros.ros.live.demo_tables import print_ros_table
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY, IDENTIFY_PERIOD_FACTOR, ROS_METHODS
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.frontends.reports.demo import offline_demo, print_demo_table
@@ -53,7 +54,7 @@ def _run(args):
     if args.json:
         print(json.dumps(result, indent=2))
     else:
-        demo.print_ros_table(result)
+        print_ros_table(result)
 
 
 def register(subparsers):

@@ -14,9 +14,12 @@
 
 """Driving the live ROS graph from Python (rclpy, but not a node).
 
-``client`` talks to a running graph (move requests, recordings of the topics);
-``demo`` and ``record_test_data`` start the graph through
+``client`` talks to a running graph (move requests and the rig's answers: ``status``
+keeps what its nodes report, ``spinning`` runs the client's node in its own thread);
+``recording`` records its servo-rate streams; ``scenarios`` scripts moves, goals, an
+operator and the identification on a client and a recorder; ``faults`` makes node
+faults (``restarts`` kills and starts the nodes again); ``demo`` (its tables in
+``demo_tables``) and ``record_test_data`` start the graph through
 swingfree_ros.ros.process_group and run scripted sessions on it.  The demo, the
-benchmarks and the end-to-end tests all use these, so they drive the graph in
-one way.
+benchmarks and the end-to-end tests all use these, so they drive the graph in one way.
 """

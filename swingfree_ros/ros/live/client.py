@@ -12,14 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""An rclpy helper that drives one rig's shaper and records the graph's topics.
+"""An rclpy client of one rig's shaper: move requests and the rig's answers.
 
-Used by the ROS demo, the end-to-end tests and the benchmarks, so that they
-set move parameters, send goals and operator commands, start and stop moves and
-collect data in one way.  The helper owns its own rclpy context and spins it in a
-background thread; the caller's environment (ROS_DOMAIN_ID, the loopback profile
-of swingfree_ros.ros.environment) must be set before it is created.  ``namespace`` picks
-the rig (swingfree_ros.foundation.graph: every name is relative to it).
+Used by the ROS demo, the end-to-end tests and the benchmarks, so that they set move
+parameters, call the services, send goals and operator commands and follow the moves in
+one way.  The client spins a node of its own in a background thread
+(swingfree_ros.ros.live.spinning); the caller's environment (ROS_DOMAIN_ID, the loopback
+profile of swingfree_ros.ros.environment) must be set before it is created.
+``namespace`` picks the rig (swingfree_ros.foundation.graph: every name is relative to
+it).  The client hears the setpoint stream (where the link is asked to be: the held
+position, the end of a move) and the shaper's ~/move; ``status`` keeps what the nodes
+report (swingfree_ros.ros.live.status).  Recordings of the servo-rate streams are
+swingfree_ros.ros.live.recording's, scripted moves swingfree_ros.ros.live.scenarios'.
 
 Every callback checks what it is given: a malformed message on a topic the client
 watches is counted in ``rejected`` and never stops its spin thread.
@@ -29,145 +33,40 @@ import json
 import threading
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-import numpy as np
-import rclpy
-from rclpy.context import Context
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.task import Future
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation import graph
-# Re-exported: callers apply it to run_move() results (demo, ROS tests); ROS-free.
-from swingfree_ros.estimation.metrics import recorded_motion, recording_metrics  # noqa: F401
+from swingfree_ros.ros.live.recording import header_stamp, valid_sample
+from swingfree_ros.ros.live.spinning import SpunNode
+from swingfree_ros.ros.live.status import RigStatus
 from swingfree_ros.ros.nodes import common
-
-# Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
-FIELDS = {
-    'joint_states': ('link', 'swing'),
-    'true_state': ('link', 'swing', 'link_velocity', 'swing_velocity', 'spool'),
-    'setpoint': ('position', 'velocity', 'acceleration'),
-    'valve_command': ('u',),
-}
-_SPIN_SLICE_S = 3600.0
-
-
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-
-
-def _joint_values(msg, with_velocity, extra=()):
-    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState,
-    or None if it lacks them."""
-    names = list(msg.name)
-    if not {'link', 'swing', *extra} <= set(names) or len(msg.position) != len(names):
-        return None
-    link, swing = names.index('link'), names.index('swing')
-    values = [msg.position[link], msg.position[swing]]
-    if with_velocity:
-        if len(msg.velocity) != len(names):
-            return None
-        values += [msg.velocity[link], msg.velocity[swing]]
-    return values + [msg.position[names.index(joint)] for joint in extra]
-
-
-def share_of_unshaped(figures: dict, unshaped: dict) -> float:
-    """Residual swing of a move as a share of an unshaped move's of the same distance.
-
-    A ratio of the fitted swing amplitudes: ``residual_relative`` is normalised with the
-    shaper's model frequency, which is the wrong one before an identification.
-    """
-    return figures['residual_swing_deg'] / unshaped['residual_swing_deg']
-
-
-def identify_and_replan(client, move: dict, distance: float, settle: float) -> dict:
-    """The identification sequence on the live graph: ``move`` (shaper parameters without a
-    target, e.g. ZV with a wrong period) over ``distance`` m from the held position, then
-    the shaper's identify service, then the same move again with use_identified true.
-
-    Returns {'wrong': (move dict, figures), 'identify': (success, message),
-    'diagnostics': the shaper's /diagnostics values after the answer,
-    'identified': (move dict, figures) or None if the identification was refused}.
-    """
-    out = {'wrong': _measured_move(client, move, distance, settle)}
-    out['identify'] = client.identify()
-    try:            # diagnostics come at 1 Hz; a refused identification publishes none
-        client.wait_for(lambda: 'identified_omega_n_rad_s' in client.shaper_status(), 5.0,
-                        'the identification on /diagnostics')
-    except TimeoutError:
-        pass
-    out['diagnostics'] = client.shaper_status()
-    out['identified'] = None
-    if out['identify'][0]:
-        client.wait_until_idle(settle=0.5)      # the swing-cancelling move
-        ok, reason = client.set_parameters({'use_identified': True})
-        if not ok:
-            raise ValueError(f'use_identified refused by {client.shaper}: {reason}')
-        out['identified'] = _measured_move(client, move, distance, settle)
-    return out
-
-
-def _measured_move(client, move, distance, settle):
-    """(move dict, recording_metrics) of ``move`` over ``distance`` from the held position."""
-    done, recording = client.run_move({**move, 'target_m': client.target_for(distance)}, settle)
-    return done, recording_metrics(done, recording)
 
 
 class ShaperClient:
-    """Move requests to one rig's shaper and recordings of its topics.
+    """Move requests to one rig's shaper, and what the rig says back."""
 
-    ``record``: the topics (keys of FIELDS) subscribed to and stored while a recording
-    runs (the setpoint is always subscribed); the latest message of each is kept.
-    """
-
-    def __init__(self, name: str = 'swingfree_client', record=tuple(FIELDS), namespace='/'):
-        unknown = set(record) - set(FIELDS)
-        if unknown:
-            raise ValueError(f'record: unknown topics {sorted(unknown)}, allowed {list(FIELDS)}')
+    def __init__(self, name: str = 'swingfree_client', namespace='/'):
         self.namespace = graph.normalize_namespace(namespace)
         self.shaper = graph.resolve(graph.SHAPER_NODE, self.namespace)
         self.controller = graph.resolve(graph.CONTROLLER_NODE, self.namespace)
         self.axis = graph.resolve(graph.AXIS_SIM_NODE, self.namespace)
-        self._context = Context()
-        rclpy.init(context=self._context, args=[],
-                   signal_handler_options=rclpy.SignalHandlerOptions.NO)
-        self.node = Node(name, context=self._context)
+        self._spun = SpunNode(name)
+        self.node = node = self._spun.node
         self._lock = threading.Lock()
-        self._record = set(record)
-        self._buffers = None
-        self.latest = {}
+        self._setpoint = None           # the latest (t, position, velocity, acceleration)
+        self._setpoint_listeners = ()
         self.moves = []
-        self.state = {}           # the shaper's ~/state values (with 'level', 'message')
-        self.diagnostics = {}     # this rig's node name -> {'level', 'message', 'received', ...}
+        self.status = RigStatus(node, self.namespace, self.shaper, self.controller, self.axis)
         self.rejected = collections.Counter()
         topics = graph.recorded_topics(self.namespace)
-        node = self.node
-        streams = {
-            'joint_states': (JointState, self._on_joint_states),
-            'true_state': (JointState, self._on_true_state),
-            'setpoint': (JointTrajectory, self._on_setpoint),
-            'valve_command': (Float64MultiArray, self._on_valve_command),
-        }
-        # Each servo-rate subscription costs this process CPU: only the recorded ones,
-        # plus the setpoint (start position, end of a move).
-        self.subscribed = self._record | {'setpoint'}
-        for topic in self.subscribed:
-            message_type, callback = streams[topic]
-            node.create_subscription(message_type, topics[topic][0], callback,
-                                     common.STREAM_QOS)
-        node.create_subscription(String, topics['move'][0], self._on_move, common.LATCHED_QOS)
-        node.create_subscription(DiagnosticStatus, topics['state'][0], self._on_state,
+        node.create_subscription(JointTrajectory, topics['setpoint'][0], self._on_setpoint,
                                  common.STREAM_QOS)
-        node.create_subscription(DiagnosticArray, graph.TOPIC_DIAGNOSTICS,
-                                 self._on_diagnostics, common.DIAGNOSTICS_QOS)
+        node.create_subscription(String, topics['move'][0], self._on_move, common.LATCHED_QOS)
         self._goal_pub = node.create_publisher(
             JointTrajectory, graph.resolve(graph.TOPIC_GOAL, self.namespace, graph.SHAPER_NODE),
             common.STREAM_QOS)
@@ -187,34 +86,13 @@ class ShaperClient:
         self._enable = node.create_client(
             SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE),
             qos_profile=common.SERVICE_QOS)
-        self._executor = EventsExecutor(context=self._context)
-        self._executor.add_node(node)
-        self._stop = Future()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        try:
-            while not self._stop.done() and self._context.ok():
-                self._executor.spin_until_future_complete(self._stop, timeout_sec=_SPIN_SLICE_S)
-        except ExternalShutdownException:
-            pass
+        self._spun.start()
 
     # -- subscriptions -------------------------------------------------------------------
-    def _store(self, topic, t, values):
-        if values is None or not all(np.isfinite(values)) or not np.isfinite(t):
-            self.rejected[topic] += 1
-            return
-        with self._lock:
-            self.latest[topic] = (t, *values)
-            if self._buffers is not None and topic in self._record:
-                self._buffers[topic].append((t, *values))
-
-    def _on_joint_states(self, msg):
-        self._store('joint_states', _stamp(msg), _joint_values(msg, False))
-
-    def _on_true_state(self, msg):
-        self._store('true_state', _stamp(msg), _joint_values(msg, True, ('spool',)))
+    def add_setpoint_listener(self, callback) -> None:
+        """Also hand each valid setpoint to ``callback(t, (position, velocity,
+        acceleration))``, on the spin thread: the servo-rate stream is subscribed once."""
+        self._setpoint_listeners = (*self._setpoint_listeners, callback)
 
     def _on_setpoint(self, msg):
         if not msg.points or list(msg.joint_names) != [graph.SETPOINT_JOINT]:
@@ -224,12 +102,15 @@ class ShaperClient:
         if not (len(point.positions) == len(point.velocities) == len(point.accelerations) == 1):
             self.rejected['setpoint'] += 1
             return
-        self._store('setpoint', _stamp(msg),
-                    (point.positions[0], point.velocities[0], point.accelerations[0]))
-
-    def _on_valve_command(self, msg):
-        self._store('valve_command', self.now(), tuple(msg.data[:1]) if len(msg.data) == 1
-                    else None)
+        t = header_stamp(msg)
+        values = (point.positions[0], point.velocities[0], point.accelerations[0])
+        if not valid_sample(t, values):
+            self.rejected['setpoint'] += 1
+            return
+        with self._lock:
+            self._setpoint = (t, *values)
+        for listener in self._setpoint_listeners:
+            listener(t, values)
 
     def _on_move(self, msg):
         try:
@@ -242,46 +123,11 @@ class ShaperClient:
             if not self.moves or self.moves[-1]['move_id'] != move_id:
                 self.moves.append(move)
 
-    def _on_state(self, msg):
-        values = common.parse_diagnostic_values(msg)
+    def latest_setpoint(self):
+        """The latest setpoint (t s, position m, velocity m/s, acceleration m/s²), or None
+        before the first."""
         with self._lock:
-            self.state = {'level': ord(msg.level), 'message': msg.message,
-                          'received': time.monotonic(), **values}
-
-    def _on_diagnostics(self, msg):
-        for status in msg.status:
-            if status.name not in (self.shaper, self.controller, self.axis) and \
-                    not status.name.startswith(self.namespace.rstrip('/') + '/'):
-                continue
-            values = common.parse_diagnostic_values(status)
-            with self._lock:
-                self.diagnostics[status.name] = {'level': ord(status.level),
-                                                 'message': status.message,
-                                                 'received': time.monotonic(), **values}
-
-    def health(self) -> dict:
-        """Counters that tell an overloaded machine (from /diagnostics, 1 Hz): model time
-        the simulated axis paused and trips of the controller's watchdog, so far."""
-        with self._lock:
-            sim = self.diagnostics.get(self.axis, {})
-            controller = self.diagnostics.get(self.controller, {})
-        return {'sim_dropped_s': float(sim.get('dropped_time_s', 0.0)),
-                'watchdog_trips': int(controller.get('watchdog_trips', 0))}
-
-    def shaper_status(self) -> dict:
-        """The latest /diagnostics values of the shaper (empty before the first)."""
-        return self.node_status(self.shaper)
-
-    def node_status(self, node: str) -> dict:
-        """The latest /diagnostics values of one of the rig's nodes by full name (e.g.
-        ``self.axis``), with 'level', 'message' and 'received' (time.monotonic() s)."""
-        with self._lock:
-            return dict(self.diagnostics.get(node, {}))
-
-    def shaper_state(self) -> dict:
-        """The latest values of the shaper's ~/state (empty before the first)."""
-        with self._lock:
-            return dict(self.state)
+            return self._setpoint
 
     # -- time and waiting ----------------------------------------------------------------
     def now(self) -> float:
@@ -296,14 +142,10 @@ class ShaperClient:
                 raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
             time.sleep(0.01)
 
-    def wait_for_graph(self, timeout: float = 30.0, topics=None, controller=True) -> None:
-        """Block until the shaper's services answer, ``topics`` (default: the subscribed
-        ones) flow and, with ``controller``, the controller reports (diagnostics, 1 Hz) that
-        it tracks the setpoint with its output fully ramped in, so a move started now is
-        tracked."""
-        topics = self.subscribed if topics is None else set(topics)
-        if not topics <= self.subscribed:
-            raise ValueError(f'topics {sorted(topics - self.subscribed)} are not subscribed')
+    def wait_for_graph(self, timeout: float = 30.0, controller=True) -> None:
+        """Block until the shaper's services answer, the setpoint flows and, with
+        ``controller``, the controller reports (diagnostics, 1 Hz) that it tracks the
+        setpoint with its output fully ramped in, so a move started now is tracked."""
         deadline = time.monotonic() + timeout
 
         def left():
@@ -314,17 +156,11 @@ class ShaperClient:
                 raise TimeoutError(f'service {client.srv_name} not available')
         if not self._parameters.wait_for_services(left()):
             raise TimeoutError(f'parameter services of {self.shaper} not available')
-        self.wait_for(lambda: set(topics) <= set(self.latest), left(), ', '.join(topics))
-        self.wait_for(lambda: self.shaper_state().get('state') not in (None, 'waiting'),
+        self.wait_for(lambda: self.latest_setpoint() is not None, left(), 'setpoint')
+        self.wait_for(lambda: self.status.shaper_state().get('state') not in (None, 'waiting'),
                       left(), f'{self.shaper} holding a position')
         if controller:
-            self.wait_for(self._controller_ready, left(), f'{self.controller} tracking')
-
-    def _controller_ready(self):
-        with self._lock:
-            status = self.diagnostics.get(self.controller, {})
-        return status.get('watchdog_active') is False and status.get('output_ramp', 0) >= 1 \
-            and status.get('mode') == 'tracking'
+            self.wait_for(self.status.controller_tracking, left(), f'{self.controller} tracking')
 
     def _result(self, future, timeout, what):
         self.wait_for(future.done, timeout, what)
@@ -407,6 +243,7 @@ class ShaperClient:
         response = self._result(future, timeout, self._enable.srv_name)
         return response.success, response.message
 
+    # -- goals and operator commands -----------------------------------------------------
     def send_goal(self, points):
         """Publish a goal on the shaper's ~/joint_trajectory: ``points`` are (time s,
         position m[, velocity m/s]) from now; the last point is the target."""
@@ -422,111 +259,25 @@ class ShaperClient:
         """Publish one operator command (m/s) on the shaper's ~/velocity_command."""
         self._velocity_pub.publish(Float64MultiArray(data=[float(velocity)]))
 
+    def wait_for_goal_subscriber(self, timeout: float) -> None:
+        """Block until the shaper subscribes to ~/joint_trajectory (a goal sent before
+        is lost)."""
+        self._wait_subscribed(self._goal_pub, timeout)
+
+    def wait_for_velocity_subscriber(self, timeout: float) -> None:
+        """Block until the shaper subscribes to ~/velocity_command."""
+        self._wait_subscribed(self._velocity_pub, timeout)
+
     def _wait_subscribed(self, publisher, timeout):
         self.wait_for(lambda: publisher.get_subscription_count() > 0, timeout,
                       f'{self.shaper} subscribing to {publisher.topic_name}')
 
-    def send_goal_and_wait(self, points, timeout: float = 10.0) -> dict:
-        """Send a goal (as :meth:`send_goal`) and wait for the shaper's answer.
-
-        Returns the description of the first trajectory it starts (the goal's, or the
-        stop of the move the goal replaces: the goal's own follows it); ValueError with
-        the reason the shaper gives on ~/state (``last_goal``) if it refuses the goal.
-        """
-        self._wait_subscribed(self._goal_pub, timeout)
-        with self._lock:
-            known, refusals = len(self.moves), self.state.get('refusals', 0)
-
-        def answered():
-            with self._lock:
-                return len(self.moves) > known or self.state.get('refusals', 0) > refusals
-        self.send_goal(points)
-        self.wait_for(answered, timeout, f'the answer to a goal on {self._goal_pub.topic_name}')
-        with self._lock:
-            if len(self.moves) > known:
-                return self.moves[known]
-            reason = self.state.get('last_goal', '')
-        raise ValueError(f'goal refused by {self.shaper}: {reason}')
-
-    def run_goal(self, points, settle: float, timeout: float = 60.0):
-        """Send a goal, record until ``settle`` s after it ends; (move dict, recording).
-
-        ValueError with the shaper's reason if the goal is refused.  ``timeout`` bounds the
-        wait for the answer (the first plan waits for the planning workers to start) and
-        then for the end of the motion.
-        """
-        self.start_recording()
-        try:
-            move = self.send_goal_and_wait(points, timeout)
-        except ValueError:
-            self.take_recording()
-            raise
-        self.wait_until_idle(settle=settle, timeout=timeout)
-        return move, self.take_recording()
-
-    def drive(self, phases, period: float = 0.05, timeout: float = 60.0) -> None:
-        """A scripted operator: hold each ``(seconds, velocity m/s)`` of ``phases`` in turn,
-        publishing it on the shaper's ~/velocity_command every ``period`` s (a teleop
-        stream), then fall silent and wait until the shaper is idle again: after the
-        release (a last velocity of 0), else after the deadman stop.
-
-        ValueError with the shaper's reason (its /diagnostics) if it never took the
-        commands (e.g. a move was running).
-        """
-        self._wait_subscribed(self._velocity_pub, 5.0)
-        ends = np.cumsum([float(seconds) for seconds, _ in phases])
-        start, ticks, taken = time.monotonic(), 0, False
-        while ticks * period < ends[-1]:
-            delay = start + ticks * period - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            phase = int(np.searchsorted(ends, ticks * period, side='right'))
-            self.send_velocity(phases[phase][1])
-            taken = taken or self.shaper_state().get('state') == 'operating'
-            ticks += 1
-        if not taken:
-            try:
-                self.wait_for(lambda: self.shaper_state().get('state') == 'operating', 0.5,
-                              'operator commands taken')
-            except TimeoutError:
-                reason = self.shaper_status().get('last_rejection', 'no reason given')
-                raise ValueError(f'operator commands not taken by {self.shaper}: '
-                                 f'{reason}') from None
-        self.wait_for(lambda: self.shaper_state().get('state') == 'idle', timeout,
-                      f'{self.shaper} at rest after the operator commands')
-
-    def run_operator(self, phases, settle: float, omega_n: float, period: float = 0.05,
-                     timeout: float = 60.0):
-        """:meth:`drive`, recorded until ``settle`` s after the motion ends; (a description
-        of the motion as recorded, ``metrics.recorded_motion``, recording).
-
-        The settle time is counted on the recorded streams' stamps, not on this process's
-        clock: a client that falls behind its subscriptions still records all of it.
-        """
-        self.start_recording()
-        try:
-            self.drive(phases, period, timeout)
-        except ValueError:
-            self.take_recording()
-            raise
-        streams = self._record & {'setpoint', 'joint_states'}
-        with self._lock:
-            until = self.latest['setpoint'][0] + settle
-
-        def recorded():
-            with self._lock:
-                return all(self.latest[topic][0] >= until for topic in streams)
-        self.wait_for(recorded, settle + timeout, f'{settle:g} s of the streams after the '
-                                                  'motion')
-        recording = self.take_recording()
-        return recorded_motion(recording, omega_n), recording
-
+    # -- moves ---------------------------------------------------------------------------
     def target_for(self, distance: float, timeout: float = 5.0) -> float:
         """A target ``distance`` m from the held position: up if the stroke
         (max_position_m) allows, else down."""
-        self.wait_for(lambda: 'setpoint' in self.latest, timeout, 'the setpoint stream')
-        with self._lock:
-            start = self.latest['setpoint'][1]
+        self.wait_for(lambda: self.latest_setpoint() is not None, timeout, 'the setpoint stream')
+        start = self.latest_setpoint()[1]
         top = self.get_parameters(['max_position_m'], timeout)['max_position_m']
         return start + distance if start + distance <= top else start - distance
 
@@ -541,11 +292,11 @@ class ShaperClient:
         with self._lock:
             if not self.moves:
                 return True
-            if 'setpoint' not in self.latest:
+            if self._setpoint is None:
                 return False
             move = self.moves[-1]
-            stamp = self.latest['setpoint'][0]
-            idle = self.state.get('state') in ('idle', 'waiting')
+            stamp = self._setpoint[0]
+        idle = self.status.shaper_state().get('state') in ('idle', 'waiting')
         return idle and stamp >= move['start_time'] + move['duration'] + settle
 
     def wait_until_idle(self, settle: float = 0.0, timeout: float = 60.0) -> None:
@@ -553,58 +304,9 @@ class ShaperClient:
         ended on the setpoint stream, plus settle s."""
         self.wait_for(lambda: self._ended(settle), timeout, 'the end of the move')
 
-    # -- recording -----------------------------------------------------------------------
-    def start_recording(self) -> None:
-        """Start (or restart) storing the recorded topics."""
-        with self._lock:
-            self._buffers = {topic: [] for topic in self._record}
-
-    def take_recording(self) -> dict:
-        """Stop recording; topic -> {'t': array, field: array, ...} (seconds, SI units)."""
-        with self._lock:
-            buffers, self._buffers = self._buffers or {}, None
-        out = {}
-        for topic, rows in buffers.items():
-            data = np.asarray(rows, dtype=float).reshape(-1, 1 + len(FIELDS[topic]))
-            out[topic] = {'t': data[:, 0]}
-            out[topic].update({field: data[:, i + 1] for i, field in enumerate(FIELDS[topic])})
-        return out
-
-    def start_recorded_move(self, parameters: dict, timeout: float = 60.0):
-        """Set ``parameters``, start recording and a move; returns the shaper's ~/move dict.
-
-        Raises ValueError with the node's reason if the parameters or the move are
-        refused (the recording is then dropped).  ``timeout`` bounds the wait for the
-        answer (the first plan waits for the planning workers to start, seconds on a
-        loaded computer).
-        """
-        ok, reason = self.set_parameters(parameters)
-        if not ok:
-            raise ValueError(f'parameters refused by {self.shaper}: {reason}')
-        self.start_recording()
-        success, message, move = self.start_move(timeout=timeout)
-        if not success:
-            self.take_recording()
-            raise ValueError(f'move refused by {self.shaper}: {message}')
-        return move
-
-    def run_move(self, parameters: dict, settle: float, timeout: float = 60.0):
-        """:meth:`start_recorded_move`, recorded until ``settle`` s after the move's end.
-
-        Returns (move dict, recording); ``timeout`` also bounds the wait for the end.
-        """
-        move = self.start_recorded_move(parameters, timeout)
-        self.wait_until_idle(settle=settle, timeout=timeout)
-        return move, self.take_recording()
-
     def close(self) -> None:
         """Stop spinning and release the node and the context."""
-        if not self._stop.done():
-            self._stop.set_result(True)
-        self._thread.join(timeout=5.0)
-        self._executor.shutdown(timeout_sec=5.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self._context)
+        self._spun.close()
 
     def __enter__(self):
         return self

@@ -32,9 +32,11 @@ import os
 from pathlib import Path
 import tempfile
 
+from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.foundation import graph
-
 from swingfree_ros.ros import environment as ros_env
+from swingfree_ros.ros.live.scenarios import identify_and_replan, run_goal, run_move, \
+    run_operator, send_goal_and_wait, share_of_unshaped
 from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import select_methods, SHAPERS, shaper
@@ -70,25 +72,23 @@ def ros_move_duration(method, duration, period):
     return float(shaper(method, 2 * math.pi / period)[1][-1] + duration - period / 2)
 
 
-def _demo_move(client, method, distance, duration, period, settle):
+def _demo_move(client, recorder, method, distance, duration, period, settle):
     """One move on the live graph; a row of the table (or the refusal)."""
-    from swingfree_ros.ros.live.client import recording_metrics
-
-    start = client.latest['setpoint'][1]
+    start = client.latest_setpoint()[1]
     target = client.target_for(distance)
     values = {'method': method, 'target_m': target, 'period_s': float(period),
               'omega_n_rad_s': 0.0, 'y1_m': 0.5 * (target - start),
               'duration_s': ros_move_duration(method, duration, period)}
-    before = client.health()
+    before = client.status.health()
     try:
-        move, recording = client.run_move(values, settle=settle)
+        move, recording = run_move(client, recorder, values, settle=settle)
     except ValueError as error:
         return {'method': method, 'error': str(error)}
     figures = recording_metrics(move, recording)
     return {'method': method, 'move_id': move['move_id'], 'start': move['start'],
             'target': move['target'], 'duration': move['duration'],
             'planned_residual': move['residual_at_design'],
-            **{k: v - before[k] for k, v in client.health().items()}, **figures}
+            **{k: v - before[k] for k, v in client.status.health().items()}, **figures}
 
 
 # The identification part: the shaper is told a swing period this many times the demo's,
@@ -97,29 +97,28 @@ IDENTIFY_PERIOD_FACTOR = 1.2
 IDENTIFY_TARGET_SHARE = 0.05
 
 
-def _demo_identification(client, rows, distance, duration, period, settle, progress):
+def _demo_identification(client, recorder, rows, distance, duration, period, settle,
+                         progress):
     """The identification check on the live graph: ZV with a wrong period, the shaper's
     identify service, ZV re-planned with the identified values; residuals as shares of the
     unshaped cycloid's (the table's, else a cycloid move run here last)."""
-    from swingfree_ros.ros.live.client import identify_and_replan, share_of_unshaped
-
     wrong_period = IDENTIFY_PERIOD_FACTOR * period
     rig_period = RigParams.default().pendulum.period_s
     progress(f'identification: zv planned with period {wrong_period:.3f} s '
              f'({100 * (wrong_period / rig_period - 1):+.0f} % vs the rig\'s {rig_period:.3f} s),'
              ' then the shaper\'s identify, then zv re-planned with the identified values')
-    before = client.health()
+    before = client.status.health()
     seq = identify_and_replan(
-        client, {'method': 'zv', 'period_s': wrong_period, 'omega_n_rad_s': 0.0,
-                 'duration_s': ros_move_duration('zv', duration, wrong_period)},
+        client, recorder, {'method': 'zv', 'period_s': wrong_period, 'omega_n_rad_s': 0.0,
+                           'duration_s': ros_move_duration('zv', duration, wrong_period)},
         distance, settle)
     success, message = seq['identify']
     progress(f'  identify: {message}')
     unshaped = next((r for r in rows if r['method'] == 'cycloid' and 'error' not in r), None)
     source = 'table'
     if unshaped is None:
-        unshaped, source = _demo_move(client, 'cycloid', distance, duration, period,
-                                      settle), 'measured here'
+        unshaped, source = _demo_move(client, recorder, 'cycloid', distance, duration,
+                                      period, settle), 'measured here'
         if 'error' in unshaped:
             raise ValueError(f'the unshaped cycloid move was refused: {unshaped["error"]}')
     status = seq['diagnostics']
@@ -143,7 +142,7 @@ def _demo_identification(client, rows, distance, duration, period, settle, progr
         'unshaped': {'source': source, 'move_id': unshaped['move_id'],
                      'residual_swing_deg': unshaped['residual_swing_deg']},
         'target_share': IDENTIFY_TARGET_SHARE,
-        **{k: v - before[k] for k, v in client.health().items()},
+        **{k: v - before[k] for k, v in client.status.health().items()},
     }
     result['passed'] = (result['identified'] is not None and
                         result['identified']['share_of_unshaped'] < IDENTIFY_TARGET_SHARE)
@@ -192,6 +191,7 @@ def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, 
               goals, identify):
     """The demo's parts on one graph: {'rows', 'goals', 'identification'}."""
     from swingfree_ros.ros.live.client import ShaperClient
+    from swingfree_ros.ros.live.recording import Recorder
 
     with ProcessGroup(env, log_dir, rt_priority) as group:
         children = start_graph(group, nodes=nodes, overrides=overrides, namespace=namespace)
@@ -199,15 +199,18 @@ def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, 
         progress('graph: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
                  + f' in namespace {namespace}; {scheduling}; '
                    f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
-        with ShaperClient('swingfree_demo', record=DEMO_RECORD, namespace=namespace) as client:
+        with ShaperClient('swingfree_demo', namespace=namespace) as client:
+            recorder = Recorder(client, DEMO_RECORD)
             client.wait_for_graph(timeout=60.0)
-            rows = _run_methods(client, methods, move, progress)
+            recorder.wait_for_streams(timeout=60.0)
+            rows = _run_methods(client, recorder, methods, move, progress)
             goals_part = None if goals is None else _demo_goals(
-                client, *goals, move[2], move[3], progress)
+                client, recorder, *goals, move[2], move[3], progress)
             identification = None
             if identify:
                 _load_at_rest(client)
-                identification = _demo_identification(client, rows, *move, progress)
+                identification = _demo_identification(client, recorder, rows, *move,
+                                                      progress)
         codes = group.stop()
     failed = {name: code for name, code in codes.items() if code != 0}
     if failed:
@@ -223,11 +226,11 @@ def _load_at_rest(client):
     return message
 
 
-def _run_methods(client, methods, move, progress):
+def _run_methods(client, recorder, methods, move, progress):
     """Rows of the methods, the load brought to rest after a move that left swing."""
     rows = []
     for index, method in enumerate(methods):
-        row = _demo_move(client, method, *move)
+        row = _demo_move(client, recorder, method, *move)
         rows.append(row)
         progress(_progress_line(row))
         if row.get('residual_relative', 0.0) > CARRY_OVER and index + 1 < len(methods):
@@ -245,9 +248,9 @@ def _set_parameters(client, values):
 
 def _to_goal_start(client):
     """The link to GOAL_START by a swing-free one-point goal, then the load at rest."""
-    if abs(client.latest['setpoint'][1] - GOAL_START) > 1e-3:
+    if abs(client.latest_setpoint()[1] - GOAL_START) > 1e-3:
         _set_parameters(client, {'method': 'zv'})
-        client.send_goal_and_wait([(2.0, GOAL_START)], timeout=30.0)
+        send_goal_and_wait(client, [(2.0, GOAL_START)], timeout=30.0)
         client.wait_until_idle()
     _load_at_rest(client)
 
@@ -259,15 +262,13 @@ def _goal_row(label, motion, figures, before, client):
             'peak_swing_deg': figures['peak_swing_deg'],
             'max_tracking_error_m': figures['max_tracking_error_m'],
             'final_position': motion['target'],
-            **{k: v - before[k] for k, v in client.health().items()}}
+            **{k: v - before[k] for k, v in client.status.health().items()}}
 
 
-def _demo_goals(client, methods, shapers, period, settle, progress):
+def _demo_goals(client, recorder, methods, shapers, period, settle, progress):
     """The goals part: the multi-waypoint goal with each of ``methods`` and the scripted
     operator with each velocity shaper of ``shapers``, each from GOAL_START with the load
     at rest; residuals also as shares of the unshaped run's (cycloid), if there is one."""
-    from swingfree_ros.ros.live.client import recording_metrics, share_of_unshaped
-
     _set_parameters(client, {'period_s': float(period), 'omega_n_rad_s': 0.0})
     progress(f'goals: a {len(GOAL_PATH)}-waypoint goal on {client.shaper}/joint_trajectory '
              f'with {", ".join(methods)}; a scripted operator on '
@@ -276,9 +277,9 @@ def _demo_goals(client, methods, shapers, period, settle, progress):
     for method in methods:
         _to_goal_start(client)
         _set_parameters(client, {'method': method})
-        before = client.health()
+        before = client.status.health()
         try:
-            move, recording = client.run_goal(GOAL_PATH, settle)
+            move, recording = run_goal(client, recorder, GOAL_PATH, settle)
         except ValueError as error:
             trajectory.append({'shaping': method, 'error': str(error)})
             continue
@@ -289,9 +290,9 @@ def _demo_goals(client, methods, shapers, period, settle, progress):
     for name in shapers:
         _to_goal_start(client)
         _set_parameters(client, {'velocity_shaper': name})
-        before = client.health()
-        motion, recording = client.run_operator(OPERATOR_SCRIPT, settle, 2 * math.pi / period,
-                                                OPERATOR_PERIOD_S)
+        before = client.status.health()
+        motion, recording = run_operator(client, recorder, OPERATOR_SCRIPT, settle,
+                                         2 * math.pi / period, OPERATOR_PERIOD_S)
         row = _goal_row(name, motion, recording_metrics(motion, recording), before, client)
         operator.append(row)
         progress(f'  operator, {name}: residual {row["residual_swing_deg"]:.3f} deg')
@@ -314,108 +315,3 @@ def _progress_line(row):
     return (f"{row['method']}: {row['start']:.3f} -> {row['target']:.3f} m in "
             f"{row['duration']:.3f} s, residual {100 * row['residual_relative']:.2f} % "
             f"({row['residual_swing_deg']:.2f} deg)")
-
-
-def print_ros_table(result):
-    print(f"\nROS graph, paper's move: {result['distance']} m, {result['duration']} s (shapers:"
-          f" base {result['duration'] - result['period'] / 2:.1f} s + shaper), swing period "
-          f"{result['period']} s. Measured on the swing potentiometer after the move; "
-          'residual in % of an unshaped step.')
-    print(f"{'method':<13} {'total s':>7} {'planned':>8} {'measured':>9} {'residual':>9} "
-          f"{'peak':>7} {'track':>7} {'final':>7}")
-    print(f"{'':<13} {'':>7} {'res %':>8} {'res %':>9} {'deg':>9} {'deg':>7} "
-          f"{'mm':>7} {'mm':>7}")
-    for row in result['rows']:
-        if 'error' in row:
-            print(f"{row['method']:<13} refused: {row['error']}")
-            continue
-        print(f"{row['method']:<13} {row['duration']:7.3f} "
-              f"{100 * row['planned_residual']:8.2f} {100 * row['residual_relative']:9.2f} "
-              f"{row['residual_swing_deg']:9.3f} {row['peak_swing_deg']:7.2f} "
-              f"{1e3 * row['max_tracking_error_m']:7.2f} "
-              f"{1e3 * row['final_position_error_m']:7.2f}")
-    for row in result['rows']:
-        if row.get('sim_dropped_s', 0.0) > 0.0 or row.get('watchdog_trips', 0) > 0:
-            print(f"warning: during {row['method']} the simulated axis dropped "
-                  f"{row['sim_dropped_s']:.3f} s of real time and the controller's watchdog "
-                  f"tripped {row['watchdog_trips']} times (CPU overload); its figures are not "
-                  'representative')
-    if result.get('goals') is not None:
-        print_goals(result['goals'])
-    if result['identification'] is not None:
-        print_identification(result['identification'])
-    print(f"node logs: {result['log_dir']}")
-
-
-def print_goals(goals):
-    """The goals part: unshaped vs shaped residual of the goal and of the operator."""
-    path = ' -> '.join(f'{q:.2f}' for _, q in goals['path'])
-    times = ', '.join(f'{t:g}' for t, _ in goals['path'])
-    script = ', '.join(f'{v:+.2f} m/s for {t:g} s' if v else f'0 for {t:g} s'
-                       for t, v in goals['operator_script'])
-    print(f"\nGoals, each from rest at {goals['start']:.2f} m; residual: the free swing after "
-          'the motion.')
-    print(f"  multi-waypoint goal on the shaper's joint_trajectory: {goals['start']:.2f} -> "
-          f'{path} m at {times} s (positions only)')
-    print(f"  operator commands on its velocity_command every {goals['operator_period_s']:g} s: "
-          f'{script}, then silence')
-    print(f"{'':<20} {'shaping':<18} {'total s':>7} {'peak':>7} {'residual':>9} "
-          f"{'share of':>9} {'track':>7}")
-    print(f"{'':<20} {'':<18} {'':>7} {'deg':>7} {'deg':>9} {'unshaped':>9} {'mm':>7}")
-    for label, rows in (('multi-waypoint goal', goals['trajectory']),
-                        ('operator commands', goals['operator'])):
-        for row in rows:
-            name = row['shaping'] + (' (unshaped)' if row['shaping'] == 'cycloid' else '')
-            if 'error' in row:
-                print(f"{label:<20} {name:<18} refused: {row['error']}")
-            else:
-                share = row.get('share_of_unshaped')
-                share = '' if share is None else f'{100 * share:8.2f}%'
-                print(f"{label:<20} {name:<18} {row['duration']:7.3f} "
-                      f"{row['peak_swing_deg']:7.2f} {row['residual_swing_deg']:9.3f} "
-                      f"{share:>9} {1e3 * row['max_tracking_error_m']:7.2f}")
-            label = ''
-    for rows in (goals['trajectory'], goals['operator']):
-        for row in rows:
-            if row.get('sim_dropped_s', 0.0) > 0.0 or row.get('watchdog_trips', 0) > 0:
-                print(f"warning: during {row['shaping']} the simulated axis dropped "
-                      f"{row['sim_dropped_s']:.3f} s of real time and the controller's "
-                      f"watchdog tripped {row['watchdog_trips']} times (CPU overload)")
-
-
-def print_identification(ident):
-    """The identification part: the service's answer and the residuals before/after."""
-    print(f"\nIdentification: the shaper is told a swing period of "
-          f"{ident['assumed_period_s']:.3f} s, the rig's is {ident['rig_period_s']:.3f} s "
-          f"({100 * (ident['assumed_period_s'] / ident['rig_period_s'] - 1):+.1f} %).")
-    if ident['omega_n_rad_s'] is not None:
-        rig_omega = 2 * math.pi / ident['rig_period_s']
-        print(f"identify: ωn = {ident['omega_n_rad_s']:.4f} ± "
-              f"{ident['omega_n_std_rad_s']:.4f} rad/s (rig {rig_omega:.4f}), "
-              f"ζ = {ident['damping']:.4f} ± {ident['damping_std']:.4f}")
-    if not ident['success']:
-        print(f"identify refused: {ident['message']}")
-    unshaped = ident['unshaped']
-    print(f"{'move':<37} {'ωn':>7} {'residual':>9} {'share of':>9}")
-    print(f"{'':<37} {'rad/s':>7} {'deg':>9} {'unshaped':>9}")
-    lines = [('zv, wrong ωn', ident['wrong']),
-             ('zv, re-planned with identified ωn, ζ', ident['identified'])]
-    for label, row in lines:
-        if row is None:
-            print(f'{label:<37} not run: the identification was refused')
-            continue
-        print(f"{label:<37} {row['omega_n_rad_s']:7.4f} {row['residual_swing_deg']:9.3f} "
-              f"{100 * row['share_of_unshaped']:8.2f}%")
-    print(f"{'cycloid (unshaped, ' + unshaped['source'] + ')':<37} {'':>7} "
-          f"{unshaped['residual_swing_deg']:9.3f} {100.0:8.2f}%")
-    target = 100 * ident['target_share']
-    if ident['identified'] is None:
-        print(f'FAIL: no re-planned move (identification refused); target < {target:g} %')
-    else:
-        share = 100 * ident['identified']['share_of_unshaped']
-        print(f"{'PASS' if ident['passed'] else 'FAIL'}: after one identification move the "
-              f'residual is {share:.2f} % of the unshaped cycloid\'s (target < {target:g} %)')
-    if ident['sim_dropped_s'] > 0.0 or ident['watchdog_trips'] > 0:
-        print(f"warning: during the identification the simulated axis dropped "
-              f"{ident['sim_dropped_s']:.3f} s of real time and the controller's watchdog "
-              f"tripped {ident['watchdog_trips']} times (CPU overload)")

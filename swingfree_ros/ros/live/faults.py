@@ -15,9 +15,10 @@
 """Node faults on the live graph: a node killed or restarted, and what it ends in.
 
 Each scenario runs on a graph of shaper, controller and simulated axis started with
-swingfree_ros.ros.process_group (``group``) and a ShaperClient recording :data:`RECORD`
-(``client``, after ``wait_for_graph``); it makes the fault, waits for the graph to
-settle and returns its figures measured on the recorded topics.  The fault tests
+swingfree_ros.ros.process_group (``group``), a ShaperClient (``client``, after
+``wait_for_graph``) and a Recorder of :data:`RECORD` on it (``recorder``); it makes the
+fault (nodes killed and restarted by swingfree_ros.ros.live.restarts), waits for the
+graph to settle and returns its figures measured on the recorded topics.  The fault tests
 assert on them and `swingfree bench --only faults` prints them.
 
 - :func:`kill_controller_mid_move`: SIGKILL of the controller during a move; the
@@ -45,9 +46,11 @@ import time
 
 import numpy as np
 
-from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.estimation.metrics import excited_swing, state_amplitude
-from swingfree_ros.ros.process_group import check_params_file, write_overrides
+from swingfree_ros.ros.live.restarts import fresh_status, hearing_controller, kill, restart, \
+    START_TIMEOUT_S
+from swingfree_ros.ros.live.scenarios import start_recorded_move
+from swingfree_ros.ros.live.status import controller_tracking
 
 #: what the scenarios record (each servo-rate topic costs the recording process CPU).
 RECORD = ('true_state', 'setpoint', 'valve_command')
@@ -63,40 +66,10 @@ SPOOL_TOLERANCE = 0.002
 REST_BAND_M = 5e-4
 #: a fault meant for a point of a move is not made when the client sees it this late (s).
 LATE_S = 0.2
-#: a restarted node is given this long to come up, and a first plan this long (a busy
-#: machine starts Python slowly, and a planning worker's first job builds its caches).
-START_TIMEOUT_S = 90.0
-#: a restarted controller that hears no measurement this long is started once more
-DEAF_RESTART_S = 20.0
-DEAF_STARTS = 2
-_RESTART = '.restart'
 
 
-def restart(group, name, overrides=None):
-    """Start the node of child ``name`` again with its command line (``overrides``
-    {parameter: value} win), as a child named ``<node>.restart<n>``; returns it.
-
-    The new node talks UDP only (ros_env.without_shared_memory): the killed one's
-    shared-memory port may be left unusable."""
-    node = name.split(_RESTART)[0]
-    count = sum(1 for child in group.children if child.name.split(_RESTART)[0] == node)
-    new_name = f'{node}{_RESTART}{count}'
-    argv = list(group.child(name).argv)
-    if overrides:
-        path = check_params_file(write_overrides(group.log_dir / f'{new_name}.overrides.yaml',
-                                                 node, overrides))
-        argv += ['--params-file', str(path)]
-    return group.start(new_name, argv, env=ros_env.without_shared_memory(group.env))
-
-
-def kill(child):
-    """SIGKILL a child of the group (a crash: no clean-up); waits until it is gone."""
-    os.kill(child.pid, signal.SIGKILL)
-    child.process.wait(timeout=10.0)
-
-
-def kill_controller_mid_move(group, client, controller='controller_node', method='zv',
-                             distance=0.3, duration_s=1.8, period_s=1.4, kill_at=0.3):
+def kill_controller_mid_move(group, client, recorder, controller='controller_node',
+                             method='zv', distance=0.3, duration_s=1.8, period_s=1.4, kill_at=0.3):
     """Kill the controller ``kill_at`` of the way through a move of ``distance`` m from the
     held position (by default where a ZV move is fastest), let the fail-safe stop the
     link, then start the controller again.
@@ -108,20 +81,20 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
     ``restart_excited_deg``, ``restart_jump_m`` (how far the link moved from the restart
     on), what the shaper and the axis report, and ``controller`` (the new child's name).
     """
-    faults = client.shaper_state().get('faults', 0)
-    move = _recorded_move(client, method, distance, duration_s, period_s)
+    faults = client.status.shaper_state().get('faults', 0)
+    move = _recorded_move(client, recorder, method, distance, duration_s, period_s)
     _wait_for_progress(client, move, kill_at)
     t_kill = client.now()
     kill(group.child(controller))
-    client.wait_for(lambda: client.shaper_state().get('faults', 0) > faults, 10.0,
+    client.wait_for(lambda: client.status.shaper_state().get('faults', 0) > faults, 10.0,
                     'the shaper abandoning the move')
-    axis = _fresh_status(client, client.axis, time.monotonic(),
-                         lambda s: s.get('failsafe_active') is True, 'the fail-safe')
-    shaper = client.shaper_state()
+    axis = fresh_status(client, client.axis, time.monotonic(),
+                        lambda s: s.get('failsafe_active') is True, 'the fail-safe')
+    shaper = client.status.shaper_state()
     _sleep_until(client, t_kill + REST_S + SWING_WINDOW_S)
     t_restart = client.now()
-    restarted, starts = _hearing_controller(group, client, controller)
-    _, t_settled, recording = _running_again(client, t_restart, 'valve_command')
+    restarted, starts = hearing_controller(group, client, controller)
+    _, t_settled, recording = _running_again(client, recorder, t_restart, 'valve_command')
     truth = recording['true_state']
     link_at_kill = float(np.interp(t_kill, truth['t'], truth['link']))
     stopped = (truth['t'] >= t_kill) & (truth['t'] <= t_restart)
@@ -153,12 +126,12 @@ def kill_controller_mid_move(group, client, controller='controller_node', method
                                             omega),
         'restart_jump_m': float(np.max(np.abs(
             truth['link'][restart_window] - truth['link'][restart_window][0]))),
-        'model_paused_s': client.node_status(client.axis).get('dropped_time_s', 0.0),
+        'model_paused_s': client.status.node_status(client.axis).get('dropped_time_s', 0.0),
         'controller': restarted.name, 'controller_starts': starts,
     }
 
 
-def restart_axis(group, client, axis='axis_sim_node', new_position_m=0.15):
+def restart_axis(group, client, recorder, axis='axis_sim_node', new_position_m=0.15):
     """Kill the simulated axis while the shaper holds a position; start a new one with
     the link at ``new_position_m`` (a rig that came back somewhere else).
 
@@ -170,23 +143,23 @@ def restart_axis(group, client, axis='axis_sim_node', new_position_m=0.15):
     the new axis's load, which starts at rest (``swing_peak_deg``, and ``swing_deg``
     after settling), and ``axis`` (the new child's name).
     """
-    held_before = client.shaper_state().get('held_position_m')
-    client.start_recording()
+    held_before = client.status.shaper_state().get('held_position_m')
+    recorder.start()
     t_kill = client.now()
     kill(group.child(axis))
-    client.wait_for(lambda: client.shaper_state().get('state') == 'waiting', 10.0,
+    client.wait_for(lambda: client.status.shaper_state().get('state') == 'waiting', 10.0,
                     'the shaper waiting for measurements')
-    waiting = client.shaper_state()
+    waiting = client.status.shaper_state()
     t_restart = client.now()
     restarted = restart(group, axis, {'initial_position_m': float(new_position_m)})
-    shaper, t_settled, recording = _running_again(client, t_restart, 'true_state')
+    shaper, t_settled, recording = _running_again(client, recorder, t_restart, 'true_state')
     truth, setpoint = recording['true_state'], recording['setpoint']
     new = truth['t'] >= t_restart
     after_kill = np.flatnonzero(setpoint['t'] >= t_kill)
     pause = int(np.argmax(np.diff(setpoint['t'][after_kill])))
     resumed = after_kill[pause + 1:]
     link_then = np.interp(setpoint['t'][resumed], truth['t'][new], truth['link'][new])
-    omega = client.node_status(client.axis)['omega_n_rad_s']
+    omega = client.status.node_status(client.axis)['omega_n_rad_s']
     return {
         'held_before_m': held_before, 'new_position_m': float(new_position_m),
         'waiting_fault': waiting.get('last_fault'),
@@ -201,7 +174,7 @@ def restart_axis(group, client, axis='axis_sim_node', new_position_m=0.15):
     }
 
 
-def restart_shaper(group, client, shaper='shaper_node'):
+def restart_shaper(group, client, recorder, shaper='shaper_node'):
     """Kill the shaper while it holds a position on a live rig, start it again.
 
     Returns the figures: ``held_before_m``/``held_after_m`` (the old and the new shaper's
@@ -211,19 +184,19 @@ def restart_shaper(group, client, shaper='shaper_node'):
     swing's amplitude before the kill and after settling (deg), ``restart_excited_deg``,
     and ``shaper`` (the new child's name).
     """
-    held_before = client.shaper_state().get('held_position_m')
-    client.start_recording()
+    held_before = client.status.shaper_state().get('held_position_m')
+    recorder.start()
     _sleep_until(client, client.now() + SWING_WINDOW_S)
     t_kill = client.now()
     kill(group.child(shaper))
     t_restart = client.now()
     restarted = restart(group, shaper)
-    state, t_settled, recording = _running_again(client, t_restart, 'setpoint')
+    state, t_settled, recording = _running_again(client, recorder, t_restart, 'setpoint')
     truth, setpoint = recording['true_state'], recording['setpoint']
     streamed = setpoint['t'] >= t_restart
     link_then = np.interp(setpoint['t'][streamed], truth['t'], truth['link'])
     link_at_kill = float(np.interp(t_kill, truth['t'], truth['link']))
-    omega = client.node_status(client.axis)['omega_n_rad_s']
+    omega = client.status.node_status(client.axis)['omega_n_rad_s']
     before = _swing_deg(truth, t_kill - SWING_WINDOW_S, t_kill, omega)
     after = _swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega)
     return {
@@ -241,8 +214,9 @@ def restart_shaper(group, client, shaper='shaper_node'):
     }
 
 
-def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', distance=0.3,
-                         duration_s=1.8, period_s=1.4, stop_at=0.3, frozen_s=1.0):
+def freeze_axis_mid_move(group, client, recorder, axis='axis_sim_node', method='zv',
+                         distance=0.3, duration_s=1.8, period_s=1.4, stop_at=0.3,
+                         frozen_s=1.0):
     """A silent sensor: SIGSTOP the simulated axis ``stop_at`` of the way through a move,
     SIGCONT it ``frozen_s`` later (its model pauses with it: the link is where it was).
 
@@ -256,9 +230,9 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
     (how far the link went from where it was frozen), ``rest_position_m`` and
     ``watchdog_trips`` (new ones).
     """
-    faults = client.shaper_state().get('faults', 0)
-    trips = client.health()['watchdog_trips']
-    move = _recorded_move(client, method, distance, duration_s, period_s)
+    faults = client.status.shaper_state().get('faults', 0)
+    trips = client.status.health()['watchdog_trips']
+    move = _recorded_move(client, recorder, method, distance, duration_s, period_s)
     _wait_for_progress(client, move, stop_at)
     child = group.child(axis)
     t_stop = client.now()
@@ -268,14 +242,14 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
     finally:
         t_cont = client.now()       # before SIGCONT: the axis may run before this process
         os.kill(child.pid, signal.SIGCONT)
-    client.wait_for(lambda: client.shaper_state().get('faults', 0) > faults
-                    and client.shaper_state().get('state') == 'idle', 10.0,
+    client.wait_for(lambda: client.status.shaper_state().get('faults', 0) > faults
+                    and client.status.shaper_state().get('state') == 'idle', 10.0,
                     'the shaper holding again')
-    shaper = client.shaper_state()
-    _fresh_status(client, client.controller, time.monotonic(), _tracking,
-                  'the controller tracking again')
+    shaper = client.status.shaper_state()
+    fresh_status(client, client.controller, time.monotonic(), controller_tracking,
+                 'the controller tracking again')
     _sleep_until(client, client.now() + SETTLE_S + REST_S)
-    recording = client.take_recording()
+    recording = recorder.take()
     truth, setpoint, commands = (recording[topic] for topic in
                                  ('true_state', 'setpoint', 'valve_command'))
     frozen_at = float(np.interp(t_stop, truth['t'], truth['link']))
@@ -301,70 +275,33 @@ def freeze_axis_mid_move(group, client, axis='axis_sim_node', method='zv', dista
         'stop_distance_m': float(np.max(np.abs(truth['link'][truth['t'] >= t_stop]
                                                - frozen_at))),
         'rest_position_m': float(truth['link'][-1]),
-        'watchdog_trips': client.health()['watchdog_trips'] - trips,
+        'watchdog_trips': client.status.health()['watchdog_trips'] - trips,
     }
 
 
-def _hearing_controller(group, client, controller):
-    """Start the killed controller again until it hears measurements (at most
-    DEAF_STARTS starts); returns (the child, the starts it took).
-
-    A participant started seconds after a SIGKILL of its predecessor has been seen to
-    come up deaf to the surviving writers for good (twice in full test runs, once with
-    shared memory and once over UDP only; the simulated axis then stalled for 2 s at a
-    time); the scenario is about the fail-safe and a bumpless restart, so a deaf start
-    is stopped, counted (``controller_starts``) and another one made."""
-    for start in range(1, DEAF_STARTS + 1):
-        child = restart(group, controller)
-        since = time.monotonic()
-        try:
-            _fresh_status(client, client.controller, since,
-                          lambda s: s.get('watchdog_active') is False,
-                          'the restarted controller hearing measurements', DEAF_RESTART_S)
-            return child, start
-        except TimeoutError:
-            if start == DEAF_STARTS:
-                raise
-            kill(child)
-
-
-def _tracking(status):
-    return status.get('mode') == 'tracking' and status.get('watchdog_active') is False \
-        and status.get('output_ramp', 0) >= 1
-
-
-def _fresh_status(client, node, since, condition, what, timeout=10.0):
-    """The first /diagnostics status of ``node`` received after ``since`` (monotonic s)
-    that meets ``condition`` (a restarted node's, not what its predecessor said)."""
-    def met():
-        status = client.node_status(node)
-        return status.get('received', -math.inf) > since and condition(status)
-    client.wait_for(met, timeout, what)
-    return client.node_status(node)
-
-
-def _recorded_move(client, method, distance, duration_s, period_s):
+def _recorded_move(client, recorder, method, distance, duration_s, period_s):
     """Start recording and a move of ``distance`` m from the held position; its dict."""
-    return client.start_recorded_move(
-        {'method': method, 'target_m': client.target_for(distance),
-         'duration_s': float(duration_s), 'period_s': float(period_s)}, timeout=START_TIMEOUT_S)
+    return start_recorded_move(
+        client, recorder, {'method': method, 'target_m': client.target_for(distance),
+                           'duration_s': float(duration_s), 'period_s': float(period_s)},
+        timeout=START_TIMEOUT_S)
 
 
-def _running_again(client, t_restart, topic):
+def _running_again(client, recorder, t_restart, topic):
     """After a node was started again at ``t_restart`` (client clock): wait until the
     client hears it on ``topic`` (discovering a new node takes a while on a busy
     machine), the shaper holds and the controller tracks, then for SETTLE_S and a swing
     window.  Returns (the shaper's status, the time it settled, the recording)."""
     since = time.monotonic()
-    client.wait_for(lambda: client.latest.get(topic, (-math.inf,))[0] > t_restart,
+    client.wait_for(lambda: recorder.latest.get(topic, (-math.inf,))[0] > t_restart,
                     START_TIMEOUT_S, f'{topic} from the restarted node')
-    shaper = _fresh_status(client, client.shaper, since, lambda s: s.get('state') == 'idle',
-                           'the shaper holding', START_TIMEOUT_S)
-    _fresh_status(client, client.controller, since, _tracking, 'the controller tracking',
-                  START_TIMEOUT_S)
+    shaper = fresh_status(client, client.shaper, since, lambda s: s.get('state') == 'idle',
+                          'the shaper holding', START_TIMEOUT_S)
+    fresh_status(client, client.controller, since, controller_tracking,
+                 'the controller tracking', START_TIMEOUT_S)
     t_settled = client.now() + SETTLE_S
     _sleep_until(client, t_settled + SWING_WINDOW_S)
-    return shaper, t_settled, client.take_recording()
+    return shaper, t_settled, recorder.take()
 
 
 def _wait_for_progress(client, move, fraction):
@@ -372,9 +309,9 @@ def _wait_for_progress(client, move, fraction):
     client that sees it only near the move's end (a starved process) cannot make a
     fault mid-move, and says so."""
     at = move['start_time'] + fraction * move['duration']
-    client.wait_for(lambda: client.latest['setpoint'][0] >= at, move['duration'] + 10.0,
+    client.wait_for(lambda: client.latest_setpoint()[0] >= at, move['duration'] + 10.0,
                     f'{fraction:.0%} of move {move["move_id"]}')
-    late = client.latest['setpoint'][0] - at
+    late = client.latest_setpoint()[0] - at
     if late > LATE_S:
         raise RuntimeError(f'the client saw {fraction:.0%} of move {move["move_id"]} '
                            f'{late:.3f} s late: the fault would not be mid-move '
@@ -395,7 +332,7 @@ def _settled_time(t, window, outside):
 
 
 def _stroke_margin(link, client):
-    stroke = client.node_status(client.axis)['stroke_m']
+    stroke = client.status.node_status(client.axis)['stroke_m']
     return float(min(np.min(link), stroke - np.max(link)))
 
 

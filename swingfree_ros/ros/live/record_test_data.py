@@ -57,7 +57,10 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     ``rt_priority`` > 0 runs the nodes under SCHED_FIFO (see ProcessGroup), so a busy
     machine does not starve the servo loop while the reference data is recorded.
     """
-    from swingfree_ros.ros.live.client import ShaperClient, recording_metrics
+    from swingfree_ros.estimation.metrics import recording_metrics
+    from swingfree_ros.ros.live.client import ShaperClient
+    from swingfree_ros.ros.live.recording import Recorder
+    from swingfree_ros.ros.live.scenarios import run_move
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
         raise ValueError(f'{bag_dir} exists; remove it first')
@@ -74,10 +77,12 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
         recorder = recorder_group.start_node(RECORDER, overrides={
             'bag_dir': str(bag_dir.resolve()), 'storage': storage, 'compression': compression})
         with ShaperClient('record_test_data') as client:
+            recorder = Recorder(client)
             client.wait_for_graph()
+            recorder.wait_for_streams()
             wait_recorder_receiving(client, bag_dir)
             for parameters in moves:
-                move, recording = client.run_move(parameters, settle=settle_s)
+                move, recording = run_move(client, recorder, parameters, settle=settle_s)
                 live.append({'move_id': move['move_id'], 'method': move['method'],
                              **recording_metrics(move, recording)})
         code = recorder_group.stop_child(recorder)
