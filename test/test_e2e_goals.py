@@ -29,7 +29,6 @@ import pytest
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import run_goal, run_operator, send_goal_and_wait
 from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 
@@ -54,8 +53,8 @@ def rig(ros_environment, tmp_path_factory):
     with ProcessGroup(ros_environment, log_dir,
                       rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_goals') as client:
-            recorder = Recorder(client, ('joint_states', 'setpoint'))
+        with ShaperClient('e2e_goals', record=('joint_states', 'setpoint')) as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=60.0)
             recorder.wait_for_streams(timeout=60.0)
             ok, reason = client.set_parameters({'period_s': PERIOD_S, 'omega_n_rad_s': 0.0,

@@ -25,7 +25,6 @@ from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
@@ -44,8 +43,8 @@ def runs(ros_environment, tmp_path_factory):
     priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     with ProcessGroup(ros_environment, log_dir, priority) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_moves') as client:
-            recorder = Recorder(client, ('joint_states', 'setpoint'))
+        with ShaperClient('e2e_moves', record=('joint_states', 'setpoint')) as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=60.0)
             recorder.wait_for_streams(timeout=60.0)
             for method in METHODS:

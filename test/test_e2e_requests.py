@@ -24,7 +24,6 @@ from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
 PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
@@ -36,15 +35,16 @@ def graph(ros_environment, tmp_path_factory):
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('e2e_requests'),
                       rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('e2e_requests') as client:
+        with ShaperClient('e2e_requests', record=('joint_states', 'setpoint', 'valve_command')) \
+                as client:
             client.wait_for_graph(timeout=60.0)
             yield client
 
 
 @pytest.fixture(scope='module')
 def recorder(graph):
-    """A recorder of the setpoints, measurements and commands, on the graph's client."""
-    recorder = Recorder(graph, ('joint_states', 'setpoint', 'valve_command'))
+    """The graph's client's recorder, once the streams it records arrive."""
+    recorder = graph.recorder
     recorder.wait_for_streams(timeout=60.0)
     return recorder
 

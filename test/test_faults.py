@@ -29,7 +29,6 @@ import pytest
 
 from swingfree_ros.ros.live import faults
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.restarts import START_TIMEOUT_S
 from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
@@ -78,9 +77,9 @@ def rig(process_group):
         process_group.rt_priority = priority
         start_graph(process_group, nodes=CONTROL_NODES,
                     overrides={'axis_sim_node': axis} if axis else None)
-        client = ShaperClient(f'faults_{len(clients)}')
+        client = ShaperClient(f'faults_{len(clients)}', record=faults.RECORD)
         clients.append(client)
-        recorder = Recorder(client, faults.RECORD)
+        recorder = client.recorder
         client.wait_for_graph(timeout=START_TIMEOUT_S)
         recorder.wait_for_streams(timeout=START_TIMEOUT_S)
         return client, recorder

@@ -28,7 +28,6 @@ from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import identify_and_replan, run_move, share_of_unshaped
 from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import axis_limits, RigParams
@@ -50,8 +49,8 @@ def session(ros_environment, tmp_path_factory):
     rt_priority = rt_priority_if_permitted(DEMO_RT_PRIORITY)
     with ProcessGroup(ros_environment, log_dir, rt_priority) as group:
         start_graph(group)
-        with ShaperClient('identify_ros') as client:
-            recorder = Recorder(client, ('joint_states', 'setpoint'))
+        with ShaperClient('identify_ros', record=('joint_states', 'setpoint')) as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=60.0)
             recorder.wait_for_streams(timeout=60.0)
             # false while identifying: the answer must say the estimate is kept, not used;

@@ -64,15 +64,14 @@ CLIENT = '''
 import json, time
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import run_move
 
 def emit(event, **values):
     print(json.dumps({'event': event, **values}), flush=True)
 
 try:
-    with ShaperClient('lan_client') as client:
-        recorder = Recorder(client, ('joint_states', 'setpoint'))
+    with ShaperClient('lan_client', record=('joint_states', 'setpoint')) as client:
+        recorder = client.recorder
         client.wait_for_graph(timeout=120.0)
         recorder.wait_for_streams(timeout=120.0)
         move, recording = run_move(
@@ -94,11 +93,10 @@ except KeyboardInterrupt:
 WATCHER = '''
 import json, time
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 
 try:
-    with ShaperClient('lan_watcher') as client:
-        recorder = Recorder(client, ('true_state',))
+    with ShaperClient('lan_watcher', record=('true_state',)) as client:
+        recorder = client.recorder
         recorder.wait_for_streams(timeout=120.0)
         while True:
             t, link, swing, velocity = recorder.latest['true_state'][:4]   # then swing rate, spool

@@ -36,7 +36,6 @@ from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
     start_graph
@@ -150,9 +149,9 @@ def rigs(ros_environment, tmp_path_factory):
             start_graph(groups[namespace], nodes=nodes, namespace=namespace,
                         overrides=_rig_overrides(namespace, rig, out['bag']))
         clients = {ns: stack.enter_context(
-            ShaperClient(f'client_{ns.strip("/")}', namespace=ns)) for ns in RIGS}
-        recorders = {ns: Recorder(client, ('joint_states', 'setpoint'))
-                     for ns, client in clients.items()}
+            ShaperClient(f'client_{ns.strip("/")}', namespace=ns,
+                         record=('joint_states', 'setpoint'))) for ns in RIGS}
+        recorders = {ns: client.recorder for ns, client in clients.items()}
         for client, recorder in zip(clients.values(), recorders.values()):
             client.wait_for_graph(timeout=90.0)
             recorder.wait_for_streams(timeout=90.0)

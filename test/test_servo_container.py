@@ -24,7 +24,6 @@ import pytest
 from swingfree_ros.foundation import graph
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER, \
     start_graph
@@ -60,8 +59,9 @@ def test_a_composed_graph_moves_swing_free_with_each_nodes_own_parameters(
     assert re.search(rf'crane_c\.controller_node\]: position controller on every measurement '
                      rf'\({RATE_HZ:g} Hz\)', log), log
     assert re.search(rf'crane_c\.shaper_node\]: setpoint stream at {RATE_HZ:g} Hz', log), log
-    with ShaperClient('composed', namespace=NAMESPACE) as client:
-        recorder = Recorder(client, ('joint_states', 'setpoint', 'valve_command'))
+    with ShaperClient('composed', record=('joint_states', 'setpoint', 'valve_command'),
+                      namespace=NAMESPACE) as client:
+        recorder = client.recorder
         client.wait_for_graph(timeout=60.0)
         recorder.wait_for_streams(timeout=60.0)
         target = client.target_for(0.25)

@@ -26,7 +26,6 @@ import pytest
 
 from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import RigParams
@@ -43,8 +42,8 @@ def _graph(ros_environment, log_dir, **axis):
 def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
     # The link rests at 0.42 m; the configuration's old start position was 0.15 m.
     with _graph(ros_environment, tmp_path, initial_position_m=0.42) as group, \
-            ShaperClient('bumpless') as client:
-        recorder = Recorder(client, ('joint_states', 'setpoint', 'true_state'))
+            ShaperClient('bumpless', record=('joint_states', 'setpoint', 'true_state')) as client:
+        recorder = client.recorder
         recorder.start()
         client.wait_for_graph(timeout=60.0)
         recorder.wait_for_streams(timeout=60.0)
@@ -67,8 +66,8 @@ def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
 
 def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
-            ShaperClient('planning') as client:
-        recorder = Recorder(client, ('setpoint',))
+            ShaperClient('planning', record=('setpoint',)) as client:
+        recorder = client.recorder
         client.wait_for_graph(timeout=60.0)
         # fastest_zvd: the LP planner, a second or more; the stream must not wait for it
         assert client.set_parameters({
@@ -95,8 +94,8 @@ def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment
 def test_a_stall_of_the_simulation_does_not_corrupt_the_identification(
         ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
-            ShaperClient('stalled') as client:
-        recorder = Recorder(client, ('joint_states',))
+            ShaperClient('stalled', record=('joint_states',)) as client:
+        recorder = client.recorder
         client.wait_for_graph(timeout=60.0)
         recorder.wait_for_streams(timeout=60.0)
         # the shaper believes a period 20 % too long; the rig's is RIG_OMEGA

@@ -25,7 +25,6 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.live.recording import Recorder
 from swingfree_ros.ros.nodes.common import LATCHED_QOS
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 from swingfree_ros.shaping import MoveSpec, plan_move
@@ -41,8 +40,8 @@ def shaper(process_group):
     a recorder of the setpoint on it; (client, recorder, process group)."""
     process_group.start_node(NODES['axis_sim_node'], default_params_file())
     process_group.start_node(NODES['shaper_node'], default_params_file(), OPEN_LOOP)
-    with ShaperClient('test_shaper_client') as client:
-        recorder = Recorder(client, ('setpoint',))
+    with ShaperClient('test_shaper_client', record=('setpoint',)) as client:
+        recorder = client.recorder
         client.wait_for_graph(timeout=30.0, controller=False)
         yield client, recorder, process_group
 
@@ -61,8 +60,8 @@ def test_parameters_are_described_with_ranges_and_read_only_flags(shaper):
 
 def test_no_setpoint_before_a_measurement_then_the_measured_position_is_held(process_group):
     child = process_group.start_node(NODES['shaper_node'], default_params_file(), OPEN_LOOP)
-    with ShaperClient('test_shaper_waiting') as client:
-        recorder = Recorder(client, ('setpoint',))
+    with ShaperClient('test_shaper_waiting', record=('setpoint',)) as client:
+        recorder = client.recorder
         client.wait_for(lambda: client.status.shaper_state().get('state') == 'waiting', 30.0,
                         'the shaper waiting for measurements')
         recorder.start()

@@ -79,13 +79,12 @@ def run(args):
 def measure(runs, priority):
     """Every scenario on one graph; returns their figures."""
     from swingfree_ros.ros.live.client import ShaperClient    # rclpy only when it runs
-    from swingfree_ros.ros.live.recording import Recorder
 
     log_dir = tempfile.mkdtemp(prefix='swingfree_bench_faults_')
     with ProcessGroup(dict(os.environ), log_dir, priority) as group:
         start_graph(group, nodes=CONTROL_NODES)
-        with ShaperClient('bench_faults') as client:
-            recorder = Recorder(client, faults.RECORD)
+        with ShaperClient('bench_faults', record=faults.RECORD) as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=START_TIMEOUT_S)
             recorder.wait_for_streams(timeout=START_TIMEOUT_S)
             controller, kills = 'controller_node', []

@@ -144,7 +144,6 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
     import rclpy   # rclpy only when the benchmark runs
 
     from swingfree_ros.ros.live.client import ShaperClient
-    from swingfree_ros.ros.live.recording import Recorder
 
     log_dir = tempfile.mkdtemp(prefix=f'swingfree_bench_ros_{int(rate_hz)}_')
     out = {'rate_hz': rate_hz, 'rt_priority': rt_priority, 'load': load, 'log_dir': log_dir,
@@ -170,8 +169,9 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
             driver.close()
         finally:
             rclpy.try_shutdown(context=context)
-        with ShaperClient('bench_ros') as client:
-            recorder = Recorder(client, ('joint_states', 'setpoint', 'valve_command'))
+        with ShaperClient('bench_ros', record=('joint_states', 'setpoint', 'valve_command')) \
+                as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=60.0)
             recorder.wait_for_streams(timeout=60.0)
             out['residuals'] = _residuals(client, recorder)

@@ -41,16 +41,22 @@ from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.live.recording import header_stamp, valid_sample
+from swingfree_ros.ros.live.recording import header_stamp, Recorder, valid_sample
 from swingfree_ros.ros.live.spinning import SpunNode
 from swingfree_ros.ros.live.status import RigStatus
 from swingfree_ros.ros.nodes import common
 
 
 class ShaperClient:
-    """Move requests to one rig's shaper, and what the rig says back."""
+    """Move requests to one rig's shaper, and what the rig says back.
 
-    def __init__(self, name: str = 'swingfree_client', namespace='/'):
+    ``record``: the streams (keys of recording.FIELDS) ``recorder`` subscribes to and
+    records.  It is made with the client, before the node spins, so every entity of the
+    node is in place when its executor starts and none is added from another thread
+    while the executor runs.
+    """
+
+    def __init__(self, name: str = 'swingfree_client', namespace='/', record=()):
         self.namespace = graph.normalize_namespace(namespace)
         self.shaper = graph.resolve(graph.SHAPER_NODE, self.namespace)
         self.controller = graph.resolve(graph.CONTROLLER_NODE, self.namespace)
@@ -86,6 +92,7 @@ class ShaperClient:
         self._enable = node.create_client(
             SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE),
             qos_profile=common.SERVICE_QOS)
+        self.recorder = Recorder(self, record)
         self._spun.start()
 
     # -- subscriptions -------------------------------------------------------------------

@@ -191,7 +191,6 @@ def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, 
               goals, identify):
     """The demo's parts on one graph: {'rows', 'goals', 'identification'}."""
     from swingfree_ros.ros.live.client import ShaperClient
-    from swingfree_ros.ros.live.recording import Recorder
 
     with ProcessGroup(env, log_dir, rt_priority) as group:
         children = start_graph(group, nodes=nodes, overrides=overrides, namespace=namespace)
@@ -199,8 +198,8 @@ def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, 
         progress('graph: ' + ', '.join(f'{c.name} (pid {c.pid})' for c in children)
                  + f' in namespace {namespace}; {scheduling}; '
                    f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, logs in {group.log_dir}')
-        with ShaperClient('swingfree_demo', namespace=namespace) as client:
-            recorder = Recorder(client, DEMO_RECORD)
+        with ShaperClient('swingfree_demo', namespace=namespace, record=DEMO_RECORD) as client:
+            recorder = client.recorder
             client.wait_for_graph(timeout=60.0)
             recorder.wait_for_streams(timeout=60.0)
             rows = _run_methods(client, recorder, methods, move, progress)

@@ -30,13 +30,9 @@ assert on them and `swingfree bench --only faults` prints them.
 - :func:`freeze_axis_mid_move`: a silent sensor: the simulated axis stopped (SIGSTOP)
   for a second during a move, then continued.
 
-Swing figures come from the simulated axis's ground truth (~/true_state): the
-swing's amplitude from its state (metrics.state_amplitude, the median over
-:data:`SWING_WINDOW_S` before and after; unlike a fit of the potentiometer signal it
-needs no gap-free period, and a busy machine leaves gaps), and the swing the link's
-own motion over the restart excites (metrics.excited_swing), which also catches a
-motion in quadrature with a swing, which hardly changes its amplitude.  Times are the
-client's clock, which the simulated axis's stamps follow (model time on the wall
+Swing figures come from the simulated axis's ground truth (~/true_state, through
+swingfree_ros.ros.live.truth) over :data:`SWING_WINDOW_S` before and after a fault.  Times
+are the client's clock, which the simulated axis's stamps follow (model time on the wall
 clock; a model paused behind real time shows in ``model_paused_s``).
 """
 import math
@@ -46,11 +42,11 @@ import time
 
 import numpy as np
 
-from swingfree_ros.estimation.metrics import excited_swing, state_amplitude
 from swingfree_ros.ros.live.restarts import fresh_status, hearing_controller, kill, restart, \
     START_TIMEOUT_S
 from swingfree_ros.ros.live.scenarios import start_recorded_move
 from swingfree_ros.ros.live.status import controller_tracking
+from swingfree_ros.ros.live.truth import excited_deg, settled_time, swing_deg
 
 #: what the scenarios record (each servo-rate topic costs the recording process CPU).
 RECORD = ('true_state', 'setpoint', 'valve_command')
@@ -100,8 +96,8 @@ def kill_controller_mid_move(group, client, recorder, controller='controller_nod
     stopped = (truth['t'] >= t_kill) & (truth['t'] <= t_restart)
     rest = float(np.interp(t_restart, truth['t'], truth['link']))
     omega = axis['omega_n_rad_s']
-    before = _swing_deg(truth, t_kill + REST_S, t_restart, omega)
-    after = _swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega)
+    before = swing_deg(truth, t_kill + REST_S, t_restart, omega)
+    after = swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega)
     restart_window = truth['t'] >= t_restart
     return {
         'method': method, 'distance_m': float(distance), 'kill_at': float(kill_at),
@@ -109,11 +105,11 @@ def kill_controller_mid_move(group, client, recorder, controller='controller_nod
         'speed_at_kill_m_s': float(abs(np.interp(t_kill, truth['t'],
                                                  truth['link_velocity']))),
         'failsafe_position': axis['spool_command'],
-        'failsafe_s': _settled_time(truth['t'], stopped, np.abs(
+        'failsafe_s': settled_time(truth['t'], stopped, np.abs(
             truth['spool'] - axis['spool_command']) > SPOOL_TOLERANCE) - t_kill,
         'stop_distance_m': float(np.max(np.abs(truth['link'][stopped] - link_at_kill))),
-        'time_to_rest_s': _settled_time(truth['t'], stopped,
-                                        np.abs(truth['link'] - rest) > REST_BAND_M) - t_kill,
+        'time_to_rest_s': settled_time(truth['t'], stopped,
+                                       np.abs(truth['link'] - rest) > REST_BAND_M) - t_kill,
         'rest_position_m': rest,
         'stroke_margin_m': _stroke_margin(truth['link'], client),
         'failsafe_engagements': axis['failsafe_engagements'],
@@ -122,8 +118,8 @@ def kill_controller_mid_move(group, client, recorder, controller='controller_nod
         'held_position_m': shaper.get('held_position_m'),
         'swing_before_deg': before, 'swing_after_deg': after,
         'swing_change_deg': after - before,
-        'restart_excited_deg': _excited_deg(truth, t_restart, t_settled + SWING_WINDOW_S,
-                                            omega),
+        'restart_excited_deg': excited_deg(truth, t_restart, t_settled + SWING_WINDOW_S,
+                                           omega),
         'restart_jump_m': float(np.max(np.abs(
             truth['link'][restart_window] - truth['link'][restart_window][0]))),
         'model_paused_s': client.status.node_status(client.axis).get('dropped_time_s', 0.0),
@@ -169,7 +165,7 @@ def restart_axis(group, client, recorder, axis='axis_sim_node', new_position_m=0
         'setpoint_offset_m': float(np.max(np.abs(setpoint['position'][resumed] - link_then))),
         'link_motion_m': float(np.max(np.abs(truth['link'][new] - new_position_m))),
         'swing_peak_deg': math.degrees(float(np.max(np.abs(truth['swing'][new])))),
-        'swing_deg': _swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega),
+        'swing_deg': swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega),
         'axis': restarted.name,
     }
 
@@ -197,8 +193,8 @@ def restart_shaper(group, client, recorder, shaper='shaper_node'):
     link_then = np.interp(setpoint['t'][streamed], truth['t'], truth['link'])
     link_at_kill = float(np.interp(t_kill, truth['t'], truth['link']))
     omega = client.status.node_status(client.axis)['omega_n_rad_s']
-    before = _swing_deg(truth, t_kill - SWING_WINDOW_S, t_kill, omega)
-    after = _swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega)
+    before = swing_deg(truth, t_kill - SWING_WINDOW_S, t_kill, omega)
+    after = swing_deg(truth, t_settled, t_settled + SWING_WINDOW_S, omega)
     return {
         'held_before_m': held_before, 'held_after_m': state.get('held_position_m'),
         'first_setpoint_m': float(setpoint['position'][streamed][0]),
@@ -209,7 +205,7 @@ def restart_shaper(group, client, recorder, shaper='shaper_node'):
                                              - link_at_kill))),
         'swing_before_deg': before, 'swing_after_deg': after,
         'swing_change_deg': after - before,
-        'restart_excited_deg': _excited_deg(truth, t_kill, t_settled + SWING_WINDOW_S, omega),
+        'restart_excited_deg': excited_deg(truth, t_kill, t_settled + SWING_WINDOW_S, omega),
         'shaper': restarted.name,
     }
 
@@ -322,29 +318,6 @@ def _sleep_until(client, t):
     time.sleep(max(0.0, t - client.now()))
 
 
-def _settled_time(t, window, outside):
-    """Time of the first sample in ``window`` after which ``outside`` is false to its end."""
-    index = np.flatnonzero(window)
-    away = np.flatnonzero(outside[index])
-    if away.size and away[-1] == index.size - 1:
-        raise ValueError('it had not settled by the end of the window')
-    return float(t[index[away[-1] + 1]] if away.size else t[index[0]])
-
-
 def _stroke_margin(link, client):
     stroke = client.status.node_status(client.axis)['stroke_m']
     return float(min(np.min(link), stroke - np.max(link)))
-
-
-def _swing_deg(truth, t_from, t_to, omega):
-    """Amplitude (deg) of the true swing in [t_from, t_to] (the median over the window)."""
-    keep = (truth['t'] >= t_from) & (truth['t'] <= t_to)
-    if not np.any(keep):
-        raise ValueError(f'no true_state samples in [{t_from:.3f}, {t_to:.3f}] s')
-    return math.degrees(float(np.median(state_amplitude(
-        truth['swing'][keep], truth['swing_velocity'][keep], omega))))
-
-
-def _excited_deg(truth, t_from, t_to, omega):
-    keep = (truth['t'] >= t_from) & (truth['t'] <= t_to)
-    return math.degrees(excited_swing(truth['t'][keep], truth['link'][keep], omega))

@@ -59,7 +59,7 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
     """
     from swingfree_ros.estimation.metrics import recording_metrics
     from swingfree_ros.ros.live.client import ShaperClient
-    from swingfree_ros.ros.live.recording import Recorder
+    from swingfree_ros.ros.live.recording import FIELDS
     from swingfree_ros.ros.live.scenarios import run_move
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
@@ -76,8 +76,8 @@ def record_session(bag_dir, moves, storage='mcap', compression='zstd', settle_s=
         start_graph(group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
         recorder = recorder_group.start_node(RECORDER, overrides={
             'bag_dir': str(bag_dir.resolve()), 'storage': storage, 'compression': compression})
-        with ShaperClient('record_test_data') as client:
-            recorder = Recorder(client)
+        with ShaperClient('record_test_data', record=tuple(FIELDS)) as client:
+            recorder = client.recorder
             client.wait_for_graph()
             recorder.wait_for_streams()
             wait_recorder_receiving(client, bag_dir)

@@ -14,7 +14,8 @@
 
 """Recordings of one rig's servo-rate streams, taken on a live client's node.
 
-A :class:`Recorder` subscribes, on a ShaperClient's node, to the streams it records
+A :class:`Recorder` (a ShaperClient's ``recorder``, made before its node spins)
+subscribes, on the client's node, to the streams it records
 (each servo-rate subscription costs this process CPU, so only those), keeps the latest
 sample of each and, between :meth:`Recorder.start` and :meth:`Recorder.take`, every
 sample.  The setpoint comes from the client's own subscription, so it is never

@@ -45,7 +45,7 @@ class SpunNode:
         self._thread = threading.Thread(target=self._spin, daemon=True)
 
     def start(self) -> None:
-        """Start spinning; entities made on the node later are picked up as they come."""
+        """Start spinning, once every subscription and client of the node is made."""
         self._executor.add_node(self.node)
         self._thread.start()
 
