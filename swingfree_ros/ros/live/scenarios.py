@@ -15,7 +15,7 @@
 """Scripted sessions on the live graph: moves, goals and an operator, recorded.
 
 Each function takes a ShaperClient (swingfree_ros.ros.live.client) and, where it
-records, a Recorder on it (swingfree_ros.ros.live.recording): a move started and
+records, the client's Recorder (swingfree_ros.ros.live.recording): a move started and
 recorded until it has settled, a goal sent and answered, a scripted operator on the
 velocity commands, and the identification sequence (a move with a wrong model, the
 shaper's identify, the move re-planned).  The demo, the end-to-end tests and the
