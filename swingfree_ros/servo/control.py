@@ -202,6 +202,12 @@ def motion_time(received_dt, stamped_dt):
     return max(received_dt, min(stamped_dt, received_dt + STAMP_CREDIT_S))
 
 
+#: a position may seem to move this much faster than the rig can (m/s per m/s), plus one
+#: sensor count of slack, before it counts as a jump (a glitch, a restart elsewhere).
+JUMP_SPEED_FACTOR = 2.0
+JUMP_SLACK_M = 1e-3
+
+
 class JumpFilter:
     """Tells a glitch of a position sensor from a move.
 
@@ -213,7 +219,8 @@ class JumpFilter:
     chasing anything.
     """
 
-    def __init__(self, max_speed, speed_factor=2.0, slack=1e-3, confirmations=5):
+    def __init__(self, max_speed, speed_factor=JUMP_SPEED_FACTOR, slack=JUMP_SLACK_M,
+                 confirmations=5):
         self.max_speed, self.speed_factor = float(max_speed), float(speed_factor)
         self.slack, self.confirmations = float(slack), int(confirmations)
         self.position = self.time = self.stamp = None

@@ -49,6 +49,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation import graph
 from swingfree_ros.servo.control import JumpFilter
+from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
 from swingfree_ros.estimation.identification import (
     CancelPolicy, identification_procedure, IdentifySettings)
 from swingfree_ros.ros.nodes import common, parameters
@@ -228,28 +229,14 @@ class ShaperNode(Node, Events):
         return self._clock.now().nanoseconds * 1e-9
 
     def _take_measurement(self, msg, now):
-        names = msg.name
-        if 'link' not in names or 'swing' not in names:
-            return self.rejections.reject('joint_states', f'joints {list(names)} lack link '
-                                                          'and swing')
-        if len(msg.position) != len(names):
-            return self.rejections.reject('joint_states', 'positions do not match the joints')
-        link = msg.position[names.index('link')]
-        swing = msg.position[names.index('swing')]
-        hard = self._hard
-        if not (math.isfinite(link) and math.isfinite(swing)):
-            return self.rejections.reject('joint_states', 'a position is not finite')
-        margin = 0.1 * (hard.max_position - hard.min_position)
-        if not hard.min_position - margin <= link <= hard.max_position + margin \
-                or abs(swing) > math.pi:
-            return self.rejections.reject('joint_states', 'a position is outside the sensor '
-                                                          'range')
         if self.core.hold is None and self.core.active is None:
             self.measurements.reset()       # waiting: the first reading is the truth
         stamp = common.stamp_seconds(msg.header.stamp)
-        if not self.measurements.accept(link, now, stamp)[0]:
-            return self.rejections.reject('joint_states', 'link jumped farther than the rig '
-                                                          'moves')
+        try:
+            link, swing, _ = read_joint_states(msg.name, msg.position, self._hard,
+                                               self.measurements, now, stamp, with_swing=True)
+        except BadMeasurement as bad:
+            return self.rejections.reject('joint_states', str(bad))
         self.core.on_measurement(stamp, link, swing, now)
 
     def _on_goal(self, msg):
