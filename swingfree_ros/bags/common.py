@@ -26,16 +26,15 @@ from pathlib import Path, PurePath
 import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
     QosReliability, QosTime
-from rosbags.rosbag2 import CompressionMode, StoragePlugin
+from rosbags.rosbag2 import CompressionMode
 from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import Stores, get_typestore
+
+from swingfree_ros.bags.formats import COMPRESSIONS, STORAGES
 
 # libyaml when present: metadata.yaml is rewritten after every split.
 _DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 METADATA_VERSION = 9
-STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
-SUFFIXES = {'mcap': '.mcap', 'sqlite3': '.db3'}
-COMPRESSIONS = ('none', 'zstd')
 
 
 class BagError(ValueError):

@@ -36,8 +36,8 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import TypesysError
 
-from swingfree_ros.bags.common import SUFFIXES, BagError, BagIntegrityError, bag_files, \
-    jazzy_typestore
+from swingfree_ros.bags.common import BagError, BagIntegrityError, bag_files, jazzy_typestore
+from swingfree_ros.bags.formats import SUFFIXES
 from swingfree_ros.bags.integrity import BagIntegrity, check_files
 from swingfree_ros.foundation.graph import recorded_topics, TOPIC_JOINT_STATES
 

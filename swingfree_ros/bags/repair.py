@@ -43,8 +43,9 @@ from rosbags.rosbag2.storage_mcap import McapReader
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 
-from swingfree_ros.bags.common import STORAGES, SUFFIXES, BagError, BagIntegrityError, \
-    FileInfo, TopicSpec, bag_files, metadata_text, write_metadata
+from swingfree_ros.bags.common import BagError, BagIntegrityError, FileInfo, TopicSpec, \
+    bag_files, metadata_text, write_metadata
+from swingfree_ros.bags.formats import STORAGES, SUFFIXES
 from swingfree_ros.bags.integrity import check_file, mcap_integrity
 from swingfree_ros.bags.mcap_storage import copy_scan, definitions, scan_mcap
 

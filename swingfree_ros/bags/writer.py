@@ -31,14 +31,13 @@ directory ``<bag>/<bag>_<i>/``; on close its file moves up beside the others.
 import time
 from pathlib import Path
 
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, Writer, WriterError
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, \
+    WriterError
 
-from swingfree_ros.bags.common import STORAGES, SUFFIXES, BagError, FileInfo, TopicSpec, \
-    check_storage, jazzy_typestore, make_qos, metadata_text, write_metadata
+from swingfree_ros.bags.common import BagError, FileInfo, TopicSpec, check_storage, \
+    jazzy_typestore, make_qos, metadata_text, write_metadata
+from swingfree_ros.bags.formats import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SUFFIXES
 from swingfree_ros.bags.mcap_storage import McapSplitWriter
-
-DEFAULT_SPLIT_PERIOD = 1.0
-DEFAULT_SPLIT_MESSAGES = 20000
 
 
 class SplitWriter:
@@ -168,7 +167,7 @@ class _Sqlite3Split:
     """One db3 split through rosbags' writer, with the interface of McapSplitWriter."""
 
     def __init__(self, split_dir, mode):
-        self._writer = Writer(split_dir, version=9, storage_plugin=STORAGES['sqlite3'])
+        self._writer = Writer(split_dir, version=9, storage_plugin=StoragePlugin.SQLITE3)
         if mode != CompressionMode.NONE:
             self._writer.set_compression(mode, CompressionFormat.ZSTD)
         self._writer.open()

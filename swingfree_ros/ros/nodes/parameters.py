@@ -25,8 +25,8 @@ defaults (a test checks it) and ``docs/parameters.md`` is generated from them
 A 0 means "not given" for the swing frequency (omega_n_rad_s, period_s, pendulum_*) and
 "not checked" for the velocity/acceleration limits of the shaper node.
 """
-from swingfree_ros.bags.common import COMPRESSIONS, STORAGES
-from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD
+from swingfree_ros.bags.formats import COMPRESSIONS, DEFAULT_SPLIT_MESSAGES, \
+    DEFAULT_SPLIT_PERIOD, STORAGES
 from swingfree_ros.servo.control import ControllerGains, GAINS
 from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.graph import recorded_names

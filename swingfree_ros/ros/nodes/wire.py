@@ -19,17 +19,16 @@ several times more than publishing bytes (rclpy's ``Publisher.publish`` takes
 serialized bytes as they are).  A :class:`Template` serializes the message once
 with distinct marker values in the fields that change and finds their byte
 offsets; a publication then writes the header stamp and those doubles in place.
-The bytes are those a publication of the message object would put on the wire,
-serialized by rosbags' CDR serializer (the one the bag tools read with): rclpy's own
-``serialize_message`` lays out sequences of nested messages with extra padding that
-strict CDR readers refuse.
+The bytes are plain little-endian CDR as a publication of the message object puts
+on the wire, written here from the message's own field list (:func:`serialized`): rclpy's
+``serialize_message`` leaves uninitialised padding and trailing bytes that strict CDR
+readers (the bag tools) refuse, and a bag library is not a node's dependency.
 """
 import math
 import struct
 
 import numpy as np
 
-from swingfree_ros.bags.common import jazzy_typestore
 from swingfree_ros.foundation.graph import SETPOINT_JOINT
 
 #: the whole-plan message is decimated to at most this many points.
@@ -41,51 +40,60 @@ _STAMP_OFFSET = 4
 _MARKER_SEC, _MARKER_NANOSEC = 0x5A5A5A5A, 0x3C3C3C3C
 
 
-_NUMERIC = {'double': 'float64', 'float': 'float32', 'int8': 'int8', 'uint8': 'uint8',
-            'int16': 'int16', 'uint16': 'uint16', 'int32': 'int32', 'uint32': 'uint32',
-            'int64': 'int64', 'uint64': 'uint64', 'octet': 'uint8', 'boolean': 'bool'}
+#: struct formats of the CDR primitives (rclpy's field type names).
+_PRIMITIVES = {'double': 'd', 'float': 'f', 'int8': 'b', 'uint8': 'B', 'int16': 'h',
+               'uint16': 'H', 'int32': 'i', 'uint32': 'I', 'int64': 'q', 'uint64': 'Q',
+               'boolean': '?', 'octet': 'B'}
+_PACKERS = {kind: struct.Struct('<' + code) for kind, code in _PRIMITIVES.items()}
 
 
-def message_type_name(message):
-    """'trajectory_msgs/msg/JointTrajectory' of an rclpy message."""
-    module = type(message).__module__.split('.')
-    return f'{module[0]}/{module[1]}/{type(message).__name__}'
-
-
-def _inner(kind):
-    """The element type of 'sequence<T>', 'sequence<T, N>', 'T[N]' (else None)."""
+def _element(kind):
+    """(element type, fixed length or None) of 'sequence<T>', 'sequence<T, N>' (bounded:
+    still a length on the wire) and 'T[N]'; (None, None) for a single value."""
     if kind.startswith('sequence<'):
-        return kind[len('sequence<'):-1].split(',')[0]
+        return kind[len('sequence<'):-1].split(',')[0].strip(), None
     if kind.endswith(']'):
-        return kind[:kind.index('[')]
-    return None
+        bracket = kind.index('[')
+        return kind[:bracket], int(kind[bracket + 1:-1])
+    return None, None
 
 
-def _converted(value, kind, typestore):
-    element = _inner(kind)
+def _write(buffer, kind, value):
+    """Append ``value`` of rclpy field type ``kind`` to ``buffer`` (after the 4-byte
+    encapsulation header: alignment counts from its end)."""
+    element, length = _element(kind)
     if element is not None:
-        if '/' in element:
-            return [_converted(item, element, typestore) for item in value]
-        if element in _NUMERIC:
-            return np.asarray(value, dtype=_NUMERIC[element])
-        return list(value)
-    if '/' in kind:
-        return _rosbags_message(value, typestore)
-    return value
+        if length is None:
+            _write(buffer, 'uint32', len(value))
+        for item in value:
+            _write(buffer, element, item)
+    elif kind in _PACKERS:
+        packer = _PACKERS[kind]
+        if isinstance(value, bytes):        # rclpy holds an octet as one byte
+            value = value[0]
+        buffer.extend(bytes(-(len(buffer) - 4) % packer.size))
+        buffer.extend(packer.pack(value))
+    elif kind == 'string' or kind.startswith('string<'):
+        text = value.encode() + b'\x00'
+        _write(buffer, 'uint32', len(text))
+        buffer.extend(text)
+    elif '/' in kind:
+        _write_fields(buffer, value)
+    else:
+        raise TypeError(f'no CDR writer for a field of type {kind}')
 
 
-def _rosbags_message(message, typestore):
-    package, name = message_type_name(message).split('/msg/')
-    cls = typestore.types[f'{package}/msg/{name}']
-    return cls(**{field: _converted(getattr(message, field), kind, typestore)
-                  for field, kind in message.get_fields_and_field_types().items()})
+def _write_fields(buffer, message):
+    """A nested message is its fields in order (no alignment of its own)."""
+    for field, kind in message.get_fields_and_field_types().items():
+        _write(buffer, kind, getattr(message, field))
 
 
 def serialized(message) -> bytes:
     """The CDR bytes of an rclpy ``message``, as a publication sends them."""
-    typestore = jazzy_typestore()
-    return bytes(typestore.serialize_cdr(_rosbags_message(message, typestore),
-                                         message_type_name(message)))
+    buffer = bytearray(b'\x00\x01\x00\x00')      # encapsulation: CDR, little endian
+    _write_fields(buffer, message)
+    return bytes(buffer)
 
 
 def _aligned(offset, size):
@@ -111,7 +119,7 @@ def _point_layout(start):
 def trajectory_bytes(joint, times, positions, velocities, accelerations) -> bytes:
     """A JointTrajectory of one joint (stamp 0) as CDR bytes, written field by field.
 
-    The layout is that of rosbags' serializer (the bytes are the same): a point's fields
+    The layout is that of :func:`serialized` (the bytes are the same): a point's fields
     lie where the alignment rules put them, and from the second point on every point
     has the same layout, so all are written at once with numpy (building thousands of
     message objects costs tens of ms per thousand points, far beyond a stop's planning
