@@ -85,7 +85,8 @@ class Probe:
         from diagnostic_msgs.msg import DiagnosticArray
 
         from swingfree_ros.foundation.graph import TOPIC_DIAGNOSTICS
-        from swingfree_ros.ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
+        from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+        from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS
 
         self.diagnostics = {}
 
@@ -97,7 +98,7 @@ class Probe:
 
     def collect(self, message_type, topic, qos=None):
         """Append every message on ``topic`` to the returned list."""
-        from swingfree_ros.ros.nodes.common import STREAM_QOS
+        from swingfree_ros.ros.nodes.qos import STREAM_QOS
 
         received = []
         self.node.create_subscription(message_type, topic, received.append, qos or STREAM_QOS)

@@ -26,7 +26,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.nodes.common import ERROR, OK, STREAM_QOS, WARN
+from swingfree_ros.ros.nodes.diagnostics import ERROR, OK, WARN
+from swingfree_ros.ros.nodes.qos import STREAM_QOS
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 
 SIM = [n for n in GRAPH_NODES if n.name == 'axis_sim_node'][0]

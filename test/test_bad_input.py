@@ -620,7 +620,7 @@ class RosGraph:
         from trajectory_msgs.msg import JointTrajectory
 
         from swingfree_ros.foundation import graph
-        from swingfree_ros.ros.nodes.common import STREAM_QOS
+        from swingfree_ros.ros.nodes.qos import STREAM_QOS
         self.group, self.probe, self.client = group, probe, client
         names = {'setpoint': (graph.resolve(graph.TOPIC_SETPOINT), JointTrajectory),
                  'joint_states': (graph.resolve(graph.TOPIC_JOINT_STATES), JointState),

@@ -27,7 +27,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation.graph import resolve, TOPIC_JOINT_STATES, TOPIC_SETPOINT
-from swingfree_ros.ros.nodes.common import STREAM_QOS
+from swingfree_ros.ros.nodes.qos import STREAM_QOS
 
 ROOT = Path(__file__).resolve().parent.parent
 COLCON = Path(sys.executable).parent / 'colcon'

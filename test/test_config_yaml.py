@@ -17,7 +17,7 @@ parameter the node declares, with the declared type (rclpy ignores an undeclared
 in a parameter file, so a typo or a stale key would otherwise go unnoticed).
 
 The declared parameters come from constructing each node of process_group.GRAPH_NODES
-from its own entry point (``main`` with common.run_node intercepted to hand back the
+from its own entry point (``main`` with runtime.run_node intercepted to hand back the
 node factory), without a parameter file and without spinning, in one child process on
 a private loopback domain (swingfree_ros.ros.environment): the node classes take no context
 argument, so they are built in rclpy's default context, which there is the child's own.
@@ -43,10 +43,10 @@ YAML_TYPES = ((bool, 'BOOL'), (int, 'INTEGER'), (float, 'DOUBLE'), (str, 'STRING
 DECLARED_SCRIPT = '''
 import importlib, json, sys
 import rclpy
-from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.nodes import runtime
 from swingfree_ros.ros.process_group import GRAPH_NODES
 
-common.run_node = lambda factory, args=None: factory    # main() hands back its factory
+runtime.run_node = lambda factory, args=None: factory    # main() hands back its factory
 rclpy.init(args=['--ros-args', '-p', f'bag_dir:={sys.argv[1]}'],    # the recorder opens one
            signal_handler_options=rclpy.SignalHandlerOptions.NO)
 out = {}

@@ -25,7 +25,8 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.nodes.common import ERROR, STREAM_QOS, WARN
+from swingfree_ros.ros.nodes.diagnostics import ERROR, WARN
+from swingfree_ros.ros.nodes.qos import STREAM_QOS
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 
 NODES = {n.name: n for n in GRAPH_NODES}

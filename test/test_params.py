@@ -171,24 +171,24 @@ def test_the_parameter_reference_is_generated_from_the_schema():
 
 
 def test_declared_descriptors_and_the_callback_enforce_the_table(ros_environment):
-    """One in-process node declares the shaper table through nodes.common: rclpy enforces
+    """One in-process node declares the shaper table through nodes.descriptors: rclpy enforces
     the descriptor ranges and read-only flags, the callback the open ends and choices."""
     import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
 
     context = Context()
     rclpy.init(context=context)
     try:
         node = rclpy.create_node('params_probe', context=context)
         node.add_on_set_parameters_callback(
-            lambda parameters: common.check_parameters(SHAPER_NODE, parameters))
-        common.declare_parameters(node, SHAPER_NODE, only=['rig_file'])
+            lambda parameters: check_parameters(SHAPER_NODE, parameters))
+        declare_parameters(node, SHAPER_NODE, only=['rig_file'])
         assert node.has_parameter('rig_file') and not node.has_parameter('method')
-        common.declare_parameters(node, SHAPER_NODE, {'max_velocity_m_s': 0.3},
-                                  only=[n for n in SHAPER_NODE.names if n != 'rig_file'])
+        declare_parameters(node, SHAPER_NODE, {'max_velocity_m_s': 0.3},
+                           only=[n for n in SHAPER_NODE.names if n != 'rig_file'])
         assert node.get_parameter('max_velocity_m_s').value == 0.3
         assert node.get_parameter('method').value == 'ramp_cycloid'
         described = node.describe_parameter('identification_cancel_threshold_deg')

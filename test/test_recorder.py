@@ -47,13 +47,13 @@ def _publishers(probe):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
 
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
     node = probe.node
     return {
-        'state': node.create_publisher(JointState, '/joint_states', common.STREAM_QOS),
+        'state': node.create_publisher(JointState, '/joint_states', STREAM_QOS),
         'command': node.create_publisher(Float64MultiArray, '/valve_command',
-                                         common.STREAM_QOS),
-        'move': node.create_publisher(String, '/shaper_node/move', common.LATCHED_QOS),
+                                         STREAM_QOS),
+        'move': node.create_publisher(String, '/shaper_node/move', LATCHED_QOS),
     }
 
 
@@ -157,12 +157,13 @@ def test_recorded_bag_reads_back_message_for_message(storage, process_group, pro
 def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+    from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS
     statuses = []
     probe.node.create_subscription(
         DiagnosticArray, '/diagnostics',
         lambda m: statuses.extend(s for s in m.status if s.name == '/recorder_node'),
-        common.DIAGNOSTICS_QOS)
+        DIAGNOSTICS_QOS)
     publishers = _publishers(probe)
     bag_dir = tmp_path / 'bag'
     recorder = _start_recorder(process_group, bag_dir, split_period=30.0)
@@ -170,7 +171,7 @@ def test_sigterm_also_closes_the_bag(process_group, probe, tmp_path):
     _publish_stream(publishers, 300)
     count = len(statuses)
     assert probe.spin_until(lambda: len(statuses) > count + 1, 5.0)  # a full period later
-    values = common.parse_diagnostic_values(statuses[-1])
+    values = parse_diagnostic_values(statuses[-1])
     assert values['received /joint_states'] == values['written /joint_states'] == 300
     assert values['write_errors'] == 0 and values['splits_closed'] == 0
     os.kill(recorder.pid, signal.SIGTERM)

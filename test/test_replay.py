@@ -80,9 +80,9 @@ def _publishers(probe, topics):
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.qos import STREAM_QOS
     types = {TOPIC_SETPOINT: JointTrajectory, TOPIC_JOINT_STATES: JointState}
-    return {t: probe.node.create_publisher(types[t], t, common.STREAM_QOS) for t in topics}
+    return {t: probe.node.create_publisher(types[t], t, STREAM_QOS) for t in topics}
 
 
 def _replay(probe, publishers, messages):
@@ -146,15 +146,16 @@ def _wait_recording(probe, topics, timeout_s=30.0):
     of the nodes' streams can take seconds on a loaded machine)."""
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+    from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS
     received = {}
 
     def on_diagnostics(message):
         for status in message.status:
             if status.name == '/recorder_node':
-                received.update(common.parse_diagnostic_values(status))
+                received.update(parse_diagnostic_values(status))
     probe.node.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, on_diagnostics,
-                                   common.DIAGNOSTICS_QOS)
+                                   DIAGNOSTICS_QOS)
     assert probe.spin_until(
         lambda: all(received.get(f'received {t}', 0) > 0 for t in topics), timeout_s), received
 

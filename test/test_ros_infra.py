@@ -171,7 +171,8 @@ def test_node_command_and_overrides_file(tmp_path):
 _TALKER = textwrap.dedent('''
     import sys, rclpy
     from std_msgs.msg import String
-    from swingfree_ros.ros.nodes.common import STREAM_QOS, run_node
+    from swingfree_ros.ros.nodes import runtime
+    from swingfree_ros.ros.nodes.qos import STREAM_QOS
     def make():
         node = rclpy.create_node(sys.argv[1])
         if sys.argv[1] == 'talker':

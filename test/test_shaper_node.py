@@ -25,7 +25,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.nodes.common import LATCHED_QOS
+from swingfree_ros.ros.nodes.qos import LATCHED_QOS
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
 from swingfree_ros.shaping import MoveSpec, plan_move
 

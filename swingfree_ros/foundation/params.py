@@ -23,7 +23,7 @@ file section, a node).  From a table come
   :class:`ParameterError` ``<name> must be a number in [low, high] (<unit>), got
   <value>`` (a choice: ``unknown <name> <value>; choose one of a, b``), the same text for
   the ROS-free dataclasses and the nodes' parameter callbacks;
-* the rclpy parameter descriptors (``swingfree_ros.ros.nodes.common.declare_parameters``);
+* the rclpy parameter descriptors (``swingfree_ros.ros.nodes.descriptors.declare_parameters``);
 * the defaults of ``config/swingfree.yaml`` (checked against the node tables by a test);
 * the parameter tables of the documentation (:func:`markdown`, ``swingfree params``).
 

@@ -146,7 +146,7 @@ class _Counter:
     def __init__(self, node):
         from sensor_msgs.msg import JointState
 
-        from swingfree_ros.ros.nodes.common import STREAM_QOS
+        from swingfree_ros.ros.nodes.qos import STREAM_QOS
         self._message = JointState
         self.publisher = node.create_publisher(JointState, COUNTER_TOPIC, STREAM_QOS)
         self.sent = 0

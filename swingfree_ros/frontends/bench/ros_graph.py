@@ -285,7 +285,8 @@ class _Driver:
         from rclpy.parameter_client import AsyncParameterClient
         from std_srvs.srv import Trigger
 
-        from swingfree_ros.ros.nodes.common import DIAGNOSTICS_QOS, parse_diagnostic_values
+        from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+        from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS
 
         self._parse = parse_diagnostic_values
         self._request = Trigger.Request

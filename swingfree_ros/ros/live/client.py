@@ -48,7 +48,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from swingfree_ros.foundation import graph
 # Re-exported: callers apply it to run_move() results (demo, ROS tests); ROS-free.
 from swingfree_ros.estimation.metrics import recorded_motion, recording_metrics  # noqa: F401
-from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS, LATCHED_QOS, SERVICE_QOS, STREAM_QOS
 
 # Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
 FIELDS = {
@@ -162,23 +163,23 @@ class ShaperClient:
         for topic in self.subscribed:
             message_type, callback = streams[topic]
             node.create_subscription(message_type, topics[topic][0], callback,
-                                     common.STREAM_QOS)
-        node.create_subscription(String, topics['move'][0], self._on_move, common.LATCHED_QOS)
+                                     STREAM_QOS)
+        node.create_subscription(String, topics['move'][0], self._on_move, LATCHED_QOS)
         node.create_subscription(DiagnosticStatus, topics['state'][0], self._on_state,
-                                 common.STREAM_QOS)
+                                 STREAM_QOS)
         node.create_subscription(DiagnosticArray, graph.TOPIC_DIAGNOSTICS,
-                                 self._on_diagnostics, common.DIAGNOSTICS_QOS)
+                                 self._on_diagnostics, DIAGNOSTICS_QOS)
         self._goal_pub = node.create_publisher(
             JointTrajectory, graph.resolve(graph.TOPIC_GOAL, self.namespace, graph.SHAPER_NODE),
-            common.STREAM_QOS)
+            STREAM_QOS)
         self._velocity_pub = node.create_publisher(
             Float64MultiArray,
             graph.resolve(graph.TOPIC_VELOCITY_COMMAND, self.namespace, graph.SHAPER_NODE),
-            common.STREAM_QOS)
+            STREAM_QOS)
         self._parameters = AsyncParameterClient(node, self.shaper)
         self._triggers = {
             name: node.create_client(Trigger, graph.resolve(service, self.namespace, owner),
-                                     qos_profile=common.SERVICE_QOS)
+                                     qos_profile=SERVICE_QOS)
             for name, service, owner in (
                 ('start_move', graph.SERVICE_START_MOVE, graph.SHAPER_NODE),
                 ('stop', graph.SERVICE_STOP, graph.SHAPER_NODE),
@@ -186,7 +187,7 @@ class ShaperClient:
                 ('reset', graph.SERVICE_RESET, graph.AXIS_SIM_NODE))}
         self._enable = node.create_client(
             SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE),
-            qos_profile=common.SERVICE_QOS)
+            qos_profile=SERVICE_QOS)
         self._executor = EventsExecutor(context=self._context)
         self._executor.add_node(node)
         self._stop = Future()
@@ -243,7 +244,7 @@ class ShaperClient:
                 self.moves.append(move)
 
     def _on_state(self, msg):
-        values = common.parse_diagnostic_values(msg)
+        values = parse_diagnostic_values(msg)
         with self._lock:
             self.state = {'level': ord(msg.level), 'message': msg.message,
                           'received': time.monotonic(), **values}
@@ -253,7 +254,7 @@ class ShaperClient:
             if status.name not in (self.shaper, self.controller, self.axis) and \
                     not status.name.startswith(self.namespace.rstrip('/') + '/'):
                 continue
-            values = common.parse_diagnostic_values(status)
+            values = parse_diagnostic_values(status)
             with self._lock:
                 self.diagnostics[status.name] = {'level': ord(status.level),
                                                  'message': status.message,

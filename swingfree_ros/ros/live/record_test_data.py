@@ -99,7 +99,8 @@ def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
     import time
     from diagnostic_msgs.msg import DiagnosticArray
     from swingfree_ros.foundation import graph
-    from swingfree_ros.ros.nodes import common
+    from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+    from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS
     topics = graph.recorded_topics(client.namespace)
     streams = [topics[role][0] for role in ('setpoint', 'joint_states', 'true_state',
                                             'valve_command')]
@@ -108,9 +109,9 @@ def wait_recorder_receiving(client, bag_dir, timeout_s=30.0):
     def on_diagnostics(message):
         for status in message.status:
             if status.name == '/recorder_node':
-                received.update(common.parse_diagnostic_values(status))
+                received.update(parse_diagnostic_values(status))
     subscription = client.node.create_subscription(
-        DiagnosticArray, graph.TOPIC_DIAGNOSTICS, on_diagnostics, common.DIAGNOSTICS_QOS)
+        DiagnosticArray, graph.TOPIC_DIAGNOSTICS, on_diagnostics, DIAGNOSTICS_QOS)
     deadline = time.monotonic() + timeout_s
     try:
         while not all(received.get(f'received {t}', 0) > 0 for t in streams):

@@ -59,7 +59,12 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.nodes import common, parameters
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic
+from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, Rejections, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox
+from swingfree_ros.ros.nodes.qos import SERVICE_QOS, STREAM_QOS
 from swingfree_ros.ros.nodes.wire import Template
 from swingfree_ros.rig import make_axis, Potentiometers, RigParams
 from swingfree_ros.foundation.timing import StepClock
@@ -82,7 +87,7 @@ class AxisSimNode(Node):
     def __init__(self):
         super().__init__(graph.AXIS_SIM_NODE)
         self.add_on_set_parameters_callback(self._validate)
-        common.declare_parameters(self, parameters.AXIS_SIM_NODE)
+        declare_parameters(self, parameters.AXIS_SIM_NODE)
         p = self._values()
         self.rate_hz = p['servo_rate_hz']
         self.dt = 1.0 / self.rate_hz
@@ -124,25 +129,25 @@ class AxisSimNode(Node):
         self.dropped_s = 0.0
         self.drops = 0
         self.resets = 0
-        self.stats = common.loop_stats(self.rate_hz)
-        self.rejections = common.Rejections(self.get_logger())
+        self.stats = loop_stats(self.rate_hz)
+        self.rejections = Rejections(self.get_logger())
         self._measured, self._truth, self._pressure = _templates()
 
         self.measured_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
-                                                  common.STREAM_QOS)
+                                                  STREAM_QOS)
         self.true_pub = self.create_publisher(JointState, graph.TOPIC_TRUE_STATE,
-                                              common.STREAM_QOS)
-        self.pressure_pubs = [self.create_publisher(FluidPressure, name, common.STREAM_QOS)
+                                              STREAM_QOS)
+        self.pressure_pubs = [self.create_publisher(FluidPressure, name, STREAM_QOS)
                               for name in (graph.TOPIC_PRESSURE_A, graph.TOPIC_PRESSURE_B)]
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) \
             if self.publish_clock else None
-        self.inbox = common.Inbox(self)
+        self.inbox = Inbox(self)
         self.commands_in = self.inbox.subscribe(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
-                                                common.STREAM_QOS)
+                                                STREAM_QOS)
         self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset,
-                            qos_profile=common.SERVICE_QOS)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
-                                              self.rejections)
+                            qos_profile=SERVICE_QOS)
+        self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                       self.rejections)
         self._epoch_ns = None
         self.timer = self.create_timer(self.dt, self._tick,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -160,7 +165,7 @@ class AxisSimNode(Node):
         return {name: self.get_parameter(name).value for name in names}
 
     def _validate(self, changed):
-        result = common.check_parameters(parameters.AXIS_SIM_NODE, changed)
+        result = check_parameters(parameters.AXIS_SIM_NODE, changed)
         for param in changed:
             if result.successful and param.name == 'reset_position_m' \
                     and hasattr(self, 'stroke') and param.value > self.stroke:
@@ -209,7 +214,7 @@ class AxisSimNode(Node):
 
     # -- the model ------------------------------------------------------------------------
     def _tick(self):
-        now = common.monotonic()
+        now = monotonic()
         self.stats.tick(now)
         for message, _ in self.commands_in.take_all():
             self._take_command(message, now)
@@ -236,7 +241,7 @@ class AxisSimNode(Node):
             step(command, dt)
         if due:                 # one message per model state: a burst tick waits
             self._publish(self.axis.state)
-        self.stats.done(common.monotonic())
+        self.stats.done(monotonic())
 
     def _publish(self, state):
         stamp_ns = self._epoch_ns + int(round(state.t * 1e9))
@@ -256,20 +261,20 @@ class AxisSimNode(Node):
 
     def _status(self):
         state = self.axis.state
-        age = (common.monotonic() - self.last_command_time) \
+        age = (monotonic() - self.last_command_time) \
             if self.last_command_time is not None else -1.0
-        level, message = common.OK, 'running'
+        level, message = OK, 'running'
         if self.commands_received == 0:
-            level, message = common.WARN, 'no spool command received yet'
+            level, message = WARN, 'no spool command received yet'
         elif self.failsafe_active:
-            level, message = common.ERROR, (f'fail-safe: no spool command for {age:.3f} s, '
-                                            f'spool at {self.failsafe_command:.4g}')
+            level, message = ERROR, (f'fail-safe: no spool command for {age:.3f} s, '
+                                     f'spool at {self.failsafe_command:.4g}')
         at_end_stop = not 0.0 < state.x < self.stroke
         if at_end_stop:
-            level, message = common.WARN, f'link at an end stop (x = {state.x:.4f} m)'
-        if self.drops and level == common.OK:
-            level, message = common.WARN, (f'model paused {self.drops} times '
-                                           f'({self.dropped_s:.3f} s) behind real time')
+            level, message = WARN, f'link at an end stop (x = {state.x:.4f} m)'
+        if self.drops and level == OK:
+            level, message = WARN, (f'model paused {self.drops} times '
+                                    f'({self.dropped_s:.3f} s) behind real time')
         values = {'model': self.model, 'model_time_s': state.t, 'link_m': state.x,
                   'stroke_m': self.stroke, 'at_end_stop': at_end_stop,
                   'swing_rad': state.theta, 'spool_command': self.command,
@@ -282,7 +287,7 @@ class AxisSimNode(Node):
 
 
 def main(args=None):
-    return common.run_node(AxisSimNode, args=args)
+    return runtime.run_node(AxisSimNode, args=args)
 
 
 if __name__ == '__main__':

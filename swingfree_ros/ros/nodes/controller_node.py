@@ -21,7 +21,7 @@ swingfree_ros.servo.control.PositionController from the latest ``setpoint`` (joi
 ``link``: position and velocity).  Computing on the measurement instead of on a
 timer of its own takes one callback instead of two per period and answers with
 the least delay; the setpoints that arrived meanwhile are taken at the step (a
-polled subscription, common.Inbox), so a servo period costs the node one wake-up.
+polled subscription, nodes.inbox), so a servo period costs the node one wake-up.
 The step dt comes from the measurements' stamps (the sensor's clock), so the loop is
 as deterministic as the sensor.  ``compute_on: timer`` computes on a timer at the
 servo rate instead.
@@ -59,7 +59,12 @@ from trajectory_msgs.msg import JointTrajectory
 from swingfree_ros.foundation import graph
 from swingfree_ros.servo.control import ControllerGains, GAINS, JumpFilter, motion_time, \
     PositionController
-from swingfree_ros.ros.nodes import common, parameters
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
+from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, Rejections, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox
+from swingfree_ros.ros.nodes.qos import SERVICE_QOS, STREAM_QOS
 from swingfree_ros.ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
@@ -84,7 +89,7 @@ class ControllerNode(Node):
         self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        common.declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
+        declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
             name: getattr(self._gain_defaults, name) for name in GAINS.names})
         p = self.get_parameter
         self.rate_hz = p('servo_rate_hz').value
@@ -109,22 +114,22 @@ class ControllerNode(Node):
         self.watchdog_trips = 0
         self.captures = 0
         self.u = 0.0
-        self.stats = common.loop_stats(self.rate_hz)
-        self.rejections = common.Rejections(self.get_logger())
+        self.stats = loop_stats(self.rate_hz)
+        self.rejections = Rejections(self.get_logger())
         self._command = _command_template()
 
         self.command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
-                                                 common.STREAM_QOS)
+                                                 STREAM_QOS)
         # Setpoints are taken when a step runs (one wake-up per servo period, not two).
-        self.inbox = common.Inbox(self)
+        self.inbox = Inbox(self)
         self.setpoints_in = self.inbox.subscribe(JointTrajectory, graph.TOPIC_SETPOINT,
-                                                 common.STREAM_QOS)
+                                                 STREAM_QOS)
         self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_measurement,
-                                 common.STREAM_QOS)
+                                 STREAM_QOS)
         self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable,
-                            qos_profile=common.SERVICE_QOS)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
-                                              self.rejections)
+                            qos_profile=SERVICE_QOS)
+        self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                       self.rejections)
         self.compute_on_timer = p('compute_on').value == 'timer'
         if self.compute_on_timer:
             self.create_timer(self.period, self._on_timer)
@@ -144,7 +149,7 @@ class ControllerNode(Node):
         return ControllerGains(**values)
 
     def _validate(self, changed):
-        result = common.check_parameters(parameters.CONTROLLER_NODE, changed)
+        result = check_parameters(parameters.CONTROLLER_NODE, changed)
         gains = [p for p in changed if p.name in GAINS]
         if result.successful and gains and hasattr(self, 'controller'):
             try:
@@ -191,7 +196,7 @@ class ControllerNode(Node):
             return self.rejections.reject('setpoint', 'outside the stroke')
         if abs(velocity) > JUMP_SPEED_FACTOR * hard.max_velocity:
             return self.rejections.reject('setpoint', 'faster than the rig can move')
-        stamp = common.stamp_seconds(message.header.stamp)
+        stamp = stamp_seconds(message.header.stamp)
         if self.mode == TRACKING and self.x_ref is not None:
             elapsed = motion_time(now - self.setpoint_time, stamp - self.setpoint_stamp)
             allowed = JUMP_SPEED_FACTOR * hard.max_velocity * elapsed + JUMP_SLACK_M
@@ -220,8 +225,8 @@ class ControllerNode(Node):
                 hard.min_position - margin <= position <= hard.max_position + margin:
             return self.rejections.reject('joint_states', 'link position not finite or '
                                                           'outside the sensor range')
-        stamp = common.stamp_seconds(message.header.stamp)
-        now = common.monotonic()
+        stamp = stamp_seconds(message.header.stamp)
+        now = monotonic()
         taken, jumped = self.measurements.accept(position, now, stamp)
         if not taken:
             return self.rejections.reject('joint_states', 'link jumped farther than the rig '
@@ -236,7 +241,7 @@ class ControllerNode(Node):
             self._step(dt)
 
     def _on_timer(self):
-        if self.x_meas is not None and not self._stale(common.monotonic()):
+        if self.x_meas is not None and not self._stale(monotonic()):
             self._step(self.period)
 
     def _on_enable(self, request, response):
@@ -256,7 +261,7 @@ class ControllerNode(Node):
     # -- the loop -------------------------------------------------------------------------
     def _step(self, dt):
         """One control step on the latest measurement; publishes the command."""
-        self.stats.tick(common.monotonic())
+        self.stats.tick(monotonic())
         now = self.measurement_time
         if self.watchdog_active:
             self.watchdog_active = False
@@ -265,7 +270,7 @@ class ControllerNode(Node):
                                 'measurements back after the watchdog')
             if self.user_enabled:
                 self.controller.enable()
-        self._take_setpoints(common.monotonic())
+        self._take_setpoints(monotonic())
         dt = min(max(dt, 0.1 * self.period), 10.0 * self.period)
         if self.mode == TRACKING and now - self.setpoint_time > self.watchdog_timeout:
             self.mode = HOLDING
@@ -278,7 +283,7 @@ class ControllerNode(Node):
             x_ref, v_ref = self.x_hold, 0.0
         self.u = self.controller.update(x_ref, v_ref, self.x_meas, dt)
         self.command_pub.publish(self._command.bytes_for(0, (self.u,)))
-        self.stats.done(common.monotonic())
+        self.stats.done(monotonic())
 
     def _hold_measured(self, why):
         self.mode = HOLDING
@@ -291,7 +296,7 @@ class ControllerNode(Node):
 
     def _watchdog(self):
         """Centre the valve while measurements are missing (and say so once)."""
-        now = common.monotonic()
+        now = monotonic()
         if not self._stale(now):
             return
         self._take_setpoints(now)       # no step takes them meanwhile
@@ -312,21 +317,21 @@ class ControllerNode(Node):
         self.command_pub.publish(self._command.bytes_for(0, (0.0,)))
 
     def _status(self):
-        now = common.monotonic()
+        now = monotonic()
 
         def age(t):
             return now - t if t is not None else -1.0
         if self.watchdog_active:
-            level = common.ERROR if self.watchdog_trips else common.WARN
+            level = ERROR if self.watchdog_trips else WARN
             message = (f'watchdog: no measurement for {self.watchdog_timeout:g} s, '
                        'valve centred' if self.watchdog_trips else 'waiting for measurements')
         elif not self.user_enabled:
-            level, message = common.OK, 'disabled (output ramped to 0)'
+            level, message = OK, 'disabled (output ramped to 0)'
         elif self.mode == HOLDING:
-            level, message = common.WARN, (f'holding {self.x_hold:.4f} m: no setpoint within '
-                                           f'{1e3 * self.capture_band:g} mm of the link')
+            level, message = WARN, (f'holding {self.x_hold:.4f} m: no setpoint within '
+                                    f'{1e3 * self.capture_band:g} mm of the link')
         else:
-            level, message = common.OK, 'tracking'
+            level, message = OK, 'tracking'
         values = {'enabled': self.user_enabled, 'mode': self.mode,
                   'watchdog_active': self.watchdog_active,
                   'watchdog_trips': self.watchdog_trips,
@@ -344,7 +349,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    return common.run_node(ControllerNode, args=args)
+    return runtime.run_node(ControllerNode, args=args)
 
 
 if __name__ == '__main__':

@@ -16,8 +16,8 @@
 
 One :class:`swingfree_ros.foundation.params.Table` per node of the graph, built from the tables of
 the ROS-free modules the node configures (controller gains, swing-cancel policy,
-identification move), so a range is written once.  ``nodes.common.declare_parameters``
-turns a table into descriptors and declarations, ``nodes.common.check_parameters``
+identification move), so a range is written once.  ``nodes.descriptors.declare_parameters``
+turns a table into descriptors and declarations, ``nodes.descriptors.check_parameters``
 checks a parameter change against it; ``config/swingfree.yaml`` must agree with these
 defaults (a test checks it) and ``docs/parameters.md`` is generated from them
 (``swingfree params``).
@@ -44,7 +44,7 @@ SERVO_RATE = Float('servo_rate_hz', 500.0, 'Hz', 'Servo rate: setpoint stream, c
                    'and simulation step (the same for the three nodes).', low=10.0,
                    high=2000.0, read_only=True)
 #: the servo nodes run under SCHED_FIFO where the system permits it, as servo loops
-#: usually run (nodes.common.run_node; not permitted: logged, normal scheduling).
+#: usually run (nodes.priority; not permitted: logged, normal scheduling).
 SERVO_PRIORITY = Int('rt_priority', 50, '', 'SCHED_FIFO priority of the node\'s threads where '
                      'permitted (root, CAP_SYS_NICE or an rtprio limit); 0 = normal '
                      'scheduling.', low=0, high=99, read_only=True)

@@ -18,7 +18,7 @@ Subscriptions are raw (``raw=True``): the serialized CDR bytes go into the bag
 as received, nothing is decoded or re-encoded.  QoS matches the publishers
 (reliable; transient-local for the plan and the move, so a recorder started
 after a move was planned still records it).  The subscriptions belong to the
-node's inbox (common.Inbox, a node no executor spins); a 100 Hz timer takes what
+node's inbox (nodes.inbox.Inbox, a node no executor spins); a 100 Hz timer takes what
 they hold (receipt time from the rmw), which costs a take per message instead of an
 executor wake-up, and their queues are deep (1000) so DDS keeps accepting samples
 between two drains.  Writing
@@ -42,7 +42,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from swingfree_ros.foundation import graph
 from swingfree_ros.bags.common import BagError, jazzy_typestore, make_qos
 from swingfree_ros.bags.writer import SplitWriter
-from swingfree_ros.ros.nodes import common, parameters
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats
+from swingfree_ros.ros.nodes.descriptors import declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox
 
 HARDWARE_ID = 'swingfree recorder'
 QUEUE_DEPTH = 1000        # per stream topic: 1 s at 1 kHz between two drains at worst
@@ -68,7 +72,7 @@ def message_class(msgtype):
 class RecorderNode(Node):
     def __init__(self):
         super().__init__(graph.RECORDER_NODE)
-        common.declare_parameters(self, parameters.RECORDER_NODE)
+        declare_parameters(self, parameters.RECORDER_NODE)
         value = self.get_parameter
         bag_dir = value('bag_dir').value or default_bag_dir()
         namespace = self.get_namespace()
@@ -96,18 +100,18 @@ class RecorderNode(Node):
         self._writer_thread = threading.Thread(target=self._write_loop, daemon=True)
         self._writer_thread.start()
         self._mailboxes = {}
-        self._inbox = common.Inbox(self)
+        self._inbox = Inbox(self)
         self._sim_time = self.get_parameter('use_sim_time').value
         for topic in self.topics:
             if topic in known:
                 self._subscribe(topic, known[topic], reliable=True, latched=topic in latched)
         self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
-        self._rotate_stats = common.loop_stats(ROTATE_RATE_HZ)
+        self._rotate_stats = loop_stats(ROTATE_RATE_HZ)
         self.create_timer(1.0 / ROTATE_RATE_HZ, self._rotate)
         if len(self._mailboxes) < len(self.topics):
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
-        self.diagnostics = common.Diagnostics(self, self._rotate_stats, self._status,
-                                              HARDWARE_ID)
+        self.diagnostics = Diagnostics(self, self._rotate_stats, self._status,
+                                       HARDWARE_ID)
         self.get_logger().info(f'recording {len(self.topics)} topics to {self.writer.path} '
                                f'({self.writer.storage}, compression {self.writer.compression}, '
                                f'splits of {self.writer.split_period:g} s)')
@@ -190,10 +194,10 @@ class RecorderNode(Node):
             values[f'written {topic}'] = self.writer.written.get(topic, 0)
         missing = [t for t in self.topics if t not in self._mailboxes]
         if self.write_errors:
-            return common.ERROR, f'{self.write_errors} messages could not be written', values
+            return ERROR, f'{self.write_errors} messages could not be written', values
         if missing:
-            return common.WARN, f'waiting for publishers of {", ".join(missing)}', values
-        return common.OK, 'recording', values
+            return WARN, f'waiting for publishers of {", ".join(missing)}', values
+        return OK, 'recording', values
 
     def destroy_node(self):
         """Drain the queue and close the open split so everything received is in the bag."""
@@ -208,7 +212,7 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    return common.run_node(RecorderNode, args)
+    return runtime.run_node(RecorderNode, args)
 
 
 if __name__ == '__main__':

@@ -32,7 +32,7 @@ simulated one).  The recorder stays a process of its own.
 """
 import sys
 
-from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.nodes import runtime
 from swingfree_ros.ros.nodes.axis_sim_node import AxisSimNode
 from swingfree_ros.ros.nodes.controller_node import ControllerNode
 from swingfree_ros.ros.nodes.shaper_node import ShaperNode
@@ -42,7 +42,7 @@ NODE_CLASSES = (AxisSimNode, ControllerNode, ShaperNode)
 
 
 def main(args=None):
-    return common.run_nodes(NODE_CLASSES, args=args)
+    return runtime.run_nodes(NODE_CLASSES, args=args)
 
 
 if __name__ == '__main__':

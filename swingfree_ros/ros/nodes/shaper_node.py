@@ -51,7 +51,12 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.servo.control import JumpFilter
 from swingfree_ros.estimation.identification import (
     CancelPolicy, identification_procedure, IdentifySettings)
-from swingfree_ros.ros.nodes import common, parameters
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
+from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, make_status, OK, Rejections, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox, LaterAnswers
+from swingfree_ros.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
 from swingfree_ros.ros.nodes.wire import plan_message, Template
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
@@ -95,14 +100,14 @@ class ShaperNode(Node, Events):
         table = parameters.SHAPER_NODE
         self._hard = None
         self.add_on_set_parameters_callback(self._validate)
-        common.declare_parameters(self, table, only=['rig_file'])
+        declare_parameters(self, table, only=['rig_file'])
         rig_file = p('rig_file').value
         self._hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
                                  else RigParams.default())
-        common.declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'])
+        declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'])
         self.rate_hz = p('servo_rate_hz').value
-        self.stats = common.loop_stats(self.rate_hz)
-        self.rejections = common.Rejections(self.get_logger())
+        self.stats = loop_stats(self.rate_hz)
+        self.rejections = Rejections(self.get_logger())
         self.measurements = JumpFilter(self._hard.max_velocity)
         self.identified = None          # the last trusted SwingEstimate
         self.last_identification = None
@@ -121,26 +126,26 @@ class ShaperNode(Node, Events):
         self._setpoint = _setpoint_template()
         self._clock = self.get_clock()
         self.setpoint_pub = self.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
-                                                  common.STREAM_QOS)
+                                                  STREAM_QOS)
         self.plan_pub = self.create_publisher(JointTrajectory, graph.TOPIC_PLAN,
-                                              common.LATCHED_QOS)
-        self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, common.LATCHED_QOS)
+                                              LATCHED_QOS)
+        self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, LATCHED_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
-                                               common.STREAM_QOS)
+                                               STREAM_QOS)
         # The measurements are taken at each tick (one wake-up per servo period, not two).
-        self.inbox = common.Inbox(self)
+        self.inbox = Inbox(self)
         self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
-                                                    common.STREAM_QOS)
+                                                    STREAM_QOS)
         self.create_subscription(JointTrajectory, graph.TOPIC_GOAL, self._on_goal,
-                                 common.STREAM_QOS)
+                                 STREAM_QOS)
         self.create_subscription(Float64MultiArray, graph.TOPIC_VELOCITY_COMMAND,
-                                 self._on_velocity_command, common.STREAM_QOS)
-        self.answers = common.LaterAnswers(self.inbox)
+                                 self._on_velocity_command, STREAM_QOS)
+        self.answers = LaterAnswers(self.inbox)
         self.answers.add(Trigger, graph.SERVICE_START_MOVE, self._on_start_move)
         self.answers.add(Trigger, graph.SERVICE_STOP, self._on_stop)
         self.answers.add(Trigger, graph.SERVICE_IDENTIFY, self._on_identify)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
-                                              self.rejections)
+        self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                       self.rejections)
         self._ticks = 0
         self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self.create_timer(1.0 / STATE_RATE_HZ, self._publish_state)
@@ -157,7 +162,7 @@ class ShaperNode(Node, Events):
     # -- parameters -----------------------------------------------------------------------
     def _validate(self, changed):
         """The schema's checks, and soft limits inside the hard ones."""
-        result = common.check_parameters(parameters.SHAPER_NODE, changed)
+        result = check_parameters(parameters.SHAPER_NODE, changed)
         if result.successful and self._hard is not None and \
                 any(p.name in LIMIT_PARAMETERS for p in changed):
             values = {name: self.get_parameter(name).value if self.has_parameter(name)
@@ -246,7 +251,7 @@ class ShaperNode(Node, Events):
                                                           'range')
         if self.core.hold is None and self.core.active is None:
             self.measurements.reset()       # waiting: the first reading is the truth
-        stamp = common.stamp_seconds(msg.header.stamp)
+        stamp = stamp_seconds(msg.header.stamp)
         if not self.measurements.accept(link, now, stamp)[0]:
             return self.rejections.reject('joint_states', 'link jumped farther than the rig '
                                                           'moves')
@@ -402,7 +407,7 @@ class ShaperNode(Node, Events):
 
     # -- the stream -----------------------------------------------------------------------
     def _tick(self):
-        self.stats.tick(common.monotonic())
+        self.stats.tick(monotonic())
         now_ns = self._clock.now().nanoseconds
         now = now_ns * 1e-9
         for message, _ in self.measurements_in.take_all():
@@ -413,7 +418,7 @@ class ShaperNode(Node, Events):
         self._ticks += 1
         if self._ticks % REQUEST_POLL_TICKS == 0:
             self.answers.take()
-        self.stats.done(common.monotonic())
+        self.stats.done(monotonic())
 
     def _state_values(self):
         core = self.core
@@ -443,21 +448,21 @@ class ShaperNode(Node, Events):
 
     def _publish_state(self):
         core = self.core
-        level = common.OK
+        level = OK
         if core.state == 'waiting' or core.last_fault:
-            level = common.WARN
-        self.state_pub.publish(common.make_status(
+            level = WARN
+        self.state_pub.publish(make_status(
             self.get_fully_qualified_name(), level, core.state, HARDWARE_ID,
             self._state_values()))
 
     def _status(self):
         core = self.core
         values = self._state_values()
-        level = common.OK
+        level = OK
         message = core.state if not core.last_refusal else \
             f'{core.state}; last refusal: {core.last_refusal}'
         if core.state == 'waiting':
-            level, message = common.WARN, 'waiting for joint_states: no setpoint published'
+            level, message = WARN, 'waiting for joint_states: no setpoint published'
         if core.procedure is not None:
             values['identification'] = 'recording' if self.last_cancel is None else \
                 f'cancelling the swing, pass {self.last_cancel.passes}'
@@ -472,7 +477,7 @@ class ShaperNode(Node, Events):
                           using_identified=bool(self.identified is not None
                                                 and self.get_parameter('use_identified').value))
             if not estimate.trusted:
-                level = common.WARN
+                level = WARN
         canceller = self.last_cancel
         if canceller is not None:
             values.update(identification_cancel_passes=canceller.passes,
@@ -514,7 +519,7 @@ def _goal_points(msg):
 
 
 def main(args=None):
-    return common.run_node(ShaperNode, args=args)
+    return runtime.run_node(ShaperNode, args=args)
 
 
 if __name__ == '__main__':
