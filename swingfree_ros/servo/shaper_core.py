@@ -225,12 +225,6 @@ class Events:
     def trajectory_started(self, active):
         pass
 
-    def trajectory_ended(self, active, reason):
-        pass
-
-    def residual_measured(self, result):
-        pass
-
     def log(self, level, text):
         pass
 
@@ -324,7 +318,7 @@ class ShaperCore:
         self._now = now
         problem = self._not_idle() or self._outside(limits)
         if problem:
-            return self._refuse(reply, problem)
+            return self.refuse(reply, problem)
         self._plan_move(goal, self.hold, limits, reply, description)
 
     def request_goal(self, goal, limits, reply, now, description=None):
@@ -334,12 +328,12 @@ class ShaperCore:
         one queued behind a stop, is superseded."""
         self._now = now
         if self.hold is None and self.active is None:
-            return self._refuse(reply, 'no measurement of the link yet')
+            return self.refuse(reply, 'no measurement of the link yet')
         if self.operator is not None or (self.pending and self.pending.kind == 'operator'):
-            return self._refuse(reply, self._not_idle())
+            return self.refuse(reply, self._not_idle())
         if self.procedure is not None:
-            return self._refuse(reply, f'{self.procedure.name} is running; wait for its '
-                                       'answer or stop it')
+            return self.refuse(reply, f'{self.procedure.name} is running; wait for its '
+                                      'answer or stop it')
         if self.pending is not None:
             old, self.pending = self.pending, None
             old.reply(False, 'superseded by a newer goal')
@@ -365,7 +359,7 @@ class ShaperCore:
             self._finish_procedure(False, 'stopped by a stop request')
         if self.pending is not None:
             if self.pending.kind == 'stop':
-                return self._refuse(reply, 'a stop is already being planned')
+                return self.refuse(reply, 'a stop is already being planned')
             old, self.pending = self.pending, None
             old.reply(False, 'cancelled by a stop before it started')
         self.queue = []
@@ -421,7 +415,7 @@ class ShaperCore:
         problem = self._not_idle()
         if problem:
             generator.close()
-            return self._refuse(reply, problem)
+            return self.refuse(reply, problem)
         self._cancel_background()
         self.procedure = _Running(generator, reply, name)
         self._resume(self.procedure, None)
@@ -515,8 +509,8 @@ class ShaperCore:
         error = pending.future.exception()
         if error is not None:
             if pending.kind == 'move':
-                return self._refuse(pending.reply, str(error))
-            return self._refuse(pending.reply, f'{error}; the move continues to its target')
+                return self.refuse(pending.reply, str(error))
+            return self.refuse(pending.reply, f'{error}; the move continues to its target')
         result = pending.future.result()
         if pending.kind == 'operator':
             self.operator = result
@@ -540,9 +534,9 @@ class ShaperCore:
                                        f'{result.plan.duration:.3f} s')
         if now > pending.at:            # ready too late: plan the switch again, later
             if pending.retries >= PLAN_RETRIES:
-                return self._refuse(pending.reply, f'planning the switch took longer than '
-                                                   f'its lead {PLAN_RETRIES + 1} times; the '
-                                                   'move continues to its target')
+                return self.refuse(pending.reply, f'planning the switch took longer than '
+                                                  f'its lead {PLAN_RETRIES + 1} times; the '
+                                                  'move continues to its target')
             pending.retries += 1
             pending.at = now + PLAN_LEAD_S * 2 ** pending.retries
             pending.future = pending.resubmit(pending.at)
@@ -579,7 +573,9 @@ class ShaperCore:
             return
         if reason == 'completed':
             self.hold = float(active.plan.target)
-        self.events.trajectory_ended(active, reason)
+        self.events.log('info', f'move {active.move["move_id"]} ({active.plan.method}) '
+                                f'{reason} at {self.hold if reason == "completed" else ""}'
+                                .rstrip())
         if reason == 'completed' and not self.queue and self.procedure is None \
                 and self.switch is None:
             self._measure_residual(active, when)
@@ -657,7 +653,10 @@ class ShaperCore:
     def _residual_done(self, success, result):
         if success:
             self.last_residual = result
-            self.events.residual_measured(result)
+            share = '' if result['measured'] is None else \
+                f' ({100 * result["measured"]:.2f} % of an unshaped step)'
+            self.events.log('info', f'move {result["move_id"]} left '
+                                    f'{result["swing_deg"]:.3f} deg of swing{share}')
 
     # -- safety -----------------------------------------------------------------------------
     def _watch_tracking(self, link, now):
@@ -721,7 +720,8 @@ class ShaperCore:
                     f'[{limits.min_position:.4g}, {limits.max_position:.4g}] m')
         return None
 
-    def _refuse(self, reply, message):
+    def refuse(self, reply, message):
+        """Answer ``reply`` with a refusal: counted, kept as the last one and logged."""
         self.refusals += 1
         self.last_refusal = message
         self.events.log('warn', f'refused: {message}')

@@ -28,6 +28,7 @@ import math
 import struct
 
 import numpy as np
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation.graph import SETPOINT_JOINT
 
@@ -171,6 +172,13 @@ def plan_message(prepared):
                             [sampled.accelerations[i] for i in index])
 
 
+def stamped(message, stamp_ns) -> bytes:
+    """Serialized ``message`` bytes (a stamped message) with the header stamp ``stamp_ns``."""
+    buffer = bytearray(message)
+    _STAMP.pack_into(buffer, _STAMP_OFFSET, *divmod(int(stamp_ns), 1_000_000_000))
+    return bytes(buffer)
+
+
 def _marker(index):
     """A double that no real field holds (and whose bytes occur nowhere else)."""
     return -1.2345678901234567e-300 * (index + 3)
@@ -212,3 +220,13 @@ class Template:
         for offset, value in zip(self._offsets, values):
             pack(buffer, offset, value)
         return bytes(buffer)
+
+
+def setpoint_template() -> Template:
+    """The setpoint stream's message: one point of the link (position, velocity,
+    acceleration), stamped."""
+    def build(markers):
+        point = JointTrajectoryPoint(positions=[markers[0]], velocities=[markers[1]],
+                                     accelerations=[markers[2]])
+        return JointTrajectory(joint_names=[SETPOINT_JOINT], points=[point])
+    return Template(build, 3)
