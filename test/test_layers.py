@@ -94,7 +94,7 @@ def imports_of(source, name, is_package=False):
                 anchor = package.split('.')[:len(package.split('.')) - node.level + 1]
                 base = '.'.join(anchor + ([base] if base else []))
             for alias in node.names:
-                # `from swingfree_ros.ros.nodes import common` imports the module common
+                # `from swingfree_ros.ros.nodes import qos` imports the module qos
                 full = f'{base}.{alias.name}'
                 out.append((node.lineno, full if _is_module(full) else base))
     return sorted({(line, target) for line, target in out

@@ -44,7 +44,7 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.ros.live.recording import header_stamp, Recorder, valid_sample
 from swingfree_ros.ros.live.spinning import SpunNode
 from swingfree_ros.ros.live.status import RigStatus
-from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.nodes.qos import LATCHED_QOS, SERVICE_QOS, STREAM_QOS
 
 
 class ShaperClient:
@@ -71,19 +71,19 @@ class ShaperClient:
         self.rejected = collections.Counter()
         topics = graph.recorded_topics(self.namespace)
         node.create_subscription(JointTrajectory, topics['setpoint'][0], self._on_setpoint,
-                                 common.STREAM_QOS)
-        node.create_subscription(String, topics['move'][0], self._on_move, common.LATCHED_QOS)
+                                 STREAM_QOS)
+        node.create_subscription(String, topics['move'][0], self._on_move, LATCHED_QOS)
         self._goal_pub = node.create_publisher(
             JointTrajectory, graph.resolve(graph.TOPIC_GOAL, self.namespace, graph.SHAPER_NODE),
-            common.STREAM_QOS)
+            STREAM_QOS)
         self._velocity_pub = node.create_publisher(
             Float64MultiArray,
             graph.resolve(graph.TOPIC_VELOCITY_COMMAND, self.namespace, graph.SHAPER_NODE),
-            common.STREAM_QOS)
+            STREAM_QOS)
         self._parameters = AsyncParameterClient(node, self.shaper)
         self._triggers = {
             name: node.create_client(Trigger, graph.resolve(service, self.namespace, owner),
-                                     qos_profile=common.SERVICE_QOS)
+                                     qos_profile=SERVICE_QOS)
             for name, service, owner in (
                 ('start_move', graph.SERVICE_START_MOVE, graph.SHAPER_NODE),
                 ('stop', graph.SERVICE_STOP, graph.SHAPER_NODE),
@@ -91,7 +91,7 @@ class ShaperClient:
                 ('reset', graph.SERVICE_RESET, graph.AXIS_SIM_NODE))}
         self._enable = node.create_client(
             SetBool, graph.resolve(graph.SERVICE_ENABLE, self.namespace, graph.CONTROLLER_NODE),
-            qos_profile=common.SERVICE_QOS)
+            qos_profile=SERVICE_QOS)
         self.recorder = Recorder(self, record)
         self._spun.start()
 

@@ -33,7 +33,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.nodes import common
+from swingfree_ros.ros.nodes.qos import STREAM_QOS
 
 #: Recorded fields per topic; every series also has 't' (s, header stamp or receipt time).
 FIELDS = {
@@ -114,7 +114,7 @@ class Recorder:
                 message_type, names[topic][0],
                 lambda msg, topic=topic, sample=sample: self._store(topic,
                                                                     *sample(msg, client.now)),
-                common.STREAM_QOS)
+                STREAM_QOS)
         if 'setpoint' in self.topics:
             client.add_setpoint_listener(lambda t, values: self._keep('setpoint', t, values))
 

@@ -44,17 +44,18 @@ class RigStatus:
 
     def __init__(self, node, namespace, shaper, controller, axis):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-        from swingfree_ros.ros.nodes import common
+        from swingfree_ros.ros.nodes.diagnostics import parse_diagnostic_values
+        from swingfree_ros.ros.nodes.qos import DIAGNOSTICS_QOS, STREAM_QOS
         self.namespace = namespace
         self.shaper, self.controller, self.axis = shaper, controller, axis
         self.state = {}
         self.diagnostics = {}
         self._lock = threading.Lock()
-        self._values = common.parse_diagnostic_values
+        self._values = parse_diagnostic_values
         node.create_subscription(DiagnosticStatus, graph.recorded_topics(namespace)['state'][0],
-                                 self._on_state, common.STREAM_QOS)
+                                 self._on_state, STREAM_QOS)
         node.create_subscription(DiagnosticArray, graph.TOPIC_DIAGNOSTICS,
-                                 self._on_diagnostics, common.DIAGNOSTICS_QOS)
+                                 self._on_diagnostics, DIAGNOSTICS_QOS)
 
     def _on_state(self, msg):
         values = self._values(msg)

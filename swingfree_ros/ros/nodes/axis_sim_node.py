@@ -47,14 +47,19 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.ros.nodes import common, parameters
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic
+from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, Rejections, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox
+from swingfree_ros.ros.nodes.qos import SERVICE_QOS, STREAM_QOS
 from swingfree_ros.ros.nodes.wire import Template
 from swingfree_ros.rig import RigParams
 from swingfree_ros.servo.axis_core import AxisCore, BadCommand, with_true_pendulum
 
 TRUE_STATE_JOINTS = ['link', 'swing', 'spool']
 HARDWARE_ID = 'swingfree simulated hydraulic axis'
-LEVELS = {'ok': common.OK, 'warn': common.WARN, 'error': common.ERROR}
+LEVELS = {'ok': OK, 'warn': WARN, 'error': ERROR}
 
 
 def _templates():
@@ -71,7 +76,7 @@ class AxisSimNode(Node):
     def __init__(self):
         super().__init__(graph.AXIS_SIM_NODE)
         self.add_on_set_parameters_callback(self._validate)
-        common.declare_parameters(self, parameters.AXIS_SIM_NODE)
+        declare_parameters(self, parameters.AXIS_SIM_NODE)
         p = self._values()
         rig = RigParams.from_yaml(p['rig_file']) if p['rig_file'] else RigParams.default()
         rig = with_true_pendulum(rig, p['pendulum_period_s'], p['pendulum_mass_kg'],
@@ -83,25 +88,25 @@ class AxisSimNode(Node):
             failsafe_position=p['failsafe_position'], pressure_rate_hz=p['pressure_rate_hz'],
             seed=p['seed'])
         self.publish_clock = p['publish_clock']
-        self.stats = common.loop_stats(core.rate_hz)
-        self.rejections = common.Rejections(self.get_logger())
+        self.stats = loop_stats(core.rate_hz)
+        self.rejections = Rejections(self.get_logger())
         self._measured, self._truth, self._pressure = _templates()
 
         self.measured_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
-                                                  common.STREAM_QOS)
+                                                  STREAM_QOS)
         self.true_pub = self.create_publisher(JointState, graph.TOPIC_TRUE_STATE,
-                                              common.STREAM_QOS)
-        self.pressure_pubs = [self.create_publisher(FluidPressure, name, common.STREAM_QOS)
+                                              STREAM_QOS)
+        self.pressure_pubs = [self.create_publisher(FluidPressure, name, STREAM_QOS)
                               for name in (graph.TOPIC_PRESSURE_A, graph.TOPIC_PRESSURE_B)]
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) \
             if self.publish_clock else None
-        self.inbox = common.Inbox(self)
+        self.inbox = Inbox(self)
         self.commands_in = self.inbox.subscribe(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
-                                                common.STREAM_QOS)
+                                                STREAM_QOS)
         self.create_service(Trigger, graph.SERVICE_RESET, self._on_reset,
-                            qos_profile=common.SERVICE_QOS)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
-                                              self.rejections)
+                            qos_profile=SERVICE_QOS)
+        self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                       self.rejections)
         self.timer = self.create_timer(core.dt, self._tick,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
@@ -118,7 +123,7 @@ class AxisSimNode(Node):
         return {name: self.get_parameter(name).value for name in names}
 
     def _validate(self, changed):
-        result = common.check_parameters(parameters.AXIS_SIM_NODE, changed)
+        result = check_parameters(parameters.AXIS_SIM_NODE, changed)
         for param in changed:
             if result.successful and param.name == 'reset_position_m' \
                     and hasattr(self, 'core') and param.value > self.core.stroke:
@@ -140,7 +145,7 @@ class AxisSimNode(Node):
 
     # -- the model ------------------------------------------------------------------------
     def _tick(self):
-        now = common.monotonic()
+        now = monotonic()
         self.stats.tick(now)
         core = self.core
         for message, _ in self.commands_in.take_all():
@@ -162,7 +167,7 @@ class AxisSimNode(Node):
                 throttle_duration_sec=1.0)
         if steps:
             self._publish(*core.readings())
-        self.stats.done(common.monotonic())
+        self.stats.done(monotonic())
 
     def _publish(self, stamp_ns, measured, truth, pressures):
         if self.publish_clock:
@@ -174,12 +179,12 @@ class AxisSimNode(Node):
                 publisher.publish(self._pressure.bytes_for(stamp_ns, (pressure,)))
 
     def _status(self):
-        level, message, values = self.core.status(common.monotonic())
+        level, message, values = self.core.status(monotonic())
         return LEVELS[level], message, values
 
 
 def main(args=None):
-    return common.run_node(AxisSimNode, args=args)
+    return runtime.run_node(AxisSimNode, args=args)
 
 
 if __name__ == '__main__':

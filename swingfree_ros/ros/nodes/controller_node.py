@@ -22,7 +22,7 @@ which holds every decision (hold/track, capture band, jump rejection, watchdog,
 enable); this node translates messages, timers and the service into its calls.
 Computing on the measurement instead of on a timer of its own takes one callback
 instead of two per period and answers with the least delay; the setpoints that arrived
-meanwhile are taken at the step (a polled subscription, common.Inbox), so a servo
+meanwhile are taken at the step (a polled subscription, nodes.inbox), so a servo
 period costs the node one wake-up.  The step dt comes from the measurements' stamps
 (the sensor's clock), so the loop is as deterministic as the sensor.
 ``compute_on: timer`` computes on a timer at the servo rate instead.
@@ -42,15 +42,20 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation import graph
+from swingfree_ros.rig import RigParams
+from swingfree_ros.ros.nodes import parameters, runtime
+from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
+from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
+from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, Rejections, WARN
+from swingfree_ros.ros.nodes.inbox import Inbox
+from swingfree_ros.ros.nodes.qos import SERVICE_QOS, STREAM_QOS
+from swingfree_ros.ros.nodes.wire import Template
 from swingfree_ros.servo.control import ControllerGains, GAINS
 from swingfree_ros.servo.controller_core import ControllerCore, ControllerEvents
-from swingfree_ros.ros.nodes import common, parameters
-from swingfree_ros.ros.nodes.wire import Template
-from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 
 HARDWARE_ID = 'swingfree valve controller'
-LEVELS = {'ok': common.OK, 'warn': common.WARN, 'error': common.ERROR}
+LEVELS = {'ok': OK, 'warn': WARN, 'error': ERROR}
 
 
 def _command_template():
@@ -65,33 +70,33 @@ class ControllerNode(Node, ControllerEvents):
         self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        common.declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
+        declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
             name: getattr(self._gain_defaults, name) for name in GAINS.names})
         p = self.get_parameter
         self.rate_hz = p('servo_rate_hz').value
         self.period = 1.0 / self.rate_hz
         rig_file = p('rig_file').value
-        self.rejections = common.Rejections(self.get_logger())
+        self.rejections = Rejections(self.get_logger())
         self.core = ControllerCore(
             self._gains_from_parameters(),
             hard_limits(RigParams.from_yaml(rig_file) if rig_file else RigParams.default()),
             self.rate_hz, p('watchdog_timeout_s').value, p('capture_band_m').value,
             enabled=p('enabled').value, events=self)
-        self.stats = common.loop_stats(self.rate_hz)
+        self.stats = loop_stats(self.rate_hz)
         self._command = _command_template()
 
         self.command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_VALVE_COMMAND,
-                                                 common.STREAM_QOS)
+                                                 STREAM_QOS)
         # Setpoints are taken when a step runs (one wake-up per servo period, not two).
-        self.inbox = common.Inbox(self)
+        self.inbox = Inbox(self)
         self.setpoints_in = self.inbox.subscribe(JointTrajectory, graph.TOPIC_SETPOINT,
-                                                 common.STREAM_QOS)
+                                                 STREAM_QOS)
         self.create_subscription(JointState, graph.TOPIC_JOINT_STATES, self._on_measurement,
-                                 common.STREAM_QOS)
+                                 STREAM_QOS)
         self.create_service(SetBool, graph.SERVICE_ENABLE, self._on_enable,
-                            qos_profile=common.SERVICE_QOS)
-        self.diagnostics = common.Diagnostics(self, self.stats, self._status, HARDWARE_ID,
-                                              self.rejections)
+                            qos_profile=SERVICE_QOS)
+        self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
+                                       self.rejections)
         self.compute_on_timer = p('compute_on').value == 'timer'
         if self.compute_on_timer:
             self.create_timer(self.period, self._on_timer)
@@ -112,7 +117,7 @@ class ControllerNode(Node, ControllerEvents):
         return ControllerGains(**values)
 
     def _validate(self, changed):
-        result = common.check_parameters(parameters.CONTROLLER_NODE, changed)
+        result = check_parameters(parameters.CONTROLLER_NODE, changed)
         gains = [p for p in changed if p.name in GAINS]
         if result.successful and gains and hasattr(self, 'core'):
             try:
@@ -151,17 +156,17 @@ class ControllerNode(Node, ControllerEvents):
             point = message.points[0] if message.points else None
             yield (message.joint_names, point.positions if point else None,
                    point.velocities if point else (),
-                   common.stamp_seconds(message.header.stamp))
+                   stamp_seconds(message.header.stamp))
 
     def _on_measurement(self, message):
         dt = self.core.take_measurement(message.name, message.position,
-                                        common.stamp_seconds(message.header.stamp),
-                                        common.monotonic())
+                                        stamp_seconds(message.header.stamp),
+                                        monotonic())
         if dt is not None and not self.compute_on_timer:
             self._step(dt)
 
     def _on_timer(self):
-        if self.core.measuring(common.monotonic()):
+        if self.core.measuring(monotonic()):
             self._step(self.period)
 
     def _on_enable(self, request, response):
@@ -173,18 +178,18 @@ class ControllerNode(Node, ControllerEvents):
     # -- the loop -------------------------------------------------------------------------
     def _step(self, dt):
         """One control step on the latest measurement; publishes the command."""
-        now = common.monotonic()
+        now = monotonic()
         self.stats.tick(now)
         was_centring = self.core.watchdog_active
         u = self.core.step(dt, self._setpoints(), now)
         if was_centring:
             self.centring.cancel()
         self.command_pub.publish(self._command.bytes_for(0, (u,)))
-        self.stats.done(common.monotonic())
+        self.stats.done(monotonic())
 
     def _watchdog(self):
         """Centre the valve at the servo rate while measurements are missing."""
-        if self.core.watchdog(common.monotonic(), self._setpoints()) and \
+        if self.core.watchdog(monotonic(), self._setpoints()) and \
                 self.centring.is_canceled():
             self._centre()
             self.centring.reset()
@@ -194,12 +199,12 @@ class ControllerNode(Node, ControllerEvents):
         self.command_pub.publish(self._command.bytes_for(0, (0.0,)))
 
     def _status(self):
-        level, message, values = self.core.status(common.monotonic())
+        level, message, values = self.core.status(monotonic())
         return LEVELS[level], message, values
 
 
 def main(args=None):
-    return common.run_node(ControllerNode, args=args)
+    return runtime.run_node(ControllerNode, args=args)
 
 
 if __name__ == '__main__':

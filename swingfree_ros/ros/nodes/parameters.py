@@ -16,8 +16,8 @@
 
 One :class:`swingfree_ros.foundation.params.Table` per node of the graph, built from the tables of
 the ROS-free modules the node configures (controller gains, swing-cancel policy,
-identification move), so a range is written once.  ``nodes.common.declare_parameters``
-turns a table into descriptors and declarations, ``nodes.common.check_parameters``
+identification move), so a range is written once.  ``nodes.descriptors.declare_parameters``
+turns a table into descriptors and declarations, ``nodes.descriptors.check_parameters``
 checks a parameter change against it; ``config/swingfree.yaml`` must agree with these
 defaults (a test checks it) and ``docs/parameters.md`` is generated from them
 (``swingfree params``).
@@ -25,8 +25,8 @@ defaults (a test checks it) and ``docs/parameters.md`` is generated from them
 A 0 means "not given" for the swing frequency (omega_n_rad_s, period_s, pendulum_*) and
 "not checked" for the velocity/acceleration limits of the shaper node.
 """
-from swingfree_ros.bags.common import COMPRESSIONS, STORAGES
-from swingfree_ros.bags.writer import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD
+from swingfree_ros.bags.formats import COMPRESSIONS, DEFAULT_SPLIT_MESSAGES, \
+    DEFAULT_SPLIT_PERIOD, STORAGES
 from swingfree_ros.servo.control import ControllerGains, GAINS
 from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.graph import recorded_names
@@ -44,7 +44,7 @@ SERVO_RATE = Float('servo_rate_hz', 500.0, 'Hz', 'Servo rate: setpoint stream, c
                    'and simulation step (the same for the three nodes).', low=10.0,
                    high=2000.0, read_only=True)
 #: the servo nodes run under SCHED_FIFO where the system permits it, as servo loops
-#: usually run (nodes.common.run_node; not permitted: logged, normal scheduling).
+#: usually run (nodes.priority; not permitted: logged, normal scheduling).
 SERVO_PRIORITY = Int('rt_priority', 50, '', 'SCHED_FIFO priority of the node\'s threads where '
                      'permitted (root, CAP_SYS_NICE or an rtprio limit); 0 = normal '
                      'scheduling.', low=0, high=99, read_only=True)
