@@ -1,11 +1,12 @@
 # The pip route: everything lives in .venv, created from the pinned requirements.
-# `make demo` and `make test` are the two set-up commands of the README.
+# `make demo` and `make test` are the two set-up commands of the README; `make check` is the
+# quick tier for development: every test that needs no DDS graph (those marked dds are left out).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench lint clean
+.PHONY: venv demo test check bench lint clean
 
 venv: $(STAMP)
 
@@ -21,6 +22,9 @@ demo: venv
 
 test: venv
 	$(BIN)/python -m pytest -q test
+
+check: venv
+	$(BIN)/python -m pytest -q -m 'not dds' test
 
 bench: venv
 	$(BIN)/swingfree bench

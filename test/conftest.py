@@ -12,8 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared fixtures: a private loopback ROS environment per test run, process groups
-that always stop their children by PID, and an in-process probe node."""
+"""
+Shared fixtures and the test tiers.
+
+A private loopback ROS environment per test run, process groups that always stop their
+children by PID, and an in-process probe node.  Every test that uses the process group or
+the probe is marked ``dds`` here, so ``make check`` (``-m 'not dds'``) leaves it out; a
+module that starts nodes or rclpy itself carries the mark on its own (``test_tiers.py``
+checks that it does).
+"""
 import os
 import time
 
@@ -21,6 +28,18 @@ import pytest
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.process_group import ProcessGroup
+
+
+#: Fixtures that bring up or join a DDS graph: a test using one (directly or through a
+#: fixture of its own) needs the graph.
+GRAPH_FIXTURES = ('process_group', 'probe')
+
+
+def pytest_collection_modifyitems(items):
+    """Mark the tests that use a graph fixture ``dds``."""
+    for item in items:
+        if any(name in item.fixturenames for name in GRAPH_FIXTURES):
+            item.add_marker(pytest.mark.dds)
 
 
 def alive(pid):
@@ -34,7 +53,8 @@ def alive(pid):
 
 @pytest.fixture(scope='session', autouse=True)
 def ros_environment():
-    """The loopback environment with a domain id reserved for this test run.
+    """
+    Reserve a private domain id for this test run and give its loopback environment.
 
     Also applied to os.environ so in-process rclpy (probe nodes) joins the same
     private domain; restored afterwards.
@@ -54,7 +74,8 @@ def ros_environment():
 
 @pytest.fixture
 def process_group(ros_environment, tmp_path):
-    """A ProcessGroup whose children are stopped (by PID) whatever the test does.
+    """
+    Give a ProcessGroup whose children are stopped (by PID) whatever the test does.
 
     Its nodes run with normal scheduling (rt_priority 0), like the test process that
     observes them; the end-to-end tests that measure the servo loop ask for SCHED_FIFO.
@@ -125,7 +146,7 @@ class Probe:
 
 @pytest.fixture
 def probe(ros_environment, request):
-    """A Probe node named after the test, destroyed afterwards."""
+    """Give a Probe node named after the test, destroyed afterwards."""
     name = 'probe_' + ''.join(c if c.isalnum() else '_' for c in request.node.name)[:40]
     handle = Probe(name)
     try:

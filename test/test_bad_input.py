@@ -530,6 +530,7 @@ def _swingfree(*argv):
     return [sys.executable, '-m', 'swingfree_ros.frontends.cli.main', *argv]
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize('case', FORMER_HANGS, ids=str)
 def test_former_hang(case, tmp_path):
     start = time.monotonic()
@@ -572,6 +573,7 @@ def _stop_and_check(process, pids, signum):
     return process.returncode, out, err
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
 def test_bringup_stops_every_node_on_a_stop_signal(signum, tmp_path):
     for attempt in range(3):
@@ -593,6 +595,7 @@ def test_bringup_stops_every_node_on_a_stop_signal(signum, tmp_path):
         assert status == (0 if clean else 1), (out, err)
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
 def test_demo_stops_every_node_on_a_stop_signal(signum, tmp_path):
     for attempt, delay in enumerate((0.0, 2.0, 6.0)):   # start-up, graph wait, first move
@@ -663,6 +666,7 @@ def ros_graph(ros_environment, tmp_path_factory):
             probe.close()
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize('case', ROS_INTERFACE_CASES, ids=str)
 def test_ros_row(case, ros_graph):
     graph = ros_graph

@@ -122,6 +122,7 @@ def test_config_has_only_graph_nodes_and_ros_parameters(config):
         assert list(body) == ['ros__parameters'], f'{section}: {list(body)}'
 
 
+@pytest.mark.dds
 def test_the_declared_parameters_are_found(declared):
     assert set(declared) == {spec.name for spec in GRAPH_NODES}
     assert declared['shaper_node']['method'] == 'STRING'
@@ -130,6 +131,7 @@ def test_the_declared_parameters_are_found(declared):
     assert declared['recorder_node']['topics'] == 'STRING_ARRAY'
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize('node', [spec.name for spec in GRAPH_NODES])
 def test_every_key_of_a_node_is_declared_by_it_with_that_type(config, declared, node):
     keys = config.get(parameter_section(node), {}).get('ros__parameters', {})
@@ -140,6 +142,7 @@ def test_every_key_of_a_node_is_declared_by_it_with_that_type(config, declared, 
     assert not wrong, f'{node}: (YAML type, declared type) differ: {wrong}'
 
 
+@pytest.mark.dds
 def test_every_shared_key_is_declared_by_some_node_with_that_type(config, declared):
     for key, value in config.get('/**', {}).get('ros__parameters', {}).items():
         types = {node: params[key] for node, params in declared.items() if key in params}

@@ -26,6 +26,8 @@ from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
+pytestmark = pytest.mark.dds
+
 DISTANCE = 0.3
 SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods
 TARGET_TOLERANCE_M = 1.5e-3

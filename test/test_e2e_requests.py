@@ -26,6 +26,8 @@ from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.process_group import ProcessGroup, start_graph
 
+pytestmark = pytest.mark.dds
+
 PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
 
 

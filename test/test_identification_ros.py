@@ -31,6 +31,8 @@ from swingfree_ros.ros.live.client import (
 from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
 from swingfree_ros.rig import axis_limits, RigParams
 
+pytestmark = pytest.mark.dds
+
 TRUE_OMEGA = RigParams.default().pendulum.omega_n
 WRONG_PERIOD = 1.2 * 2 * 3.141592653589793 / TRUE_OMEGA
 MOVE = {'duration_s': 2.0, 'period_s': WRONG_PERIOD}

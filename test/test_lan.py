@@ -46,6 +46,8 @@ from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.ros.process_group import check_params_file, default_params_file, GRAPH_NODES, \
     node_command, ProcessGroup, write_overrides
 
+pytestmark = pytest.mark.dds
+
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SUBNET = '10.231.0.0/24'
 ADDRESSES = {'axis': '10.231.0.1', 'shaper': '10.231.0.2'}

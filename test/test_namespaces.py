@@ -38,6 +38,8 @@ from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
 from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
     start_graph
 
+pytestmark = pytest.mark.dds
+
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SERVO_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
 # Two rigs are twice the load of one: a lower servo rate keeps both within two cores.

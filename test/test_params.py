@@ -170,6 +170,7 @@ def test_the_parameter_reference_is_generated_from_the_schema():
             assert f'| `{param.name}` |' in document()
 
 
+@pytest.mark.dds
 def test_declared_descriptors_and_the_callback_enforce_the_table(ros_environment):
     """One in-process node declares the shaper table through nodes.common: rclpy enforces
     the descriptor ranges and read-only flags, the callback the open ends and choices."""

@@ -223,6 +223,7 @@ def _strace_works():
     return probe.returncode == 0
 
 
+@pytest.mark.dds
 @pytest.mark.skipif(not _strace_works(), reason='needs a working strace (ptrace allowed)')
 def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
     """rmw_fastrtps adds its own UDP transport under LOCALHOST; check what is really sent."""

@@ -24,6 +24,8 @@ import pytest
 
 from conftest import alive
 
+pytestmark = pytest.mark.dds
+
 NODES = 'axis_sim_node,controller_node'
 
 

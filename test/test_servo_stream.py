@@ -39,6 +39,7 @@ def _graph(ros_environment, log_dir, **axis):
     return group
 
 
+@pytest.mark.dds
 def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
     # The link rests at 0.42 m; the configuration's old start position was 0.15 m.
     with _graph(ros_environment, tmp_path, initial_position_m=0.42) as group, \
@@ -63,6 +64,7 @@ def test_the_graph_starts_bumpless_where_the_link_is(ros_environment, tmp_path):
     assert np.degrees(np.max(np.abs(true['swing']))) < 0.05
 
 
+@pytest.mark.dds
 def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
             ShaperClient('planning', record=('setpoint',)) as client:
@@ -89,6 +91,7 @@ def test_the_stream_keeps_its_rate_while_a_long_plan_is_computed(ros_environment
     assert np.max(np.diff(during)) < 0.1
 
 
+@pytest.mark.dds
 def test_a_stall_of_the_simulation_does_not_corrupt_the_identification(
         ros_environment, tmp_path):
     with _graph(ros_environment, tmp_path) as group, \
