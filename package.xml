@@ -14,6 +14,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
@@ -30,7 +32,9 @@
   <!-- mcap (MCAP writing with CRCs, integrity checks, repair) is installed with pip too:
        pip install mcap==1.6.0 zstandard==0.26.0 lz4==4.4.5 (requirements.txt, docs/ros.md). -->
 
-  <test_depend>ament_copyright</test_depend>
+  <!-- The ament lint tests: test/test_flake8.py, test/test_pep257.py. ament_copyright is
+       not declared: it has no wheel on PyPI, so the pip route (requirements-test.txt) could
+       neither install it nor run its test. -->
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
