@@ -54,8 +54,11 @@ def _command(i):
     return store.serialize_cdr(msg, 'std_msgs/msg/Float64MultiArray')
 
 
-def _write(path, count, storage='mcap', compression='none', close=True, **kwargs):
-    writer = SplitWriter(path, storage, compression, **kwargs)
+def _write(path, count, storage='mcap', compression='none', close=True,
+           split_period=3600.0, **kwargs):
+    """Write ``count`` pairs of messages; the splits come from ``split_messages`` alone, as
+    an hour's split period never runs out, however slowly a loaded machine writes."""
+    writer = SplitWriter(path, storage, compression, split_period=split_period, **kwargs)
     writer.add_topic(STATE, 'sensor_msgs/msg/JointState')
     writer.add_topic(COMMAND, 'std_msgs/msg/Float64MultiArray')
     for i in range(count):
