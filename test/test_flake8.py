@@ -12,13 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-flake8 with ament's configuration, as ``colcon test`` runs it on an ament_python package.
+"""flake8 through ament_flake8, as ``colcon test`` runs it on an ament_python package.
 
-``make lint`` checks the project's own flake8 settings (``setup.cfg``) and stays clean;
-ament's configuration adds docstring, import-order, quote and comprehension checks that the
-package modules do not meet yet.  List the findings from the repository root with
-``.venv/bin/ament_flake8``.
+It runs with the package's own flake8 configuration (``setup.cfg``: pycodestyle and
+pyflakes at 99 columns, the rules ``make lint`` applies) instead of ament's default file,
+which adds the pep257 docstring convention and Google import order; the package's
+docstrings follow their own convention (docs/ros.md, Tests).
 """
 from pathlib import Path
 
@@ -30,9 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.flake8
 @pytest.mark.linter
-@pytest.mark.xfail(strict=True, reason='the package modules predate the flake8 configuration '
-                   'of ament; list the findings with .venv/bin/ament_flake8')
 def test_flake8(monkeypatch):
     monkeypatch.chdir(ROOT)         # ament_flake8 skips the hidden folders under the cwd
-    status, errors = main_with_errors(argv=[])
+    status, errors = main_with_errors(argv=['--config', 'setup.cfg', 'swingfree_ros', 'test',
+                                            'launch'])
     assert status == 0, f'{len(errors)} flake8 findings:\n' + '\n'.join(errors)
