@@ -43,9 +43,10 @@ from launch_ros.actions import Node, PushRosNamespace
 
 PACKAGE = 'swingfree_ros'
 # Console scripts of setup.py, installed to lib/swingfree_ros/; the same set as
-# process_group.GRAPH_NODES, which `swingfree bringup` starts (test_ros_infra_launch checks both).
+# swingfree_ros.foundation.graph.GRAPH_NODES, which `swingfree bringup` starts
+# (test_ros_infra_launch checks both).
 NODES = ('axis_sim_node', 'controller_node', 'shaper_node', 'recorder_node')
-# process_group.COMPOSED_NODES: what servo_container runs in one process with composed:=true
+# graph.COMPOSED_NODES: what servo_container runs in one process with composed:=true
 COMPOSED = ('axis_sim_node', 'controller_node', 'shaper_node')
 CONTAINER = 'servo_container'
 

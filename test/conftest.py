@@ -20,7 +20,7 @@ import time
 import pytest
 
 from swingfree_ros.ros import environment as ros_env
-from swingfree_ros.ros.process_group import ProcessGroup
+from swingfree_ros.ros.launcher import ProcessGroup
 
 
 def alive(pid):

@@ -27,7 +27,8 @@ from std_srvs.srv import Trigger
 
 from swingfree_ros.foundation import graph
 from swingfree_ros.ros.nodes.common import ERROR, OK, STREAM_QOS, WARN
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 SIM = [n for n in GRAPH_NODES if n.name == 'axis_sim_node'][0]
 RATE = 200.0  # keeps the test light while other tests share the CPUs

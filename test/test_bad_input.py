@@ -647,7 +647,7 @@ def ros_graph(ros_environment, tmp_path_factory):
     from conftest import Probe
     from swingfree_ros.ros.live.client import ShaperClient
     from swingfree_ros.ros.live.demo import CONTROL_NODES
-    from swingfree_ros.ros.process_group import ProcessGroup, start_graph
+    from swingfree_ros.ros.launcher import ProcessGroup, start_graph
     with ProcessGroup(ros_environment, tmp_path_factory.mktemp('bad_ros'), rt_priority=0) \
             as group, ShaperClient('bad_input_client', record=('setpoint',)) as client:
         start_graph(group, nodes=CONTROL_NODES)

@@ -16,7 +16,7 @@
 parameter the node declares, with the declared type (rclpy ignores an undeclared key
 in a parameter file, so a typo or a stale key would otherwise go unnoticed).
 
-The declared parameters come from constructing each node of process_group.GRAPH_NODES
+The declared parameters come from constructing each node of graph.GRAPH_NODES
 from its own entry point (``main`` with common.run_node intercepted to hand back the
 node factory), without a parameter file and without spinning, in one child process on
 a private loopback domain (swingfree_ros.ros.environment): the node classes take no context
@@ -31,7 +31,7 @@ import yaml
 
 from swingfree_ros.foundation.graph import parameter_section
 from swingfree_ros.foundation.paths import config_path
-from swingfree_ros.ros.process_group import GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
 
 CONFIG = config_path('swingfree.yaml')
 #: section key -> node name: every node section is keyed to apply under any namespace.
@@ -44,7 +44,7 @@ DECLARED_SCRIPT = '''
 import importlib, json, sys
 import rclpy
 from swingfree_ros.ros.nodes import common
-from swingfree_ros.ros.process_group import GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
 
 common.run_node = lambda factory, args=None: factory    # main() hands back its factory
 rclpy.init(args=['--ros-args', '-p', f'bag_dir:={sys.argv[1]}'],    # the recorder opens one

@@ -26,7 +26,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation import graph
 from swingfree_ros.ros.nodes.common import ERROR, STREAM_QOS, WARN
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 NODES = {n.name: n for n in GRAPH_NODES}
 RATE = 250.0

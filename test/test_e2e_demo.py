@@ -22,7 +22,7 @@ import pytest
 
 from swingfree_ros.ros.live import demo as live_demo
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY, ros_demo
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
+from swingfree_ros.ros.launcher import rt_priority_if_permitted
 from swingfree_ros.frontends.cli.main import main
 from swingfree_ros.rig import RigParams
 

@@ -28,7 +28,7 @@ import pytest
 
 from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 PERIOD_S = 1.4
 OMEGA = 2 * math.pi / PERIOD_S

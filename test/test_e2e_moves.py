@@ -22,9 +22,8 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 import pytest
 
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.ros.process_group import ProcessGroup, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 DISTANCE = 0.3
 SETTLE_S = 3.0            # fit window: 0.3 s after the move end + ~1.9 swing periods

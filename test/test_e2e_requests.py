@@ -22,9 +22,8 @@ import pytest
 
 from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import ShaperClient
-from swingfree_ros.ros.process_group import ProcessGroup, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 PAPER_MOVE = {'method': 'zv', 'target_m': 0.45, 'duration_s': 1.8, 'period_s': 1.4}
 

@@ -30,7 +30,7 @@ import pytest
 from swingfree_ros.ros.live import faults
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import rt_priority_if_permitted, start_graph
 
 #: the fail-safe (20 ms without a command) plus the spool's travel: well under this.
 FAILSAFE_S = 0.1

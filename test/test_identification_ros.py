@@ -25,10 +25,10 @@ swing in wall time and spoils the estimate).
 import pytest
 
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
 from swingfree_ros.ros.live.client import (
     identify_and_replan, recording_metrics, share_of_unshaped, ShaperClient)
-from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import axis_limits, RigParams
 
 TRUE_OMEGA = RigParams.default().pendulum.omega_n

@@ -43,8 +43,9 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
-from swingfree_ros.ros.process_group import check_params_file, default_params_file, GRAPH_NODES, \
-    node_command, ProcessGroup, write_overrides
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import node_command, ProcessGroup, write_overrides
+from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SUBNET = '10.231.0.0/24'

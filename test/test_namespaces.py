@@ -35,8 +35,9 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.bags.compare import compare_bags
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
-    start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import ProcessGroup, start_graph
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SERVO_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)

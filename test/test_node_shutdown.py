@@ -22,7 +22,8 @@ import time
 import pytest
 
 from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 #: each node's log line once it is built and spinning (the signal then meets the spin)
 READY = {'axis_sim_node': 'axis model', 'controller_node': 'position controller',

@@ -29,7 +29,7 @@ from swingfree_ros.foundation.params import (
     Bool, Float, Int, ParameterError, setting, Table, table_of, Text, TextList,
     validate_fields)
 from swingfree_ros.foundation.paths import config_path
-from swingfree_ros.ros.process_group import GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.frontends.reports.paper import PaperCase
 from swingfree_ros.rig.params import POTENTIOMETER, RigParameterError
 

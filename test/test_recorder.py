@@ -26,7 +26,7 @@ import yaml
 
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import repair
-from swingfree_ros.ros.process_group import NodeSpec
+from swingfree_ros.foundation.graph import NodeSpec
 
 RECORDER = NodeSpec('recorder_node', 'swingfree_ros.ros.nodes.recorder_node')
 TOPICS = ['/joint_states', '/valve_command', '/shaper_node/move']
@@ -215,7 +215,8 @@ def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp
     bag identifies the move and holds its measurements up to at most ~1 s before."""
     from swingfree_ros.ros.live.record_test_data import wait_recorder_receiving
     from swingfree_ros.ros.live.client import ShaperClient
-    from swingfree_ros.ros.process_group import GRAPH_NODES, start_graph
+    from swingfree_ros.foundation.graph import GRAPH_NODES
+    from swingfree_ros.ros.launcher import start_graph
     bag_dir = tmp_path / 'bag'
     start_graph(process_group, nodes=[n for n in GRAPH_NODES if n.name != RECORDER.name])
     recorder = process_group.start_node(RECORDER, overrides={'bag_dir': str(bag_dir)})

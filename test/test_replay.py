@@ -29,9 +29,9 @@ import pytest
 
 from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
 from swingfree_ros.bags.reader import Move, open_bag
-from swingfree_ros.foundation.graph import recorded_topics, TOPIC_DIAGNOSTICS
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
-from swingfree_ros.ros.process_group import default_params_file, NodeSpec, ProcessGroup
+from swingfree_ros.foundation.graph import NodeSpec, recorded_topics, TOPIC_DIAGNOSTICS
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 TOPICS = recorded_topics('/')
 TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""ros_env, timing and process_group (ROS-free parts) and the loopback-only DDS profile."""
+"""ros_env, timing and the launcher (ROS-free parts) and the loopback-only DDS profile."""
+import ast
 import math
 import os
 import re
@@ -29,8 +30,9 @@ import yaml
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.foundation.paths import config_path
-from swingfree_ros.ros.process_group import cpu_seconds, describe_exit, node_command, NodeSpec, \
-    ProcessGroup, write_overrides
+from swingfree_ros.foundation.graph import NodeSpec
+from swingfree_ros.ros.launcher import cpu_seconds, describe_exit, node_command, ProcessGroup, \
+    write_overrides
 from swingfree_ros.foundation.timing import LoopStats
 
 
@@ -155,6 +157,29 @@ def test_process_group_logs_exit_codes_and_cpu(tmp_path):
     assert 'hello' in group.log_text('quick')
 
 
+def _imported_modules(path):
+    """Every module a source file imports, function bodies included (absolute imports)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+            names.update(f'{node.module}.{alias.name}' for alias in node.names)
+    return names
+
+
+def test_no_node_imports_the_launcher():
+    # A node runs in the processes the launcher starts; it needs the graph's names and
+    # its parameter tables, never the supervision of other processes.
+    package = Path(ros_env.__file__).parents[1]
+    importers = [path.name for path in sorted((package / 'ros' / 'nodes').glob('*.py'))
+                 if 'swingfree_ros.ros.launcher' in _imported_modules(path)]
+    assert importers == []
+    assert 'swingfree_ros.ros.launcher' in _imported_modules(
+        package / 'frontends' / 'cli' / 'cmd_bringup.py')
+
+
 def test_node_command_and_overrides_file(tmp_path):
     argv = node_command(NodeSpec('x', 'pkg.mod'), ['/p.yaml', '/q.yaml'], python='py')
     assert argv == ['py', '-m', 'pkg.mod', '--ros-args', '--params-file', '/p.yaml',
@@ -249,7 +274,8 @@ def test_every_datagram_goes_to_loopback(ros_environment, tmp_path):
 
 def _start_until_logged(process_group, name, marker, timeout=30.0):
     """Start graph node ``name``; return its child and log once ``marker`` is in the log."""
-    from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+    from swingfree_ros.foundation.graph import GRAPH_NODES
+    from swingfree_ros.ros.nodes.parameter_file import default_params_file
     spec = next(spec for spec in GRAPH_NODES if spec.name == name)
     child = process_group.start_node(spec, default_params_file())
     deadline = time.monotonic() + timeout
@@ -344,7 +370,7 @@ class _RecordingGroup(ProcessGroup):
 
 
 def test_start_graph_gives_a_shared_override_to_the_nodes_that_have_it(tmp_path):
-    from swingfree_ros.ros.process_group import start_graph
+    from swingfree_ros.ros.launcher import start_graph
     group = _RecordingGroup(tmp_path)
     start_graph(group, overrides={'servo_rate_hz': 1000.0,
                                   'recorder_node': {'bag_dir': str(tmp_path)}})

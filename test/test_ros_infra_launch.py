@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """The launch file (launch/launch_ros are not installable here): its nodes must be
-process_group.GRAPH_NODES (what `swingfree bringup` starts), each a console script of
+graph.GRAPH_NODES (what `swingfree bringup` starts), each a console script of
 setup.py pointing at an existing node module with main(); run against stand-ins of the
 launch classes, its description puts every node under the ``namespace`` argument."""
 import ast
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
+from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -23,8 +23,8 @@ import pytest
 
 from swingfree_ros.foundation import graph
 from swingfree_ros.ros.live.client import recording_metrics, ShaperClient
-from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER, \
-    start_graph
+from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
+from swingfree_ros.ros.launcher import start_graph
 
 NAMESPACE = '/crane_c'
 RATE_HZ = 250.0

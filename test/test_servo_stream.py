@@ -27,7 +27,7 @@ import pytest
 from swingfree_ros.estimation import metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import RigParams
 
 RIG_OMEGA = RigParams.default().pendulum.omega_n

@@ -26,7 +26,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.nodes.common import LATCHED_QOS
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Names and message types of the ROS graph (docs/ros.md), ROS-free.
+"""Names, node modules and message types of the ROS graph (docs/ros.md), ROS-free.
 
 One definition for the nodes, the recorder, the bag reader, the client and the
 benchmarks: a topic renamed here is renamed everywhere.
@@ -24,11 +24,33 @@ share a domain without remapping: what nodes share is relative (``setpoint``,
 under the node's name), and ``/diagnostics`` stays global as diagnostic
 aggregators expect.
 """
+from dataclasses import dataclass
+
 # Node names (also the console scripts): the private names below live under them.
 SHAPER_NODE = 'shaper_node'
 CONTROLLER_NODE = 'controller_node'
 AXIS_SIM_NODE = 'axis_sim_node'
 RECORDER_NODE = 'recorder_node'
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node of the graph: its name (also the console script) and its module."""
+
+    name: str
+    module: str
+
+
+#: The standard graph, in start order: what `swingfree bringup` and the launch file start.
+GRAPH_NODES = (
+    NodeSpec(AXIS_SIM_NODE, 'swingfree_ros.ros.nodes.axis_sim_node'),
+    NodeSpec(CONTROLLER_NODE, 'swingfree_ros.ros.nodes.controller_node'),
+    NodeSpec(SHAPER_NODE, 'swingfree_ros.ros.nodes.shaper_node'),
+    NodeSpec(RECORDER_NODE, 'swingfree_ros.ros.nodes.recorder_node'),
+)
+#: One process running the servo nodes (COMPOSED_NODES, ros/nodes/servo_container.py).
+SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.ros.nodes.servo_container')
+COMPOSED_NODES = (AXIS_SIM_NODE, CONTROLLER_NODE, SHAPER_NODE)
 
 # Shared between nodes: resolved in the nodes' namespace.
 TOPIC_SETPOINT = 'setpoint'

@@ -38,8 +38,8 @@ from pathlib import Path
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.frontends.bench import RATE, RT_PRIORITY, SECONDS
 from swingfree_ros.foundation.graph import recorded_names
-from swingfree_ros.ros.process_group import cpu_seconds, GRAPH_NODES, NodeSpec, ProcessGroup, \
-    start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES, NodeSpec
+from swingfree_ros.ros.launcher import cpu_seconds, ProcessGroup, start_graph
 
 DESCRIPTION = ('recorder on the whole graph at 500 Hz and 1 kHz + a 1 kHz counter stream: '
                'msgs/s, dropped, MB/min, compare s/min')

@@ -41,7 +41,7 @@ from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.live import faults
 from swingfree_ros.foundation.params import Int
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 DESCRIPTION = ('node faults on the live graph: controller killed mid-move (fail-safe, '
                'restart), a silent axis, shaper and axis restarted')

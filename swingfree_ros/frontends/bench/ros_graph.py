@@ -57,8 +57,8 @@ from swingfree_ros.frontends.bench import cpu_profile, RATE, RT_PRIORITY, SECOND
 from swingfree_ros.ros.nodes.parameters import CONTROLLER_NODE
 from swingfree_ros.foundation.params import Int
 from swingfree_ros.foundation.timing import LoopStats
-from swingfree_ros.ros.process_group import COMPOSED_NODES, cpu_seconds, ProcessGroup, \
-    start_graph
+from swingfree_ros.foundation.graph import COMPOSED_NODES
+from swingfree_ros.ros.launcher import cpu_seconds, ProcessGroup, start_graph
 
 DESCRIPTION = ('whole ROS graph (with the recorder) at 500 Hz and 1 kHz: rate, jitter, CPU, '
                'residuals, the stream during an LP plan, latency; --ros-load N adds load')

@@ -33,8 +33,10 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.nodes.parameters import SERVO_PRIORITY
 from swingfree_ros.foundation.signals import Interrupted
-from swingfree_ros.ros.process_group import check_params_file, default_params_file, \
-    describe_exit, GRAPH_NODES, ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import describe_exit, ProcessGroup, rt_priority_if_permitted, \
+    start_graph
+from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
 
 
 # Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.

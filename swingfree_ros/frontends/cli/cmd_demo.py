@@ -17,7 +17,7 @@ import json
 
 from swingfree_ros.ros.live import demo
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY, IDENTIFY_PERIOD_FACTOR, ROS_METHODS
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
+from swingfree_ros.ros.launcher import rt_priority_if_permitted
 from swingfree_ros.frontends.reports.demo import offline_demo, print_demo_table
 
 # Recording time after each move: one swing period after the fit starts at least; at most

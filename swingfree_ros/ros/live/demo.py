@@ -35,7 +35,8 @@ import tempfile
 from swingfree_ros.foundation import graph
 
 from swingfree_ros.ros import environment as ros_env
-from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import ProcessGroup, start_graph
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import select_methods, SHAPERS, shaper
 

@@ -47,7 +47,8 @@ import numpy as np
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.estimation.metrics import excited_swing, state_amplitude
-from swingfree_ros.ros.process_group import check_params_file, write_overrides
+from swingfree_ros.ros.launcher import write_overrides
+from swingfree_ros.ros.nodes.parameter_file import check_params_file
 
 #: what the scenarios record (each servo-rate topic costs the recording process CPU).
 RECORD = ('true_state', 'setpoint', 'valve_command')

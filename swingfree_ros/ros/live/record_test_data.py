@@ -29,8 +29,8 @@ import tempfile
 from pathlib import Path
 
 from swingfree_ros.ros import environment as ros_env
-from swingfree_ros.ros.process_group import GRAPH_NODES, NodeSpec, ProcessGroup, \
-    rt_priority_if_permitted, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES, NodeSpec
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 RECORDER = NodeSpec('recorder_node', 'swingfree_ros.ros.nodes.recorder_node')
 PAPER_MOVE = {'duration_s': 1.8, 'period_s': 1.4, 'omega_n_rad_s': 0.0}

@@ -12,14 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Start the ROS graph as separate processes and stop them by PID (no rclpy import).
+"""The launcher: start the ROS graph as separate processes and stop them by PID (no rclpy).
 
 The bring-up command, the demo, the end-to-end tests and the benchmarks all
 start nodes through this module, so they run the same way everywhere: one
 ``python -m swingfree_ros.ros.nodes.<node> --ros-args --params-file ...`` process
 per node, the loopback ROS environment of ros_env, one log file per node, the
 rig's namespace given to every node (``-r __ns:=...``).
-Only processes started here are ever signalled, and only by their PID.
+Only processes started here are ever signalled, and only by their PID.  Which nodes
+the graph has is the graph module's (foundation.graph.GRAPH_NODES); every parameter
+file is checked first (ros.nodes.parameter_file).
 
 A command that owns node processes runs inside
 :func:`~swingfree_ros.foundation.signals.unwind_on_signals`, so every ``with ProcessGroup``
@@ -36,105 +38,12 @@ from pathlib import Path
 import yaml
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.foundation.paths import config_path, load_yaml
+from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, NodeSpec, \
+    SERVO_CONTAINER
 from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL, STACK_DUMP_WAIT_S, \
     uninterrupted
-
-
-@dataclass(frozen=True)
-class NodeSpec:
-    """A node of the graph: its name (also the console script) and its module."""
-
-    name: str
-    module: str
-
-
-# The standard graph; other components append to it (e.g. recorder_node).
-GRAPH_NODES = [
-    NodeSpec('axis_sim_node', 'swingfree_ros.ros.nodes.axis_sim_node'),
-    NodeSpec('controller_node', 'swingfree_ros.ros.nodes.controller_node'),
-    NodeSpec('shaper_node', 'swingfree_ros.ros.nodes.shaper_node'),
-    NodeSpec('recorder_node', 'swingfree_ros.ros.nodes.recorder_node'),
-]
-
-
-#: servo_container composes these nodes into one process (nodes/servo_container.py)
-SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.ros.nodes.servo_container')
-COMPOSED_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
-
-
-def default_params_file() -> Path:
-    return config_path('swingfree.yaml')
-
-
-#: parameters every rclpy node has besides its own (not in the schema tables).
-_RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
-_ROS_TYPES = {float: 'a double', int: 'an integer', bool: 'true or false', str: 'a string',
-              list: 'a list of strings'}
-
-
-def check_params_file(path) -> Path:
-    """``path`` if it is a valid ROS parameter file for the graph, else ValueError (one line).
-
-    Checks what every node would otherwise fail on at start-up, each in its own log:
-    the file exists, parses as YAML, and every section is a mapping that ends in a
-    ``ros__parameters`` mapping (``node:`` or ``namespace: node:``, ``/**`` included);
-    and, for the graph's nodes (swingfree_ros.ros.nodes.parameters), that every value has
-    the parameter's ROS type and lies in its range and that no name is unknown.  rcl
-    merges several files silently: a value of another type in a later file is dropped
-    without a word, which this check is there to catch.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f'{path}: ' + ('not a file' if path.exists() else 'no such file'))
-    data = load_yaml(path)
-    if not isinstance(data, dict) or not data:
-        raise ValueError(f'{path}: not a ROS parameter file: expected a mapping of node '
-                         f'names to {{ros__parameters: {{...}}}}, got {type(data).__name__}')
-
-    def check(section, where):
-        if not isinstance(section, dict) or not section:
-            raise ValueError(f'{path}: {where} must be a mapping with ros__parameters, got '
-                             f'{section!r:.60}')
-        if 'ros__parameters' in section:
-            if not isinstance(section['ros__parameters'], dict):
-                raise ValueError(f'{path}: {where}.ros__parameters must be a mapping of '
-                                 f'parameter names to values')
-            _check_values(path, where, section['ros__parameters'])
-            return
-        for name, inner in section.items():
-            check(inner, f'{where}.{name}')
-    for name, section in data.items():
-        check(section, str(name))
-    return path
-
-
-def _check_values(path, where, values):
-    """The values of one node section against the node's schema table, if it is ours."""
-    from swingfree_ros.ros.nodes.parameters import NODE_TABLES
-    node = where.rsplit('.', 1)[-1].rsplit('/', 1)[-1]
-    tables = list(NODE_TABLES.values()) if node == '**' else \
-        [NODE_TABLES[node]] if node in NODE_TABLES else []
-    for name, value in values.items():
-        owners = [table for table in tables if name in table]
-        if not owners:
-            if tables and node != '**' and name not in _RCLPY_PARAMETERS:
-                raise ValueError(f'{path}: {where}: unknown parameter {name!r} (see '
-                                 '`swingfree params`)')
-            continue
-        param = owners[0][name]
-        expected = param.type
-        ok = isinstance(value, expected) and not (expected is int and isinstance(value, bool))
-        if expected is list:
-            ok = isinstance(value, list)
-        if not ok:
-            hint = ' (write 1.0, not 1)' if expected is float and isinstance(value, int) else ''
-            raise ValueError(f'{path}: {where}.{name} must be {_ROS_TYPES[expected]}{hint}, '
-                             f'got {value!r:.60}')
-        try:
-            param.check(value)
-        except ValueError as error:
-            raise ValueError(f'{path}: {where}: {error}') from None
+from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
+from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
 
 def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
@@ -350,7 +259,6 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     one node; both may be mixed.  ``composed``: the servo nodes (COMPOSED_NODES, those
     of ``nodes``) run in one servo_container process, the child named after it.
     """
-    from swingfree_ros.ros.nodes.parameters import NODE_TABLES
     params_file = check_params_file(default_params_file() if params_file is None
                                     else params_file)
     overrides = dict(overrides or {})
