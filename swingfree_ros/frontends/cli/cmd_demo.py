@@ -17,7 +17,6 @@ import json
 
 from swingfree_ros.ros.live import demo
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY, IDENTIFY_PERIOD_FACTOR, ROS_METHODS
-from swingfree_ros.ros.launcher import rt_priority_if_permitted
 from swingfree_ros.frontends.reports.demo import offline_demo, print_demo_table
 
 # Recording time after each move: one swing period after the fit starts at least; at most
@@ -35,6 +34,7 @@ def _run(args):
         else:
             print_demo_table(result)
         return
+    from swingfree_ros.ros.launcher import rt_priority_if_permitted
     if args.rate is not None and not 10.0 <= args.rate <= 2000.0:
         raise ValueError(f'--rate must be in 10..2000 Hz, got {args.rate:g}')
     if not MIN_SETTLE_S <= args.settle <= MAX_SETTLE_S:

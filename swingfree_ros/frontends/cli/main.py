@@ -14,16 +14,18 @@
 
 """Entry point of the `swingfree` command.
 
-Subcommands live in modules ``swingfree_ros.frontends.cli.cmd_*``; each exposes
-``register(subparsers)`` and sets ``func`` on its parser.  The command line's promise
-(docs/cli.md): bad input exits 2 with exactly one line on stderr, never a traceback —
-usage errors from argparse as well as library errors (``ValueError`` and its
-subclasses, ``OSError``); SIGINT, SIGTERM and SIGHUP stop a command in an orderly way
-(every node process it started is stopped) and exit 128 + the signal number.
+Subcommands live in modules ``swingfree_ros.frontends.cli.cmd_*`` (COMMANDS); each exposes
+``register(subparsers)`` and sets ``func`` on its parser.  Only the module of the command
+that runs is loaded, so an offline command loads neither rclpy nor the launcher.
+
+The command line's promise (docs/cli.md): bad input exits 2 with exactly one line on
+stderr, never a traceback — usage errors from argparse as well as library errors
+(``ValueError`` and its subclasses, ``OSError``); SIGINT, SIGTERM and SIGHUP stop a
+command in an orderly way (every node process it started is stopped) and exit 128 + the
+signal number.
 """
 import argparse
 import importlib
-import pkgutil
 import sys
 
 import swingfree_ros.frontends.cli as cli_package
@@ -41,16 +43,27 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f'{self.prog}: error: {one_line(message)} (see: {self.prog} --help)\n')
 
 
-def build_parser():
+#: Every command and the module (``cmd_*.py``) that registers it.
+COMMANDS = {
+    'bag': 'cmd_bag', 'bench': 'cmd_bench', 'bringup': 'cmd_bringup', 'compare': 'cmd_compare',
+    'demo': 'cmd_demo', 'fastest': 'cmd_fastest', 'identify': 'cmd_identify',
+    'paper': 'cmd_paper', 'params': 'cmd_params',
+    'methods': 'cmd_plan', 'plan': 'cmd_plan', 'robustness': 'cmd_plan',
+    'recommend': 'cmd_recommend', 'simulate': 'cmd_simulate',
+}
+
+
+def build_parser(command=None):
+    """The `swingfree` parser: with ``command`` (a key of COMMANDS) only that command's
+    module is loaded and registered, else every module (the list of commands, the help)."""
     parser = OneLineParser(
         prog='swingfree',
         description='Swing-free moves of suspended loads: plan, simulate, record, compare.')
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
     subparsers.required = True
-    for info in sorted(pkgutil.iter_modules(cli_package.__path__), key=lambda i: i.name):
-        if info.name.startswith('cmd_'):
-            module = importlib.import_module(f'{cli_package.__name__}.{info.name}')
-            module.register(subparsers)
+    names = [COMMANDS[command]] if command in COMMANDS else sorted(set(COMMANDS.values()))
+    for name in names:
+        importlib.import_module(f'{cli_package.__name__}.{name}').register(subparsers)
     _name_commands(parser)
     return parser
 
@@ -66,7 +79,8 @@ def _name_commands(parser):
 
 
 def main(argv=None):
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv[0] if argv else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:      # --help, or a usage error already printed

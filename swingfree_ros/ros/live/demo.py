@@ -36,7 +36,6 @@ from swingfree_ros.foundation import graph
 
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.foundation.graph import GRAPH_NODES
-from swingfree_ros.ros.launcher import ProcessGroup, start_graph
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import select_methods, SHAPERS, shaper
 
@@ -192,6 +191,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
 def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, methods, move,
               goals, identify):
     """The demo's parts on one graph: {'rows', 'goals', 'identification'}."""
+    from swingfree_ros.ros.launcher import ProcessGroup, start_graph
     from swingfree_ros.ros.live.client import ShaperClient
 
     with ProcessGroup(env, log_dir, rt_priority) as group:
