@@ -146,14 +146,23 @@ def test_loop_stats_warmup_and_errors():
 def test_process_group_logs_exit_codes_and_cpu(tmp_path):
     with ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path) as group:
         quick = group.start('quick', [sys.executable, '-c', 'print("hello"); raise SystemExit(3)'])
-        sleeper = group.start('sleeper', [sys.executable, '-c', 'import time; time.sleep(60)'])
+        sleeper = group.start('sleeper', [sys.executable, '-c',
+                                          'import time; print("asleep", flush=True); '
+                                          'time.sleep(60)'])
         assert quick.process.wait(timeout=10) == 3
         assert cpu_seconds(sleeper.pid) >= 0.0
         with pytest.raises(ValueError, match='already'):
             group.start('quick', ['true'])
+        # Python may swallow a SIGINT while it starts (a KeyboardInterrupt inside site's .pth
+        # imports or an import lock's callback is only printed), and the stop would go on
+        # to SIGTERM: the sleeper is stopped once its own code runs.
+        deadline = time.monotonic() + 30.0
+        while 'asleep' not in group.log_text('sleeper'):
+            assert time.monotonic() < deadline, group.log_text('sleeper')
+            time.sleep(0.01)
         codes = group.stop(timeout_s=2.0)
     assert codes['quick'] == 3
-    assert describe_exit(codes['sleeper']) in ('signal SIGINT', '1')
+    assert describe_exit(codes['sleeper']) == 'signal SIGINT'
     assert 'hello' in group.log_text('quick')
 
 
