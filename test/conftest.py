@@ -27,7 +27,7 @@ import time
 import pytest
 
 from swingfree_ros.ros import environment as ros_env
-from swingfree_ros.ros.process_group import ProcessGroup
+from swingfree_ros.ros.launcher import ProcessGroup
 
 
 #: Fixtures that bring up or join a DDS graph: a test using one (directly or through a

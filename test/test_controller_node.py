@@ -27,7 +27,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from swingfree_ros.foundation import graph
 from swingfree_ros.ros.nodes.diagnostics import ERROR, WARN
 from swingfree_ros.ros.nodes.qos import STREAM_QOS
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 NODES = {n.name: n for n in GRAPH_NODES}
 RATE = 250.0

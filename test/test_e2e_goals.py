@@ -30,7 +30,7 @@ from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.live.scenarios import run_goal, run_operator, send_goal_and_wait
-from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 pytestmark = pytest.mark.dds
 

@@ -22,11 +22,11 @@ swing potentiometer after the move (metrics.swing_amplitude via recording_metric
 import pytest
 
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
+from swingfree_ros.ros.launcher import rt_priority_if_permitted
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.scenarios import run_move
-from swingfree_ros.ros.process_group import ProcessGroup, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, start_graph
 
 pytestmark = pytest.mark.dds
 

@@ -25,11 +25,12 @@ swing in wall time and spoils the estimate).
 import pytest
 
 from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
-from swingfree_ros.ros.process_group import rt_priority_if_permitted
+from swingfree_ros.ros.launcher import rt_priority_if_permitted
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.scenarios import identify_and_replan, run_move, share_of_unshaped
-from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import ProcessGroup, start_graph
 from swingfree_ros.rig import axis_limits, RigParams
 
 pytestmark = pytest.mark.dds

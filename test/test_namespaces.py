@@ -37,8 +37,9 @@ from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.scenarios import run_move
-from swingfree_ros.ros.process_group import default_params_file, GRAPH_NODES, ProcessGroup, \
-    start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
+from swingfree_ros.ros.launcher import ProcessGroup, start_graph
+from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
 pytestmark = pytest.mark.dds
 

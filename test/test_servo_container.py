@@ -25,8 +25,8 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.estimation.metrics import recording_metrics
 from swingfree_ros.ros.live.client import ShaperClient
 from swingfree_ros.ros.live.scenarios import run_move
-from swingfree_ros.ros.process_group import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER, \
-    start_graph
+from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
+from swingfree_ros.ros.launcher import start_graph
 
 NAMESPACE = '/crane_c'
 RATE_HZ = 250.0

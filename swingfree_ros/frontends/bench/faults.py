@@ -43,7 +43,7 @@ from swingfree_ros.foundation.params import Int
 from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.live.restarts import START_TIMEOUT_S
 from swingfree_ros.ros.live.scenarios import run_move
-from swingfree_ros.ros.process_group import ProcessGroup, rt_priority_if_permitted, start_graph
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 
 DESCRIPTION = ('node faults on the live graph: controller killed mid-move (fail-safe, '
                'restart), a silent axis, shaper and axis restarted')

@@ -18,7 +18,7 @@ during a long plan, end-to-end latency.
 For each servo rate, first a bare loop: one Python loop without ROS sleeping to each
 deadline at the rate for 20 s, measured like the nodes — what the computer itself gives
 a periodic task.  Then the whole graph (shaper, controller, simulated axis, recorder) is
-started exactly as `swingfree bringup` starts it (swingfree_ros.ros.process_group;
+started exactly as `swingfree bringup` starts it (swingfree_ros.ros.launcher;
 ``--ros-composed``: the servo nodes in one servo_container process); with
 ``--ros-load N``, N busy-loop processes keep the CPUs busy for the whole run.  Then:
 
@@ -60,8 +60,8 @@ from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.ros.nodes.parameters import CONTROLLER_NODE
 from swingfree_ros.foundation.params import Int
 from swingfree_ros.foundation.timing import LoopStats
-from swingfree_ros.ros.process_group import COMPOSED_NODES, cpu_seconds, ProcessGroup, \
-    start_graph
+from swingfree_ros.foundation.graph import COMPOSED_NODES
+from swingfree_ros.ros.launcher import cpu_seconds, ProcessGroup, start_graph
 
 DESCRIPTION = ('whole ROS graph (with the recorder) at 500 Hz and 1 kHz: rate, jitter, CPU, '
                'residuals, the stream during an LP plan, latency; --ros-load N adds load')

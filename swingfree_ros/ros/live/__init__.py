@@ -20,6 +20,6 @@ keeps what its nodes report, ``spinning`` runs the client's node in its own thre
 operator and the identification on a client and a recorder; ``faults`` makes node
 faults (``restarts`` kills and starts the nodes again); ``demo`` (its tables in
 ``demo_tables``) and ``record_test_data`` start the graph through
-swingfree_ros.ros.process_group and run scripted sessions on it.  The demo, the
+swingfree_ros.ros.launcher and run scripted sessions on it.  The demo, the
 benchmarks and the end-to-end tests all use these, so they drive the graph in one way.
 """

@@ -15,7 +15,7 @@
 """The ROS demo (`swingfree demo`): the paper's move with each method on the live graph.
 
 The graph (shaper, simulated axis, controller, recorder) is started through
-swingfree_ros.ros.process_group on a private loopback domain, as `swingfree bringup`
+swingfree_ros.ros.launcher on a private loopback domain, as `swingfree bringup`
 does, in the rig's namespace; each method's move is requested through the shaper's
 interface and measured on the live topics (swingfree_ros.estimation.metrics).  One graph serves
 the whole demo: after a move that left swing, the simulated axis's ~/reset brings the
@@ -37,7 +37,7 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.ros import environment as ros_env
 from swingfree_ros.ros.live.scenarios import identify_and_replan, run_goal, run_move, \
     run_operator, send_goal_and_wait, share_of_unshaped
-from swingfree_ros.ros.process_group import GRAPH_NODES, ProcessGroup, start_graph
+from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.rig import RigParams
 from swingfree_ros.shaping import select_methods, SHAPERS, shaper
 
@@ -156,7 +156,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
     """Run one move per method on the ROS graph, then (``goals``) the goals part and
     (``identify``) the identification part; rows of measured figures and each part's.
 
-    The graph is started through swingfree_ros.ros.process_group on a private loopback
+    The graph is started through swingfree_ros.ros.launcher on a private loopback
     domain (swingfree_ros.ros.environment), as `swingfree bringup` does, in ``namespace``, with
     the recorder (bags as its parameters say) unless ``record`` is false, the nodes under
     SCHED_FIFO if ``rt_priority`` > 0; the figures come from the live topics via
@@ -190,6 +190,7 @@ def ros_demo(methods=ROS_METHODS, distance=0.3, duration=1.8, period=1.4, rate_h
 def _run_demo(env, nodes, overrides, log_dir, namespace, rt_priority, progress, methods, move,
               goals, identify):
     """The demo's parts on one graph: {'rows', 'goals', 'identification'}."""
+    from swingfree_ros.ros.launcher import ProcessGroup, start_graph
     from swingfree_ros.ros.live.client import ShaperClient
 
     with ProcessGroup(env, log_dir, rt_priority) as group:

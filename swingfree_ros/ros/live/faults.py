@@ -15,7 +15,7 @@
 """Node faults on the live graph: a node killed or restarted, and what it ends in.
 
 Each scenario runs on a graph of shaper, controller and simulated axis started with
-swingfree_ros.ros.process_group (``group``), a ShaperClient (``client``, after
+swingfree_ros.ros.launcher (``group``), a ShaperClient (``client``, after
 ``wait_for_graph``) and a Recorder of :data:`RECORD` on it (``recorder``); it makes the
 fault (nodes killed and restarted by swingfree_ros.ros.live.restarts), waits for the
 graph to settle and returns its figures measured on the recorded topics.  The fault tests

@@ -15,7 +15,7 @@
 """Nodes of a running graph killed and started again, and told apart from their
 predecessors.
 
-The graph is a swingfree_ros.ros.process_group ``group``; a restarted node is the child
+The graph is a swingfree_ros.ros.launcher ``group``; a restarted node is the child
 ``<node>.restart<n>`` with the killed one's command line.  What a restarted node says
 is read from the rig's /diagnostics through a ShaperClient's ``status``, counting only
 what came after the restart.  The fault scenarios (swingfree_ros.ros.live.faults) use
@@ -27,7 +27,8 @@ import signal
 import time
 
 from swingfree_ros.ros import environment as ros_env
-from swingfree_ros.ros.process_group import check_params_file, write_overrides
+from swingfree_ros.ros.launcher import write_overrides
+from swingfree_ros.ros.nodes.parameter_file import check_params_file
 
 #: a restarted node is given this long to come up, and a first plan this long (a busy
 #: machine starts Python slowly, and a planning worker's first job builds its caches).

@@ -193,6 +193,6 @@ RECORDER_NODE = Table(graph.RECORDER_NODE, [
         high=10_000_000, read_only=True),
 ])
 
-#: node name (as in process_group.GRAPH_NODES and config/swingfree.yaml) -> its table.
+#: node name (as in graph.GRAPH_NODES and config/swingfree.yaml) -> its table.
 NODE_TABLES = {table.title: table for table in (AXIS_SIM_NODE, CONTROLLER_NODE, SHAPER_NODE,
                                                 RECORDER_NODE)}

@@ -37,7 +37,7 @@ from swingfree_ros.ros.nodes.axis_sim_node import AxisSimNode
 from swingfree_ros.ros.nodes.controller_node import ControllerNode
 from swingfree_ros.ros.nodes.shaper_node import ShaperNode
 
-#: the nodes of process_group.COMPOSED_NODES, in their creation order
+#: the nodes of graph.COMPOSED_NODES, in their creation order
 NODE_CLASSES = (AxisSimNode, ControllerNode, ShaperNode)
 
 
