@@ -178,6 +178,24 @@ def test_over_the_limits_is_refused_naming_segment_and_value():
         plan('zv', [(2.0, 0.58, 0.2), (4.0, 0.3, 0.0)], LIMITS)
 
 
+def test_a_refusal_names_the_first_place_the_worst_value_is_reached():
+    # waypoints beyond the stroke: each ends one segment and starts the next, whose values
+    # there differ by rounding only; the segment that ends there is named
+    limits = Limits(0.0, 0.6, 1.0, 1.0)
+    for points, segment in (([(1.451, 0.65), (2.305, 0.3854), (3.605, 0.3739), (5.0, 0.3)],
+                             'the start -> point 0'),
+                            ([(1.0, 0.3), (2.0, 0.62), (3.0, 0.5), (4.0, 0.4)],
+                             'point 0 -> point 1')):
+        with pytest.raises(MoveRejected, match=f'max_position 0.6 m exceeded by 0.0[25] m on '
+                                               f'the segment {segment} '):
+            plan('zvd', points, limits)
+    # a rest-to-rest cubic segment brakes as hard as it accelerates: its start is named
+    with pytest.raises(MoveRejected, match=r'max_acceleration 1 m/s\^2 exceeded by 0.8 m/s\^2 '
+                                           r'on the segment point 0 -> point 1 \(2-3 s\): '
+                                           r'acceleration -1.8 m/s\^2 at 2 s'):
+        plan('zvd', [(2.0, 0.45), (3.0, 0.15)], limits)
+
+
 def test_the_refusal_reports_the_true_extreme_of_a_quintic_segment():
     quintic = [(1.0, 0.3, 0.25, 0.4), (2.5, 0.42, -0.05, -0.2), (3.5, 0.2, 0.0, 0.0)]
     path = plan('cycloid', quintic)

@@ -25,19 +25,22 @@ ros2_controllers' joint_trajectory_controller where those are smooth:
 * positions only: the controller interpolates linearly, whose velocity steps need an
   infinite acceleration, which no hydraulic axis follows and no acceleration limit can
   check.  Here the waypoint velocities are chosen instead, by the monotone piecewise-cubic
-  rule of Fritsch & Butland (1984, the rule of scipy's ``PchipInterpolator``): zero at the
-  start, at the end and wherever the path reverses or pauses (neighbouring segment slopes
-  of opposite sign or zero), else a weighted harmonic mean of the neighbouring slopes.
+  rule of Fritsch & Butland (1984): zero at the start, at the end and wherever the path
+  reverses or pauses (neighbouring segment slopes of opposite sign or zero), else a
+  weighted harmonic mean of the neighbouring slopes.  (scipy's ``PchipInterpolator`` uses
+  the same rule between its ends but estimates slopes at the ends; the path rests there.)
   Each segment is then monotone between its two waypoints, so the path never overshoots
   a waypoint: waypoints inside the stroke give a path inside the stroke, and a direction
   reversal comes to rest at its waypoint.
 
-The interpolated path is checked against the limits segment by segment at its exact
-extremes (critical points of each polynomial).  It is then convolved with the impulse
-shaper of the method, ``y(t) = sum_k A_k y_path(t - t_k)``: the trajectory lasts the
-last waypoint's time plus the shaper's length, and because the amplitudes are positive
-and sum to 1, its position, velocity and acceleration are convex combinations of the
-path's, so the limits the path keeps the shaped trajectory keeps as well.
+The segments are scipy piecewise polynomials: ``CubicHermiteSpline`` for the cubic rules,
+``BPoly.from_derivatives`` for the quintic, held as a ``PPoly``.  The interpolated path is
+checked against the limits segment by segment at its exact extremes (each segment's ends
+and the real roots of its derivative, ``PPoly.roots``).  It is then convolved with the
+impulse shaper of the method, ``y(t) = sum_k A_k y_path(t - t_k)``: the trajectory lasts
+the last waypoint's time plus the shaper's length, and because the amplitudes are
+positive and sum to 1, its position, velocity and acceleration are convex combinations of
+the path's, so the limits the path keeps the shaped trajectory keeps as well.
 
 The result is a ``shaping.Plan`` whose one piece per impulse is the path as a normalised
 ``PiecewisePolynomial`` profile; its velocity transform is closed form per segment, so the
@@ -49,6 +52,8 @@ import math
 from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
+from numpy.polynomial.polynomial import polyval
+from scipy.interpolate import BPoly, CubicHermiteSpline, PPoly
 
 from swingfree_ros.shaping import impulse
 from swingfree_ros.shaping.impulse import SHAPERS
@@ -189,114 +194,67 @@ def _checked_points(points, start):
     return tuple(out)
 
 
-def _derivative(rows):
-    """Rows of monomial coefficients differentiated, in the same layout (last column 0)."""
-    out = np.zeros_like(rows)
-    out[:, :-1] = rows[:, 1:] * np.arange(1, rows.shape[1])
-    return out
-
-
 class PiecewisePolynomial(Profile):
     """A normalised profile made of polynomial segments (a trajectory's interpolated path).
 
-    ``knots``: segment boundaries in [0, 1] (0 and 1 included); ``coefficients[j, k]``:
-    the position fraction on segment j as ``sum_k c_jk u^k`` in the local variable
-    ``u = (x - knots[j]) / (knots[j + 1] - knots[j])`` in [0, 1].  Starts at 0 and rests
-    at ``end`` (the last segment's end value).  Not smoothed by a plan (its acceleration
-    is finite already), so it has no running integral.
+    ``path``: a ``scipy.interpolate.PPoly`` of the position fraction over the normalised
+    time, breakpoints from 0 to 1.  Starts at 0 and rests at ``end``, its value at 1.  Not
+    smoothed by a plan (its acceleration is finite already), so it has no running integral.
     """
 
     name = 'piecewise_polynomial'
     description = 'interpolated trajectory (polynomial segments)'
 
-    def __init__(self, knots, coefficients):
-        self.knots = np.asarray(knots, dtype=float)
-        self.coefficients = np.asarray(coefficients, dtype=float)
+    def __init__(self, path):
+        self.path = path
+        self.knots = path.x
         self.widths = np.diff(self.knots)
-        self.end = float(np.sum(self.coefficients[-1]))
+        self.end = float(path(1.0))
         self.breakpoints = tuple(float(k) for k in self.knots)
-        self._d1 = _derivative(self.coefficients)
-        self._d2 = _derivative(self._d1)
-        self._exponents = np.arange(self.coefficients.shape[1])
-
-    def _local(self, x):
-        x = np.asarray(x, dtype=float)
-        j = np.clip(np.searchsorted(self.knots, x, side='right') - 1, 0, self.widths.size - 1)
-        return j, (x - self.knots[j]) / self.widths[j]
-
-    @staticmethod
-    def _horner(rows, u):
-        total = np.zeros_like(u)
-        for k in range(rows.shape[-1] - 1, -1, -1):
-            total = total * u + rows[..., k]
-        return total
+        self._velocity = path.derivative()
+        self._acceleration = self._velocity.derivative()
+        # segment j as P_j(u), u = (x - knots[j]) / widths[j] in [0, 1]: P_j'(u) =
+        # w_j p'(knots[j] + w_j u), its monomial coefficients (lowest power first) per row
+        powers = np.arange(1, self._velocity.c.shape[0] + 1)
+        self._local_slopes = self._velocity.c[::-1].T * self.widths[:, None] ** powers
 
     def position(self, x):
-        j, u = self._local(x)
-        return self._horner(self.coefficients[j], u)
+        return self.path(x)
 
     def velocity(self, x):
-        j, u = self._local(x)
-        return self._horner(self._d1[j], u) / self.widths[j]
+        return self._velocity(x)
 
     def acceleration(self, x):
-        j, u = self._local(x)
-        return self._horner(self._d2[j], u) / self.widths[j] ** 2
-
-    def sample(self, x):
-        """(position, velocity, acceleration) for any x: 0 before, ``end`` after.
-
-        The segment is located once for all three (a plan samples every servo tick).
-        """
-        x = np.asarray(x, dtype=float)
-        j, u = self._local(np.clip(x, 0.0, 1.0))
-        powers = u[..., None] ** self._exponents
-        width = self.widths[j]
-        inside = (x >= 0.0) & (x < 1.0)
-        pos = (self.coefficients[j] * powers).sum(axis=-1)
-        vel = (self._d1[j] * powers).sum(axis=-1) / width
-        acc = (self._d2[j] * powers).sum(axis=-1) / width ** 2
-        return (np.where(x < 0.0, 0.0, np.where(x >= 1.0, self.end, pos)),
-                np.where(inside, vel, 0.0), np.where(inside, acc, 0.0))
+        return self._acceleration(x)
 
     def laplace(self, s):
         """int_0^1 p'(x) exp(-s x) dx: per segment ``exp(-s x_j) int_0^1 P_j'(u) e^{-q u} du``
         with ``q = s w_j``; Gauss-Legendre where |q| is small (the closed form cancels
-        there), else the closed form ``sum_k (D^(k)(0) - e^{-q} D^(k)(1)) / q^(k+1)``."""
+        there), else the closed form ``sum_k (D^(k)(0) - e^{-q} D^(k)(1)) / q^(k+1)``,
+        ``D = P_j'``."""
         s = np.asarray(s, dtype=complex)
         q = s[..., None] * self.widths
         near = np.abs(q) < _QUADRATURE_RADIUS
-        segment = np.where(near, _quadrature(self._derivative_at, np.where(near, q, 0.0)),
+        segment = np.where(near, _quadrature(self._local_slope, np.where(near, q, 0.0)),
                            self._closed_segments(np.where(near, 1.0, q)))
         return (np.exp(-s[..., None] * self.knots[:-1]) * segment).sum(axis=-1)
 
-    def _derivative_at(self, u):
-        """P_j'(u) of every segment at the local points u: shape (segments, len(u))."""
-        return self._horner(self._d1[:, None, :], np.asarray(u, dtype=float))
+    def _local_slope(self, u):
+        """P_j'(u) of every segment at the local points u (inside (0, 1)): shape
+        (segments, len(u))."""
+        widths = self.widths[:, None]
+        return widths * self._velocity(self.knots[:-1, None] + widths * np.asarray(u))
 
     def _closed_segments(self, q):
         """int_0^1 P_j'(u) e^{-q u} du by repeated integration by parts (exact, any q != 0)."""
-        rows, decay = self._d1, np.exp(-q)
+        rows, decay = self._local_slopes, np.exp(-q)
         total = np.zeros_like(q)
         power = q
         while rows.shape[1]:
             total = total + (rows[:, 0] - decay * rows.sum(axis=1)) / power
-            rows = rows[:, 1:] * np.arange(1, rows.shape[1])
+            rows = rows[:, 1:] * np.arange(1, rows.shape[1])     # the next derivative
             power = power * q
         return total
-
-
-def _hermite(q0, q1, v0, v1, a0, a1, h):
-    """Monomial coefficients in u in [0, 1] of the cubic (a0, a1 None) or quintic Hermite
-    segment from (q0, v0, a0) to (q1, v1, a1) over h seconds."""
-    d, s0, s1 = q1 - q0, v0 * h, v1 * h
-    if a0 is None:
-        return [q0, s0, 3 * d - 2 * s0 - s1, -2 * d + s0 + s1, 0.0, 0.0]
-    b0, b1 = a0 * h * h, a1 * h * h
-    return [q0, s0, 0.5 * b0,
-            10 * d - 6 * s0 - 4 * s1 - 1.5 * b0 + 0.5 * b1,
-            -15 * d + 8 * s0 + 7 * s1 + 1.5 * b0 - b1,
-            6 * d - 3 * s0 - 3 * s1 - 0.5 * b0 + 0.5 * b1]
 
 
 def _monotone_velocities(times, positions):
@@ -314,13 +272,13 @@ def _monotone_velocities(times, positions):
 
 @dataclass(frozen=True)
 class _Path:
-    """The interpolated path in physical units: knots (s), segment coefficients (m)."""
+    """The interpolated path in physical units: ``polynomial``, a PPoly of the position (m)
+    over the time from 0 (s), breakpoints at the waypoints' times."""
 
     times: np.ndarray
     positions: np.ndarray
     velocities: np.ndarray
-    accelerations: Optional[np.ndarray]
-    coefficients: np.ndarray
+    polynomial: PPoly
     labels: tuple
     interpolation: str
     chosen_velocities: bool
@@ -333,106 +291,108 @@ def _interpolate(spec):
     points = spec.points[first:]
     times = np.array([0.0] + [p.time for p in points])
     positions = np.array([spec.start] + [p.position for p in points])
-    accelerations = None
     if points[0].velocity is None:
         velocities = _monotone_velocities(times, positions)
+        polynomial = CubicHermiteSpline(times, positions, velocities)
         interpolation = 'monotone cubic (positions only; velocities chosen, Fritsch-Butland)'
+    elif points[0].acceleration is None:
+        velocities = np.array([0.0] + [p.velocity for p in points])
+        polynomial = CubicHermiteSpline(times, positions, velocities)
+        interpolation = 'cubic Hermite (positions and velocities)'
     else:
         velocities = np.array([0.0] + [p.velocity for p in points])
-        interpolation = 'cubic Hermite (positions and velocities)'
-        if points[0].acceleration is not None:
-            accelerations = np.array([0.0] + [p.acceleration for p in points])
-            interpolation = 'quintic Hermite (positions, velocities and accelerations)'
-    coefficients = []
-    for j in range(len(points)):
-        a0, a1 = (None, None) if accelerations is None else accelerations[j:j + 2]
-        coefficients.append(_hermite(positions[j], positions[j + 1], velocities[j],
-                                     velocities[j + 1], a0, a1, times[j + 1] - times[j]))
+        accelerations = np.array([0.0] + [p.acceleration for p in points])
+        polynomial = _quintic_hermite(times, positions, velocities, accelerations)
+        interpolation = 'quintic Hermite (positions, velocities and accelerations)'
     labels = ('the start',) + tuple(f'point {i}' for i in range(first, len(spec.points)))
-    return _Path(times, positions, velocities, accelerations, np.array(coefficients), labels,
-                 interpolation, points[0].velocity is None)
+    return _Path(times, positions, velocities, polynomial, labels, interpolation,
+                 points[0].velocity is None)
 
 
-def _extremes(rows):
-    """Per row of monomial coefficients (a polynomial of u in [0, 1]): the lowest value,
-    the u at it, the highest value, the u at it; at an end or a real critical point.
+def _quintic_hermite(times, positions, velocities, accelerations):
+    """The quintic Hermite segments through the waypoints, as a PPoly.
 
-    The critical points are the eigenvalues of the derivative's companion matrix, one
-    batched eigenvalue call per derivative degree.
+    One ``BPoly.from_derivatives`` for every segment at once (it would otherwise build
+    them one by one in Python): segment j, in its local variable u in [0, 1] (whose k-th
+    derivatives are h_j^k times those in t), is component j of one vector-valued segment
+    on [0, 1]; Bernstein coefficients stay the same when [0, 1] is mapped onto the
+    segment's own interval.
     """
-    rows = np.asarray(rows, dtype=float)
-    count, size = rows.shape
-    slope = _derivative(rows)[:, :-1]
-    candidates = np.full((count, size + 1), np.nan)
-    candidates[:, 0], candidates[:, 1] = 0.0, 1.0
-    significant = np.abs(slope) > 1e-12 * np.abs(slope).max(axis=1, keepdims=True)
-    degree = np.where(significant.any(axis=1),
-                      size - 2 - np.argmax(significant[:, ::-1], axis=1), 0)
-    for d in range(1, size - 1):
-        chosen = np.nonzero(degree == d)[0]
-        if not chosen.size:
-            continue
-        companion = np.zeros((chosen.size, d, d))
-        companion[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-        companion[:, :, -1] = -slope[chosen, :d] / slope[chosen, d:d + 1]
-        roots = np.linalg.eigvals(companion)
-        inside = (np.abs(roots.imag) < 1e-9) & (roots.real > 0.0) & (roots.real < 1.0)
-        candidates[chosen, 2:2 + d] = np.where(inside, roots.real, np.nan)
-    values = np.zeros_like(candidates)
-    for k in range(size - 1, -1, -1):
-        values = values * candidates + rows[:, k:k + 1]
-    low, high = np.nanargmin(values, axis=1), np.nanargmax(values, axis=1)
-    pick = np.arange(count)
-    return (values[pick, low], candidates[pick, low], values[pick, high],
-            candidates[pick, high])
+    h = np.diff(times)
+    derivatives = list(enumerate((positions, velocities, accelerations)))
+    local = BPoly.from_derivatives([0.0, 1.0], [[d[:-1] * h ** k for k, d in derivatives],
+                                                [d[1:] * h ** k for k, d in derivatives]])
+    return PPoly.from_bernstein_basis(BPoly.construct_fast(local.c[:, 0], times))
+
+
+def _extreme_candidates(quantity, derivative):
+    """Where the segments of ``quantity`` (a PPoly) take their extremes: both ends of each
+    segment and the roots of its ``derivative`` inside it.  Arrays (segment, time, value),
+    ordered by segment, each segment's start, end and then its interior roots.
+
+    A segment's end is its own polynomial's value there: at a breakpoint the next segment
+    may start elsewhere (a cubic path's acceleration steps at its waypoints).
+    """
+    knots = quantity.x
+    count = knots.size - 1
+    critical = derivative.roots(discontinuity=False, extrapolate=False)
+    within = np.searchsorted(knots, critical, side='right') - 1
+    # a root on a breakpoint is an end already; a segment whose derivative is identically
+    # zero gives its start and nan (it then has no interior extreme)
+    inside = (within < count) & (critical > knots[within])
+    each = np.arange(count)
+    segment = np.concatenate([each, each, within[inside]])
+    time = np.concatenate([knots[:-1], knots[1:], critical[inside]])
+    # a PPoly's last coefficient row is each segment's value at its start
+    value = np.concatenate([quantity.c[-1],
+                            polyval(np.diff(knots), quantity.c[::-1], tensor=False),
+                            quantity(critical[inside])])
+    order = np.argsort(segment, kind='stable')
+    return segment[order], time[order], value[order]
 
 
 # the path may touch a limit: rounding of the segment polynomials is not an excess
 _SLACK = 1e-9
+# values this close are the same extreme (a segment's end and the next one's start)
+_ROUNDING = 1e-12
 _UNITS = {'position': 'm', 'velocity': 'm/s', 'acceleration': 'm/s^2'}
-
-
-def _path_peaks(path):
-    """Per quantity: (lowest, time, highest, time) of each segment at its exact extremes."""
-    t0, h = path.times[:-1, None], np.diff(path.times)[:, None]
-    d1 = _derivative(path.coefficients)
-    d2 = _derivative(d1)
-    out = {}
-    for name, rows in (('position', path.coefficients), ('velocity', d1 / h),
-                       ('acceleration', d2 / h ** 2)):
-        low, u_low, high, u_high = _extremes(rows)
-        out[name] = (low, t0[:, 0] + h[:, 0] * u_low, high, t0[:, 0] + h[:, 0] * u_high)
-    return out
 
 
 def _refusal(spec, path, limits):
     """The one-line reason ``path`` breaks ``limits`` (worst segment per limit), or None."""
-    peaks = _path_peaks(path)
     bounds = [('min_position', 'position', limits.min_position, -1),
               ('max_position', 'position', limits.max_position, 1),
               ('max_velocity', 'velocity', limits.max_velocity, 0),
               ('max_acceleration', 'acceleration', limits.max_acceleration, 0)]
+    checked = {quantity for _, quantity, limit, _ in bounds if limit is not None}
+    candidates = {}
+    polynomial = path.polynomial
+    for quantity in ('position', 'velocity', 'acceleration'):
+        derivative = polynomial.derivative()
+        if quantity in checked:
+            candidates[quantity] = _extreme_candidates(polynomial, derivative)
+        polynomial = derivative
     parts, need = [], 1.0
     for limit_name, quantity, limit, side in bounds:
         if limit is None:
             continue
-        worst = None
-        for j, (low, t_low, high, t_high) in enumerate(zip(*peaks[quantity])):
-            if side == -1:
-                value, t, excess = low, t_low, limit - low
-            elif side == 1:
-                value, t, excess = high, t_high, high - limit
-            else:
-                value, t = (high, t_high) if abs(high) >= abs(low) else (low, t_low)
-                excess = abs(value) - limit
-            if excess > _SLACK * max(1.0, abs(limit)) and (worst is None or excess > worst[0]):
-                worst = (excess, value, t, j)
-        if worst is None:
+        segment, time, value = candidates[quantity]
+        if side == -1:
+            excess = limit - value
+        elif side == 1:
+            excess = value - limit
+        else:
+            excess = np.abs(value) - limit
+        scale = max(1.0, abs(limit))
+        if excess.max() <= _SLACK * scale:
             continue
-        excess, value, t, j = worst
+        # the first candidate at the worst excess, to rounding (where a waypoint ends one
+        # segment and starts the next, the segment that ends there)
+        worst = int(np.argmax(excess >= excess.max() - _ROUNDING * scale))
+        j, value, t = segment[worst], value[worst], time[worst]
         unit = _UNITS[quantity]
-        parts.append(f'{limit_name} {limit:.4g} {unit} exceeded by {excess:.4g} {unit} on '
-                     f'the segment {path.labels[j]} -> {path.labels[j + 1]} '
+        parts.append(f'{limit_name} {limit:.4g} {unit} exceeded by {excess[worst]:.4g} {unit} '
+                     f'on the segment {path.labels[j]} -> {path.labels[j + 1]} '
                      f'({path.times[j]:.4g}-{path.times[j + 1]:.4g} s): {quantity} '
                      f'{value:.4g} {unit} at {t:.4g} s')
         if side == 0:
@@ -474,24 +434,34 @@ def plan_trajectory(spec, limits=None):
     }
     if shaped and SHAPERS[spec.shaper][3]:
         info['tolerance'] = spec.tolerance
-    return segments_plan(spec, path.times, path.coefficients, impulses if shaped else None,
-                         info)
+    return _path_plan(spec, path.polynomial, impulses if shaped else None, info)
 
 
 def segments_plan(spec, times, coefficients, impulses=None, info=None):
     """A Plan of polynomial segments, convolved with ``impulses`` = (times, amplitudes).
 
     ``times``: the segment boundaries from 0 (s); ``coefficients[j]``: the positions (m)
-    on segment j as monomial coefficients in ``u`` in [0, 1].  ``spec`` gives what a Plan
-    reads (method, start, target, distance, omega_n, damping, duration, smoothing = 0).
-    The residual is relative to a step of the largest excursion from the start.
+    on segment j as monomial coefficients in ``u = (t - times[j]) / (times[j + 1] -
+    times[j])`` in [0, 1].  ``spec`` gives what a Plan reads (method, start, target,
+    distance, omega_n, damping, duration, smoothing = 0).  The residual is relative to a
+    step of the largest excursion from the start.
     """
     times = np.asarray(times, dtype=float)
-    duration = float(times[-1])
-    normalised = np.array(coefficients, dtype=float)
-    normalised[:, 0] -= spec.start
-    scale = float(np.max(np.abs(normalised[:, 0]).tolist() + [abs(spec.distance)]))
-    profile = PiecewisePolynomial(times / duration, normalised / scale)
+    rows = np.asarray(coefficients, dtype=float)
+    # c_k u^k = (c_k / h_j^k) (t - t_j)^k; a PPoly lists the highest power first
+    per_second = rows / np.diff(times)[:, None] ** np.arange(rows.shape[1])
+    return _path_plan(spec, PPoly(per_second.T[::-1], times), impulses, info)
+
+
+def _path_plan(spec, path, impulses, info):
+    """``segments_plan`` for ``path``, a PPoly of the position (m) over the time from 0 (s)."""
+    duration = float(path.x[-1])
+    # the row of a PPoly's coefficients multiplies this power of (t - t_j)
+    powers = np.arange(path.c.shape[0] - 1, -1, -1)[:, None]
+    normalised = path.c * duration ** powers
+    normalised[-1] -= spec.start
+    scale = float(max(np.max(np.abs(normalised[-1])), abs(spec.distance)))
+    profile = PiecewisePolynomial(PPoly.construct_fast(normalised / scale, path.x / duration))
     delays, amplitudes = (np.zeros(1), np.ones(1)) if impulses is None else impulses
     pieces = [Piece(profile, scale * float(a), float(t), duration)
               for a, t in zip(amplitudes, delays)]
