@@ -55,15 +55,14 @@ import numpy as np
 from numpy.polynomial.polynomial import polyval
 from scipy.interpolate import BPoly, CubicHermiteSpline, PPoly
 
-from swingfree_ros.foundation.validation import finite as _finite
+from swingfree_ros.foundation.validation import finite
 from swingfree_ros.shaping import impulse
 from swingfree_ros.shaping.impulse import SHAPERS
 from swingfree_ros.shaping.methods import method as registry_entry
 from swingfree_ros.shaping.moves import Plan, swing_frequency
-from swingfree_ros.shaping.parts import (
-    MoveRejected, Piece, PlanParts, move_damping as _damping, move_tolerance as _tolerance)
-from swingfree_ros.shaping.profiles import (
-    Profile, QUADRATURE_RADIUS as _QUADRATURE_RADIUS, quadrature as _quadrature)
+from swingfree_ros.shaping.parts import MoveRejected, move_damping, move_tolerance, Piece, \
+    PlanParts
+from swingfree_ros.shaping.profiles import Profile, QUADRATURE_RADIUS, quadrature
 
 #: the package's unshaped methods: a trajectory planned with one of them runs unshaped.
 UNSHAPED_METHODS = ('cycloid', 'poly345')
@@ -125,11 +124,11 @@ class TrajectorySpec:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, 'start', _finite('start', self.start))
+        set_(self, 'start', finite('start', self.start))
         set_(self, 'points', _checked_points(self.points, self.start))
         set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum))
-        set_(self, 'damping', _damping(self.damping))
-        set_(self, 'tolerance', _tolerance(self.tolerance))
+        set_(self, 'damping', move_damping(self.damping))
+        set_(self, 'tolerance', move_tolerance(self.tolerance))
         set_(self, 'shaper', path_shaper(self.method))
         set_(self, 'target', self.points[-1].position)
         set_(self, 'distance', self.target - self.start)
@@ -160,7 +159,7 @@ def _checked_points(points, start):
         raise ValueError('a trajectory needs at least one point')
     out = []
     for i, p in enumerate(points):
-        values = [_finite(f'point {i} {name}', getattr(p, name)) if getattr(p, name) is not None
+        values = [finite(f'point {i} {name}', getattr(p, name)) if getattr(p, name) is not None
                   else None for name in Waypoint._fields]
         out.append(Waypoint(*values))
         if values[0] < 0.0:
@@ -237,8 +236,8 @@ class PiecewisePolynomial(Profile):
         ``D = P_j'``."""
         s = np.asarray(s, dtype=complex)
         q = s[..., None] * self.widths
-        near = np.abs(q) < _QUADRATURE_RADIUS
-        segment = np.where(near, _quadrature(self._local_slope, np.where(near, q, 0.0)),
+        near = np.abs(q) < QUADRATURE_RADIUS
+        segment = np.where(near, quadrature(self._local_slope, np.where(near, q, 0.0)),
                            self._closed_segments(np.where(near, 1.0, q)))
         return (np.exp(-s[..., None] * self.knots[:-1]) * segment).sum(axis=-1)
 

@@ -81,7 +81,7 @@ def measure(rate_hz, seconds, rt_priority=0):
     """One recording of ``seconds`` with the graph at ``rate_hz``; returns the figures."""
     import rclpy
 
-    from swingfree_ros.frontends.bench.ros_graph import _Driver
+    from swingfree_ros.frontends.bench.ros_graph import GraphDriver
     work = Path(tempfile.mkdtemp(prefix=f'swingfree_bench_bags_{int(rate_hz)}_'))
     bag_dir = work / 'bag'
     topics = [*recorded_names(), COUNTER_TOPIC]
@@ -95,7 +95,7 @@ def measure(rate_hz, seconds, rt_priority=0):
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         try:
-            driver = _Driver(context)
+            driver = GraphDriver(context)
             counter = _Counter(driver.node)
             driver.wait_ready(60.0)
             if not _wait(lambda: counter.publisher.get_subscription_count() > 0, driver, 30.0):

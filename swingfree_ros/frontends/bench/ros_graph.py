@@ -162,7 +162,7 @@ def measure(rate_hz: float, seconds: float, latency_moves: int = 10, rt_priority
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         try:
-            driver = _Driver(context)
+            driver = GraphDriver(context)
             driver.wait_ready(60.0)
             driver.spin_for(3.0)   # past the nodes' 2 s timing warm-up
             out.update(_timing(driver, children, seconds, log_dir if profile else None))
@@ -282,7 +282,7 @@ def _stream_during(bag_dir, planning):
             'max_gap_ms': 1e3 * float(np.max(np.diff(during))) if during.size > 1 else None}
 
 
-class _Driver:
+class GraphDriver:
     """Starts moves through the shaper's parameters and Trigger; reads /diagnostics only."""
 
     def __init__(self, context):

@@ -27,7 +27,7 @@ _REPEATS = 200
 _BUDGET_S = 1.0
 
 
-def _median_time(function):
+def median_time(function):
     """(median seconds, repetitions) of ``function()``."""
     times = []
     deadline = time.perf_counter() + _BUDGET_S
@@ -46,21 +46,21 @@ def run(args):
     print(f"  {'method':<13} {'plan_move':>11} {'+ peaks':>11} {'sweep':>10} {'reps':>5}")
     plans = {}
     for method in METHODS:
-        plan_only, reps = _median_time(lambda: paper_move_plan(method, **move))
+        plan_only, reps = median_time(lambda: paper_move_plan(method, **move))
 
         def with_peaks():
             plan = paper_move_plan(method, **move)
             return plan.peak_velocity, plan.peak_acceleration
 
-        plan_peaks, _ = _median_time(with_peaks)
+        plan_peaks, _ = median_time(with_peaks)
         plan = plans[method] = paper_move_plan(method, **move)
-        swept, _ = _median_time(lambda: analysis.residual_vs_ratio(plan, ratios))
+        swept, _ = median_time(lambda: analysis.residual_vs_ratio(plan, ratios))
         print(f'  {method:<13} {1e3 * plan_only:9.3f}ms {1e3 * plan_peaks:9.3f}ms '
               f'{1e3 * swept:8.3f}ms {reps:5d}')
 
     def sweep():
         return [analysis.residual_vs_ratio(plan, ratios) for plan in plans.values()]
 
-    elapsed, reps = _median_time(sweep)
+    elapsed, reps = median_time(sweep)
     print(f'robustness sweep, 1000 ratios x all {len(plans)} methods: {1e3 * elapsed:.2f} ms '
           f'(median of {reps})')

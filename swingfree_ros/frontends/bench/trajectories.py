@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from swingfree_ros.estimation import analysis
-from swingfree_ros.frontends.bench.shaping import _median_time
+from swingfree_ros.frontends.bench.shaping import median_time
 from swingfree_ros.shaping import Limits
 from swingfree_ros.shaping.online import OnlineShaper
 from swingfree_ros.shaping.trajectory import TrajectorySpec, plan_trajectory
@@ -46,16 +46,16 @@ def run(args):
         points = waypoints(count)
         for method in ('cycloid', 'zv', 'zvd', 'ei'):
             spec = TrajectorySpec(method, points, start=0.3, period=_PERIOD)
-            planned, reps = _median_time(lambda: plan_trajectory(spec, _LIMITS))
+            planned, reps = median_time(lambda: plan_trajectory(spec, _LIMITS))
 
             def with_peaks():
                 plan = plan_trajectory(spec, _LIMITS)
                 return plan.peak_velocity, plan.peak_acceleration
 
-            peaks, _ = _median_time(with_peaks)
+            peaks, _ = median_time(with_peaks)
             plan = plan_trajectory(spec, _LIMITS)
-            residual, _ = _median_time(plan.residual)
-            swept, _ = _median_time(lambda: analysis.residual_vs_ratio(plan, ratios))
+            residual, _ = median_time(plan.residual)
+            swept, _ = median_time(lambda: analysis.residual_vs_ratio(plan, ratios))
             print(f'  {method:<8} {count:6d} {1e3 * planned:8.3f}ms {1e3 * peaks:8.3f}ms '
                   f'{1e3 * residual:8.3f}ms {1e3 * swept:9.3f}ms {reps:5d}')
     print(f'online shaper, one tick (500 Hz, a new command every 25 ticks), mean of {_TICKS}:')
