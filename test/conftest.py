@@ -22,6 +22,7 @@ module that starts nodes or rclpy itself carries the mark on its own (``test_tie
 checks that it does).
 """
 import os
+import signal
 import time
 
 import pytest
@@ -33,6 +34,19 @@ from swingfree_ros.ros.launcher import ProcessGroup
 #: Fixtures that bring up or join a DDS graph: a test using one (directly or through a
 #: fixture of its own) needs the graph.
 GRAPH_FIXTURES = ('process_group', 'probe')
+
+
+def pytest_configure(config):
+    """A SIGTERM (a CI or ``timeout`` time-out) unwinds the run as Ctrl-C does.
+
+    pytest then tears the fixtures down, so every process group stops its nodes by PID
+    instead of leaving them running (and loading the machine) after the run is gone.
+    """
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def pytest_collection_modifyitems(items):

@@ -42,6 +42,7 @@ def demo(tmp_path_factory):
     return result, lines, log_dir
 
 
+@pytest.mark.dds
 def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(demo):
     result, lines, log_dir = demo
     (row,) = result['rows']
@@ -59,6 +60,7 @@ def test_ros_demo_measures_a_swing_free_zv_move_on_the_graph(demo):
     assert 'reset: load at rest' in (log_dir / 'axis_sim_node.log').read_text()
 
 
+@pytest.mark.dds
 def test_ros_demo_goals_part_shapes_the_goal_and_the_operator(demo, capsys):
     result, _, _ = demo
     goals = result['goals']
@@ -80,6 +82,7 @@ def test_ros_demo_goals_part_shapes_the_goal_and_the_operator(demo, capsys):
     assert 'operator commands    zv' in out
 
 
+@pytest.mark.dds
 def test_ros_demo_identification_brings_the_residual_below_5_percent_of_unshaped(demo, capsys):
     result, lines, log_dir = demo
     ident = result['identification']

@@ -38,11 +38,14 @@ MARK = 'dds'
 STARTS_GRAPH = (
     # an rclpy context or node, in the test process or in a script it runs
     (re.compile(r'\brclpy\.init\b|\bcreate_node\(|\bProbe\(|\bShaperClient\('),),
+    # the ROS demo, run in the test process
+    (re.compile(r'\bros_demo\('),),
     # a process group of its own that is given nodes
     (re.compile(r'\bProcessGroup\('),
      re.compile(r'\bstart_graph\(|\.start_node\(|\.start_container\(')),
-    # a swingfree command that starts nodes, run as a process
-    (re.compile(r"""['"](bringup|demo)['"]"""), re.compile(r'\bsubprocess\b|\bPopen\(')),
+    # a swingfree command that starts nodes, run as a process (asked for its help, it does not)
+    (re.compile(r"""['"](bringup|demo)['"](?!\s*,\s*['"]--help['"])"""),
+     re.compile(r'\bsubprocess\b|\bPopen\(')),
 )
 
 
@@ -195,6 +198,22 @@ def test_a_graph_started_in_a_helper_or_a_module_fixture_is_found():
         """) == ['test_helper', 'test_fixture']
 
 
+def test_the_ros_demo_in_a_module_fixture_is_found_and_a_stand_in_is_not():
+    assert _check("""
+        @pytest.fixture(scope='module')
+        def demo(tmp_path_factory):
+            return ros_demo(['zv'], settle=2.0)
+
+        def test_demo(demo):
+            assert demo
+
+        def test_stand_in(monkeypatch):
+            def fake_ros_demo(methods, **kwargs):
+                return {}
+            monkeypatch.setattr(live_demo, 'ros_demo', fake_ros_demo)
+        """) == ['test_demo']
+
+
 def test_a_probe_named_in_a_helper_is_no_fixture():
     assert _check("""
         class Graph:
@@ -277,4 +296,7 @@ def test_a_command_or_a_group_that_starts_no_nodes_is_not_flagged():
 
         def test_bringup_parsed_in_process():
             assert main(['bringup', '--rate', 'x']) == 2
+
+        def test_bringup_asked_for_its_help_in_a_process():
+            subprocess.run(['swingfree', 'bringup', '--help'])
         """) == []
