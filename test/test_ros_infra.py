@@ -18,6 +18,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
@@ -189,6 +190,27 @@ def test_no_node_imports_the_launcher():
         package / 'frontends' / 'cli' / 'cmd_bringup.py')
 
 
+def test_a_child_stops_on_sigint_though_the_launcher_ignores_it(tmp_path):
+    """A launcher run as a background job of a non-interactive shell ignores SIGINT; its
+    children must not inherit that, or every stop would wait for SIGTERM."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with ProcessGroup({'PATH': '/usr/bin:/bin'}, tmp_path) as group:
+            sleeper = group.start('sleeper', [sys.executable, '-c',
+                                              'import signal, time; print(signal.getsignal('
+                                              'signal.SIGINT), flush=True); time.sleep(60)'])
+            deadline = time.monotonic() + 30.0
+            while 'default_int_handler' not in group.log_text('sleeper'):
+                assert sleeper.process.poll() is None, group.log_text('sleeper')
+                assert time.monotonic() < deadline, group.log_text('sleeper')
+                time.sleep(0.01)
+            codes = group.stop(timeout_s=2.0)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert describe_exit(codes['sleeper']) == 'signal SIGINT'
+    assert sleeper.argv[0] == sys.executable
+
+
 def test_node_command_and_overrides_file(tmp_path):
     argv = node_command(NodeSpec('x', 'pkg.mod'), ['/p.yaml', '/q.yaml'], python='py')
     assert argv == ['py', '-m', 'pkg.mod', '--ros-args', '--params-file', '/p.yaml',
@@ -216,7 +238,7 @@ _TALKER = textwrap.dedent('''
             node.create_subscription(String, '/loopback_check',
                                      lambda m: print('received', flush=True), STREAM_QOS)
         return node
-    sys.exit(run_node(make))
+    sys.exit(runtime.run_node(make))
 ''')
 
 

@@ -41,7 +41,7 @@ from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, NodeSpec, \
     SERVO_CONTAINER
 from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL, STACK_DUMP_WAIT_S, \
-    uninterrupted
+    STOP_SIGNALS, uninterrupted
 from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
 from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
@@ -95,6 +95,14 @@ def _dump_stacks(child):
         pass
 
 
+#: Children start with the stop signals at their default action: a signal the launching
+#: process ignores (SIGINT in a job a non-interactive shell put in the background) would
+#: otherwise be ignored by every child it starts, and their stop would wait for SIGTERM.
+#: exec keeps the pid, so the child is still signalled and measured by it.
+DEFAULT_STOP_SIGNALS = ('/usr/bin/env', '--default-signal=' + ','.join(
+    signal.Signals(signum).name.removeprefix('SIG') for signum in STOP_SIGNALS))
+
+
 @dataclass
 class Child:
     name: str
@@ -142,7 +150,8 @@ class ProcessGroup:
             raise ValueError(f'a process named {name!r} is already in this group')
         log_path = self.log_dir / f'{name}.log'
         with uninterrupted(), open(log_path, 'ab') as log:
-            process = subprocess.Popen(argv, env=self.env if env is None else env,
+            process = subprocess.Popen([*DEFAULT_STOP_SIGNALS, *argv],
+                                       env=self.env if env is None else env,
                                        stdout=log, stderr=subprocess.STDOUT,
                                        stdin=subprocess.DEVNULL, start_new_session=True)
             child = Child(name, list(argv), log_path, process)
