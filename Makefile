@@ -21,8 +21,13 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 demo: venv
 	$(BIN)/swingfree demo
 
+# The whole suite in two runs: what needs no DDS graph on two workers, then the graph tests
+# one at a time (they run servo loops in real time; two graphs at once would share the CPU
+# with each other).  Both always run; the target fails if either does.
 test: venv
-	$(BIN)/python -m pytest -q test
+	$(BIN)/python -m pytest -q -n 2 -m 'not dds' test; quick=$$?; \
+	$(BIN)/python -m pytest -q -m dds test; graph=$$?; \
+	test $$quick -eq 0 && test $$graph -eq 0
 
 check: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds and not linter' test

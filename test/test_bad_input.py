@@ -551,6 +551,13 @@ STOPPED_WITHIN_S = 15.0      # from the signal to the last node gone (SIGINT, SI
 SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 
 
+def _each_signal_at_a_phase(delays):
+    """(signal, delay) pairs: every stop signal once and every phase once.  The signals share
+    one handler (foundation.signals), so the phases, not the products, are what differ."""
+    return [pytest.param(signum, delay, id=f'{signum.name}-after-{delay:g}s')
+            for signum, delay in zip(SIGNALS, delays)]
+
+
 def _stop_and_check(process, pids, signum):
     """Send ``signum``; every pid must be gone within STOPPED_WITHIN_S, the command must
     end without a traceback.  Returns (exit status, stdout rest, stderr)."""
@@ -574,42 +581,41 @@ def _stop_and_check(process, pids, signum):
 
 
 @pytest.mark.dds
-@pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
-def test_bringup_stops_every_node_on_a_stop_signal(signum, tmp_path):
-    for attempt in range(3):
-        log_dir = tmp_path / f'run{attempt}'
-        process = subprocess.Popen(
-            _swingfree('bringup', '--json', '--nodes', 'axis_sim_node,controller_node',
-                       '--rate', '200', '--log-dir', str(log_dir)),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        started = json.loads(process.stdout.readline())
-        pids = [node['pid'] for node in started['nodes'].values()]
-        assert len(pids) == 2 and all(alive(pid) for pid in pids)
-        time.sleep(0.5 * attempt)       # at once, while the nodes start, once they run
-        status, out, err = _stop_and_check(process, pids, signum)
-        stopped = json.loads(out.splitlines()[-1])
-        assert stopped['reason'] == f'{signum.name} received', (out, err)
-        # a requested stop is bringup's normal end: 0 unless a node did not exit cleanly
-        # (one stopped while it was still starting may not)
-        clean = all(code == 0 for code in stopped['exit_codes'].values())
-        assert status == (0 if clean else 1), (out, err)
+@pytest.mark.parametrize('signum,delay', _each_signal_at_a_phase((0.0, 0.5, 1.0)))
+def test_bringup_stops_every_node_on_a_stop_signal(signum, delay, tmp_path):
+    # at once, while the nodes start, once they run
+    process = subprocess.Popen(
+        _swingfree('bringup', '--json', '--nodes', 'axis_sim_node,controller_node',
+                   '--rate', '200', '--log-dir', str(tmp_path)),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    started = json.loads(process.stdout.readline())
+    pids = [node['pid'] for node in started['nodes'].values()]
+    assert len(pids) == 2 and all(alive(pid) for pid in pids)
+    time.sleep(delay)
+    status, out, err = _stop_and_check(process, pids, signum)
+    stopped = json.loads(out.splitlines()[-1])
+    assert stopped['reason'] == f'{signum.name} received', (out, err)
+    # a requested stop is bringup's normal end: 0 unless a node did not exit cleanly
+    # (one stopped while it was still starting may not)
+    clean = all(code == 0 for code in stopped['exit_codes'].values())
+    assert status == (0 if clean else 1), (out, err)
 
 
 @pytest.mark.dds
-@pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
-def test_demo_stops_every_node_on_a_stop_signal(signum, tmp_path):
-    for attempt, delay in enumerate((0.0, 2.0, 6.0)):   # start-up, graph wait, first move
-        process = subprocess.Popen(
-            _swingfree('demo', '--methods', 'zv', '--no-identify', '--no-record',
-                       '--rt-priority', '0', '--log-dir', str(tmp_path / f'run{attempt}')),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = process.stdout.readline()
-        pids = [int(pid) for pid in re.findall(r'\(pid (\d+)\)', line)]
-        assert len(pids) == 3, line
-        time.sleep(delay)
-        status, out, err = _stop_and_check(process, pids, signum)
-        assert status == 128 + signum, (status, out, err)
-        assert err.strip() == f'swingfree demo: stopped by {signum.name}', err
+@pytest.mark.parametrize('signum,delay', _each_signal_at_a_phase((0.0, 2.0, 6.0)))
+def test_demo_stops_every_node_on_a_stop_signal(signum, delay, tmp_path):
+    # start-up, the wait for the graph, the first move
+    process = subprocess.Popen(
+        _swingfree('demo', '--methods', 'zv', '--no-identify', '--no-record',
+                   '--rt-priority', '0', '--log-dir', str(tmp_path)),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = process.stdout.readline()
+    pids = [int(pid) for pid in re.findall(r'\(pid (\d+)\)', line)]
+    assert len(pids) == 3, line
+    time.sleep(delay)
+    status, out, err = _stop_and_check(process, pids, signum)
+    assert status == 128 + signum, (status, out, err)
+    assert err.strip() == f'swingfree demo: stopped by {signum.name}', err
 
 
 # --- the ROS runner -------------------------------------------------------------------------

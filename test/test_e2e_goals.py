@@ -83,11 +83,12 @@ def load_note(client, before):
 
 @pytest.fixture(scope='module')
 def trajectory_runs(rig):
-    """The four-waypoint goal unshaped (cycloid), with ZV and with ZVD:
-    {method: (move, recording, figures, load)}."""
+    """The four-waypoint goal unshaped (cycloid) and with ZV over the graph:
+    {method: (move, recording, figures, load)}.  Every shaper on the same goal is compared
+    on the ROS-free core (test_shaper_core); here the goal travels the wire."""
     client, recorder, _ = rig
     out = {}
-    for method in ('cycloid', 'zv', 'zvd'):
+    for method in ('cycloid', 'zv'):
         at_rest_at_start(client)
         assert client.set_parameters({'method': method})[0]
         before = client.status.health()
@@ -100,14 +101,13 @@ def trajectory_runs(rig):
 def test_a_multi_point_goal_shaped_leaves_ten_times_less_swing(trajectory_runs):
     unshaped = trajectory_runs['cycloid'][2]['residual_swing_deg']
     assert unshaped > 3.0, trajectory_runs['cycloid'][3]
-    for method in ('zv', 'zvd'):
-        move, _, figures, load = trajectory_runs[method]
-        assert move['method'] == method and move['goal_points'] == len(PATH)
-        assert move['kind'] == 'trajectory' and move['shaper'] == method
-        assert 10.0 * figures['residual_swing_deg'] < unshaped, (method, figures, load)
+    move, _, figures, load = trajectory_runs['zv']
+    assert move['method'] == 'zv' and move['goal_points'] == len(PATH)
+    assert move['kind'] == 'trajectory' and move['shaper'] == 'zv'
+    assert 10.0 * figures['residual_swing_deg'] < unshaped, (figures, load)
 
 
-@pytest.mark.parametrize('method', ['cycloid', 'zv', 'zvd'])
+@pytest.mark.parametrize('method', ['cycloid', 'zv'])
 def test_the_trajectory_keeps_the_stroke_and_the_limits_and_ends_at_the_last_point(
         trajectory_runs, method):
     move, recording, figures, load = trajectory_runs[method]

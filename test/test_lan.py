@@ -303,10 +303,14 @@ def test_the_link_going_down_mid_move_brings_the_axis_to_rest(lan_run):
         f'the link was not moving when the link went down: {before[-5:]}'
     rest = _samples(watched, cut + REST_FROM_S, cut + REST_UNTIL_S)
     assert len(rest) > 50, f'the watcher stopped reporting: {len(rest)} samples'
-    # At rest: held within a millimetre; the velocity only the zero-mean dither of a held
-    # valve-controlled cylinder (a few mm/s, as before the first move), not the move's.
+    # At rest: held within a millimetre and not creeping (the drift is judged on the position,
+    # whose slope over 3 s is exact; the mean of a few dozen sampled velocities is not, the
+    # dither of a held valve-controlled cylinder being a few mm/s); the velocity only that
+    # dither, not the move's.
     assert np.ptp(rest[:, 1]) < 1e-3, f'the link moved {np.ptp(rest[:, 1])} m while held'
-    assert abs(np.mean(rest[:, 2])) < 1e-3 and np.max(np.abs(rest[:, 2])) < 0.03, rest[:, 2]
+    drift_m_s = np.polyfit(rest[:, 0], rest[:, 1], 1)[0]
+    assert abs(drift_m_s) < 2e-4, f'the held link creeps at {drift_m_s} m/s'
+    assert np.max(np.abs(rest[:, 2])) < 0.03, rest[:, 2]
     assert abs(np.mean(rest[:, 1]) - before[-1, 1]) < 0.03, 'it did not stop where it was'
     target = second['move']['target']
     assert abs(rest[-1, 1] - target) > 0.05, 'the interrupted move went on to its target'

@@ -28,12 +28,17 @@ from swingfree_ros.ros.nodes.parameter_file import default_params_file
 #: each node's log line once it is built and spinning (the signal then meets the spin)
 READY = {'axis_sim_node': 'axis model', 'controller_node': 'position controller',
          'shaper_node': 'setpoint stream', 'recorder_node': 'recording'}
-ROUNDS = 2
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
-def test_every_node_stops_cleanly_on_a_signal_every_time(process_group, tmp_path, signum):
-    for round_ in range(ROUNDS):
+# Each signal ends a whole graph; SIGINT, the usual one, twice in a row (a race between the
+# signal and a node's start-up or spin shows as an unclean exit in either round).  The
+# signals share one handler, so the other two once each.
+@pytest.mark.parametrize('signum,rounds', [
+    pytest.param(signal.SIGINT, 2, id='SIGINT-twice'),
+    pytest.param(signal.SIGTERM, 1, id='SIGTERM'), pytest.param(signal.SIGHUP, 1, id='SIGHUP')])
+def test_every_node_stops_cleanly_on_a_signal_every_time(process_group, tmp_path, signum,
+                                                         rounds):
+    for round_ in range(rounds):
         children = []
         for spec in GRAPH_NODES:
             overrides = {'bag_dir': str(tmp_path / f'bag_{round_}')} \
