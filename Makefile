@@ -21,13 +21,10 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 demo: venv
 	$(BIN)/swingfree demo
 
-# The whole suite in two runs: what needs no DDS graph on two workers, then the graph tests
-# one at a time (they run servo loops in real time; two graphs at once would share the CPU
-# with each other).  Both always run; the target fails if either does.
+# The whole suite on two workers; the graph tests that time the servo loop run one after
+# another on one of them, as one xdist group (test/conftest.py), the rest beside them.
 test: venv
-	$(BIN)/python -m pytest -q -n 2 -m 'not dds' test; quick=$$?; \
-	$(BIN)/python -m pytest -q -m dds test; graph=$$?; \
-	test $$quick -eq 0 && test $$graph -eq 0
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup test
 
 check: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds and not linter' test

@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from swingfree_ros.frontends.bench import REPEATS
+from swingfree_ros.frontends.bench.shaping import median_time
 from swingfree_ros.estimation.identification import plan_identification_move
 from swingfree_ros.estimation.swing_estimate import estimate_swing
 from swingfree_ros.rig import axis_limits, Potentiometers, RigParams
@@ -41,15 +42,6 @@ def add_arguments(parser):
                        help='repeats per identification figure (default 5)')
 
 
-def _median_time(function, repeats):
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = function()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times)), result
-
-
 def run(args):
     repeats = max(1, getattr(args, 'beyond_repeats', 5))
     rig = RigParams.default()
@@ -58,7 +50,8 @@ def run(args):
     t = np.arange(0.0, 3.0, 1e-3)
     theta = np.radians(4.0) * np.cos(omega * t + 0.3)
     measured = np.array([pots.measure(0.15, th)[1] for th in theta])
-    seconds, estimate = _median_time(lambda: estimate_swing(t, measured), repeats)
+    seconds, _ = median_time(lambda: estimate_swing(t, measured), repeats, budget_s=None)
+    estimate = estimate_swing(t, measured)
     print(f'estimate_swing, 3000 samples: {1e3 * seconds:.1f} ms (median of {repeats}); '
           f'omega_n error {100 * (estimate.omega_n / omega - 1):+.4f} %')
 

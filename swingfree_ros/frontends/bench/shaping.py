@@ -27,11 +27,13 @@ _REPEATS = 200
 _BUDGET_S = 1.0
 
 
-def median_time(function):
-    """(median seconds, repetitions) of ``function()``."""
+def median_time(function, repeats=_REPEATS, budget_s=_BUDGET_S):
+    """(median seconds, repetitions) of ``function()``: up to ``repeats`` calls, and only as
+    many as fit in ``budget_s`` of wall time (None: no budget) once three have run."""
     times = []
-    deadline = time.perf_counter() + _BUDGET_S
-    while len(times) < _REPEATS and (len(times) < 3 or time.perf_counter() < deadline):
+    deadline = float('inf') if budget_s is None else time.perf_counter() + budget_s
+    while len(times) < repeats and (len(times) < min(3, repeats)
+                                    or time.perf_counter() < deadline):
         start = time.perf_counter()
         function()
         times.append(time.perf_counter() - start)
