@@ -9,6 +9,9 @@
 /**:
   ros__parameters:
     servo_rate_hz: 500.0          # shared by the shaper, controller and simulated axis
+    # the joints of joint_states (a real driver's names); swing_joint '' = no swing sensor
+    joint: link
+    swing_joint: swing
 
 /**/axis_sim_node:
   ros__parameters:
@@ -26,14 +29,12 @@
   ros__parameters:
     watchdog_timeout_s: 0.1         # loop gaps of tens of ms occur on a loaded 2-core machine
     enabled: true
-    kp_per_m: 40.0
-    # Feed-forward = 1 / full-spool speed of the default rig (0.596 / 0.457 m/s),
-    # overlap = the default valve's; see ControllerGains.for_rig.
-    kff_extend_s_per_m: 1.678166
-    kff_retract_s_per_m: 2.189389
+    # kp_per_m, kff_extend_s_per_m, kff_retract_s_per_m and overlap_compensation default to
+    # those of the node's rig_file (control.gains_for_rig: Kp 40, the inverse full-spool
+    # speeds and the valve's overlap for a full rig file; the rule of docs/rig.md for a
+    # limits-only one); set them here to override that.
     ki_per_m_s: 0.0
     integral_limit: 0.2
-    overlap_compensation: 0.01
     overlap_band: 0.005
     enable_ramp_s: 0.2
 
@@ -43,9 +44,13 @@
     method: ramp_cycloid          # `swingfree methods` lists them
     target_m: 0.45                # absolute link target (m)
     duration_s: 1.8               # total move time incl. shaper/smoothing (s)
-    # Swing frequency of the model: exactly one of these three (0 = not given).
+    # Swing model: exactly one of omega_n_rad_s, period_s, rope_length_m and the pendulum
+    # (0 = not given).  rope_length_m alone is a point mass; with pendulum_mass_kg and
+    # pendulum_inertia_cg_kg_m2 (the load) eq. 5.  A hoist_joint's reading replaces it.
     omega_n_rad_s: 0.0
     period_s: 1.4
+    rope_length_m: 0.0
+    hoist_joint: ''
     pendulum_mass_kg: 0.0         # with pendulum_cg_distance_m, pendulum_inertia_cg_kg_m2
     pendulum_cg_distance_m: 0.0
     pendulum_inertia_cg_kg_m2: 0.0

@@ -402,10 +402,10 @@ ROS_INTERFACE_CASES = [
     *(RosCase(f'joint_states {label}', 'joint_states', build, node, reason)
       for label, build, node, reason in (
         ('no link', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'controller_node',
-         'no joint link'),
+         "lack 'link'"),
         ('no link (shaper)', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'shaper_node',
-         'lack link and swing'),
-        ('no swing', lambda: _joint_state(['link'], [0.2]), 'shaper_node', 'lack link'),
+         "lack 'link'"),
+        ('no swing', lambda: _joint_state(['link'], [0.2]), 'shaper_node', "lack 'swing'"),
         ('a glitch', lambda: _joint_state(['link', 'swing'], [0.25, 0.0]), 'controller_node',
          'jumped farther than the rig moves'),
         ('nan link', lambda: _joint_state(['link', 'swing'], [NAN, 0.0]), 'controller_node',

@@ -217,11 +217,11 @@ def test_bad_setpoints_are_rejected_and_never_act(joints, positions, velocities,
 
 
 @pytest.mark.parametrize('names, positions, reason', [
-    (['arm', 'swing'], [0.2, 0.0], "no joint link in ['arm', 'swing']"),
+    (['arm', 'swing'], [0.2, 0.0], "joints ['arm', 'swing'] lack 'link'"),
     (['link', 'swing'], [0.2], 'positions do not match the joints'),
-    (['link', 'swing'], [NAN, 0.0], 'link position not finite or outside the sensor range'),
-    (['link', 'swing'], [1e300, 0.0], 'link position not finite or outside the sensor range'),
-    (['link', 'swing'], [-5.0, 0.0], 'link position not finite or outside the sensor range'),
+    (['link', 'swing'], [NAN, 0.0], 'a position is not finite'),
+    (['link', 'swing'], [1e300, 0.0], 'the link position is outside the sensor range'),
+    (['link', 'swing'], [-5.0, 0.0], 'the link position is outside the sensor range'),
 ])
 def test_bad_measurements_are_rejected_and_never_act(names, positions, reason):
     loop = Loop()

@@ -196,7 +196,7 @@ def test_bad_setpoints_and_measurements_are_rejected_and_never_act(process_group
     for reason in ("setpoint: no joint 'link' in ['arm']", 'setpoint: not finite',
                    'setpoint: outside the stroke', 'setpoint: faster than the rig can move',
                    'setpoint: no point',
-                   'joint_states: link position not finite or outside the sensor range'):
+                   'joint_states: a position is not finite'):
         assert values[f'rejected {reason}'] >= 4, (reason, values)
     # the 0.5 m setpoint between the stream's 0.15 m ones is a jump: the controller went
     # back to holding the link, and captured the stream again once it was back (the

@@ -40,8 +40,9 @@ class Node:
 class Client:
     """What a Recorder uses of a ShaperClient."""
 
-    def __init__(self, namespace='/'):
+    def __init__(self, namespace='/', joints=graph.Joints()):
         self.namespace = namespace
+        self.joints = joints
         self.node = Node()
         self.setpoint_listeners = []
         self.clock = 100.0
@@ -64,8 +65,8 @@ class Client:
         self.node.callbacks[graph.recorded_topics(self.namespace)[role][0]][1](msg)
 
 
-def _joints(t, link, swing, velocities=None, spool=None):
-    names, positions = ['link', 'swing'], [link, swing]
+def _joints(t, link, swing, velocities=None, spool=None, names=('link', 'swing')):
+    names, positions = list(names), [link, swing]
     if spool is not None:
         names.append('spool')
         positions.append(spool)
@@ -159,3 +160,17 @@ def test_the_waits_follow_the_stamped_streams():
         recorder.wait_recorded_until(5.0, 1.0)
     client.deliver('joint_states', _joints(5.0, 0.2, 0.0))
     recorder.wait_recorded_until(5.0, 1.0)
+
+
+def test_joint_states_are_read_under_the_rig_s_joint_names_the_truth_under_the_model_s():
+    client = Client(joints=graph.Joints('boom_slide', 'rope_angle'))
+    recorder = Recorder(client)
+    recorder.start()
+    client.deliver('joint_states', _joints(1.0, 0.2, 0.01, names=('rope_angle', 'boom_slide')))
+    client.deliver('joint_states', _joints(1.5, 0.3, 0.02))         # link/swing: not this rig
+    client.deliver('true_state', _joints(1.0, 0.2, 0.01, [0.5, 0.05, 0.0], spool=0.4))
+    recording = recorder.take()
+    assert recording['joint_states']['link'].tolist() == [0.01]
+    assert recording['joint_states']['swing'].tolist() == [0.2]
+    assert recorder.rejected['joint_states'] == 1
+    assert recording['true_state']['link'].tolist() == [0.2]

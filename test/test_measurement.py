@@ -12,38 +12,57 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The joint_states check the controller and the shaper share: what each needs, and the
-reasons a reading is refused (the controller's are in test_controller_core)."""
+"""The joint_states check the controller and the shaper share: the joints each reads under
+the names it is configured with, and the reasons a reading is refused (the controller's are
+in test_controller_core)."""
 import math
 
 import pytest
 
+from swingfree_ros.foundation.graph import Joints
 from swingfree_ros.rig import RigParams
 from swingfree_ros.rig.limits import hard_limits
 from swingfree_ros.servo.control import JumpFilter
-from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
+from swingfree_ros.servo.measurement import BadMeasurement, LINK_ONLY, read_joint_states, \
+    Reading
 
 HARD = hard_limits(RigParams.default())
+SHAPER = Joints()
 
 
-def read(names, positions, jumps=None, now=0.0, with_swing=True):
+def read(names, positions, jumps=None, now=0.0, joints=SHAPER):
     jumps = JumpFilter(HARD.max_velocity) if jumps is None else jumps
-    return read_joint_states(names, positions, HARD, jumps, now, now, with_swing=with_swing)
+    return read_joint_states(names, positions, HARD, jumps, now, now, joints)
 
 
 def test_a_good_reading_gives_link_and_swing():
-    assert read(['swing', 'link'], [0.1, 0.2]) == (0.2, 0.1, False)
-    assert read(['link', 'swing'], [0.2, math.nan], with_swing=False) == (0.2, None, False)
+    assert read(['swing', 'link'], [0.1, 0.2]) == Reading(0.2, 0.1, None, False)
+    assert read(['link', 'swing'], [0.2, math.nan], joints=LINK_ONLY) == \
+        Reading(0.2, None, None, False)
+
+
+def test_the_joints_are_read_under_their_configured_names():
+    crane = Joints('boom_slide', 'rope_angle', 'winch')
+    reading = read(['winch', 'rope_angle', 'boom_slide'], [0.8, -0.05, 0.3], joints=crane)
+    assert reading == Reading(0.3, -0.05, 0.8, False)
+    with pytest.raises(BadMeasurement, match=r"lack 'boom_slide', 'winch'"):
+        read(['link', 'rope_angle'], [0.3, 0.0], joints=crane)
+
+
+def test_without_a_swing_sensor_the_link_alone_is_read():
+    no_swing = Joints('boom_slide', swing='')
+    assert read(['boom_slide'], [0.3], joints=no_swing) == Reading(0.3, None, None, False)
 
 
 @pytest.mark.parametrize('names, positions, reason', [
-    (['arm', 'swing'], [0.2, 0.0], "joints ['arm', 'swing'] lack link and swing"),
-    (['link'], [0.2], "joints ['link'] lack link and swing"),
+    (['arm', 'swing'], [0.2, 0.0], "joints ['arm', 'swing'] lack 'link'"),
+    (['link'], [0.2], "joints ['link'] lack 'swing'"),
+    (['arm'], [0.2], "joints ['arm'] lack 'link', 'swing'"),
     (['link', 'swing'], [0.2], 'positions do not match the joints'),
     (['link', 'swing'], [math.inf, 0.0], 'a position is not finite'),
     (['link', 'swing'], [0.2, math.nan], 'a position is not finite'),
-    (['link', 'swing'], [-5.0, 0.0], 'a position is outside the sensor range'),
-    (['link', 'swing'], [0.2, 10.0], 'a position is outside the sensor range'),
+    (['link', 'swing'], [-5.0, 0.0], 'the link position is outside the sensor range'),
+    (['link', 'swing'], [0.2, 10.0], 'the swing angle is outside the sensor range'),
 ])
 def test_the_shaper_needs_both_joints_in_range(names, positions, reason):
     with pytest.raises(BadMeasurement) as refused:
@@ -51,8 +70,14 @@ def test_the_shaper_needs_both_joints_in_range(names, positions, reason):
     assert str(refused.value) == reason
 
 
+@pytest.mark.parametrize('length', [0.0, -0.5, 2e3, math.nan])
+def test_a_hoist_reading_that_is_no_rope_length_is_refused(length):
+    with pytest.raises(BadMeasurement, match='rope length|not finite'):
+        read(['link', 'swing', 'hoist'], [0.2, 0.0, length], joints=Joints(hoist='hoist'))
+
+
 def test_the_sensor_range_is_the_stroke_and_a_tenth_of_it_past_each_end():
-    assert read(['link', 'swing'], [0.659, -math.pi])[0] == 0.659
+    assert read(['link', 'swing'], [0.659, -math.pi]).link == 0.659
     with pytest.raises(BadMeasurement):
         read(['link', 'swing'], [0.661, 0.0])
 
@@ -62,4 +87,14 @@ def test_a_link_jump_is_refused_by_the_loop_s_filter():
     read(['link', 'swing'], [0.2, 0.0], jumps)
     with pytest.raises(BadMeasurement, match='link jumped farther than the rig moves'):
         read(['link', 'swing'], [0.3, 0.0], jumps, now=0.004)
-    assert read(['link', 'swing'], [0.201, 0.0], jumps, now=0.008)[0] == 0.201
+    assert read(['link', 'swing'], [0.201, 0.0], jumps, now=0.008).link == 0.201
+
+
+@pytest.mark.parametrize('joints, complaint', [
+    (dict(link=''), 'joint must name the link joint'),
+    (dict(link='a', swing='a'), 'must differ'),
+    (dict(swing='', hoist='link'), 'must differ'),
+])
+def test_joint_names_must_name_the_link_and_differ(joints, complaint):
+    with pytest.raises(ValueError, match=complaint):
+        Joints(**joints)

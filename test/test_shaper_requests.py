@@ -153,11 +153,11 @@ def test_a_move_without_a_swing_frequency_is_refused_with_the_reason():
     shaper = Shaper(period_s=0.0)
     shaper.measure()
     shaper.requests.start_move(shaper.reply, 0.01)
-    assert shaper.replies == [(False, 'give exactly one of omega_n, period and pendulum '
-                                      '(m, r, IG)')]
+    reason = ('no swing model: give omega_n_rad_s, period_s, rope_length_m, or pendulum_mass_kg '
+              '+ pendulum_cg_distance_m + pendulum_inertia_cg_kg_m2 (0 = not given)')
+    assert shaper.replies == [(False, reason)]
     assert shaper.core.refusals == 1
-    assert ('warn', 'refused: give exactly one of omega_n, period and pendulum (m, r, IG)') \
-        in shaper.logged
+    assert ('warn', f'refused: {reason}') in shaper.logged
 
 
 def test_an_identification_needs_a_measurement():

@@ -31,6 +31,7 @@ import numpy as np
 from swingfree_ros.estimation import analysis, metrics
 from swingfree_ros.bags.common import BagError
 from swingfree_ros.bags.reader import open_bag
+from swingfree_ros.foundation.graph import DEFAULT_JOINT, DEFAULT_SWING_JOINT
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
@@ -53,16 +54,32 @@ COLUMNS = [
 ]
 
 
-def _link_swing(series):
+def recorded_joints(moves):
+    """(link, swing) joint names of the shaper that planned ``moves`` (their parameters
+    ``joint`` and ``swing_joint``; ``link`` and ``swing`` in bags whose moves name none)."""
+    for move in moves:
+        parameters = move.info.get('parameters') or {}
+        if 'joint' in parameters:
+            if not parameters.get('swing_joint'):
+                raise BagError('the shaper had no swing sensor (swing_joint empty): no swing '
+                               'was recorded to compare')
+            return parameters['joint'], parameters['swing_joint']
+    return DEFAULT_JOINT, DEFAULT_SWING_JOINT
+
+
+def _link_swing(series, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
     """(link, swing) columns of a JointState series by joint name."""
     index = {name: i for i, name in enumerate(series.names)}
-    if 'link' not in index or 'swing' not in index:
-        raise BagError(f'joint states name {series.names}, expected link and swing')
-    return series.position[:, index['link']], series.position[:, index['swing']]
+    link, swing = joints
+    if link not in index or swing not in index:
+        raise BagError(f'joint states name {series.names}, expected {link} and {swing}')
+    return series.position[:, index[link]], series.position[:, index[swing]]
 
 
-def bag_recording(bag):
-    """The bag's series as {role: {'t', field: array}} (seconds, m, rad), time-sorted."""
+def bag_recording(bag, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
+    """The bag's series as {role: {'t', field: array}} (seconds, m, rad), time-sorted;
+    ``joints``: the (link, swing) names of joint_states (the simulated axis's truth keeps
+    the model's own)."""
     topics = bag.topics
     if not (bag.has('joint_states') and bag.has('setpoint')):
         raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
@@ -70,7 +87,7 @@ def bag_recording(bag):
     bag.load([topics[role] for role in ('joint_states', 'setpoint', 'true_state',
                                         'valve_command')])
     js = bag.series(topics['joint_states'])
-    link, swing = _link_swing(js)
+    link, swing = _link_swing(js, joints)
     out = {'joint_states': _sorted({'t': js.stamp, 'link': link, 'swing': swing})}
     sp = bag.series(topics['setpoint'])
     out['setpoint'] = _sorted({'t': sp.stamp, 'position': sp.position})
@@ -176,7 +193,7 @@ def compare_bags(paths, progress=None):
             if not found:
                 raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
                                'the shaper)')
-            recording = bag_recording(bag)
+            recording = bag_recording(bag, recorded_joints(found))
             for move in found:
                 label = f'{Path(path).name}#{move.move_id}'
                 moves[label] = move.info

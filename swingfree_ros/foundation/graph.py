@@ -74,8 +74,38 @@ SERVICE_RESET = '~/reset'
 # Global.
 TOPIC_DIAGNOSTICS = '/diagnostics'
 
-JOINT_NAMES = ['link', 'swing']
-SETPOINT_JOINT = 'link'
+#: The joints' names unless a node is told others (parameters joint, swing_joint).
+DEFAULT_JOINT = 'link'
+DEFAULT_SWING_JOINT = 'swing'
+
+
+@dataclass(frozen=True)
+class Joints:
+    """The names of the joints a node reads in ``joint_states`` (and writes).
+
+    ``link``: the position of the driven link (m), also the joint of ``setpoint`` and of
+    a goal; ``swing``: the swing angle (rad), '' for a rig without a swing sensor;
+    ``hoist``: the rope length (m, hook to the load's centre), '' for none.  A reading
+    must carry every joint that is named.
+    """
+
+    link: str = DEFAULT_JOINT
+    swing: str = DEFAULT_SWING_JOINT
+    hoist: str = ''
+
+    def __post_init__(self):
+        if not self.link:
+            raise ValueError('joint must name the link joint, got an empty name')
+        named = [name for name in (self.link, self.swing, self.hoist) if name]
+        if len(set(named)) != len(named):
+            raise ValueError(f'joint, swing_joint and hoist_joint must differ, got '
+                             f'{self.link!r}, {self.swing!r}, {self.hoist!r}')
+
+    @property
+    def named(self):
+        """The named joints in the order link, swing, hoist (what a reading must carry)."""
+        return [name for name in (self.link, self.swing, self.hoist) if name]
+
 
 #: The recorded topics: (name as a node declares it, the node whose private names it
 #: uses, message type).  What the recorder records by default and the bag reader reads.

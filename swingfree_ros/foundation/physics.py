@@ -14,9 +14,9 @@
 
 """The pendulum facts every layer shares (paper section 2, docs/design.md §1).
 
-One definition each: gravity, the compound pendulum's natural frequency (eq. 5) and
-its inverse, and the link between the swing angle and the analogous system's
-deflection, theta = (wn^2 / g)(xe - y).
+One definition each: gravity, the compound pendulum's natural frequency (eq. 5), the
+same for a load on a rope of a given length, its inverse, and the link between the
+swing angle and the analogous system's deflection, theta = (wn^2 / g)(xe - y).
 """
 import math
 
@@ -27,6 +27,15 @@ GRAVITY = 9.81
 def natural_frequency(m, r, ig, g=GRAVITY):
     """Small-swing natural frequency sqrt(m g r / I0), I0 = IG + m r^2 (paper eq. 5)."""
     return math.sqrt(m * g * r / (ig + m * r * r))
+
+
+def rope_frequency(length, mass=0.0, inertia_cg=0.0, g=GRAVITY):
+    """Small-swing natural frequency of a load ``length`` below the hook (to its centre of
+    gravity): eq. 5 with the load's ``mass`` and ``inertia_cg`` about its centre, a point
+    mass, sqrt(g / length), without an inertia (the mass then cancels)."""
+    if inertia_cg and not mass:
+        raise ValueError('an inertia about the centre of gravity needs the mass of the load')
+    return natural_frequency(mass if inertia_cg else 1.0, length, inertia_cg, g)
 
 
 def inertia_for_frequency(m, r, omega, g=GRAVITY):

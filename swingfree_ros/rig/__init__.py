@@ -12,11 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The simulated rig: parameters, hydraulic axis variants, potentiometers (no rclpy)."""
+"""The simulated rig: parameters, hydraulic axis variants, potentiometers; an axis's limits
+from either kind of rig file (no rclpy)."""
 from swingfree_ros.rig.hydraulics import AxisState, make_axis, MODELS
-from swingfree_ros.rig.limits import axis_limits, AxisLimits
-from swingfree_ros.rig.params import RigParameterError, RigParams
+from swingfree_ros.rig.limits import axis_limits, AxisLimits, hard_limits
+from swingfree_ros.rig.params import load_rig, RigLimits, RigParameterError, RigParams
 from swingfree_ros.rig.sensors import Potentiometers
 
-__all__ = ['axis_limits', 'AxisLimits', 'AxisState', 'make_axis', 'MODELS', 'Potentiometers',
-           'RigParameterError', 'RigParams']
+__all__ = ['axis_limits', 'AxisLimits', 'AxisState', 'hard_limits', 'load_rig', 'make_axis',
+           'MODELS', 'Potentiometers', 'RigLimits', 'RigParameterError', 'RigParams']

@@ -21,11 +21,22 @@ supply pressure can push).  :func:`hard_limits` are these bounds (the shaper nod
 refuses soft limits outside them); :func:`axis_limits` are the limits a planner on this
 rig should use, leaving the position loop a margin.  A planner never reads a rig
 itself: the user chooses the rig file (``--rig``), and these turn it into ``Limits``.
+A limits-only rig file (rig.params.RigLimits) states its hard limits: its speeds are
+those at full valve command, so it is planned within the same share of them.
 """
 from dataclasses import dataclass
 
 from swingfree_ros.rig.hydraulics import full_spool_speeds
+from swingfree_ros.rig.params import RigLimits
 from swingfree_ros.shaping import Limits
+
+
+def full_command_speeds(rig):
+    """(extending, retracting) link speed at full valve command (m/s) of either kind of
+    rig file."""
+    if isinstance(rig, RigLimits):
+        return rig.max_velocity_extend_m_s, rig.max_velocity_retract_m_s
+    return full_spool_speeds(rig)
 
 
 def stall_acceleration(rig):
@@ -37,7 +48,11 @@ def stall_acceleration(rig):
 
 
 def hard_limits(rig):
-    """shaping.Limits of the rig: stroke, slower full-spool speed, stall acceleration."""
+    """shaping.Limits of the rig: stroke, slower full-spool speed, stall acceleration (a
+    limits-only file: its stroke, slower speed and acceleration)."""
+    if isinstance(rig, RigLimits):
+        return Limits(rig.min_position_m, rig.max_position_m, min(full_command_speeds(rig)),
+                      rig.max_acceleration_m_s2)
     return Limits(0.0, rig.cylinder.stroke_m, min(full_spool_speeds(rig)),
                   stall_acceleration(rig))
 
@@ -67,11 +82,15 @@ def axis_limits(rig, velocity_fraction=0.5):
     time-optimal move grows from 0.25 % to 1.6 % on the default rig).  Acceleration: the
     stall acceleration times 1 − f²: by the orifice law the valve drop grows as the
     square of the speed, so at f of full speed only (1 − f²) of the pressure is left to
-    accelerate.  Position: the stroke.
+    accelerate.  Position: the stroke.  A limits-only file (no orifice law to go by): the
+    same share of its speeds, its acceleration and its stroke ends as they are.
     """
     if not 0.0 < velocity_fraction < 1.0:
         raise ValueError(f'velocity_fraction must be in (0, 1), got {velocity_fraction}')
-    extend, retract = full_spool_speeds(rig)
+    extend, retract = full_command_speeds(rig)
+    if isinstance(rig, RigLimits):
+        return AxisLimits(velocity_fraction * extend, velocity_fraction * retract,
+                          rig.max_acceleration_m_s2, rig.min_position_m, rig.max_position_m)
     return AxisLimits(velocity_fraction * extend, velocity_fraction * retract,
                       (1.0 - velocity_fraction ** 2) * stall_acceleration(rig), 0.0,
                       rig.cylinder.stroke_m)

@@ -12,11 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Parameters of the simulated rig (docs/design.md §4), loaded from YAML and validated.
+"""Rig files (docs/rig.md): the simulated rig (docs/design.md §4) or an axis's limits alone.
 
-Every field carries its unit in its name, exactly as in ``config/rig_default.yaml``.
-Validation happens at construction so a bad set is refused before any simulation
-runs, with the offending parameter named in the error.
+A full rig file (``config/rig_default.yaml``) is the hydraulic model the simulated axis
+runs, :class:`RigParams`; a limits-only file holds a ``limits`` section (stroke ends,
+speed at full valve command, acceleration, optionally the valve's lag) and optionally
+the ``pendulum``, :class:`RigLimits`: what the shaper and the controller need of a real
+axis without inventing a hydraulic model.  :func:`load_rig` reads either.  Every field
+carries its unit in its name.  Validation happens at construction, so a bad set is
+refused before anything runs, with the offending key named in the error.
 """
 from dataclasses import asdict, dataclass, field, fields, replace
 import math
@@ -28,6 +32,8 @@ from swingfree_ros.foundation.params import (
 from swingfree_ros.foundation.paths import config_path, load_yaml
 
 DEFAULT_FILE = 'rig_default.yaml'
+#: the sections of a full rig file without which the simulated axis cannot run.
+MODEL_SECTIONS = ('supply', 'cylinder', 'valve', 'link', 'potentiometers')
 # Upper ends of the pendulum's parameters: beyond any suspended load, and small enough
 # that eq. 5 (m r^2, m g r) stays far from overflow.
 MAX_PENDULUM_MASS_KG = 1.0e6
@@ -252,6 +258,12 @@ class RigParams:
     @classmethod
     def from_dict(cls, data, source='rig'):
         data = dict(data)
+        if 'limits' in data:
+            missing = [name for name in MODEL_SECTIONS if name not in data]
+            raise RigParameterError(
+                f'{source}: a limits-only rig file, not a hydraulic model: the simulated '
+                f'axis needs the section(s) {", ".join(missing) or "of a full rig file"}'
+                + ('' if missing else ' and no limits section'))
         sections = {}
         for name, kind in (('supply', Supply), ('cylinder', Cylinder), ('valve', Valve),
                            ('link', Link), ('pendulum', Pendulum)):
@@ -310,6 +322,94 @@ class RigParams:
         if period_s is not None:
             pendulum = pendulum.with_period(period_s)
         return replace(self, pendulum=pendulum)
+
+
+def _speed(name, description):
+    return Float(name, 1.0, 'm/s', description, low=0.0, low_open=True, high=100.0)
+
+
+#: the ``limits`` section of a limits-only rig file.  The defaults only serve the table:
+#: the stroke ends and the acceleration must be given, a speed for each direction too.
+LIMITS = Table('limits', [
+    Float('min_position_m', 0.0, 'm', 'Lower stroke end.', low=-100.0, high=100.0),
+    Float('max_position_m', 1.0, 'm', 'Upper stroke end.', low='min_position_m',
+          low_open=True, high=100.0),
+    _speed('max_velocity_m_s', 'Link speed at full valve command, both directions.'),
+    _speed('max_velocity_extend_m_s', 'Link speed at full positive command (towards '
+           'max_position_m), if it differs.'),
+    _speed('max_velocity_retract_m_s', 'Link speed at full negative command (towards '
+           'min_position_m), if it differs.'),
+    Float('max_acceleration_m_s2', 1.0, 'm/s^2', 'Largest acceleration of the link.',
+          low=0.0, low_open=True, high=1e4),
+    Float('valve_lag_s', 0.02, 's', "Time constant of the valve's response (command to "
+          "speed, first order): the controller's default gains follow from it.", low=0.0,
+          low_open=True, high=1.0),
+])
+#: keys a limits section must give.
+REQUIRED_LIMITS = ('min_position_m', 'max_position_m', 'max_acceleration_m_s2')
+
+
+@dataclass(frozen=True)
+class RigLimits:
+    """A limits-only rig file: the axis's hard limits, the valve's lag (None: not given)
+    and the load's pendulum (None: not given); no hydraulic model."""
+
+    min_position_m: float
+    max_position_m: float
+    max_velocity_extend_m_s: float
+    max_velocity_retract_m_s: float
+    max_acceleration_m_s2: float
+    valve_lag_s: float = None
+    pendulum: Pendulum = None
+
+    @classmethod
+    def from_dict(cls, data, source='rig'):
+        """The limits (and pendulum) sections; any other section is refused."""
+        data = dict(data)
+        raw = data.pop('limits')
+        if not isinstance(raw, dict):
+            raise RigParameterError(f'{source}: the limits section must be a mapping')
+        pendulum = None
+        if 'pendulum' in data:
+            pendulum = Pendulum(**_section(data, 'pendulum', Pendulum, source))
+            pendulum.validate('pendulum')
+        if data:
+            raise RigParameterError(
+                f'{source}: unknown section(s) {", ".join(sorted(data))} beside limits (a '
+                'rig file holds either limits and the pendulum, or the whole hydraulic '
+                'model)')
+        missing = [key for key in REQUIRED_LIMITS if key not in raw]
+        if missing:
+            raise RigParameterError(f'{source}: missing key(s) in limits: '
+                                    f'{", ".join(missing)}')
+        LIMITS.validate(raw, 'limits.', error=RigParameterError)
+        common = raw.get('max_velocity_m_s')
+        speeds = [raw.get(f'max_velocity_{way}_m_s', common) for way in ('extend', 'retract')]
+        lacking = [way for way, speed in zip(('extending', 'retracting'), speeds)
+                   if speed is None]
+        if lacking:
+            raise RigParameterError(
+                f'{source}: limits give no speed for {" and ".join(lacking)}: give '
+                'max_velocity_m_s, or max_velocity_extend_m_s and max_velocity_retract_m_s')
+        return cls(raw['min_position_m'], raw['max_position_m'], *speeds,
+                   raw['max_acceleration_m_s2'], raw.get('valve_lag_s'), pendulum)
+
+
+def load_rig(path=None):
+    """The rig file at ``path`` (empty or None: the package's default rig): a
+    :class:`RigParams` for a full file, a :class:`RigLimits` for a limits-only one."""
+    if not path:
+        return RigParams.default()
+    path = Path(path)
+    try:
+        data = load_yaml(path)
+    except ValueError as error:
+        raise RigParameterError(str(error)) from None
+    if not isinstance(data, dict):
+        raise RigParameterError(f'{path}: expected a mapping of rig sections')
+    if 'limits' in data:
+        return RigLimits.from_dict(data, source=str(path))
+    return RigParams.from_dict(data, source=str(path))
 
 
 def _section(data, name, kind, source):

@@ -20,6 +20,8 @@
 * Feed-forward is direction dependent because the asymmetric cylinder runs faster
   extending than retracting at the same spool opening; :meth:`ControllerGains.for_rig`
   sets it to the inverse full-spool speeds of a rig.
+* :func:`gains_for_rig` gives the default gains of either kind of rig file; for a
+  limits-only file (:meth:`ControllerGains.for_limits`) Kp follows from the valve's lag.
 * The integral uses conditional integration (anti-windup): it stops integrating
   while the output is saturated in the direction of the error, and is clamped.
 * Overlap compensation ``dz`` adds the valve's dead zone to every command outside a
@@ -36,6 +38,11 @@ import numpy as np
 
 from swingfree_ros.foundation.params import setting, table_of, validate_fields
 from swingfree_ros.rig.hydraulics import CompressibleAxis, full_spool_speeds
+from swingfree_ros.rig.params import RigLimits
+
+#: the limits-only rule: the loop crosses over at this many times 1 / valve lag, which
+#: leaves a phase margin of 90 deg - atan(0.5) = 63 deg on the slower direction.
+LAG_CROSSOVER = 0.5
 
 
 @dataclass(frozen=True)
@@ -74,6 +81,32 @@ class ControllerGains:
             values['overlap_compensation'] = params.valve.overlap
         values.update(overrides)
         return cls(**values)
+
+    @classmethod
+    def for_limits(cls, limits, **overrides):
+        """Gains for a limits-only rig file (rig.params.RigLimits), the rule of docs/rig.md.
+
+        Feed-forward: the inverse speeds at full command.  Kp: the link as an integrator
+        behind a first-order valve lag tau, x/u = v / (s (tau s + 1)), crossing over at
+        LAG_CROSSOVER / tau with the slower direction's speed v.  No overlap compensation
+        (the file gives none).  ValueError without ``valve_lag_s``.
+        """
+        if limits.valve_lag_s is None:
+            raise ValueError("the rig file gives no limits.valve_lag_s: the controller's "
+                             'default gains follow from the valve lag (docs/rig.md)')
+        extend, retract = limits.max_velocity_extend_m_s, limits.max_velocity_retract_m_s
+        crossover = LAG_CROSSOVER / limits.valve_lag_s
+        values = {'kp_per_m': crossover * math.hypot(1.0, LAG_CROSSOVER) / min(extend, retract),
+                  'kff_extend_s_per_m': 1.0 / extend, 'kff_retract_s_per_m': 1.0 / retract}
+        values.update(overrides)
+        return cls(**values)
+
+
+def gains_for_rig(rig, **overrides):
+    """The controller's default gains on a rig file of either kind (rig.load_rig)."""
+    if isinstance(rig, RigLimits):
+        return ControllerGains.for_limits(rig, **overrides)
+    return ControllerGains.for_rig(rig, **overrides)
 
 
 #: the gains as parameters (the controller node declares them from this table).

@@ -41,7 +41,7 @@ Safety behaviour:
 import dataclasses
 import math
 
-from swingfree_ros.foundation.graph import SETPOINT_JOINT
+from swingfree_ros.foundation.graph import DEFAULT_JOINT, Joints
 from swingfree_ros.servo.control import JUMP_SLACK_M, JUMP_SPEED_FACTOR, JumpFilter, \
     motion_time, PositionController
 from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
@@ -67,13 +67,16 @@ class ControllerCore:
 
     ``hard``: the axis's hard limits (rig.limits.hard_limits), which bound a plausible
     setpoint and measurement; ``enabled``: the output starts enabled (ramped in once
-    measurements arrive).  A setpoint is ``(joints, positions, velocities, stamp)``:
-    the joint names and the first point's values (``positions`` None: the message
-    carried no point; ``velocities`` may be empty).
+    measurements arrive); ``joint``: the link's joint name in measurements and setpoints.
+    A setpoint is ``(joints, positions, velocities, stamp)``: the joint names and the
+    first point's values (``positions`` None: the message carried no point;
+    ``velocities`` may be empty).
     """
 
     def __init__(self, gains, hard, rate_hz, watchdog_timeout_s, capture_band_m,
-                 enabled=True, events=None):
+                 enabled=True, events=None, joint=DEFAULT_JOINT):
+        self.joint = joint
+        self._reads = Joints(joint, swing='')
         self.period = 1.0 / float(rate_hz)
         self.watchdog_timeout = float(watchdog_timeout_s)
         self.capture_band = float(capture_band_m)
@@ -100,8 +103,8 @@ class ControllerCore:
         """Take a ``joint_states`` reading; the dt (s) of the step it calls for, or None
         when it was rejected."""
         try:
-            position, _, jumped = read_joint_states(names, positions, self.hard, self.jumps,
-                                                    now, stamp)
+            position, _, _, jumped = read_joint_states(names, positions, self.hard,
+                                                       self.jumps, now, stamp, self._reads)
         except BadMeasurement as bad:
             self.events.reject('joint_states', str(bad))
             return None
@@ -181,13 +184,13 @@ class ControllerCore:
 
     def _setpoint(self, joints, positions, velocities, stamp, now):
         """Take one setpoint; the reason it was rejected, or None."""
-        if SETPOINT_JOINT not in joints:
-            return f'no joint {SETPOINT_JOINT!r} in {list(joints)}'
+        if self.joint not in joints:
+            return f'no joint {self.joint!r} in {list(joints)}'
         if positions is None:
             return 'no point'
         if len(positions) != len(joints) or len(velocities) not in (0, len(joints)):
             return 'values do not match the joints'
-        index = joints.index(SETPOINT_JOINT)
+        index = joints.index(self.joint)
         position = positions[index]
         velocity = velocities[index] if len(velocities) else 0.0
         if not (math.isfinite(position) and math.isfinite(velocity)):

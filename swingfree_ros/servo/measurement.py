@@ -14,51 +14,72 @@
 
 """The one check of a ``joint_states`` reading (the potentiometers) before a loop uses it.
 
-The controller needs the link alone (a rig without a swing sensor still closes its
-position loop); the shaper needs the swing too.  A reading is refused when a joint is
-missing, the positions do not match the joints, a position is not finite or outside
-what the sensor can report, or the link jumped farther than the rig moves (a glitch:
-control.JumpFilter).  The reasons are the words the nodes count in their diagnostics.
+Each loop names the joints it needs (foundation.graph.Joints): the controller the link
+alone (a rig without a swing sensor still closes its position loop), the shaper the
+link and the swing and hoist joints it is configured with.  A reading is refused when a
+named joint is missing, the positions do not match the joints, a position is not finite
+or outside what the sensor can report, or the link jumped farther than the rig moves (a
+glitch: control.JumpFilter).  The reasons carry no figures: they are the words the nodes
+count in their diagnostics.
 """
 import math
+from typing import NamedTuple, Optional
+
+from swingfree_ros.foundation.graph import Joints
 
 #: the link potentiometer reads up to this share of the stroke past either end stop (its
 #: travel is longer than the cylinder's); farther is a broken wire or a wrong scale.
 SENSOR_MARGIN = 0.1
 #: the swing potentiometer's range (rad either side of hanging straight down).
 SWING_RANGE_RAD = math.pi
+#: the longest rope a hoist joint may report (m); the same bound as a rig file's pendulum.
+MAX_ROPE_LENGTH_M = 1.0e3
+#: what the controller reads: the link alone.
+LINK_ONLY = Joints(swing='')
 
 
 class BadMeasurement(ValueError):
     """A reading refused; the message is the reason."""
 
 
-def read_joint_states(names, positions, hard, jumps, now, stamp, with_swing=False):
-    """(link m, swing rad or None, jumped) of a reading received at ``now``, stamped ``stamp``.
+class Reading(NamedTuple):
+    """A reading taken: the link (m), the swing (rad) and the rope length (m), each None
+    when the loop does not read that joint; ``jumped``: the link was accepted at a new
+    place (confirmed by several readings), so a loop holds it instead of chasing anything."""
+
+    link: float
+    swing: Optional[float]
+    hoist: Optional[float]
+    jumped: bool
+
+
+def read_joint_states(names, positions, hard, jumps, now, stamp, joints=LINK_ONLY):
+    """The :class:`Reading` of a message received at ``now``, stamped ``stamp``.
 
     ``hard``: the axis's hard limits (rig.limits.hard_limits); ``jumps``: the loop's
-    control.JumpFilter, which takes the link reading.  ``jumped``: the link was accepted
-    at a new place (confirmed by several readings), so a loop holds it instead of
-    chasing anything.  Raises BadMeasurement.
+    control.JumpFilter, which takes the link reading; ``joints``: the names the loop
+    reads (every one named must be in the message).  Raises BadMeasurement.
     """
-    if 'link' not in names or (with_swing and 'swing' not in names):
-        raise BadMeasurement(f'joints {list(names)} lack link and swing' if with_swing
-                             else f'no joint link in {list(names)}')
+    names = list(names)
+    missing = [name for name in joints.named if name not in names]
+    if missing:
+        raise BadMeasurement(f'joints {names} lack {", ".join(map(repr, missing))}')
     if len(positions) != len(names):
         raise BadMeasurement('positions do not match the joints')
-    link = positions[names.index('link')]
+    values = {name: positions[names.index(name)] for name in joints.named}
+    if not all(math.isfinite(value) for value in values.values()):
+        raise BadMeasurement('a position is not finite')
+    link = values[joints.link]
     margin = SENSOR_MARGIN * (hard.max_position - hard.min_position)
-    link_in_range = hard.min_position - margin <= link <= hard.max_position + margin
-    swing = None
-    if with_swing:
-        swing = positions[names.index('swing')]
-        if not (math.isfinite(link) and math.isfinite(swing)):
-            raise BadMeasurement('a position is not finite')
-        if not link_in_range or abs(swing) > SWING_RANGE_RAD:
-            raise BadMeasurement('a position is outside the sensor range')
-    elif not (math.isfinite(link) and link_in_range):
-        raise BadMeasurement('link position not finite or outside the sensor range')
+    if not hard.min_position - margin <= link <= hard.max_position + margin:
+        raise BadMeasurement('the link position is outside the sensor range')
+    swing = values.get(joints.swing) if joints.swing else None
+    if swing is not None and abs(swing) > SWING_RANGE_RAD:
+        raise BadMeasurement('the swing angle is outside the sensor range')
+    hoist = values.get(joints.hoist) if joints.hoist else None
+    if hoist is not None and not 0.0 < hoist <= MAX_ROPE_LENGTH_M:
+        raise BadMeasurement('the rope length is not a length a rope can have')
     taken, jumped = jumps.accept(link, now, stamp)
     if not taken:
         raise BadMeasurement('link jumped farther than the rig moves')
-    return link, swing, jumped
+    return Reading(link, swing, hoist, jumped)

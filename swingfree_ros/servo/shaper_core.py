@@ -35,7 +35,9 @@ Safety rules kept here, so every front-end gets them:
   trajectory's own state at a chosen time ``PLAN_LEAD_S`` ahead, so the switch is
   continuous in position and velocity, and swing-free (shaping.stop);
 - operator velocity commands drive an online shaper (shaping.online) only from rest;
-  when they stop (deadman) or a stop is asked for, it comes to a swing-free stop.
+  when they stop (deadman) or a stop is asked for, it comes to a swing-free stop;
+- without a swing sensor (``swing_sensor`` false) the swing a move leaves is not
+  measured: nothing waits for a swing reading that never comes.
 """
 from array import array
 from dataclasses import dataclass, field
@@ -237,12 +239,15 @@ class ShaperCore:
     ``message_builder``: a picklable function Prepared -> bytes run in the worker
     (the node's whole-plan message), or None.  Times are node-clock seconds; every
     request takes ``now`` and answers through ``reply(success, message)``, at once
-    for a refusal, else when its plan has been handed to the stream.
+    for a refusal, else when its plan has been handed to the stream.  ``swing_sensor``:
+    the measurements carry the swing (else the swing a move leaves is not measured).
     """
 
     def __init__(self, rate_hz, runner, events=None, message_builder=None,
-                 measurement_timeout_s=0.5, tracking_fault_m=0.03, tracking_fault_s=0.1):
+                 measurement_timeout_s=0.5, tracking_fault_m=0.03, tracking_fault_s=0.1,
+                 swing_sensor=True):
         self.rate_hz = float(rate_hz)
+        self.swing_sensor = bool(swing_sensor)
         self.runner = runner
         self.events = events or Events()
         self.message_builder = message_builder
@@ -301,7 +306,8 @@ class ShaperCore:
 
     # -- inputs -----------------------------------------------------------------------------
     def on_measurement(self, stamp, link, swing, now):
-        """A validated potentiometer reading (link m, swing rad) stamped ``stamp``."""
+        """A validated potentiometer reading (link m, swing rad or None without a swing
+        sensor) stamped ``stamp``."""
         self.measured = (stamp, link, swing)
         self._measured_at = now
         if self.hold is None and self.active is None:
@@ -644,7 +650,7 @@ class ShaperCore:
             self.background = None
 
     def _measure_residual(self, active, end):
-        if not active.plan.duration:
+        if not active.plan.duration or not self.swing_sensor:
             return
         self.background = _Running(_residual_procedure(active, end), self._residual_done,
                                    'residual measurement')

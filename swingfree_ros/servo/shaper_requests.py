@@ -19,12 +19,17 @@ declared) and hands over what arrived: a goal's points, an operator's velocity, 
 call with its ``reply(success, message)``.  Here they become a :class:`Goal`, soft limits
 inside the rig's hard ones and a swing frequency; a request that cannot be planned is
 refused through the core (one count, one log line), and the identified swing is kept for
-later moves while ``use_identified`` holds.
+later moves while ``use_identified`` holds (and, with a hoist joint, while the rope keeps
+the length it was identified at).  The swing model is one of a frequency, a period, a
+rope length (the hoist joint's reading when one is named) and the pendulum of eq. 5;
+without a swing sensor (``swing_joint`` empty) moves are shaped as before, but nothing
+that measures the swing is done.
 """
 import math
 
 from swingfree_ros.estimation.identification import CancelPolicy, identification_procedure, \
     IdentifySettings
+from swingfree_ros.foundation.graph import Joints
 from swingfree_ros.servo.shaper_core import Goal
 from swingfree_ros.shaping import Limits
 from swingfree_ros.shaping.moves import swing_frequency
@@ -34,10 +39,15 @@ from swingfree_ros.shaping.trajectory import Waypoint
 MAX_GOAL_POINTS = 1000
 #: parameters that describe a move (published with it on ~/move).
 MOVE_PARAMETERS = (
-    'method', 'target_m', 'duration_s', 'omega_n_rad_s', 'period_s', 'pendulum_mass_kg',
-    'pendulum_cg_distance_m', 'pendulum_inertia_cg_kg_m2', 'damping', 'ei_tolerance',
-    'y1_m', 'base_profile', 'smoothing_s', 'min_position_m', 'max_position_m',
-    'max_velocity_m_s', 'max_acceleration_m_s2')
+    'method', 'target_m', 'duration_s', 'omega_n_rad_s', 'period_s', 'rope_length_m',
+    'pendulum_mass_kg', 'pendulum_cg_distance_m', 'pendulum_inertia_cg_kg_m2', 'damping',
+    'ei_tolerance', 'y1_m', 'base_profile', 'smoothing_s', 'min_position_m',
+    'max_position_m', 'max_velocity_m_s', 'max_acceleration_m_s2', 'joint', 'swing_joint')
+#: why nothing that measures the swing is done on a rig without a swing sensor.
+NO_SWING_SENSOR = 'no swing sensor (swing_joint is empty)'
+#: an identified swing holds while the hoisted rope is within this share of the length it
+#: was identified at (the frequency goes as its square root: 1 % of length, 0.5 %).
+ROPE_CHANGE_TOLERANCE = 0.01
 LIMIT_PARAMETERS = ('min_position_m', 'max_position_m', 'max_velocity_m_s',
                     'max_acceleration_m_s2')
 
@@ -104,31 +114,47 @@ def goal_waypoints(joint, joint_names, points):
 class ShaperRequests:
     """What the shaper node is asked, as calls of its ShaperCore ``core``.
 
-    ``hard``: the rig's hard limits; ``parameter(name)``: the node's current value.
-    Every request takes ``now`` (node-clock s); a rejected message returns its reason
-    (the node counts it), a refused request is answered through the core.
+    ``hard``: the rig's hard limits; ``parameter(name)``: the node's current value;
+    ``joints``: the joint names the node reads (a swing sensor, a hoist).  Every request
+    takes ``now`` (node-clock s); a rejected message returns its reason (the node counts
+    it), a refused request is answered through the core.
     """
 
-    def __init__(self, core, hard, parameter):
+    def __init__(self, core, hard, parameter, joints=Joints()):
         self.core = core
         self.hard = hard
         self._parameter = parameter
+        self.joints = joints
+        self.rope_length = None         # the hoist joint's latest reading (m)
         self.identified = None          # the last trusted SwingEstimate
+        self.identified_rope_length = None  # the hoisted rope length it was made at
         self.last_identification = None
         self.last_cancel = None         # SwingCanceller of the last identification
         self.last_goal = ''             # the outcome of the last goal, for ~/state
 
     # -- parameters -----------------------------------------------------------------------
+    def hoisted(self, length):
+        """The hoist joint's reading (m): the rope length the next move plans with."""
+        self.rope_length = length
+
     def using_identified(self):
-        return self.identified is not None and bool(self._parameter('use_identified'))
+        """Whether later moves use the identified swing: a trusted one, ``use_identified``,
+        and a hoisted rope still of the length it was identified at."""
+        if self.identified is None or not self._parameter('use_identified'):
+            return False
+        then, now = self.identified_rope_length, self.rope_length
+        return then is None or abs(now - then) <= ROPE_CHANGE_TOLERANCE * then
 
     def values(self):
-        """The move parameters, the identified swing in place of the configured one."""
+        """The move parameters: the hoisted rope length in place of ``rope_length_m``, the
+        identified swing in place of the configured model."""
         values = {name: self._parameter(name) for name in MOVE_PARAMETERS}
+        if self.rope_length is not None:
+            values['rope_length_m'] = self.rope_length
         if self.using_identified():
             values.update(omega_n_rad_s=self.identified.omega_n, period_s=0.0,
-                          pendulum_mass_kg=0.0, pendulum_cg_distance_m=0.0,
-                          pendulum_inertia_cg_kg_m2=0.0,
+                          rope_length_m=0.0, pendulum_mass_kg=0.0,
+                          pendulum_cg_distance_m=0.0, pendulum_inertia_cg_kg_m2=0.0,
                           damping=self.identified.zeta_for_shaping)
         return values
 
@@ -140,13 +166,36 @@ class ShaperRequests:
                       max_velocity=values['max_velocity_m_s'] or self.hard.max_velocity,
                       max_acceleration=values['max_acceleration_m_s2'] or None)
 
-    @staticmethod
-    def omega(values):
-        """The swing frequency (rad/s) of the one given of omega_n, period and pendulum."""
-        pendulum = (values['pendulum_mass_kg'], values['pendulum_cg_distance_m'],
-                    values['pendulum_inertia_cg_kg_m2'])
+    def omega(self, values):
+        """The swing frequency (rad/s) of the one swing model given (0 = not given): the
+        frequency, the period, the rope length (with the load's mass and inertia about its
+        centre if given, else a point mass) or the pendulum (m, r, IG) of eq. 5."""
+        mass, distance, inertia = (values['pendulum_mass_kg'], values['pendulum_cg_distance_m'],
+                                   values['pendulum_inertia_cg_kg_m2'])
+        rope = values['rope_length_m']
+        given = [name for name in ('omega_n_rad_s', 'period_s', 'rope_length_m') if values[name]]
+        pendulum = bool(distance or (not rope and (mass or inertia)))
+        if pendulum:
+            given.append('pendulum_mass_kg + pendulum_cg_distance_m + '
+                         'pendulum_inertia_cg_kg_m2')
+        if not given:
+            raise ValueError('no swing model: give omega_n_rad_s, period_s, rope_length_m, or '
+                             'pendulum_mass_kg + pendulum_cg_distance_m + '
+                             'pendulum_inertia_cg_kg_m2 (0 = not given)')
+        if len(given) > 1:
+            hoist = f' (from the hoist joint {self.joints.hoist!r})' \
+                if self.rope_length is not None and 'rope_length_m' in given else ''
+            raise ValueError(f'give one swing model, not {" and ".join(given)}{hoist} '
+                             '(0 = not given)')
+        if rope and inertia and not mass:
+            raise ValueError('rope_length_m with pendulum_inertia_cg_kg_m2 needs '
+                             "pendulum_mass_kg too (the load's inertia about its centre, and "
+                             'its mass)')
+        if rope and inertia:
+            return swing_frequency(pendulum=(mass, rope, inertia))
         return swing_frequency(values['omega_n_rad_s'] or None, values['period_s'] or None,
-                               pendulum if any(pendulum) else None)
+                               (mass, distance, inertia) if pendulum else None,
+                               rope or None)
 
     def goal(self, values, target=None, duration=None, points=()):
         """A Goal with the current method, frequency and shaping parameters."""
@@ -178,7 +227,19 @@ class ShaperRequests:
             return self.core.refuse(self._goal_outcome, str(error))
         shaping = {k: v for k, v in values.items() if k not in ('target_m', 'duration_s')}
         description = {'parameters': shaping, 'source': 'goal', 'goal_points': len(waypoints)}
-        return self.core.request_goal(goal, limits, self._goal_outcome, now, description)
+        return self.core.request_goal(goal, limits, self._unmeasured(self._goal_outcome), now,
+                                      description)
+
+    def _unmeasured(self, reply):
+        """``reply`` with a note, on success, that the swing the move leaves is not measured
+        (no swing sensor)."""
+        if self.joints.swing:
+            return reply
+
+        def noted(success, message):
+            reply(success, f'{message}; the swing it leaves is not measured: '
+                           f'{NO_SWING_SENSOR}' if success else message)
+        return noted
 
     def _goal_outcome(self, success, message):
         self.last_goal = message if success else f'refused: {message}'
@@ -209,7 +270,8 @@ class ShaperRequests:
             goal, limits = self.goal(values), self.limits(values)
         except ValueError as error:
             return self.core.refuse(reply, str(error))
-        self.core.request_move(goal, limits, reply, now, {'parameters': values})
+        self.core.request_move(goal, limits, self._unmeasured(reply), now,
+                               {'parameters': values})
 
     def stop(self, reply, now):
         """A swing-free stop of whatever moves."""
@@ -221,6 +283,9 @@ class ShaperRequests:
 
     def identify(self, reply, now):
         """An identification of the swing from the held position (identification_*)."""
+        if not self.joints.swing:
+            return self.core.refuse(reply, f'identification refused: {NO_SWING_SENSOR}; it '
+                                           'fits, and then cancels, the swing it measures')
         values = self.values()
         try:
             omega, limits = self.omega(values), self.limits(values)
@@ -247,6 +312,7 @@ class ShaperRequests:
         self.last_cancel = canceller
         if estimate.trusted and canceller is not None:
             self.identified = estimate
+            self.identified_rope_length = self.rope_length
 
     def _identified(self, reply):
         def outcome(success, message):

@@ -18,6 +18,8 @@ DiagnosticStatus (WARN if ``warning``, else OK).
 """
 import math
 
+from swingfree_ros.servo.shaper_requests import NO_SWING_SENSOR
+
 
 def state_values(requests, now):
     """The move state: counts, the held position, the running move's progress, the
@@ -27,7 +29,13 @@ def state_values(requests, now):
               'held_position_m': math.nan if core.hold is None else core.hold,
               'refusals': core.refusals, 'last_refusal': core.last_refusal,
               'faults': core.faults, 'last_fault': core.last_fault,
-              'last_goal': requests.last_goal}
+              'last_goal': requests.last_goal,
+              'swing_joint': requests.joints.swing}
+    if not requests.joints.swing:
+        values['swing_measurement'] = (f'off: {NO_SWING_SENSOR}; moves are shaped, but no '
+                                       'residual is measured and ~/identify is refused')
+    if requests.rope_length is not None:
+        values['rope_length_m'] = requests.rope_length
     progress = core.progress(now)
     if progress is not None:
         move = core.active.move
@@ -78,6 +86,8 @@ def diagnostics_report(requests, now):
                       identification_trusted=estimate.trusted,
                       identification_reasons='; '.join(estimate.reasons) or 'none',
                       using_identified=requests.using_identified())
+        if requests.identified_rope_length is not None:
+            values['identified_rope_length_m'] = requests.identified_rope_length
         if not estimate.trusted:
             warning = True
     canceller = requests.last_cancel

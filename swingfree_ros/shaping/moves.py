@@ -52,12 +52,13 @@ def natural_frequency(m, r, ig, g=GRAVITY):
     return omega
 
 
-def swing_frequency(omega_n=None, period=None, pendulum=None):
-    """The model's swing frequency (rad/s) from exactly one of omega_n, period, pendulum,
-    within OMEGA_RANGE_RAD_S."""
-    given = [v for v in (omega_n, period, pendulum) if v is not None]
+def swing_frequency(omega_n=None, period=None, pendulum=None, rope_length=None):
+    """The model's swing frequency (rad/s) from exactly one of omega_n, period, pendulum
+    and rope_length (a point mass that far below the hook), within OMEGA_RANGE_RAD_S."""
+    given = [v for v in (omega_n, period, pendulum, rope_length) if v is not None]
     if len(given) != 1:
-        raise ValueError('give exactly one of omega_n, period and pendulum (m, r, IG)')
+        raise ValueError('give exactly one of omega_n, period, pendulum (m, r, IG) and '
+                         'rope length')
     low, high = OMEGA_RANGE_RAD_S
     if omega_n is not None:
         name = 'natural frequency omega_n'
@@ -66,6 +67,12 @@ def swing_frequency(omega_n=None, period=None, pendulum=None):
         period = within('period', positive('period', period), 2 * math.pi / high,
                         2 * math.pi / low, 's')
         return 2 * math.pi / period
+    if rope_length is not None:
+        omega = physics.rope_frequency(positive('rope length', rope_length))
+        if not low <= omega <= high:
+            raise ValueError(f'rope length {rope_length:g} m gives omega_n {omega:g} rad/s, '
+                             f'outside [{low:g}, {high:g}] rad/s')
+        return omega
     if len(pendulum) != 3:
         raise ValueError('pendulum must be (m, r, IG)')
     return natural_frequency(*pendulum)
@@ -76,7 +83,8 @@ class MoveSpec:
     """A requested move; validated on construction (ValueError names the parameter).
 
     Give ``distance`` or ``target`` (absolute, with ``start``); the swing frequency as
-    ``omega_n`` (rad/s), ``period`` (s) or ``pendulum`` = (m, r, IG) for eq. 5.
+    ``omega_n`` (rad/s), ``period`` (s), ``pendulum`` = (m, r, IG) for eq. 5 or
+    ``rope_length`` (m, a point mass that far below the hook).
     ``duration`` is the total move time (s), shaper and smoothing included (ignored, and
     may be 0, for a limits-aware method such as ``fastest``).
     """
@@ -89,6 +97,7 @@ class MoveSpec:
     omega_n: Optional[float] = None
     period: Optional[float] = None
     pendulum: Optional[Tuple[float, float, float]] = None
+    rope_length: Optional[float] = None
     damping: float = 0.0
     smoothing: float = 0.0
     base: str = 'cycloid'
@@ -118,7 +127,8 @@ class MoveSpec:
         if abs(self.distance) < MIN_DISTANCE_M:
             raise ValueError(f'distance {self.distance:g} m is shorter than the shortest move, '
                              f'{MIN_DISTANCE_M:g} m')
-        set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum))
+        set_(self, 'omega_n', swing_frequency(self.omega_n, self.period, self.pendulum,
+                                              self.rope_length))
         set_(self, 'damping', move_damping(self.damping))
         check_evaluable(self.omega_n, self.damping, duration)   # plan_move checks a chosen one
         set_(self, 'smoothing', nonnegative('smoothing', self.smoothing))
@@ -142,10 +152,11 @@ class MoveSpec:
             values['distance'] = None
         else:
             values['target'] = None
-        values['period'] = values['pendulum'] = None
-        if 'period' in changes or 'pendulum' in changes:
+        models = ('period', 'pendulum', 'rope_length')
+        values.update(dict.fromkeys(models))
+        if any(k in changes for k in models):
             values['omega_n'] = None
-            values.update({k: changes[k] for k in ('period', 'pendulum') if k in changes})
+            values.update({k: changes[k] for k in models if k in changes})
         return MoveSpec(**values)
 
 

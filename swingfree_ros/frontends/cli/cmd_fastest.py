@@ -20,6 +20,7 @@ import math
 from swingfree_ros.frontends.cli.cmd_plan import add_rig_limits_argument, rig_limits
 from swingfree_ros.estimation.method_comparison import candidates, RATIOS
 from swingfree_ros.shaping import Limits
+from swingfree_ros.shaping.moves import swing_frequency
 from swingfree_ros.shaping.time_optimal import GRID, parse_fraction, Robustness
 
 #: the paper's move (docs/design.md §1) and the sweep of the tables in docs/beyond.md.
@@ -41,6 +42,8 @@ def register(subparsers):
     freq = parser.add_mutually_exclusive_group()
     freq.add_argument('--period', type=float, metavar='S', help='swing period (s), default 1.4')
     freq.add_argument('--omega', type=float, metavar='RAD_S', help='swing frequency (rad/s)')
+    freq.add_argument('--rope-length', type=float, metavar='M',
+                      help="rope length (m, hook to the load's centre) of a point mass")
     parser.add_argument('--damping', type=float, default=0.0, metavar='Z',
                         help='swing damping ratio, default 0')
     parser.add_argument('--max-velocity', '--vmax', type=float, metavar='M_S',
@@ -86,6 +89,8 @@ def comparison(distance, omega, zeta, limits, robustness, grid=GRID):
 def _run(args):
     if args.omega is not None:
         omega = args.omega
+    elif args.rope_length is not None:
+        omega = swing_frequency(rope_length=args.rope_length)
     else:
         period = 1.4 if args.period is None else args.period
         if not period > 0:

@@ -27,7 +27,7 @@ import numpy as np
 
 from swingfree_ros.estimation import analysis
 from swingfree_ros.foundation.plots import plot_robustness
-from swingfree_ros.rig import axis_limits, RigParams
+from swingfree_ros.rig import axis_limits, load_rig, RigParams
 from swingfree_ros.shaping import METHODS, Limits, MoveSpec, plan_move, select_methods
 
 #: ``--rig`` without a file: the package's default rig file, chosen explicitly.
@@ -53,6 +53,9 @@ def add_move_arguments(parser, method=True):
     freq.add_argument('--omega', type=float, metavar='RAD_S', help='swing frequency (rad/s)')
     freq.add_argument('--pendulum', type=float, nargs=3, metavar=('M', 'R', 'IG'),
                       help='pendulum mass (kg), hook-CG distance (m), inertia (kg m^2), eq. 5')
+    freq.add_argument('--rope-length', type=float, metavar='M',
+                      help="rope length (m, hook to the load's centre) of a point mass; with "
+                           'the load\'s inertia, give --pendulum M R IG instead')
     parser.add_argument('--damping', type=float, default=0.0, metavar='Z',
                         help='swing damping ratio in [0, 1), default 0')
     parser.add_argument('--smoothing', type=float, default=0.0, metavar='S',
@@ -79,6 +82,8 @@ def spec_from_args(args, method=None):
         freq = {'omega_n': args.omega}
     elif args.pendulum is not None:
         freq = {'pendulum': tuple(args.pendulum)}
+    elif args.rope_length is not None:
+        freq = {'rope_length': args.rope_length}
     else:
         freq = {'period': 1.4 if args.period is None else args.period}
     return MoveSpec(method=method, duration=args.duration, start=args.start,
@@ -106,8 +111,9 @@ def limits_from_args(args):
 def add_rig_limits_argument(parser):
     parser.add_argument('--rig', metavar='YAML', nargs='?', const=DEFAULT_RIG,
                         help='take the limits from a rig file (valve flow -> speed, force -> '
-                             'acceleration, stroke); --rig alone: the package\'s default rig '
-                             '(config/rig_default.yaml); explicit --max-*/--min-* win')
+                             'acceleration, stroke; or a limits-only file\'s limits); --rig '
+                             'alone: the package\'s default rig (config/rig_default.yaml); '
+                             'explicit --max-*/--min-* win')
 
 
 def rig_limits(args, distance):
@@ -115,7 +121,7 @@ def rig_limits(args, distance):
     explicit = limits_from_args(args)
     if args.rig is None:
         return explicit
-    rig = RigParams.default() if args.rig == DEFAULT_RIG else RigParams.from_yaml(args.rig)
+    rig = RigParams.default() if args.rig == DEFAULT_RIG else load_rig(args.rig)
     limits = axis_limits(rig).for_move(distance)
     if explicit is None:
         return limits

@@ -53,11 +53,14 @@ class ShaperClient:
     ``record``: the streams (keys of recording.FIELDS) ``recorder`` subscribes to and
     records.  It is made with the client, before the node spins, so every entity of the
     node is in place when its executor starts and none is added from another thread
-    while the executor runs.
+    while the executor runs.  ``joints``: the rig's joint names (graph.Joints), for the
+    setpoint, goals and recorded joint_states.
     """
 
-    def __init__(self, name: str = 'swingfree_client', namespace='/', record=()):
+    def __init__(self, name: str = 'swingfree_client', namespace='/', record=(),
+                 joints=graph.Joints()):
         self.namespace = graph.normalize_namespace(namespace)
+        self.joints = joints
         self.shaper = graph.resolve(graph.SHAPER_NODE, self.namespace)
         self.controller = graph.resolve(graph.CONTROLLER_NODE, self.namespace)
         self.axis = graph.resolve(graph.AXIS_SIM_NODE, self.namespace)
@@ -102,7 +105,7 @@ class ShaperClient:
         self._setpoint_listeners = (*self._setpoint_listeners, callback)
 
     def _on_setpoint(self, msg):
-        if not msg.points or list(msg.joint_names) != [graph.SETPOINT_JOINT]:
+        if not msg.points or list(msg.joint_names) != [self.joints.link]:
             self.rejected['setpoint'] += 1
             return
         point = msg.points[0]
@@ -254,7 +257,7 @@ class ShaperClient:
     def send_goal(self, points):
         """Publish a goal on the shaper's ~/joint_trajectory: ``points`` are (time s,
         position m[, velocity m/s]) from now; the last point is the target."""
-        message = JointTrajectory(joint_names=[graph.SETPOINT_JOINT])
+        message = JointTrajectory(joint_names=[self.joints.link])
         for point in points:
             time_s, position, *velocity = point
             message.points.append(JointTrajectoryPoint(

@@ -51,13 +51,14 @@ def header_stamp(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def joint_values(msg, with_velocity, extra=()):
-    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState,
-    or None if it lacks them."""
+def joint_values(msg, with_velocity, extra=(), joints=graph.Joints()):
+    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState
+    whose link and swing are called as ``joints`` says, or None if it lacks them."""
     names = list(msg.name)
-    if not {'link', 'swing', *extra} <= set(names) or len(msg.position) != len(names):
+    wanted = (joints.link, joints.swing)
+    if not {*wanted, *extra} <= set(names) or len(msg.position) != len(names):
         return None
-    link, swing = names.index('link'), names.index('swing')
+    link, swing = (names.index(name) for name in wanted)
     values = [msg.position[link], msg.position[swing]]
     if with_velocity:
         if len(msg.velocity) != len(names):
@@ -66,20 +67,21 @@ def joint_values(msg, with_velocity, extra=()):
     return values + [msg.position[names.index(joint)] for joint in extra]
 
 
-def _joint_states(msg, now):
-    return header_stamp(msg), joint_values(msg, False)
+def _joint_states(msg, now, joints):
+    return header_stamp(msg), joint_values(msg, False, joints=joints)
 
 
-def _true_state(msg, now):
+def _true_state(msg, now, joints):
+    """The simulated axis's truth: under the model's own names, whatever the sensors'."""
     return header_stamp(msg), joint_values(msg, True, ('spool',))
 
 
-def _valve_command(msg, now):
+def _valve_command(msg, now, joints):
     """Stamped on receipt: the command carries no header."""
     return now(), tuple(msg.data[:1]) if len(msg.data) == 1 else None
 
 
-#: Topic -> (message type, (msg, now) -> (t, values or None)) of the streams a Recorder
+#: Topic -> (message type, (msg, now, joints) -> (t, values or None)) of the streams a Recorder
 #: subscribes to itself.
 _SUBSCRIBED = {
     'joint_states': (JointState, _joint_states),
@@ -112,8 +114,8 @@ class Recorder:
             message_type, sample = _SUBSCRIBED[topic]
             client.node.create_subscription(
                 message_type, names[topic][0],
-                lambda msg, topic=topic, sample=sample: self._store(topic,
-                                                                    *sample(msg, client.now)),
+                lambda msg, topic=topic, sample=sample: self._store(
+                    topic, *sample(msg, client.now, client.joints)),
                 STREAM_QOS)
         if 'setpoint' in self.topics:
             client.add_setpoint_listener(lambda t, values: self._keep('setpoint', t, values))

@@ -20,8 +20,10 @@ the servo rate takes the spool commands that arrived since the last tick (a poll
 subscription, so a servo period costs the node one wake-up), advances the core and,
 when the model moved, publishes
 
-- ``joint_states``: the potentiometer readings, joints ``link`` (m) and ``swing`` (rad);
-- ``~/true_state``: ground truth; joints ``link`` (position m, velocity m/s, effort =
+- ``joint_states``: the potentiometer readings, joints ``joint`` (m) and ``swing_joint``
+  (rad; left out when empty: a rig without a swing sensor);
+- ``~/true_state``: ground truth under the model's own names, whatever the sensors are
+  called; joints ``link`` (position m, velocity m/s, effort =
   actuator force P1 A1 - P2 A2 in N), ``swing`` (rad, rad/s), ``spool`` (fraction of
   full stroke, 1/s);
 - ``~/pressure_a``, ``~/pressure_b`` (sensor_msgs/FluidPressure, Pa) at
@@ -33,7 +35,8 @@ With ``publish_clock`` the same time goes out on ``/clock``.  When no valid spoo
 command arrived for ``failsafe_timeout_s`` the spool goes to ``failsafe_position``
 until a fresh command arrives.  ``~/reset`` (std_srvs/Trigger) puts the load at rest,
 the link where it is (or at ``reset_position_m`` when that is not negative), without
-restarting the node.
+restarting the node.  The rig file must be a full one (a limits-only file holds no model to
+simulate and is refused, naming what is missing).
 """
 import sys
 
@@ -47,6 +50,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from swingfree_ros.foundation import graph
+from swingfree_ros.foundation.graph import Joints
 from swingfree_ros.ros.nodes import parameters, runtime
 from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic
 from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
@@ -62,8 +66,9 @@ HARDWARE_ID = 'swingfree simulated hydraulic axis'
 LEVELS = {'ok': OK, 'warn': WARN, 'error': ERROR}
 
 
-def _templates():
-    measured = Template(lambda m: JointState(name=graph.JOINT_NAMES, position=m), 2)
+def _templates(sensors):
+    """The messages of ``sensors`` (joint names of the potentiometers), the truth, a pressure."""
+    measured = Template(lambda m: JointState(name=sensors, position=m), len(sensors))
     truth = Template(lambda m: JointState(name=TRUE_STATE_JOINTS, position=m[0:3],
                                           velocity=m[3:6], effort=[m[6], 0.0, 0.0]), 7)
     pressure = Template(lambda m: FluidPressure(fluid_pressure=m[0], variance=0.0), 1)
@@ -90,7 +95,8 @@ class AxisSimNode(Node):
         self.publish_clock = p['publish_clock']
         self.stats = loop_stats(core.rate_hz)
         self.rejections = Rejections(self.get_logger())
-        self._measured, self._truth, self._pressure = _templates()
+        sensors = Joints(p['joint'], p['swing_joint']).named
+        self._measured, self._truth, self._pressure = _templates(sensors)
 
         self.measured_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
                                                   STREAM_QOS)
@@ -116,8 +122,9 @@ class AxisSimNode(Node):
             f'{1e3 * core.failsafe_timeout:g} ms without one')
 
     def _values(self):
-        names = ('rig_file', 'model', 'servo_rate_hz', 'initial_position_m', 'max_catch_up_s',
-                 'failsafe_timeout_s', 'failsafe_position', 'pressure_rate_hz',
+        names = ('rig_file', 'joint', 'swing_joint', 'model', 'servo_rate_hz',
+                 'initial_position_m', 'max_catch_up_s', 'failsafe_timeout_s',
+                 'failsafe_position', 'pressure_rate_hz',
                  'pendulum_period_s', 'pendulum_mass_kg', 'pendulum_cg_distance_m',
                  'pendulum_inertia_cg_kg_m2', 'seed', 'publish_clock')
         return {name: self.get_parameter(name).value for name in names}

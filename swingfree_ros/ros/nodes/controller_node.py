@@ -14,12 +14,13 @@
 
 """controller_node: closes the link position loop (paper Fig. 12) on every measurement.
 
-Each ``joint_states`` measurement (the potentiometers) is answered at once with a
-spool command on ``valve_command`` (Float64MultiArray ``[u]``, u in -1..1, the
-ros2_control forward-command convention), computed from the latest ``setpoint`` (joint
-``link``: position and velocity) by swingfree_ros.servo.controller_core.ControllerCore,
-which holds every decision (hold/track, capture band, jump rejection, watchdog,
-enable); this node translates messages, timers and the service into its calls.
+Each ``joint_states`` measurement (the potentiometers; joint ``joint``, the link) is
+answered at once with a spool command on ``valve_command`` (Float64MultiArray ``[u]``, u
+in -1..1, the ros2_control forward-command convention), computed from the latest
+``setpoint`` (the same joint: position and velocity) by
+swingfree_ros.servo.controller_core.ControllerCore, which holds every decision
+(hold/track, capture band, jump rejection, watchdog, enable); this node translates
+messages, timers and the service into its calls.
 Computing on the measurement instead of on a timer of its own takes one callback
 instead of two per period and answers with the least delay; the setpoints that arrived
 meanwhile are taken at the step (a polled subscription, nodes.inbox), so a servo
@@ -30,7 +31,9 @@ period costs the node one wake-up.  The step dt comes from the measurements' sta
 While the watchdog lasts (no measurement for ``watchdog_timeout_s``) the centred
 command is repeated at the servo rate, so a valve amplifier's own command timeout (e.g.
 the simulated axis's fail-safe) sees no gap and does not toggle; ``~/enable``
-(std_srvs/SetBool) ramps the output in or out over ``enable_ramp_s``.
+(std_srvs/SetBool) ramps the output in or out over ``enable_ramp_s``.  The rig file
+(full, or limits only) bounds a plausible setpoint and gives the gains' defaults
+(control.gains_for_rig).
 """
 import sys
 
@@ -42,7 +45,7 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.rig import RigParams
+from swingfree_ros.rig import hard_limits, load_rig
 from swingfree_ros.ros.nodes import parameters, runtime
 from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
 from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
@@ -50,9 +53,8 @@ from swingfree_ros.ros.nodes.diagnostics import Diagnostics, ERROR, OK, Rejectio
 from swingfree_ros.ros.nodes.inbox import Inbox
 from swingfree_ros.ros.nodes.qos import SERVICE_QOS, STREAM_QOS
 from swingfree_ros.ros.nodes.wire import Template
-from swingfree_ros.servo.control import ControllerGains, GAINS
+from swingfree_ros.servo.control import ControllerGains, GAINS, gains_for_rig
 from swingfree_ros.servo.controller_core import ControllerCore, ControllerEvents
-from swingfree_ros.rig.limits import hard_limits
 
 HARDWARE_ID = 'swingfree valve controller'
 LEVELS = {'ok': OK, 'warn': WARN, 'error': ERROR}
@@ -67,21 +69,23 @@ class ControllerNode(Node, ControllerEvents):
 
     def __init__(self):
         super().__init__(graph.CONTROLLER_NODE)
-        self._gain_defaults = ControllerGains.for_rig(RigParams.default())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        declare_parameters(self, parameters.CONTROLLER_NODE, defaults={
-            name: getattr(self._gain_defaults, name) for name in GAINS.names})
+        # the rig file comes first: the gains' defaults are those of the rig in use
+        table = parameters.CONTROLLER_NODE
+        declare_parameters(self, table, only=['rig_file'])
         p = self.get_parameter
+        rig = load_rig(p('rig_file').value)
+        gains = gains_for_rig(rig)
+        declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'],
+                           defaults={name: getattr(gains, name) for name in GAINS.names})
         self.rate_hz = p('servo_rate_hz').value
         self.period = 1.0 / self.rate_hz
-        rig_file = p('rig_file').value
         self.rejections = Rejections(self.get_logger())
         self.core = ControllerCore(
-            self._gains_from_parameters(),
-            hard_limits(RigParams.from_yaml(rig_file) if rig_file else RigParams.default()),
-            self.rate_hz, p('watchdog_timeout_s').value, p('capture_band_m').value,
-            enabled=p('enabled').value, events=self)
+            self._gains_from_parameters(), hard_limits(rig), self.rate_hz,
+            p('watchdog_timeout_s').value, p('capture_band_m').value,
+            enabled=p('enabled').value, events=self, joint=p('joint').value)
         self.stats = loop_stats(self.rate_hz)
         self._command = _command_template()
 

@@ -22,12 +22,13 @@ checks a parameter change against it; ``config/swingfree.yaml`` must agree with 
 defaults (a test checks it) and ``docs/parameters.md`` is generated from them
 (``swingfree params``).
 
-A 0 means "not given" for the swing frequency (omega_n_rad_s, period_s, pendulum_*) and
+A 0 means "not given" for the swing model (omega_n_rad_s, period_s, rope_length_m,
+pendulum_*) and
 "not checked" for the velocity/acceleration limits of the shaper node.
 """
 from swingfree_ros.bags.formats import COMPRESSIONS, DEFAULT_SPLIT_MESSAGES, \
     DEFAULT_SPLIT_PERIOD, STORAGES
-from swingfree_ros.servo.control import ControllerGains, GAINS
+from swingfree_ros.servo.control import gains_for_rig, GAINS
 from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.graph import recorded_names
 from swingfree_ros.estimation.identification import CANCEL_POLICY, IDENTIFICATION
@@ -54,6 +55,12 @@ SERVO_SLICE = Int('fair_slice_us', 100, 'µs', "Time slice the node's threads as
                   "fair scheduler when they run under normal scheduling, so that a tick "
                   "preempts a busy CPU on waking (the kernel clamps it to 100..100000; "
                   "0 = the kernel's default).", low=0, high=100000, read_only=True)
+#: the joint names in joint_states (foundation.graph.Joints; the `/**` section names them
+#: for the graph).
+JOINT = Text('joint', graph.DEFAULT_JOINT, 'Name of the link joint in joint_states (m); '
+             'also the joint of setpoint and of a goal.', read_only=True)
+SWING_JOINT = Text('swing_joint', graph.DEFAULT_SWING_JOINT, 'Name of the swing angle joint '
+                   'in joint_states (rad); empty = no swing sensor.', read_only=True)
 #: base profiles an impulse shaper can be convolved with (no velocity step at the start).
 BASES = tuple(name for name, profile in PROFILES.items() if not profile.start_jump)
 
@@ -61,8 +68,16 @@ SHAPER_NODE = Table(graph.SHAPER_NODE, [
     SERVO_RATE,
     SERVO_PRIORITY,
     SERVO_SLICE,
-    Text('rig_file', '', 'Rig YAML whose stroke, speed and force are the hard limits; empty = '
-         "the package's config/rig_default.yaml.", read_only=True),
+    Text('rig_file', '', 'Rig YAML (full, or limits only) whose stroke, speed and '
+         "acceleration are the hard limits; empty = the package's config/rig_default.yaml.",
+         read_only=True),
+    JOINT,
+    SWING_JOINT.renamed('swing_joint', description=SWING_JOINT.description + ' Without one '
+                        'moves are shaped as before; no residual is measured and ~/identify '
+                        'is refused.'),
+    Text('hoist_joint', '', 'Name of a joint in joint_states whose position is the rope '
+         'length (m, hook to the load\'s centre): it replaces rope_length_m, and the next '
+         'move plans with it; empty = no hoist.', read_only=True),
     Text('method', 'ramp_cycloid', 'Shaping method of the next move (`swingfree methods`).',
          choices=tuple(METHODS)),
     Float('target_m', 0.45, 'm', 'Absolute link target of the next move; must lie in '
@@ -72,6 +87,9 @@ SHAPER_NODE = Table(graph.SHAPER_NODE, [
     Float('omega_n_rad_s', 0.0, 'rad/s', 'Swing natural frequency; 0 = not given.',
           low=0.0, high=1000.0),
     Float('period_s', 1.4, 's', 'Swing period; 0 = not given.', low=0.0, high=1000.0),
+    Float('rope_length_m', 0.0, 'm', "Hook to the load's centre: a point mass, or eq. 5 with "
+          'pendulum_mass_kg and pendulum_inertia_cg_kg_m2; 0 = not given.', low=0.0,
+          high=1000.0),
     Float('pendulum_mass_kg', 0.0, 'kg', 'Pendulum mass m for paper eq. 5; 0 = not given.',
           low=0.0, high=1e4),
     Float('pendulum_cg_distance_m', 0.0, 'm', 'Hook to centre of gravity r for eq. 5.',
@@ -119,8 +137,11 @@ SHAPER_NODE = Table(graph.SHAPER_NODE, [
 ])
 
 AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
-    Text('rig_file', '', 'Rig YAML (swingfree_ros.rig layout); empty = '
-         'config/rig_default.yaml.', read_only=True),
+    Text('rig_file', '', 'Rig YAML (swingfree_ros.rig layout; a full one: a limits-only file '
+         'is refused); empty = config/rig_default.yaml.', read_only=True),
+    JOINT.renamed('joint', description='Name of the link joint it publishes in joint_states.'),
+    SWING_JOINT.renamed('swing_joint', description='Name of the swing joint it publishes in '
+                        'joint_states; empty = none (a rig without a swing sensor).'),
     Text('model', 'full', 'Axis model variant.', choices=tuple(sorted(MODELS)),
          read_only=True),
     SERVO_RATE,
@@ -154,10 +175,9 @@ AXIS_SIM_NODE = Table(graph.AXIS_SIM_NODE, [
          read_only=True),
 ])
 
-#: the gains' defaults on the node: feed-forward and overlap of the default rig, whatever the
-#: node's rig_file (that file bounds only a plausible setpoint; another rig's gains are set as
-#: parameters).
-_RIG_GAINS = ControllerGains.for_rig(RigParams.default())
+#: the gains' defaults of the table (docs, config/swingfree.yaml): those of the default rig;
+#: the node declares those of the rig file it runs with (control.gains_for_rig).
+_RIG_GAINS = gains_for_rig(RigParams.default())
 
 CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
     SERVO_RATE,
@@ -170,8 +190,10 @@ CONTROLLER_NODE = Table(graph.CONTROLLER_NODE, [
     Float('capture_band_m', 0.01, 'm', 'A setpoint is tracked only once it comes this close '
           'to the measured link; until then the measured position is held.', low=1e-4,
           high=1.0, read_only=True),
-    Text('rig_file', '', 'Rig YAML whose stroke and speed bound a plausible setpoint; empty = '
-         "the package's config/rig_default.yaml.", read_only=True),
+    Text('rig_file', '', 'Rig YAML (full, or limits only) whose stroke and speed bound a '
+         'plausible setpoint and give the default gains; empty = the package\'s '
+         'config/rig_default.yaml.', read_only=True),
+    JOINT,
     Bool('enabled', True, 'Start with the output enabled.', read_only=True),
     *GAINS.with_defaults(**{name: getattr(_RIG_GAINS, name) for name in GAINS.names}),
 ])

@@ -18,10 +18,12 @@ A thin wrapper: servo.shaper_core.ShaperCore decides (see there), servo.shaper_r
 parameters and requests into its calls, servo.shaper_status words its reports.  Names are
 relative (swingfree_ros.foundation.graph), so a rig runs under any namespace.
 
-- ``setpoint`` (JointTrajectory, joint ``link``, one point: position, velocity, acceleration,
-  stamped): every servo period once the first ``joint_states`` measurement has arrived (the
-  stream starts by holding the measured position).
-- ``~/joint_trajectory`` (JointTrajectory, joint ``link``): a goal, the
+- ``setpoint`` (JointTrajectory, joint ``joint``, one point: position, velocity,
+  acceleration, stamped): every servo period once the first ``joint_states`` measurement
+  has arrived (the stream starts by holding the measured position).  The measurement
+  carries the joints ``joint``, ``swing_joint`` (unless empty: no swing sensor) and
+  ``hoist_joint`` (if named: the rope length the next move plans with).
+- ``~/joint_trajectory`` (JointTrajectory, joint ``joint``): a goal, the
   joint_trajectory_controller convention: the last point is the target, ``time_from_start`` of
   the last point the duration; several points are a path, interpolated and shaped.  Planned and
   started atomically with the current method and limits; one during a move replaces it (after a
@@ -34,6 +36,7 @@ relative (swingfree_ros.foundation.graph), so a rig runs under any namespace.
 - ``~/plan`` and ``~/move`` (transient-local): each trajectory sampled at the servo period, and
   its JSON description; ``~/state`` (DiagnosticStatus, 10 Hz) for clients; ``/diagnostics``.
 """
+import functools
 import json
 import sys
 
@@ -46,8 +49,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.rig import RigParams
-from swingfree_ros.rig.limits import hard_limits
+from swingfree_ros.foundation.graph import Joints
+from swingfree_ros.rig import hard_limits, load_rig
 from swingfree_ros.ros.nodes import parameters, runtime
 from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
 from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
@@ -58,7 +61,8 @@ from swingfree_ros.ros.nodes.wire import plan_message, setpoint_template, stampe
 from swingfree_ros.servo.control import JumpFilter
 from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
 from swingfree_ros.servo.shaper_core import Events, ShaperCore
-from swingfree_ros.servo.shaper_requests import limit_change_problem, ShaperRequests
+from swingfree_ros.servo.shaper_requests import limit_change_problem, NO_SWING_SENSOR, \
+    ShaperRequests
 from swingfree_ros.servo.shaper_status import diagnostics_report, state_report
 from swingfree_ros.servo.worker_pool import WorkerPool
 
@@ -80,9 +84,9 @@ class ShaperNode(Node, Events):
         self.add_on_set_parameters_callback(self._validate)
         declare_parameters(self, table, only=['rig_file'])
         rig_file = p('rig_file').value
-        self._hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
-                                 else RigParams.default())
+        self._hard = hard_limits(load_rig(rig_file))
         declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'])
+        self.joints = Joints(p('joint').value, p('swing_joint').value, p('hoist_joint').value)
         self.rate_hz = p('servo_rate_hz').value
         self.stats = loop_stats(self.rate_hz)
         self.rejections = Rejections(self.get_logger())
@@ -92,13 +96,15 @@ class ShaperNode(Node, Events):
                                         'swingfree_ros.shaping.time_optimal'))
         self.pool.warm_up()
         self.core = ShaperCore(
-            self.rate_hz, self.pool, events=self, message_builder=plan_message,
+            self.rate_hz, self.pool, events=self,
+            message_builder=functools.partial(plan_message, joint=self.joints.link),
             measurement_timeout_s=p('measurement_timeout_s').value,
             tracking_fault_m=p('tracking_fault_m').value,
-            tracking_fault_s=p('tracking_fault_s').value)
-        self.requests = ShaperRequests(self.core, self._hard, self._parameter)
+            tracking_fault_s=p('tracking_fault_s').value,
+            swing_sensor=bool(self.joints.swing))
+        self.requests = ShaperRequests(self.core, self._hard, self._parameter, self.joints)
 
-        self._setpoint = setpoint_template()
+        self._setpoint = setpoint_template(self.joints.link)
         self._clock = self.get_clock()
         self.setpoint_pub = self.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
                                                   STREAM_QOS)
@@ -126,7 +132,8 @@ class ShaperNode(Node, Events):
         self.get_logger().info(
             f'setpoint stream at {self.rate_hz:g} Hz once joint_states arrive; hard limits '
             f'[{self._hard.min_position:g}, {self._hard.max_position:g}] m, '
-            f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2')
+            f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2; joints '
+            f'{self.joints.named}' + ('' if self.joints.swing else f'; {NO_SWING_SENSOR}'))
 
     def destroy_node(self):
         self.pool.close()
@@ -156,16 +163,18 @@ class ShaperNode(Node, Events):
             self.measurements.reset()       # waiting: the first reading is the truth
         stamp = stamp_seconds(msg.header.stamp)
         try:
-            link, swing, _ = read_joint_states(msg.name, msg.position, self._hard,
-                                               self.measurements, now, stamp, with_swing=True)
+            reading = read_joint_states(msg.name, msg.position, self._hard, self.measurements,
+                                        now, stamp, self.joints)
         except BadMeasurement as bad:
             return self.rejections.reject('joint_states', str(bad))
-        self.core.on_measurement(stamp, link, swing, now)
+        if reading.hoist is not None:
+            self.requests.hoisted(reading.hoist)
+        self.core.on_measurement(stamp, reading.link, reading.swing, now)
 
     def _on_goal(self, msg):
         points = [(stamp_seconds(point.time_from_start), point.positions, point.velocities,
                    point.accelerations) for point in msg.points]
-        problem = self.requests.request_goal(graph.SETPOINT_JOINT, msg.joint_names, points,
+        problem = self.requests.request_goal(self.joints.link, msg.joint_names, points,
                                              self._now())
         if problem:
             self.rejections.reject('joint_trajectory', problem)

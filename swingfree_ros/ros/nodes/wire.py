@@ -30,7 +30,7 @@ import struct
 import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from swingfree_ros.foundation.graph import SETPOINT_JOINT
+from swingfree_ros.foundation.graph import DEFAULT_JOINT
 
 #: the whole-plan message is decimated to at most this many points.
 MAX_PLAN_POINTS = 20000
@@ -158,14 +158,14 @@ def trajectory_bytes(joint, times, positions, velocities, accelerations) -> byte
     return buffer.tobytes()
 
 
-def plan_message(prepared):
+def plan_message(prepared, joint=DEFAULT_JOINT):
     """The whole trajectory (decimated to MAX_PLAN_POINTS) as serialized JointTrajectory
-    bytes, stamp 0 (set at publication); runs in the planning worker."""
+    bytes of ``joint``, stamp 0 (set at publication); runs in the planning worker."""
     sampled = prepared.sampled
     count = len(sampled.positions)
     stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
     index = list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else [])
-    return trajectory_bytes(SETPOINT_JOINT,
+    return trajectory_bytes(joint,
                             [min(i / sampled.rate_hz, sampled.duration) for i in index],
                             [sampled.positions[i] for i in index],
                             [sampled.velocities[i] for i in index],
@@ -222,11 +222,11 @@ class Template:
         return bytes(buffer)
 
 
-def setpoint_template() -> Template:
-    """The setpoint stream's message: one point of the link (position, velocity,
+def setpoint_template(joint=DEFAULT_JOINT) -> Template:
+    """The setpoint stream's message: one point of the link ``joint`` (position, velocity,
     acceleration), stamped."""
     def build(markers):
         point = JointTrajectoryPoint(positions=[markers[0]], velocities=[markers[1]],
                                      accelerations=[markers[2]])
-        return JointTrajectory(joint_names=[SETPOINT_JOINT], points=[point])
+        return JointTrajectory(joint_names=[joint], points=[point])
     return Template(build, 3)
