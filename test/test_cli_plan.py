@@ -15,6 +15,7 @@
 """`swingfree methods / plan / robustness` through the real dispatcher."""
 import csv
 import json
+import math
 import subprocess
 import sys
 
@@ -95,6 +96,10 @@ def test_robustness_all_skips_moves_that_do_not_fit(capsys):
     (['plan', '--method', 'zv', '--duration', '0'], 'duration must be > 0'),
     (['plan', '--method', 'zv', '--period', '0'], 'period must be > 0'),
     (['plan', '--method', 'zv', '--period', '-1.4'], 'period must be > 0'),
+    (['plan', '--method', 'zv', '--rope-length', '0'], 'rope length must be > 0'),
+    (['plan', '--method', 'zv', '--rope-length', '0.5', '--period', '1.4'],
+     'argument --period: not allowed with argument --rope-length'),
+    (['fastest', '--rope-length', '-1'], 'rope length must be > 0'),
     (['plan', '--method', 'zv', '--damping', '1'], r'damping must be in [0, 1)'),
     (['plan', '--method', 'zv', '--damping', '-0.2'], r'damping must be in [0, 1)'),
     (['plan', '--method', 'zv', '--smoothing', '-1'], 'smoothing must be >= 0'),
@@ -118,3 +123,35 @@ def test_console_script_bad_input_no_traceback():
                           timeout=60)
     assert proc.returncode == 2 and proc.stdout == ''
     assert proc.stderr.strip() == 'swingfree plan: error: period must be finite, got nan'
+
+
+def test_plan_with_a_rope_length_is_the_plan_of_the_equivalent_period(capsys):
+    status, out, _ = run(capsys, 'plan', '--method', 'zvd', '--duration', '2.5',
+                         '--rope-length', '0.5', '--json')
+    by_rope = json.loads(out)
+    period = 2 * math.pi * math.sqrt(0.5 / 9.81)
+    status_period, out, _ = run(capsys, 'plan', '--method', 'zvd', '--duration', '2.5',
+                                '--period', repr(period), '--json')
+    assert status == status_period == 0
+    assert by_rope['period'] == pytest.approx(period, rel=1e-12)
+    by_period = json.loads(out)
+    assert by_rope.keys() == by_period.keys()
+    for key, value in by_rope.items():
+        if isinstance(value, float):
+            assert value == pytest.approx(by_period[key], rel=1e-12, abs=1e-15), key
+        elif isinstance(value, list):
+            assert value == pytest.approx(by_period[key], rel=1e-12), key
+        else:
+            assert value == by_period[key], key
+
+
+def test_plan_takes_the_limits_of_a_limits_only_rig_file(capsys, tmp_path):
+    rig = tmp_path / 'rig.yaml'
+    rig.write_text('limits:\n  min_position_m: 0.0\n  max_position_m: 0.8\n'
+                   '  max_velocity_m_s: 0.3\n  max_acceleration_m_s2: 2.0\n')
+    status, out, err = run(capsys, 'plan', '--method', 'zv', '--distance', '0.3',
+                           '--rig', str(rig))
+    assert status == 2 and 'max_velocity 0.15 m/s exceeded' in err    # half the speed
+    status, out, _ = run(capsys, 'plan', '--method', 'zv', '--distance', '0.3', '--duration',
+                         '4.5', '--rig', str(rig), '--json')
+    assert status == 0 and json.loads(out)['peak_velocity'] <= 0.15

@@ -17,14 +17,18 @@ ShaperCore planning inline, and servo.shaper_status."""
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
+from swingfree_ros.foundation import physics
+from swingfree_ros.foundation.graph import Joints
 from swingfree_ros.rig.limits import hard_limits
 from swingfree_ros.rig.params import RigParams
 from swingfree_ros.ros.nodes.parameters import SHAPER_NODE
 from swingfree_ros.servo.shaper_core import Events, ShaperCore
 from swingfree_ros.servo.shaper_requests import goal_waypoints, limit_change_problem, \
-    MAX_GOAL_POINTS, outside_hard, ShaperRequests
+    MAX_GOAL_POINTS, NO_SWING_SENSOR, outside_hard, ShaperRequests
+from swingfree_ros.shaping import MoveSpec, plan_move
 from swingfree_ros.servo.shaper_status import diagnostics_report, state_report
 from swingfree_ros.servo.worker_pool import InlineRunner
 
@@ -35,11 +39,12 @@ RATE = 500.0
 class Shaper(Events):
     """ShaperRequests over a core with the node's default parameters; logs and replies kept."""
 
-    def __init__(self, **parameters):
+    def __init__(self, joints=Joints(), **parameters):
         self.parameters = {**SHAPER_NODE.defaults(), **parameters}
         self.logged, self.replies = [], []
-        self.core = ShaperCore(RATE, InlineRunner(), events=self)
-        self.requests = ShaperRequests(self.core, HARD, self.parameters.get)
+        self.core = ShaperCore(RATE, InlineRunner(), events=self,
+                               swing_sensor=bool(joints.swing))
+        self.requests = ShaperRequests(self.core, HARD, self.parameters.get, joints)
 
     def log(self, level, text):
         self.logged.append((level, text))
@@ -48,8 +53,16 @@ class Shaper(Events):
         self.replies.append((success, message))
 
     def measure(self, link=0.15, now=0.0):
-        self.core.on_measurement(now, link, 0.0, now)
+        self.core.on_measurement(now, link, 0.0 if self.requests.joints.swing else None, now)
         self.core.tick(now)
+
+    def run(self, start, seconds, link=None):
+        """Ticks from ``start`` for ``seconds``, the link measured on the setpoint."""
+        for k in range(int(seconds * RATE)):
+            now = start + k / RATE
+            held = self.core.setpoint[0] if self.core.setpoint else 0.15
+            self.measure(held if link is None else link, now)
+        return start + seconds
 
 
 def limits(**values):
@@ -206,3 +219,133 @@ def test_an_identification_in_progress_is_reported_as_recording():
     warning, message, values = diagnostics_report(shaper.requests, 0.02)
     assert message == 'identifying' and values['identification'] == 'recording'
     assert 'identified_omega_n_rad_s' not in values       # no estimate yet
+
+
+ROPE = 0.5
+ROPE_PERIOD = 2 * math.pi * math.sqrt(ROPE / physics.GRAVITY)
+
+
+def _samples(plan):
+    return plan.sample(np.linspace(0.0, plan.duration, 400))
+
+
+def test_a_rope_length_plans_the_move_of_the_equivalent_period():
+    by_rope = Shaper(period_s=0.0, rope_length_m=ROPE, method='zvd', duration_s=2.5)
+    by_period = Shaper(period_s=ROPE_PERIOD, method='zvd', duration_s=2.5)
+    plans = [shaper.requests.goal(shaper.requests.values()).plan(0.15, HARD)
+             for shaper in (by_rope, by_period)]
+    assert plans[0].omega_n == pytest.approx(plans[1].omega_n, rel=1e-12)
+    np.testing.assert_allclose(_samples(plans[0]), _samples(plans[1]), atol=1e-12)
+    # the command line's MoveSpec says the same
+    specs = [MoveSpec('zvd', 2.5, distance=0.3, rope_length=ROPE),
+             MoveSpec('zvd', 2.5, distance=0.3, period=ROPE_PERIOD)]
+    np.testing.assert_allclose(*(_samples(plan_move(spec)) for spec in specs), atol=1e-12)
+
+
+def test_a_rope_with_the_load_s_inertia_is_the_compound_pendulum_of_eq_5():
+    rope = Shaper(period_s=0.0, rope_length_m=ROPE, pendulum_mass_kg=40.0,
+                  pendulum_inertia_cg_kg_m2=2.5)
+    pendulum = Shaper(period_s=0.0, pendulum_mass_kg=40.0, pendulum_cg_distance_m=ROPE,
+                      pendulum_inertia_cg_kg_m2=2.5)
+    omega = rope.requests.omega(rope.requests.values())
+    assert omega == pytest.approx(math.sqrt(40 * 9.81 * ROPE / (2.5 + 40 * ROPE ** 2)))
+    assert omega == pendulum.requests.omega(pendulum.requests.values())
+    point = Shaper(period_s=0.0, rope_length_m=ROPE, pendulum_mass_kg=40.0)
+    assert point.requests.omega(point.requests.values()) == pytest.approx(2 * math.pi /
+                                                                         ROPE_PERIOD)
+
+
+@pytest.mark.parametrize('parameters, reason', [
+    (dict(rope_length_m=ROPE), 'give one swing model, not period_s and rope_length_m '
+                               '(0 = not given)'),
+    (dict(period_s=0.0, rope_length_m=ROPE, pendulum_cg_distance_m=0.4,
+          pendulum_mass_kg=2.0, pendulum_inertia_cg_kg_m2=0.1),
+     'give one swing model, not rope_length_m and pendulum_mass_kg + '),
+    (dict(period_s=0.0, rope_length_m=ROPE, pendulum_inertia_cg_kg_m2=0.1),
+     'rope_length_m with pendulum_inertia_cg_kg_m2 needs pendulum_mass_kg'),
+    (dict(period_s=0.0, rope_length_m=1e-8), 'rope length 1e-08 m gives omega_n'),
+])
+def test_conflicting_or_impossible_swing_models_are_refused_with_the_reason(parameters,
+                                                                           reason):
+    shaper = Shaper(**parameters)
+    shaper.measure()
+    shaper.requests.start_move(shaper.reply, 0.01)
+    assert shaper.replies[0][0] is False and reason in shaper.replies[0][1], shaper.replies
+    assert shaper.core.active is None
+
+
+def test_a_hoist_joint_changing_the_rope_between_two_moves_changes_the_second_plan():
+    shaper = Shaper(Joints(hoist='winch'), period_s=0.0, method='zv', duration_s=4.0,
+                    target_m=0.3)
+    shaper.requests.hoisted(ROPE)
+    shaper.measure()
+    shaper.requests.start_move(shaper.reply, 0.01)
+    now = shaper.run(0.01, 0.02)
+    first = shaper.core.active.plan
+    assert first.omega_n == pytest.approx(physics.rope_frequency(ROPE))
+    now = shaper.run(now, first.duration)
+    assert shaper.core.state == 'idle'
+    shaper.requests.hoisted(2.0)                # hoisted down between the moves
+    shaper.parameters['target_m'] = 0.15
+    shaper.requests.start_move(shaper.reply, now)
+    shaper.run(now, 0.02)
+    second = shaper.core.active.plan
+    assert second.omega_n == pytest.approx(physics.rope_frequency(2.0))
+    assert second.omega_n == pytest.approx(first.omega_n / 2.0)
+    assert shaper.core.active.move['parameters']['rope_length_m'] == 2.0
+    assert state_report(shaper.requests, now)[2]['rope_length_m'] == 2.0
+
+
+def test_a_hoisted_rope_conflicts_with_a_period_and_names_the_joint():
+    shaper = Shaper(Joints(hoist='winch'))
+    shaper.requests.hoisted(ROPE)
+    shaper.measure()
+    shaper.requests.start_move(shaper.reply, 0.01)
+    assert shaper.replies == [(False, "give one swing model, not period_s and rope_length_m "
+                                      "(from the hoist joint 'winch') (0 = not given)")]
+
+
+def test_an_identified_swing_is_set_aside_once_the_rope_is_hoisted_to_another_length():
+    shaper = Shaper(Joints(hoist='winch'), period_s=0.0)
+    shaper.requests.hoisted(ROPE)
+    estimate = SimpleNamespace(omega_n=4.4, zeta_for_shaping=0.0, trusted=True)
+    shaper.requests._on_estimate(estimate, canceller=SimpleNamespace())
+    shaper.requests.hoisted(ROPE * 1.005)
+    assert shaper.requests.omega(shaper.requests.values()) == 4.4
+    shaper.requests.hoisted(ROPE * 1.2)
+    assert not shaper.requests.using_identified()
+    assert shaper.requests.omega(shaper.requests.values()) == \
+        pytest.approx(physics.rope_frequency(ROPE * 1.2))
+
+
+def test_without_a_swing_sensor_moves_are_shaped_but_nothing_waits_for_a_swing():
+    shaper = Shaper(Joints(swing=''), method='zv', duration_s=1.5, target_m=0.3)
+    shaper.measure()
+    shaper.requests.identify(shaper.reply, 0.01)
+    assert shaper.replies[-1] == (False, f'identification refused: {NO_SWING_SENSOR}; it '
+                                         'fits, and then cancels, the swing it measures')
+    assert shaper.core.procedure is None and shaper.core.refusals == 1
+    assert shaper.requests.request_goal('link', ['link'], [(1.5, [0.3], [], [])], 0.02) is None
+    now = shaper.run(0.02, 0.02)
+    assert shaper.requests.last_goal.startswith('move 1 started: zv from 0.1500 m')
+    assert shaper.requests.last_goal.endswith(
+        f'; the swing it leaves is not measured: {NO_SWING_SENSOR}')
+    now = shaper.run(now, 1.6)
+    assert shaper.core.state == 'idle' and shaper.core.hold == 0.3
+    assert shaper.core.background is None and shaper.core.last_residual is None
+    shaper.parameters['target_m'] = 0.15
+    shaper.requests.start_move(shaper.reply, now)
+    shaper.run(now, 0.02)
+    assert shaper.replies[-1][0] and shaper.replies[-1][1].endswith(NO_SWING_SENSOR)
+    values = state_report(shaper.requests, now)[2]
+    assert values['swing_joint'] == ''
+    assert values['swing_measurement'].startswith(f'off: {NO_SWING_SENSOR}')
+
+
+def test_with_a_swing_sensor_a_finished_move_has_its_swing_measured():
+    shaper = Shaper(method='zv', duration_s=1.5, target_m=0.3)
+    shaper.measure()
+    shaper.requests.start_move(shaper.reply, 0.01)
+    now = shaper.run(0.01, 1.6)
+    assert shaper.core.background is not None       # recording the free swing
+    assert 'swing_measurement' not in state_report(shaper.requests, now)[2]

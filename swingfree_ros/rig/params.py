@@ -382,7 +382,10 @@ class RigLimits:
         if missing:
             raise RigParameterError(f'{source}: missing key(s) in limits: '
                                     f'{", ".join(missing)}')
-        LIMITS.validate(raw, 'limits.', error=RigParameterError)
+        # unknown keys first, then in the table's order: a stroke end before what it bounds
+        ordered = {key: raw[key] for key in raw if key not in LIMITS}
+        ordered.update({key: raw[key] for key in LIMITS.names if key in raw})
+        LIMITS.validate(ordered, 'limits.', error=RigParameterError)
         common = raw.get('max_velocity_m_s')
         speeds = [raw.get(f'max_velocity_{way}_m_s', common) for way in ('extend', 'retract')]
         lacking = [way for way, speed in zip(('extending', 'retracting'), speeds)
