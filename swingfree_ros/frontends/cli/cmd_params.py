@@ -47,7 +47,9 @@ def document():
               '`<section>.<key>`. The potentiometer sections `potentiometers.link` and '
               '`potentiometers.swing` carry the unit in the key names of '
               f'{", ".join(f"`{key}`" for key in UNIT_SUFFIXED)} (`range_min_m`, '
-              '`range_min_rad`); the swing potentiometer defaults to ±2.8597 rad.\n']
+              '`range_min_rad`); the swing potentiometer defaults to ±2.8597 rad. A rig file of '
+              'limits alone (a `limits` section and optionally `pendulum`) is described in '
+              '[rig.md](rig.md#a-real-axis-a-rig-file-of-limits-alone).\n']
     for table in RIG_SECTIONS:
         parts += [f'### {table.title}\n', markdown(table)]
     return '\n'.join(parts)
