@@ -251,8 +251,8 @@ def test_a_rope_with_the_load_s_inertia_is_the_compound_pendulum_of_eq_5():
     assert omega == pytest.approx(math.sqrt(40 * 9.81 * ROPE / (2.5 + 40 * ROPE ** 2)))
     assert omega == pendulum.requests.omega(pendulum.requests.values())
     point = Shaper(period_s=0.0, rope_length_m=ROPE, pendulum_mass_kg=40.0)
-    assert point.requests.omega(point.requests.values()) == pytest.approx(2 * math.pi /
-                                                                         ROPE_PERIOD)
+    point_omega = point.requests.omega(point.requests.values())
+    assert point_omega == pytest.approx(2 * math.pi / ROPE_PERIOD)
 
 
 @pytest.mark.parametrize('parameters, reason', [
@@ -265,8 +265,8 @@ def test_a_rope_with_the_load_s_inertia_is_the_compound_pendulum_of_eq_5():
      'rope_length_m with pendulum_inertia_cg_kg_m2 needs pendulum_mass_kg'),
     (dict(period_s=0.0, rope_length_m=1e-8), 'rope length 1e-08 m gives omega_n'),
 ])
-def test_conflicting_or_impossible_swing_models_are_refused_with_the_reason(parameters,
-                                                                           reason):
+def test_conflicting_or_impossible_swing_models_are_refused_with_the_reason(
+        parameters, reason):
     shaper = Shaper(**parameters)
     shaper.measure()
     shaper.requests.start_move(shaper.reply, 0.01)
