@@ -257,7 +257,7 @@ def test_a_rope_with_the_load_s_inertia_is_the_compound_pendulum_of_eq_5():
 
 @pytest.mark.parametrize('parameters, reason', [
     (dict(rope_length_m=ROPE), 'give one swing model, not period_s and rope_length_m '
-                               '(0 = not given)'),
+                               '(0 = not given: set all but one to 0)'),
     (dict(period_s=0.0, rope_length_m=ROPE, pendulum_cg_distance_m=0.4,
           pendulum_mass_kg=2.0, pendulum_inertia_cg_kg_m2=0.1),
      'give one swing model, not rope_length_m and pendulum_mass_kg + '),
@@ -302,7 +302,8 @@ def test_a_hoisted_rope_conflicts_with_a_period_and_names_the_joint():
     shaper.measure()
     shaper.requests.start_move(shaper.reply, 0.01)
     assert shaper.replies == [(False, "give one swing model, not period_s and rope_length_m "
-                                      "(from the hoist joint 'winch') (0 = not given)")]
+                                      "(from the hoist joint 'winch') (0 = not given: set all but one to "
+                                      "0)")]
 
 
 def test_an_identified_swing_is_set_aside_once_the_rope_is_hoisted_to_another_length():

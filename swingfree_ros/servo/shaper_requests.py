@@ -186,7 +186,7 @@ class ShaperRequests:
             hoist = f' (from the hoist joint {self.joints.hoist!r})' \
                 if self.rope_length is not None and 'rope_length_m' in given else ''
             raise ValueError(f'give one swing model, not {" and ".join(given)}{hoist} '
-                             '(0 = not given)')
+                             '(0 = not given: set all but one to 0)')
         if rope and inertia and not mass:
             raise ValueError('rope_length_m with pendulum_inertia_cg_kg_m2 needs '
                              "pendulum_mass_kg too (the load's inertia about its centre, and "
