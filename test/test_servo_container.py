@@ -34,9 +34,9 @@ PERIOD_S = 1.6              # not the parameter file's: only the override makes 
 READY = ('axis model', 'position controller', 'setpoint stream')
 
 
-def _wait_ready(group, name, timeout=60.0):
+def _wait_ready(group, name, ready=READY, timeout=60.0):
     deadline = time.monotonic() + timeout
-    while not all(line in group.log_text(name) for line in READY):
+    while not all(line in group.log_text(name) for line in ready):
         assert time.monotonic() < deadline, group.log_text(name)[-2000:]
         time.sleep(0.05)
 
@@ -88,8 +88,16 @@ def test_the_container_stops_every_node_cleanly_on_a_signal(process_group, signu
     assert 'Traceback' not in log and 'Exception' not in log, log
 
 
-def test_the_container_is_started_with_all_three_servo_nodes_or_not_at_all(process_group):
-    controller_only = [s for s in GRAPH_NODES if s.name == graph.CONTROLLER_NODE]
-    with pytest.raises(ValueError, match='together'):
-        start_graph(process_group, nodes=controller_only, composed=True)
-    assert process_group.children == []
+def test_the_container_runs_only_the_servo_nodes_it_is_given(process_group, probe):
+    """Without the simulated axis (a real rig's driver publishes joint_states): the
+    controller and the shaper alone, and nobody publishes joint_states."""
+    nodes = graph.graph_nodes(sim=False, record=False)
+    (container,) = start_graph(process_group, nodes=nodes, composed=True)
+    assert container.argv[container.argv.index('--nodes') + 1] == 'controller_node,shaper_node'
+    _wait_ready(process_group, container.name, READY[1:])
+    probe.watch_diagnostics()
+    expected = {graph.resolve(graph.CONTROLLER_NODE), graph.resolve(graph.SHAPER_NODE)}
+    assert probe.spin_until(lambda: expected <= set(probe.diagnostics), 60.0)
+    assert 'axis model' not in process_group.log_text(container.name)
+    assert probe.node.get_publishers_info_by_topic(graph.resolve(graph.TOPIC_JOINT_STATES)) == []
+    assert graph.resolve(graph.AXIS_SIM_NODE) not in probe.diagnostics

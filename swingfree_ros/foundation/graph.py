@@ -50,7 +50,9 @@ GRAPH_NODES = (
 )
 #: One process running the servo nodes (COMPOSED_NODES, ros/nodes/servo_container.py).
 SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.ros.nodes.servo_container')
+#: the nodes the servo container can run, in its creation order (those of the graph chosen)
 COMPOSED_NODES = (AXIS_SIM_NODE, CONTROLLER_NODE, SHAPER_NODE)
+
 
 # Shared between nodes: resolved in the nodes' namespace.
 TOPIC_SETPOINT = 'setpoint'
@@ -144,3 +146,20 @@ def recorded_topics(namespace='/'):
     """{role: (fully qualified topic, message type)} of one rig in ``namespace``."""
     return {role: (resolve(name, namespace, node), msgtype)
             for role, (name, node, msgtype) in RECORDED.items()}
+
+
+def graph_nodes(sim=True, controller=True, record=True):
+    """The nodes of a rig's graph, in start order: GRAPH_NODES, less the simulated axis
+    (a real rig's driver publishes joint_states instead), the controller (a driver or
+    controller of the rig's own takes the setpoint) or the recorder, as asked.
+
+    What `swingfree bringup` and the launch file start, so both leave out the same."""
+    left_out = {AXIS_SIM_NODE: not sim, CONTROLLER_NODE: not controller,
+                RECORDER_NODE: not record}
+    return tuple(spec for spec in GRAPH_NODES if not left_out.get(spec.name, False))
+
+
+def composed_names(nodes):
+    """The names of ``nodes`` (NodeSpecs) the servo container runs, in its order."""
+    chosen = {spec.name for spec in nodes}
+    return tuple(name for name in COMPOSED_NODES if name in chosen)

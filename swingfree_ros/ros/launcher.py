@@ -38,18 +38,20 @@ from pathlib import Path
 import yaml
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, NodeSpec, \
-    SERVO_CONTAINER
+from swingfree_ros.foundation.graph import GRAPH_NODES, NodeSpec, SERVO_CONTAINER
 from swingfree_ros.foundation.signals import STACK_DUMP_SIGNAL, STACK_DUMP_WAIT_S, \
     STOP_SIGNALS, uninterrupted
-from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
+from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file, \
+    RCLPY_PARAMETERS
 from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
 
-def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/') -> list:
+def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/',
+                 arguments=()) -> list:
     """argv of one node process with the given parameter files (later files win), in
-    ``namespace`` (ValueError for a name ROS would refuse)."""
-    argv = [python or sys.executable, '-m', spec.module, '--ros-args']
+    ``namespace`` (ValueError for a name ROS would refuse); ``arguments`` are the
+    program's own, before ``--ros-args``."""
+    argv = [python or sys.executable, '-m', spec.module, *arguments, '--ros-args']
     for path in params_files:
         argv += ['--params-file', str(path)]
     namespace = graph.normalize_namespace(namespace)
@@ -174,10 +176,12 @@ class ProcessGroup:
     def start_container(self, spec: NodeSpec, overrides: dict, params_file=None,
                         namespace='/') -> Child:
         """Start a process that composes several nodes (servo_container); ``overrides``
-        {node name: {param: value}} names every node it runs, each section its own."""
+        {node name: {param: value}} names every node it runs (``--nodes``), each
+        section its own."""
         files = [check_params_file(params_file)] if params_file is not None else []
         files += self._override_files(spec.name, overrides)
-        return self.start(spec.name, node_command(spec, files, namespace=namespace))
+        return self.start(spec.name, node_command(
+            spec, files, namespace=namespace, arguments=('--nodes', ','.join(overrides))))
 
     def _override_files(self, name, overrides):
         """One checked override file per node (the group's rt_priority included)."""
@@ -264,9 +268,10 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     rig's ``namespace`` (one rig per group: the children are named after their nodes).
 
     ``overrides``: {param: value} for every node that has the parameter (e.g.
-    servo_rate_hz: the servo nodes, not the recorder) or {node name: {param: value}} for
-    one node; both may be mixed.  ``composed``: the servo nodes (COMPOSED_NODES, those
-    of ``nodes``) run in one servo_container process, the child named after it.
+    servo_rate_hz: the servo nodes, not the recorder; ``use_sim_time``, which every node
+    has, goes to every node) or {node name: {param: value}} for one node; both may be
+    mixed.  ``composed``: the servo nodes among ``nodes`` (graph.composed_names) run in
+    one servo_container process, the child named after it.
     """
     params_file = check_params_file(default_params_file() if params_file is None
                                     else params_file)
@@ -278,8 +283,8 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
     if unknown:
         raise ValueError(f'overrides for unknown node(s) {sorted(unknown)}; '
                          f'nodes are {sorted(node_names)}')
-    names = {spec.name: set(NODE_TABLES[spec.name].names) for spec in nodes
-             if spec.name in NODE_TABLES}
+    names = {spec.name: set(NODE_TABLES[spec.name].names) | set(RCLPY_PARAMETERS)
+             for spec in nodes if spec.name in NODE_TABLES}
     nowhere = {k for k in shared if not any(k in n for n in names.values())}
     if nowhere:
         raise ValueError(f'no node of the graph has the parameter(s) {sorted(nowhere)}')
@@ -288,10 +293,8 @@ def start_graph(group: ProcessGroup, params_file=None, nodes=None, overrides=Non
         own = names.get(spec.name)
         return {**{k: v for k, v in shared.items() if own is None or k in own},
                 **overrides.get(spec.name, {})}
-    composed = [spec for spec in nodes if spec.name in COMPOSED_NODES] if composed else []
-    if composed and len(composed) < len(COMPOSED_NODES):
-        raise ValueError(f'the servo container runs {", ".join(COMPOSED_NODES)} together: '
-                         f'start all three composed, or none')
+    composed = [spec for spec in nodes if spec.name in graph.composed_names(nodes)] \
+        if composed else []
     children = []
     if composed:
         children.append(group.start_container(

@@ -25,7 +25,7 @@ from swingfree_ros.foundation.paths import config_path, load_yaml
 from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
 #: parameters every rclpy node has besides its own (not in the schema tables).
-_RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 _ROS_TYPES = {float: 'a double', int: 'an integer', bool: 'true or false', str: 'a string',
               list: 'a list of strings'}
 
@@ -79,7 +79,7 @@ def _check_values(path, where, values):
     for name, value in values.items():
         owners = [table for table in tables if name in table]
         if not owners:
-            if tables and node != '**' and name not in _RCLPY_PARAMETERS:
+            if tables and node != '**' and name not in RCLPY_PARAMETERS:
                 raise ValueError(f'{path}: {where}: unknown parameter {name!r} (see '
                                  '`swingfree params`)')
             continue

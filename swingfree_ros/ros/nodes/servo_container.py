@@ -29,9 +29,15 @@ services; a parameter file's ``/**/<node>`` sections reach each of them, and
 What composition gives up: a crash of the process takes the controller and the axis
 together (on a real rig the valve amplifier's own fail-safe then acts, not the
 simulated one).  The recorder stays a process of its own.
+
+``servo_container --nodes controller_node,shaper_node`` runs only those (on a real rig
+the driver publishes joint_states, and a simulated axis beside it would be a second
+publisher); without ``--nodes`` it runs all three.
 """
+import argparse
 import sys
 
+from swingfree_ros.foundation import graph
 from swingfree_ros.ros.nodes import runtime
 from swingfree_ros.ros.nodes.axis_sim_node import AxisSimNode
 from swingfree_ros.ros.nodes.controller_node import ControllerNode
@@ -39,10 +45,31 @@ from swingfree_ros.ros.nodes.shaper_node import ShaperNode
 
 #: the nodes of graph.COMPOSED_NODES, in their creation order
 NODE_CLASSES = (AxisSimNode, ControllerNode, ShaperNode)
+_CLASS_OF = dict(zip(graph.COMPOSED_NODES, NODE_CLASSES))
+
+
+def node_classes(argv):
+    """The node classes ``argv`` (the arguments before any ``--ros-args``) asks for.
+
+    ``--nodes`` lists names of graph.COMPOSED_NODES; they are created in the container's
+    order whatever the order given.  A usage error exits with 2 and one line."""
+    parser = argparse.ArgumentParser(prog=graph.SERVO_CONTAINER.name)
+    parser.add_argument('--nodes', default=','.join(graph.COMPOSED_NODES),
+                        help='comma-separated servo nodes to run (default: all of '
+                             f'{", ".join(graph.COMPOSED_NODES)})')
+    chosen = [name.strip() for name in parser.parse_args(argv).nodes.split(',')
+              if name.strip()]
+    unknown = [name for name in chosen if name not in _CLASS_OF]
+    if unknown or not chosen:
+        parser.error(f'--nodes: unknown node(s) {", ".join(unknown) or "(none given)"}; '
+                     f'choose from {", ".join(graph.COMPOSED_NODES)}')
+    return [_CLASS_OF[name] for name in graph.COMPOSED_NODES if name in chosen]
 
 
 def main(args=None):
-    return runtime.run_nodes(NODE_CLASSES, args=args)
+    argv = list(sys.argv if args is None else args)[1:]
+    own = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    return runtime.run_nodes(node_classes(own), args=args)
 
 
 if __name__ == '__main__':
