@@ -12,10 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The launch file (launch/launch_ros are not installable here): its nodes must be
-graph.GRAPH_NODES (what `swingfree bringup` starts), each a console script of
-setup.py pointing at an existing node module with main(); run against stand-ins of the
-launch classes, its description puts every node under the ``namespace`` argument."""
+"""The launch file (launch/launch_ros are not installable here): every node it can start is
+a console script of setup.py pointing at an existing node module with main(); run against
+stand-ins of the launch classes, its description starts, per set of arguments, the nodes
+graph.graph_nodes names (what `swingfree bringup` starts), in the ``namespace`` argument,
+composed or not, with the parameter files the arguments ask for."""
 import ast
 import importlib.util
 import sys
@@ -23,8 +24,11 @@ import types
 from pathlib import Path
 
 import pytest
+import yaml
 
+from swingfree_ros.foundation import graph
 from swingfree_ros.foundation.graph import COMPOSED_NODES, GRAPH_NODES, SERVO_CONTAINER
+import swingfree_ros.ros.launcher  # noqa: F401 (loaded before the launch stand-ins replace ament)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -40,64 +44,34 @@ def _console_scripts():
     raise AssertionError('no console_scripts in setup.py')
 
 
-def _launch_tree():
-    return ast.parse((ROOT / 'launch' / 'swingfree_launch.py').read_text())
-
-
-def _launch_constant(name):
-    for node in _launch_tree().body:
-        if isinstance(node, ast.Assign) and node.targets[0].id == name:
-            return ast.literal_eval(node.value)
-    raise AssertionError(f'launch file has no {name}')
-
-
-def _launch_nodes():
-    return _launch_constant('NODES')
-
-
-def test_launch_nodes_are_setup_entry_points_with_main():
+def test_every_node_the_launch_file_starts_is_a_setup_entry_point_with_main():
     scripts = _console_scripts()
-    nodes = _launch_nodes()
-    assert len(nodes) == len(set(nodes)), f'duplicate node in the launch file: {nodes}'
-    for name in nodes:
-        assert scripts[name] == f'swingfree_ros.ros.nodes.{name}:main'
-        spec = importlib.util.find_spec(f'swingfree_ros.ros.nodes.{name}')
-        assert spec is not None, f'{name}: module missing'
-        assert 'def main(' in Path(spec.origin).read_text()
-
-
-def test_launch_file_starts_each_node_by_package_executable_and_params():
-    calls = [n for n in ast.walk(_launch_tree())
-             if isinstance(n, ast.Call) and getattr(n.func, 'id', '') == 'Node']
-    assert len(calls) == 2   # one Node(...) inside the loop over NODES, the container
-    named = [c for c in calls if any(k.arg == 'name' for k in c.keywords)]
-    assert len(named) == 1
-    keywords = {k.arg: k.value for k in named[0].keywords}
-    assert isinstance(keywords['package'], ast.Name) and keywords['package'].id == 'PACKAGE'
-    assert keywords['executable'].id == keywords['name'].id == 'name'
-    assert ast.unparse(keywords['parameters']) == '[params_file]'
-    (unnamed,) = [c for c in calls if c is not named[0]]
-    container = {k.arg: k.value for k in unnamed.keywords}
-    assert container['executable'].id == 'CONTAINER' and 'name' not in container
-    assert ast.unparse(container['parameters']) == '[params_file]'
-    source = (ROOT / 'launch' / 'swingfree_launch.py').read_text()
-    assert "PACKAGE = 'swingfree_ros'" in source
-    assert "'config', 'swingfree.yaml'" in source and "'fastdds_loopback.xml'" in source
-
-
-def test_bringup_starts_the_same_nodes_as_the_launch_file():
-    assert set(_launch_nodes()) == {spec.name for spec in GRAPH_NODES}
-    for spec in GRAPH_NODES:
-        assert spec.module == f'swingfree_ros.ros.nodes.{spec.name}'
+    for spec in (*GRAPH_NODES, SERVO_CONTAINER):
+        assert scripts[spec.name] == f'{spec.module}:main'
+        module = importlib.util.find_spec(spec.module)
+        assert module is not None, f'{spec.name}: module missing'
+        assert 'def main(' in Path(module.origin).read_text()
 
 
 def test_the_container_composes_the_same_nodes_everywhere():
     from swingfree_ros.ros.nodes import servo_container
-    assert _launch_constant('COMPOSED') == COMPOSED_NODES
-    assert _launch_constant('CONTAINER') == SERVO_CONTAINER.name
-    assert _console_scripts()[SERVO_CONTAINER.name] == f'{SERVO_CONTAINER.module}:main'
     node_modules = [cls.__module__ for cls in servo_container.NODE_CLASSES]
     assert node_modules == [f'swingfree_ros.ros.nodes.{name}' for name in COMPOSED_NODES]
+    assert servo_container.node_classes([]) == list(servo_container.NODE_CLASSES)
+    assert servo_container.node_classes(['--nodes', 'shaper_node,controller_node']) == \
+        list(servo_container.NODE_CLASSES[1:])
+    with pytest.raises(SystemExit):
+        servo_container.node_classes(['--nodes', 'recorder_node'])
+
+
+def test_the_graph_leaves_out_what_is_asked():
+    names = [spec.name for spec in graph.graph_nodes()]
+    assert names == [spec.name for spec in GRAPH_NODES]
+    assert [spec.name for spec in graph.graph_nodes(sim=False)] == names[1:]
+    assert [spec.name for spec in graph.graph_nodes(False, False, False)] == \
+        [graph.SHAPER_NODE]
+    assert graph.composed_names(graph.graph_nodes(sim=False)) == \
+        (graph.CONTROLLER_NODE, graph.SHAPER_NODE)
 
 
 class _Recorded:
@@ -125,56 +99,145 @@ class _StandInModule(types.ModuleType):
         return cls
 
 
+class _LaunchConfiguration(_Recorded):
+    def perform(self, context):
+        return context.launch_configurations[self.args[0]]
+
+
+class _Context:
+    def __init__(self, configurations):
+        self.launch_configurations = configurations
+
+
 @pytest.fixture
-def launch_description(monkeypatch):
-    """generate_launch_description() of the real file, run against stand-in launch modules."""
+def launch_file(monkeypatch):
+    """The real launch file's module, loaded against stand-in launch modules, and them."""
     modules = {name: _StandInModule(name) for name in (
         'launch', 'launch.actions', 'launch.conditions', 'launch.substitutions', 'launch_ros',
         'launch_ros.actions', 'ament_index_python', 'ament_index_python.packages')}
     modules['ament_index_python.packages'].get_package_share_directory = \
         lambda package: f'/share/{package}'
+    modules['launch.substitutions'].LaunchConfiguration = _LaunchConfiguration
     for name, module in modules.items():
         monkeypatch.setitem(sys.modules, name, module)
     spec = importlib.util.spec_from_file_location(
         'swingfree_launch_under_test', ROOT / 'launch' / 'swingfree_launch.py')
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.generate_launch_description(), modules
+    return module, modules
 
 
 def _kind(action):
     return type(action).__name__
 
 
-def test_the_launch_description_runs_every_node_in_the_namespace_argument(launch_description):
-    description, modules = launch_description
-    (actions,) = description.args
-    configuration = modules['launch.substitutions'].LaunchConfiguration
+def _launch(launch_file, tmp_path, **given):
+    """What ``ros2 launch swingfree_ros swingfree_launch.py name:=value ...`` would start:
+    (the rig's actions, {argument: value}), the arguments' defaults applied as launch
+    applies them (a default that is a LaunchConfiguration takes that argument's value)."""
+    module, modules = launch_file
+    (actions,) = module.generate_launch_description().args
+    values = {}
+    for action in actions:
+        if _kind(action) == 'DeclareLaunchArgument':
+            name, default = action.args[0], action.kwargs['default_value']
+            value = given.pop(name, default)
+            if isinstance(value, _LaunchConfiguration):
+                value = values[value.args[0]]
+            assert value in action.kwargs.get('choices', (value,)), (name, value)
+            values[name] = value
+    assert not given, f'no such launch argument: {given}'
+    (opaque,) = [a for a in actions if _kind(a) == 'OpaqueFunction']
+    module.tempfile = types.SimpleNamespace(mkdtemp=lambda prefix: str(tmp_path))
+    (group,) = opaque.kwargs['function'](_Context(values))
+    assert _kind(group) == 'GroupAction'
+    return group.args[0], values
+
+
+def _overrides(path):
+    """{section: parameters} of a parameter file the launch file wrote."""
+    return {section: body['ros__parameters']
+            for section, body in yaml.safe_load(Path(path).read_text()).items()}
+
+
+def test_the_launch_arguments_and_the_loopback_environment(launch_file, tmp_path):
+    module, modules = launch_file
+    (actions,) = module.generate_launch_description().args
     declared = {a.args[0]: a.kwargs['default_value'] for a in actions
                 if _kind(a) == 'DeclareLaunchArgument'}
-    assert declared['namespace'] == ''      # the root namespace unless given
-    assert declared['params_file'] == '/share/swingfree_ros/config/swingfree.yaml'
-    assert not [a for a in actions if _kind(a) == 'Node'], 'a node outside the rig group'
-    groups = [a for a in actions if _kind(a) == 'GroupAction']
-    assert len(groups) == 1
-    (rig,) = groups[0].args
+    configuration = modules['launch.substitutions'].LaunchConfiguration
+    assert declared == {'params_file': '/share/swingfree_ros/config/swingfree.yaml',
+                        'namespace': '', 'sim': 'true', 'controller': 'true', 'record': 'true',
+                        'composed': 'false', 'rig_file': '', 'bag_dir': '',
+                        'use_sim_time': 'false', 'loopback': configuration('sim')}
+    loopback = modules['launch.conditions'].IfCondition(configuration('loopback'))
+    environment = {a.args[0]: a.args[1] for a in actions if _kind(a) == 'SetEnvironmentVariable'}
+    assert environment == {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                           'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
+                           'FASTRTPS_DEFAULT_PROFILES_FILE':
+                           '/share/swingfree_ros/config/fastdds_loopback.xml'}
+    assert all(a.kwargs['condition'] == loopback for a in actions
+               if _kind(a) == 'SetEnvironmentVariable')
+    assert _launch(launch_file, tmp_path)[1]['loopback'] == 'true'
+    assert _launch(launch_file, tmp_path, sim='false')[1]['loopback'] == 'false'
+    assert _launch(launch_file, tmp_path, sim='false', loopback='true')[1]['loopback'] == 'true'
+
+
+ARGUMENT_SETS = [
+    ({}, graph.graph_nodes()),
+    ({'sim': 'false'}, graph.graph_nodes(sim=False)),
+    ({'sim': 'false', 'controller': 'false'}, graph.graph_nodes(sim=False, controller=False)),
+    ({'record': 'false'}, graph.graph_nodes(record=False)),
+]
+
+
+@pytest.mark.parametrize('given, nodes', ARGUMENT_SETS,
+                         ids=['defaults', 'real rig', 'no controller', 'no recorder'])
+def test_the_launch_file_starts_the_nodes_the_arguments_leave_in(launch_file, tmp_path,
+                                                                 given, nodes):
+    rig, _ = _launch(launch_file, tmp_path, namespace='/crane_a', **given)
     # PushRosNamespace first: it applies to the actions after it, up to the group's end.
-    assert _kind(rig[0]) == 'PushRosNamespace'
-    assert rig[0].args == (configuration('namespace'),)
-    *nodes, container = rig[1:]
+    assert _kind(rig[0]) == 'PushRosNamespace' and rig[0].args == ('/crane_a',)
     assert all(_kind(n) == 'Node' for n in rig[1:])
-    assert [n.kwargs['name'] for n in nodes] == [spec.name for spec in GRAPH_NODES]
-    conditions = modules['launch.conditions']
-    composed = configuration('composed')
-    assert declared['composed'] == 'false'
-    for node in nodes:
+    assert [n.kwargs['name'] for n in rig[1:]] == [spec.name for spec in nodes]
+    for node in rig[1:]:
         assert node.kwargs['package'] == 'swingfree_ros'
         assert node.kwargs['executable'] == node.kwargs['name']
-        assert node.kwargs['parameters'] == [configuration('params_file')]
+        assert node.kwargs['parameters'] == ['/share/swingfree_ros/config/swingfree.yaml']
         assert 'namespace' not in node.kwargs    # an absolute one would escape the push
-        assert node.kwargs['condition'] == (conditions.UnlessCondition(composed)
-                                            if node.kwargs['name'] in COMPOSED_NODES else None)
+
+
+@pytest.mark.parametrize('sim', ['true', 'false'])
+def test_composed_runs_the_servo_nodes_left_in_in_one_container(launch_file, tmp_path, sim):
+    rig, _ = _launch(launch_file, tmp_path, composed='true', sim=sim)
+    *nodes, container = rig[1:]
+    assert [n.kwargs['name'] for n in nodes] == [graph.RECORDER_NODE]
+    composed = graph.composed_names(graph.graph_nodes(sim=sim == 'true'))
     assert container.kwargs['executable'] == SERVO_CONTAINER.name
-    assert container.kwargs['condition'] == conditions.IfCondition(composed)
-    assert container.kwargs['parameters'] == [configuration('params_file')]
+    assert container.kwargs['arguments'] == ['--nodes', ','.join(composed)]
+    assert (graph.AXIS_SIM_NODE in composed) == (sim == 'true')
     assert 'name' not in container.kwargs and 'namespace' not in container.kwargs
+
+
+def test_the_rig_arguments_become_node_sections_of_a_parameter_file(launch_file, tmp_path):
+    rig, _ = _launch(launch_file, tmp_path, rig_file='/rigs/crane.yaml', bag_dir='/bags/b1',
+                     use_sim_time='true')
+    by_name = {n.kwargs['name']: n.kwargs['parameters'] for n in rig[1:]}
+    for name, files in by_name.items():
+        assert files[0] == '/share/swingfree_ros/config/swingfree.yaml'
+        (section, values), = _overrides(files[1]).items()
+        # keyed for the node under any namespace: a `/**` entry would lose to the main file's
+        assert section == graph.parameter_section(name)
+        assert values.pop('use_sim_time') is True
+        expected = {graph.AXIS_SIM_NODE: {'rig_file': '/rigs/crane.yaml', 'publish_clock': True},
+                    graph.CONTROLLER_NODE: {'rig_file': '/rigs/crane.yaml'},
+                    graph.SHAPER_NODE: {'rig_file': '/rigs/crane.yaml'},
+                    graph.RECORDER_NODE: {'bag_dir': '/bags/b1'}}[name]
+        assert values == expected, name
+    rig, _ = _launch(launch_file, tmp_path, composed='true', rig_file='/rigs/crane.yaml')
+    container = rig[-1]
+    sections = {}
+    for path in container.kwargs['parameters'][1:]:
+        sections.update(_overrides(path))
+    assert sections == {graph.parameter_section(name): {'rig_file': '/rigs/crane.yaml'}
+                        for name in COMPOSED_NODES}
