@@ -57,6 +57,7 @@ def loaded_by(*argv):
     ('methods',),
     ('params',),
     ('demo', '--help'),         # the demo's module: only the live demo loads the launcher
+    ('check-driver', '--help'),     # rclpy only once it joins the graph
 ], ids=lambda argv: ' '.join(argv[:2]))
 def test_an_offline_command_loads_neither_rclpy_nor_the_launcher(argv):
     assert loaded_by(*argv) == {'status': 0, 'loaded': []}

@@ -23,6 +23,11 @@ from swingfree_ros.ros.nodes.qos import SERVICE_QOS
 NO_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
+def inbox_name(node_name):
+    """The name of ``node_name``'s inbox node, the one its polled subscriptions show under."""
+    return f'{node_name}_inbox'
+
+
 class Inbox:
     """A companion node that no executor spins: what it receives waits to be taken.
 
@@ -38,7 +43,7 @@ class Inbox:
     def __init__(self, node):
         self.owner = node
         self.node = rclpy.create_node(
-            f'{node.get_name()}_inbox', namespace=node.get_namespace(), context=node.context,
+            inbox_name(node.get_name()), namespace=node.get_namespace(), context=node.context,
             use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
 
     def subscribe(self, msg_type, name, qos, raw=False) -> 'Mailbox':
