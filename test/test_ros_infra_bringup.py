@@ -12,17 +12,24 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`swingfree bringup` as a user runs it: start-up report, Ctrl-C, a dying node."""
+"""`swingfree bringup` as a user runs it: start-up report, Ctrl-C, a dying node, and a
+real rig's bring-up without the simulated axis (a stand-in driver of the test's own,
+test/driver_standin.py, in its place) that moves the link."""
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from conftest import alive
+from swingfree_ros.foundation import graph
+from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.scenarios import run_move
 
 pytestmark = pytest.mark.dds
 
@@ -97,3 +104,34 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
     out, err = process.communicate(timeout=30)
     assert process.returncode == 2
     assert err.strip() == 'swingfree bringup: error: --rate must be in 10..2000 Hz, got 5'
+
+
+def test_a_bringup_without_the_simulated_axis_moves_a_stand_in_driver(
+        process_group, ros_environment, tmp_path):
+    standin = process_group.start('standin_driver', [
+        sys.executable, str(Path(__file__).with_name('driver_standin.py')), '--rate', '200'])
+    argv = [sys.executable, '-m', 'swingfree_ros.frontends.cli.main', 'bringup', '--json',
+            '--no-sim', '--no-record', '--loopback', '--rate', '200',
+            '--domain-id', ros_environment['ROS_DOMAIN_ID'], '--log-dir', str(tmp_path)]
+    bringup = subprocess.Popen(argv, env=ros_environment, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        started = json.loads(bringup.stdout.readline())
+        assert sorted(started['nodes']) == [graph.CONTROLLER_NODE, graph.SHAPER_NODE]
+        assert started['network'] == 'loopback'
+        assert started['domain_id'] == int(ros_environment['ROS_DOMAIN_ID'])
+        with ShaperClient('no_sim_client', record=('joint_states',)) as client:
+            client.wait_for_graph(timeout=60.0)
+            client.recorder.wait_for_streams(timeout=30.0)
+            move, recording = run_move(client, client.recorder,
+                                       {'method': 'zv', 'target_m': 0.3, 'duration_s': 2.0},
+                                       settle=1.0)
+        assert move['start'] == pytest.approx(0.15, abs=2e-3)
+        assert abs(recording['joint_states']['link'][-1] - 0.3) < 2e-3, \
+            recording['joint_states']['link'][-20:]
+    finally:
+        bringup.send_signal(signal.SIGTERM)
+        assert bringup.wait(timeout=30) == 0, bringup.stderr.read()
+    process_group.stop()
+    taken = re.search(r'valve commands taken: (\d+)', process_group.log_text(standin.name))
+    assert int(taken.group(1)) > 500, process_group.log_text(standin.name)

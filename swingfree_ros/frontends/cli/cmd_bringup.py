@@ -20,7 +20,14 @@ one log file per node; ``--composed`` runs the servo nodes in one servo_containe
 process instead.  Ctrl-C, SIGTERM or SIGHUP stops every node by PID (SIGINT,
 then SIGTERM, then SIGKILL) and the exit codes are reported.  If a node dies, the rest
 are stopped too: a graph without its controller or sim is not safe to keep running.
+
+On a real rig (``--no-sim``: the rig's driver publishes joint_states, docs/driver.md)
+the nodes join the driver's domain with the LAN settings unless ``--loopback`` keeps
+them on this computer; ``--no-controller`` and ``--no-record`` leave those out too, as
+the launch file's ``sim``, ``controller`` and ``record`` arguments do
+(graph.graph_nodes).
 """
+import argparse
 import json
 import os
 import signal
@@ -37,6 +44,8 @@ from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.ros.launcher import describe_exit, ProcessGroup, rt_priority_if_permitted, \
     start_graph
 from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
+from swingfree_ros.rig import RigParams
+from swingfree_ros.rig.limits import hard_limits
 
 
 # Longest --duration: a week; a longer run leaves the option out and is stopped by a signal.
@@ -71,8 +80,29 @@ def register(subparsers):
                              'nodes where permitted, else normal scheduling, logged)')
     parser.add_argument('--composed', action='store_true',
                         help='run the servo nodes (axis_sim_node, controller_node, '
-                             'shaper_node) in one servo_container process: fewer wake-ups '
-                             'per servo period, but a crash takes them together')
+                             'shaper_node; those started) in one servo_container process: '
+                             'fewer wake-ups per servo period, but a crash takes them together')
+    rig = parser.add_argument_group('the rig')
+    rig.add_argument('--sim', action=argparse.BooleanOptionalAction, default=True,
+                     help='start the simulated axis (default); --no-sim on a real rig, whose '
+                          'driver publishes joint_states (docs/driver.md)')
+    rig.add_argument('--controller', action=argparse.BooleanOptionalAction, default=True,
+                     help="start the package's position controller (default)")
+    rig.add_argument('--record', action=argparse.BooleanOptionalAction, default=True,
+                     help='start the recorder (default)')
+    rig.add_argument('--rig', type=Path, default=None, metavar='YAML',
+                     help="the rig file of every node that reads one (rig_file; default: the "
+                          "parameter file's, config/rig_default.yaml unless it says otherwise)")
+    rig.add_argument('--bag-dir', type=Path, default=None, metavar='DIR',
+                     help="the recorder's new bag directory (bag_dir; default: "
+                          'bags/swingfree_<UTC time>)')
+    rig.add_argument('--use-sim-time', action='store_true',
+                     help='every node takes its time from /clock (the simulated axis '
+                          'publishes it, if it runs)')
+    rig.add_argument('--loopback', action=argparse.BooleanOptionalAction, default=None,
+                     help='keep DDS on this computer (default with the simulated axis); '
+                          '--no-loopback: discovery on the LAN, no loopback profile (default '
+                          'with --no-sim), in the domain of --domain-id or $ROS_DOMAIN_ID')
     parser.add_argument('--json', action='store_true',
                         help='print the start-up information and the exit codes as JSON lines')
     parser.set_defaults(func=_run)
@@ -93,8 +123,62 @@ def _default_log_dir():
     return base / time.strftime(f'swingfree_bringup_%Y%m%d-%H%M%S_{os.getpid()}')
 
 
+def _rig_nodes(args):
+    """The nodes of --nodes that --sim, --controller and --record leave in."""
+    wanted = graph.graph_nodes(args.sim, args.controller, args.record)
+    nodes = [spec for spec in _select_nodes(args.nodes) if spec in wanted]
+    if not nodes:
+        raise ValueError('no node left to start: --nodes and --no-sim/--no-controller/'
+                         '--no-record leave out every one')
+    return nodes
+
+
+def _rig_overrides(args, nodes):
+    """{param: value} and {node: {param: value}} of the rig options for ``nodes``."""
+    names = {spec.name for spec in nodes}
+    overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
+    if args.rig is not None:
+        rig_file = args.rig.resolve()
+        try:
+            hard_limits(RigParams.from_yaml(rig_file))
+        except (ValueError, OSError) as error:
+            raise ValueError(f'--rig: {error}') from None
+        overrides['rig_file'] = str(rig_file)
+    if args.bag_dir is not None:
+        if graph.RECORDER_NODE not in names:
+            raise ValueError('--bag-dir: no recorder is started (--no-record or --nodes)')
+        if args.bag_dir.exists():
+            raise ValueError(f'--bag-dir: {args.bag_dir} exists; the recorder writes a new '
+                             'bag directory')
+        overrides[graph.RECORDER_NODE] = {'bag_dir': str(args.bag_dir.resolve())}
+    if args.use_sim_time:
+        overrides['use_sim_time'] = True
+        if graph.AXIS_SIM_NODE in names:
+            overrides[graph.AXIS_SIM_NODE] = {'publish_clock': True}
+    return overrides
+
+
+def _environment(args):
+    """(domain id, reserved by this command, loopback, the nodes' environment)."""
+    loopback = args.sim if args.loopback is None else args.loopback
+    if args.domain_id is not None:
+        domain_id, reserved = ros_env.validate_domain_id(args.domain_id), False
+    elif loopback:
+        domain_id, reserved = ros_env.allocate_domain_id(), True
+    else:
+        text = os.environ.get('ROS_DOMAIN_ID', '0') or '0'
+        try:
+            domain_id = ros_env.validate_domain_id(int(text))
+        except ValueError:
+            raise ValueError(f'$ROS_DOMAIN_ID: must be an integer in 0..232, got {text!r} '
+                             '(or give --domain-id)') from None
+        reserved = False
+    make = ros_env.ros_environment if loopback else ros_env.lan_environment
+    return domain_id, reserved, loopback, make(domain_id)
+
+
 def _run(args):
-    nodes = _select_nodes(args.nodes)
+    nodes = _rig_nodes(args)
     try:
         namespace = graph.normalize_namespace(args.namespace)
     except ValueError as error:
@@ -111,26 +195,23 @@ def _run(args):
                                    else args.params)
     except ValueError as error:
         raise ValueError(f'--params: {error}') from None
-    if args.domain_id is None:
-        domain_id = ros_env.allocate_domain_id()
-    else:
-        domain_id = ros_env.validate_domain_id(args.domain_id)
+    overrides = _rig_overrides(args, nodes)
+    domain_id, reserved, loopback, env = _environment(args)
     log_dir = args.log_dir or _default_log_dir()
-    overrides = {'servo_rate_hz': float(args.rate)} if args.rate is not None else {}
 
     # the `swingfree` entry point turns SIGINT, SIGTERM and SIGHUP into Interrupted
     # (foundation.signals.unwind_on_signals): here that is the normal way to stop
     failed, stopped_by = None, None
     try:
-        group = ProcessGroup(ros_env.ros_environment(domain_id), log_dir, args.rt_priority)
+        group = ProcessGroup(env, log_dir, args.rt_priority)
     except BaseException:
-        if args.domain_id is None:
+        if reserved:
             ros_env.release_domain_id(domain_id)
         raise
     try:
         children = start_graph(group, params, nodes, overrides, namespace,
                                composed=args.composed)
-        _report_start(args, domain_id, namespace, params, log_dir, children)
+        _report_start(args, domain_id, loopback, namespace, params, log_dir, children)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while deadline is None or time.monotonic() < deadline:
             exited = group.exited()
@@ -142,7 +223,7 @@ def _run(args):
         stopped_by = stop.signum
     finally:
         codes = group.stop()
-        if args.domain_id is None:
+        if reserved:
             ros_env.release_domain_id(domain_id)
     _report_stop(args, codes, failed, stopped_by)
     if failed:
@@ -152,16 +233,21 @@ def _run(args):
     return 1 if failed or any(code != 0 for code in codes.values()) else 0
 
 
-def _report_start(args, domain_id, namespace, params, log_dir, children):
+def _report_start(args, domain_id, loopback, namespace, params, log_dir, children):
     if args.json:
-        print(json.dumps({'event': 'started', 'domain_id': domain_id, 'namespace': namespace,
-                          'params': str(params),
+        print(json.dumps({'event': 'started', 'domain_id': domain_id,
+                          'network': 'loopback' if loopback else 'lan',
+                          'namespace': namespace, 'params': str(params),
                           'log_dir': str(log_dir),
                           'nodes': {c.name: {'pid': c.pid, 'log': str(c.log_path)}
                                     for c in children}}), flush=True)
         return
-    print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
-          f'{ros_env.PROFILE_FILE})')
+    if loopback:
+        print(f'ROS_DOMAIN_ID={domain_id} (loopback only: ROS_AUTOMATIC_DISCOVERY_RANGE='
+              f'LOCALHOST, {ros_env.PROFILE_FILE})')
+    else:
+        print(f'ROS_DOMAIN_ID={domain_id} (LAN: ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, no '
+              'loopback profile)')
     print(f'namespace: {namespace}')
     print(f'parameters: {params}')
     print(_scheduling(args.rt_priority))
