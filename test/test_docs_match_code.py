@@ -14,9 +14,10 @@
 
 """The parameter defaults and graph names the docs give are those of the code.
 
-Parameters, in README.md and the docs on the graph, the servo stream, faults, bags and the rig
-(``DOCUMENTS``), are documented in two ways, and both are checked against the node tables
-(``ros/nodes/parameters.NODE_TABLES``) and the rig-file tables (``rig/params``):
+Parameters, in README.md and the docs on the graph, the servo stream, faults, bags, the rig and
+the driver contract (``DOCUMENTS``), are documented in two ways, and both are checked against
+the node tables (``ros/nodes/parameters.NODE_TABLES``) and the rig-file tables
+(``rig/params``):
 
 * a Markdown table whose first column is ``parameter`` and which has a ``default`` column:
   every name in the first column must be a parameter, and the defaults cell gives one value
@@ -49,7 +50,7 @@ from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCUMENTS = [ROOT / 'README.md'] + [ROOT / 'docs' / f'{name}.md' for name in (
-    'ros', 'servo', 'reliability', 'bags', 'rig')]
+    'ros', 'servo', 'reliability', 'bags', 'rig', 'driver')]
 RIG_TABLES = (SUPPLY, CYLINDER, VALVE, LINK, PENDULUM, POTENTIOMETER, INTEGRATION)
 #: the ROS time topic: published by the simulated axis with publish_clock, named by ROS.
 ROS_DEFINED = {'/clock'}
