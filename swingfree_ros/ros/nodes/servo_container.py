@@ -24,7 +24,7 @@ simulated axis, the controller and the shaper share one DDS participant, which
 delivers their messages inside the process, and one executor thread runs their
 timers and callbacks in turn.  Each node keeps its name, parameters, topics and
 services; a parameter file's ``/**/<node>`` sections reach each of them, and
-``--ros-args -r __ns:=/rig`` puts all three in the rig's namespace.
+``--ros-args -r __ns:=/rig`` puts every one in the rig's namespace.
 
 What composition gives up: a crash of the process takes the controller and the axis
 together (on a real rig the valve amplifier's own fail-safe then acts, not the
