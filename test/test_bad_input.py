@@ -133,6 +133,9 @@ FILES = {
     'rig_nan.yaml': _rig_with('stroke_m: 0.60', 'stroke_m: .nan'),
     'rig_huge_length.yaml': _rig_with('cg_distance_m: 0.40', 'cg_distance_m: 1.0e+308'),
     'rig_unknown_key.yaml': _rig_with('pendulum:\n', 'pendulum:\n  colour: red\n'),
+    'rig_limits_only.yaml': lambda path: path.write_text(yaml.safe_dump({'limits': {
+        'min_position_m': 0.0, 'max_position_m': 0.8, 'max_velocity_m_s': 0.3,
+        'max_acceleration_m_s2': 2.0, 'valve_lag_s': 0.02}})),
     'params_unparsable.yaml': lambda path: path.write_text(': : [ not yaml\n'),
     'params_empty.yaml': lambda path: path.write_text(''),
     'params_list.yaml': lambda path: path.write_text('- axis_sim_node\n'),
@@ -299,6 +302,7 @@ CLI_CASES = [
     Case(('bringup', '--nodes', ','), says='none given'),
     *cases(('bringup',), '--rig', RIGS, says='--rig'),
     Case(('bringup', '--bag-dir', 'TMP'), says='exists'),
+    Case(('bringup', '--rig', 'FILE:rig_limits_only.yaml'), says='give --no-sim'),
     Case(('bringup', '--no-record', '--bag-dir', 'TMP/new_bag'), says='no recorder'),
     Case(('bringup', '--no-sim', '--nodes', 'axis_sim_node'), says='no node left'),
     Case(('bringup', '--no-sim', '--no-loopback', '--domain-id', '233')),

@@ -302,8 +302,8 @@ def test_a_hoisted_rope_conflicts_with_a_period_and_names_the_joint():
     shaper.measure()
     shaper.requests.start_move(shaper.reply, 0.01)
     assert shaper.replies == [(False, "give one swing model, not period_s and rope_length_m "
-                                      "(from the hoist joint 'winch') (0 = not given: set all but one to "
-                                      "0)")]
+                                      "(from the hoist joint 'winch') "
+                                      "(0 = not given: set all but one to 0)")]
 
 
 def test_an_identified_swing_is_set_aside_once_the_rope_is_hoisted_to_another_length():
