@@ -21,6 +21,7 @@ recording holds, what is rejected, and the waits on the streams' stamps.
 import math
 
 from builtin_interfaces.msg import Time
+import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
@@ -174,3 +175,18 @@ def test_joint_states_are_read_under_the_rig_s_joint_names_the_truth_under_the_m
     assert recording['joint_states']['swing'].tolist() == [0.2]
     assert recorder.rejected['joint_states'] == 1
     assert recording['true_state']['link'].tolist() == [0.2]
+
+
+def test_a_rig_without_a_swing_sensor_records_the_link_and_a_swing_not_measured():
+    client = Client(joints=graph.Joints('boom_slide', ''))
+    recorder = Recorder(client)
+    recorder.start()
+    stamp = Header(stamp=Time(sec=1))
+    client.deliver('joint_states', JointState(header=stamp, name=['boom_slide'],
+                                              position=[0.25]))
+    client.deliver('joint_states', JointState(header=stamp, name=['rope_angle'],
+                                              position=[0.01]))   # no link
+    recording = recorder.take()
+    assert recording['joint_states']['link'].tolist() == [0.25]
+    assert np.isnan(recording['joint_states']['swing']).all()
+    assert recorder.rejected['joint_states'] == 1

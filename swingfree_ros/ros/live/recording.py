@@ -26,6 +26,7 @@ Every callback checks what it is given: a malformed message is counted in ``reje
 and never stops the client's spin thread.
 """
 import collections
+import math
 import threading
 
 import numpy as np
@@ -53,17 +54,19 @@ def header_stamp(msg) -> float:
 
 def joint_values(msg, with_velocity, extra=(), joints=graph.Joints()):
     """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState
-    whose link and swing are called as ``joints`` says, or None if it lacks them."""
+    whose link and swing are called as ``joints`` says, or None if it lacks them.  On a rig
+    without a swing sensor (``joints.swing`` empty) the swing is NaN: not measured."""
     names = list(msg.name)
-    wanted = (joints.link, joints.swing)
+    wanted = [name for name in (joints.link, joints.swing) if name]
     if not {*wanted, *extra} <= set(names) or len(msg.position) != len(names):
         return None
-    link, swing = (names.index(name) for name in wanted)
-    values = [msg.position[link], msg.position[swing]]
+    if with_velocity and len(msg.velocity) != len(names):
+        return None
+    link = names.index(joints.link)
+    swing = names.index(joints.swing) if joints.swing else None
+    values = [msg.position[link], math.nan if swing is None else msg.position[swing]]
     if with_velocity:
-        if len(msg.velocity) != len(names):
-            return None
-        values += [msg.velocity[link], msg.velocity[swing]]
+        values += [msg.velocity[link], math.nan if swing is None else msg.velocity[swing]]
     return values + [msg.position[names.index(joint)] for joint in extra]
 
 
@@ -90,9 +93,11 @@ _SUBSCRIBED = {
 }
 
 
-def valid_sample(t, values) -> bool:
-    """A sample with every value (and its time) present and finite."""
-    return values is not None and np.isfinite(t) and bool(np.all(np.isfinite(values)))
+def valid_sample(t, values, not_measured=()) -> bool:
+    """A sample with every value (and its time) present and finite, but for the values at
+    the indices ``not_measured`` (NaN there: a swing that no sensor measures)."""
+    return values is not None and bool(np.isfinite(t)) and all(
+        np.isfinite(value) for index, value in enumerate(values) if index not in not_measured)
 
 
 class Recorder:
@@ -121,7 +126,8 @@ class Recorder:
             client.add_setpoint_listener(lambda t, values: self._keep('setpoint', t, values))
 
     def _store(self, topic, t, values):
-        if not valid_sample(t, values):
+        no_swing_sensor = topic == 'joint_states' and not self.client.joints.swing
+        if not valid_sample(t, values, (1,) if no_swing_sensor else ()):
             self.rejected[topic] += 1
             return
         self._keep(topic, t, values)
