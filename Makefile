@@ -21,10 +21,14 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 demo: venv
 	$(BIN)/swingfree demo
 
-# The whole suite on two workers; the graph tests that time the servo loop run one after
-# another on one of them, as one xdist group (test/conftest.py), the rest beside them.
+# The whole suite in three runs that always all run (the target fails if one does): what
+# needs no DDS graph on two workers; the graph tests, a module per worker (at most two graphs
+# at a time); then the `solo` graph tests one after another with nothing beside them.
 test: venv
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup test
+	$(BIN)/python -m pytest -q -n 2 -m 'not dds' test; quick=$$?; \
+	$(BIN)/python -m pytest -q -n 2 --dist loadscope -m 'dds and not solo' test; graph=$$?; \
+	$(BIN)/python -m pytest -q -m solo test; solo=$$?; \
+	test $$quick -eq 0 && test $$graph -eq 0 && test $$solo -eq 0
 
 check: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds and not linter' test

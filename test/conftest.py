@@ -34,13 +34,6 @@ from swingfree_ros.ros.launcher import ProcessGroup
 #: Fixtures that bring up or join a DDS graph: a test using one (directly or through a
 #: fixture of its own) needs the graph.
 GRAPH_FIXTURES = ('process_group', 'probe')
-#: Modules of ``dds`` tests that assert nothing on the servo loop's timing (refusals, exit
-#: codes, files, start-up and shutdown): under ``--dist loadgroup`` (``make test``) each runs
-#: on whichever worker is free.  Every other ``dds`` test runs in the one ``servo`` group: one
-#: after another on one worker, so no two graphs share the CPU's time with each other.
-UNTIMED_GRAPH_MODULES = frozenset({
-    'test_bad_input', 'test_colcon_install', 'test_config_yaml', 'test_node_shutdown',
-    'test_ros_infra', 'test_ros_infra_bringup'})
 
 
 def pytest_configure(config):
@@ -57,15 +50,10 @@ def _interrupt(signum, frame):
 
 
 def pytest_collection_modifyitems(items):
-    """Mark the tests that use a graph fixture ``dds``, and give each ``dds`` test its
-    pytest-xdist group (its module's, or the servo group)."""
+    """Mark the tests that use a graph fixture ``dds``."""
     for item in items:
         if any(name in item.fixturenames for name in GRAPH_FIXTURES):
             item.add_marker(pytest.mark.dds)
-        if item.get_closest_marker('dds'):
-            module = item.module.__name__.rpartition('.')[2]
-            group = module if module in UNTIMED_GRAPH_MODULES else 'servo'
-            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def alive(pid):
