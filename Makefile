@@ -27,7 +27,7 @@ demo: venv
 test: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds' test; quick=$$?; \
 	$(BIN)/python -m pytest -q -n 2 --dist loadscope -m 'dds and not solo' test; graph=$$?; \
-	$(BIN)/python -m pytest -q -m solo test; solo=$$?; \
+	$(BIN)/python -m pytest -q -m 'dds and solo' test; solo=$$?; \
 	test $$quick -eq 0 && test $$graph -eq 0 && test $$solo -eq 0
 
 check: venv

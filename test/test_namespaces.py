@@ -40,8 +40,11 @@ from swingfree_ros.ros.live.scenarios import run_move
 from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.ros.launcher import ProcessGroup, start_graph
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
+from swingfree_ros.rig import RigParams
+from swingfree_ros.servo.control import gains_for_rig
 
-pytestmark = pytest.mark.dds
+#: solo: two rigs run at once here already.
+pytestmark = [pytest.mark.dds, pytest.mark.solo]
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SERVO_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)
@@ -64,7 +67,7 @@ def test_the_parameter_file_sections_apply_under_a_namespace(probe, process_grou
     plain key a ROS parameter file often has would reach only the root namespace's node."""
     config = yaml.safe_load(default_params_file().read_text())
     section = graph.parameter_section(graph.CONTROLLER_NODE)
-    default = config[section]['ros__parameters']['kp_per_m']
+    default = gains_for_rig(RigParams.default()).kp_per_m      # the rig file's gain
     config[section]['ros__parameters']['kp_per_m'] = default + 1.0
     keyed = tmp_path / 'keyed.yaml'
     keyed.write_text(yaml.safe_dump(config))

@@ -56,6 +56,10 @@ def run_move(client, recorder, parameters: dict, settle: float, timeout: float =
     return move, recorder.take()
 
 
+#: longer than a ~/state message takes to arrive (s; the state itself comes at 10 Hz)
+STATE_LATENCY_S = 0.05
+
+
 def send_goal_and_wait(client, points, timeout: float = 10.0) -> dict:
     """Send a goal (as ShaperClient.send_goal) and wait for the shaper's answer.
 
@@ -64,6 +68,12 @@ def send_goal_and_wait(client, points, timeout: float = 10.0) -> dict:
     reason the shaper gives on ~/state (``last_goal``) if it refuses the goal.
     """
     client.wait_for_goal_subscriber(timeout)
+    # the refusals counted before the goal, from a ~/state published after this call (one
+    # published earlier may not count a refusal just answered, which would then be taken
+    # for the goal's)
+    fresh_after = time.monotonic() + STATE_LATENCY_S
+    client.wait_for(lambda: client.status.shaper_state().get('received', 0.0) > fresh_after,
+                    timeout, f'a fresh ~/state of {client.shaper}')
     known, refusals = len(client.moves), client.status.shaper_state().get('refusals', 0)
 
     def answered():
