@@ -213,3 +213,21 @@ def test_bad_configuration_and_commands_are_refused():
     assert online.state == IDLE and online.reason().startswith('idle: at rest at 0.1500 m; '
                                                                'no command received yet')
     assert np.isfinite(online.tick(0.0)).all()
+
+
+def test_the_forecast_is_what_the_next_ticks_give_and_leaves_the_shaper_as_it_was():
+    online = shaped('zvd', timeout_s=0.3)
+    online.command(0.12, 0.0)
+    for k in range(1, 200):
+        online.tick(k / RATE)
+    state = (online.position, online.velocity, list(online._line), online.state)
+    times, positions, velocities, accelerations = online.forecast(lambda k: (199 + k) / RATE)
+    assert (online.position, online.velocity, list(online._line), online.state) == state
+    assert times[0] == online.now and positions[0] == online.position
+    for k in range(1, len(times)):               # no further command: the same ticks
+        assert online.tick((199 + k) / RATE) == (positions[k], velocities[k], accelerations[k])
+        assert times[k] == online.now
+    # the command held until the deadman (0.3 s after it), then the swing-free stop to rest
+    assert online.state == IDLE and velocities[-1] == accelerations[-1] == 0.0
+    ramp = 0.12 / LIMITS.max_acceleration
+    assert times[-1] == pytest.approx(0.3 + ramp + online.shaper_duration, abs=3 / RATE)

@@ -204,6 +204,20 @@ class Late:
         return self.future.result()
 
 
+def test_a_goal_sent_while_a_replacement_waits_to_start_follows_its_stop():
+    loop = Loop()
+    loop.core.request_goal(goal('zv'), LIMITS, loop.reply, loop.t)
+    loop.run(1.5)
+    loop.core.request_goal(goal('zv', (Waypoint(2.0, 0.2),)), LIMITS, loop.reply, loop.t)
+    loop.run(0.01)
+    assert loop.core.switch is not None          # the stop starts in 40 ms
+    loop.core.request_goal(goal('zv', (Waypoint(2.0, 0.4),)), LIMITS, loop.reply, loop.t)
+    loop.run_until_idle()
+    assert loop.replies[-1] == (True, 'zv to 0.4000 m follows the stop')
+    assert loop.core.hold == pytest.approx(0.4) and loop.core.move_id == 3
+    assert abs(loop.series('link')[-1] - 0.4) < 1e-3
+
+
 def test_a_replacement_planned_slowly_is_scheduled_later_not_refused():
     """The stop is planned from a lead ahead; when the answer comes later than that, the
     lead doubles until it is long enough (0.3 s here: the fourth try, a 0.4 s lead)."""

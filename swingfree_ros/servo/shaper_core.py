@@ -263,7 +263,8 @@ class ShaperCore:
         self.background = None      # the residual measurement after a move
         self.operator = None        # OnlineShaper while operator commands drive the link
         self._command = None        # (velocity, time) received while the shaper is made
-        self._operator_clock = 0.0  # the time the online shaper has advanced to
+        self._operator_origin = 0.0  # the online shaper's tick k is at origin + k / rate
+        self._operator_ticks = 0
         self.move_id = 0
         self.refusals = 0
         self.last_refusal = ''
@@ -303,6 +304,26 @@ class ShaperCore:
         done = min(max(now - self.active.start, 0.0), duration)
         left = sum(p.sampled.duration for p in self.queue) + duration - done
         return self.active.move['move_id'], (done / duration if duration > 0 else 1.0), left
+
+    def upcoming(self):
+        """``(start, [Prepared, ...])``: the trajectories the stream follows one after
+        another from ``start`` -- those of a switch planned to take over then, else the
+        running one and those queued behind it; None while it holds or operator commands
+        drive.  What a trajectory controller in front of the link is to follow."""
+        if self.switch is not None:
+            return self.switch[0], list(self.switch[1])
+        if self.active is not None:
+            return self.active.start, [self.active.prepared, *self.queue]
+        return None
+
+    def operator_forecast(self):
+        """What the operator's online shaper streams from its latest tick on if no further
+        command comes (``OnlineShaper.forecast`` on the grid it is ticked on): the command
+        held until the deadman, then the swing-free stop; None when no operator drives."""
+        if self.operator is None:
+            return None
+        ticks = self._operator_ticks
+        return self.operator.forecast(lambda k: self._operator_time(ticks + k))
 
     # -- inputs -----------------------------------------------------------------------------
     def on_measurement(self, stamp, link, swing, now):
@@ -456,18 +477,24 @@ class ShaperCore:
     def _advance_operator(self, now):
         """Tick the online shaper once per servo period elapsed since it last advanced: a
         late timer drops ticks, and a shaper ticked once per call would stretch its delays
-        (and lose its cancellation) by the share of ticks dropped."""
+        (and lose its cancellation) by the share of ticks dropped.  Its ticks lie on one
+        grid of whole periods, the grid :meth:`operator_forecast` predicts on."""
         operator = self.operator
-        due = int((now - self._operator_clock) * self.rate_hz + 0.5)
+        due = int((now - self._operator_time(self._operator_ticks)) * self.rate_hz + 0.5)
         due = min(due, int(OPERATOR_CATCH_UP_S * self.rate_hz))
         if due <= 0:
             return self.setpoint
-        self._operator_clock += due / self.rate_hz
-        if self._operator_clock < now - OPERATOR_CATCH_UP_S:
-            self._operator_clock = now      # a longer stall: its time is not caught up
-        for _ in range(due - 1):
-            operator.tick(self._operator_clock)
-        return operator.tick(self._operator_clock)
+        if self._operator_time(self._operator_ticks + due) < now - OPERATOR_CATCH_UP_S:
+            # a longer stall: its time is not caught up
+            self._operator_origin = now - (self._operator_ticks + due) / self.rate_hz
+        for _ in range(due):
+            self._operator_ticks += 1
+            setpoint = operator.tick(self._operator_time(self._operator_ticks))
+        return setpoint
+
+    def _operator_time(self, ticks):
+        """The node time of the online shaper's tick number ``ticks``."""
+        return self._operator_origin + ticks / self.rate_hz
 
     def _sample(self, now):
         if self.switch is not None and now >= self.switch[0]:
@@ -520,15 +547,19 @@ class ShaperCore:
         result = pending.future.result()
         if pending.kind == 'operator':
             self.operator = result
-            self._operator_clock = now - 1.0 / self.rate_hz
+            self._operator_origin, self._operator_ticks = now - 1.0 / self.rate_hz, 0
             result.reset(self.hold, now)
             velocity, at = self._command
             result.command(velocity, at)
             return self.events.log('info', f'operator commands drive the link from '
                                            f'{self.hold:.4f} m ({result.method})')
         if pending.kind == 'move':
-            if self.active is not None:         # behind a running stop
-                self.queue = [result]
+            if self.switch is not None or self.active is not None:     # behind a stop
+                if self.switch is not None:     # the stop has yet to start: it follows then
+                    self.switch = (self.switch[0], [self.switch[1][0], result],
+                                   self.switch[2])
+                else:
+                    self.queue = [result]
                 result.summary = {**result.summary, **pending.description}
                 return pending.reply(True, f'{result.plan.method} to '
                                            f'{result.plan.target:.4f} m follows the stop')

@@ -44,6 +44,7 @@ comes to a swing-free stop.  ``state`` is ``driving``, ``stopping`` or ``idle``;
 Per tick the work is plain Python on floats: a few multiply-adds per shaper tap, one
 square root, no numpy and no containers created.
 """
+import copy
 from dataclasses import dataclass
 import math
 
@@ -202,6 +203,32 @@ class OnlineShaper:
         else:
             self.state = STOPPING if self._quiet < self._size else IDLE
         return self.position, velocity, acceleration
+
+    def forecast(self, tick_time):
+        """What the coming ticks give if no further command arrives, this shaper untouched.
+
+        ``tick_time(k)``: the time the k-th tick from now will be given (k >= 1), the clock
+        its owner ticks it with, so the deadman is judged as it will be.  The latest
+        command is held until the deadman, then the link comes to its swing-free stop:
+        ``(times, positions, velocities, accelerations)`` lists, the first entry this
+        shaper's state (at ``self.now``), one per tick after it, the last at rest with no
+        acceleration (the tick after the shaper turns idle: what its owner then holds).
+        """
+        ahead = copy.copy(self)
+        ahead._line = list(self._line)
+        times, positions = [self.now], [self.position]
+        velocities, accelerations = [self.velocity], [self.acceleration]
+        most = int((self.timeout_s + self.shaper_duration + self.limits.max_velocity /
+                    self._amax + 1.0) / self.period) + self._size
+        for k in range(1, most + 1):
+            position, velocity, acceleration = ahead.tick(tick_time(k))
+            times.append(ahead.now)
+            positions.append(position)
+            velocities.append(velocity)
+            accelerations.append(acceleration)
+            if ahead.state == IDLE and acceleration == 0.0:
+                return times, positions, velocities, accelerations
+        raise ValueError(f'the online shaper did not come to rest within {most} ticks')
 
     def reason(self):
         """One line: why the shaper is in its state (for a status topic; not per tick)."""
