@@ -217,6 +217,9 @@ def test_node_command_and_overrides_file(tmp_path):
                     '--params-file', '/q.yaml']
     assert node_command(NodeSpec('x', 'pkg.mod'), [], python='py', namespace='crane_a/') == \
         ['py', '-m', 'pkg.mod', '--ros-args', '-r', '__ns:=/crane_a']
+    assert node_command(NodeSpec('x', 'pkg.mod'), [], python='py', remaps={
+        'shaped_trajectory': '/jtc/joint_trajectory'}) == \
+        ['py', '-m', 'pkg.mod', '--ros-args', '-r', 'shaped_trajectory:=/jtc/joint_trajectory']
     with pytest.raises(ValueError, match='invalid namespace'):
         node_command(NodeSpec('x', 'pkg.mod'), [], namespace='/crane a')
     path = write_overrides(tmp_path / 'o.yaml', 'x', {'rate': 500.0, 'on': True})

@@ -24,7 +24,9 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.bags.common import jazzy_typestore
-from swingfree_ros.ros.nodes.wire import serialized, Template, trajectory_bytes
+from swingfree_ros.ros.nodes.wire import command_template, dense_message, serialized, \
+    Template, trajectory_bytes
+from swingfree_ros.servo.trajectory_output import Dense
 
 TYPE = 'trajectory_msgs/msg/JointTrajectory'
 
@@ -110,3 +112,19 @@ def test_a_template_puts_the_stamp_and_the_values_in_place():
     assert list(first.position) == [0.1, 0.2]
     assert (second.header.stamp.sec, second.header.stamp.nanosec) == (2, 1)
     assert list(second.position) == [-0.3, 0.4] and list(second.name) == ['link', 'swing']
+
+
+def test_the_forward_command_and_a_dense_trajectory_read_back():
+    command = command_template()
+    assert list(deserialize_message(command.bytes_for(0, [0.3125]), Float64MultiArray).data) \
+        == [0.3125]
+    times = np.array([0.0, 0.004, 0.01])
+    dense = Dense('trajectory', 1_700_000_000.25, times, np.array([0.1, 0.2, 0.3]),
+                  np.array([1.0, 2.0, 0.0]), np.array([-1.0, 0.5, 0.0]))
+    message = deserialize_message(dense_message('boom_slide', dense), JointTrajectory)
+    stamp = message.header.stamp
+    assert (stamp.sec, stamp.nanosec) == (1_700_000_000, 250_000_000)
+    assert list(message.joint_names) == ['boom_slide']
+    assert [p.time_from_start.nanosec for p in message.points] == [0, 4_000_000, 10_000_000]
+    assert [(p.positions[0], p.velocities[0], p.accelerations[0]) for p in message.points] \
+        == list(zip([0.1, 0.2, 0.3], [1.0, 2.0, 0.0], [-1.0, 0.5, 0.0]))

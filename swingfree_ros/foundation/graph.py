@@ -58,6 +58,13 @@ COMPOSED_NODES = (AXIS_SIM_NODE, CONTROLLER_NODE, SHAPER_NODE)
 TOPIC_SETPOINT = 'setpoint'
 TOPIC_JOINT_STATES = 'joint_states'
 TOPIC_VALVE_COMMAND = 'valve_command'
+# What the shaper sends, by its parameter ``output``: the setpoint stream (the package's
+# controller), or, remapped onto a ros2_control controller's input, a forward position
+# command stream or one dense trajectory per move.
+TOPIC_COMMANDS = 'commands'
+TOPIC_SHAPED_TRAJECTORY = 'shaped_trajectory'
+OUTPUT_TOPICS = {'setpoint': TOPIC_SETPOINT, 'forward_command': TOPIC_COMMANDS,
+                 'joint_trajectory': TOPIC_SHAPED_TRAJECTORY}
 # The shaper's own interface.
 TOPIC_GOAL = '~/joint_trajectory'
 TOPIC_VELOCITY_COMMAND = '~/velocity_command'

@@ -47,16 +47,19 @@ from swingfree_ros.ros.nodes.parameters import NODE_TABLES
 
 
 def node_command(spec: NodeSpec, params_files=(), python=None, namespace='/',
-                 arguments=()) -> list:
+                 arguments=(), remaps=None) -> list:
     """argv of one node process with the given parameter files (later files win), in
     ``namespace`` (ValueError for a name ROS would refuse); ``arguments`` are the
-    program's own, before ``--ros-args``."""
+    program's own, before ``--ros-args``; ``remaps`` {name: new name} as ``-r name:=new``
+    (e.g. the shaper's ``shaped_trajectory`` onto a controller's)."""
     argv = [python or sys.executable, '-m', spec.module, *arguments, '--ros-args']
     for path in params_files:
         argv += ['--params-file', str(path)]
     namespace = graph.normalize_namespace(namespace)
     if namespace != '/':
         argv += ['-r', f'__ns:={namespace}']
+    for name, new_name in (remaps or {}).items():
+        argv += ['-r', f'{name}:={new_name}']
     return argv
 
 
@@ -161,9 +164,9 @@ class ProcessGroup:
         return child
 
     def start_node(self, spec: NodeSpec, params_file=None, overrides=None, name=None,
-                   namespace='/') -> Child:
+                   namespace='/', remaps=None) -> Child:
         """Start a node process in ``namespace``; ``overrides`` {param: value} beat
-        ``params_file``.
+        ``params_file``; ``remaps`` as node_command's.
 
         Both files are checked first (check_params_file): rcl would drop an override of
         another type without a word.
@@ -171,7 +174,8 @@ class ProcessGroup:
         name = name or spec.name
         files = [check_params_file(params_file)] if params_file is not None else []
         files += self._override_files(name, {spec.name: overrides or {}})
-        return self.start(name, node_command(spec, files, namespace=namespace))
+        return self.start(name, node_command(spec, files, namespace=namespace,
+                                             remaps=remaps))
 
     def start_container(self, spec: NodeSpec, overrides: dict, params_file=None,
                         namespace='/') -> Child:

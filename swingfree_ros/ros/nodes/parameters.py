@@ -75,6 +75,11 @@ SHAPER_NODE = Table(graph.SHAPER_NODE, [
     SWING_JOINT.renamed('swing_joint', description=SWING_JOINT.description + ' Without one '
                         'moves are shaped as before; no residual is measured and ~/identify '
                         'is refused.'),
+    Text('output', 'setpoint', 'What the shaper sends: the setpoint stream for '
+         'controller_node; forward_command: [position] on commands at the servo rate, for '
+         'a forward position controller; joint_trajectory: each move once, dense, on '
+         'shaped_trajectory, for a joint_trajectory_controller (remap either topic onto '
+         "the controller's).", choices=tuple(graph.OUTPUT_TOPICS), read_only=True),
     Text('hoist_joint', '', 'Name of a joint in joint_states whose position is the rope '
          'length (m, hook to the load\'s centre): it replaces rope_length_m, and the next '
          'move plans with it; empty = no hoist.', read_only=True),

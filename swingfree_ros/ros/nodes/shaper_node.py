@@ -12,29 +12,19 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""shaper_node: streams the preshaped link setpoint at the servo rate (docs/ros.md).
+"""shaper_node: preshaped link motion for the controller (docs/ros.md).
 
 A thin wrapper: servo.shaper_core.ShaperCore decides (see there), servo.shaper_requests turns
-parameters and requests into its calls, servo.shaper_status words its reports.  Names are
-relative (swingfree_ros.foundation.graph), so a rig runs under any namespace.
-
-- ``setpoint`` (JointTrajectory, joint ``joint``, one point: position, velocity,
-  acceleration, stamped): every servo period once the first ``joint_states`` measurement
-  has arrived (the stream starts by holding the measured position).  The measurement
-  carries the joints ``joint``, ``swing_joint`` (unless empty: no swing sensor) and
-  ``hoist_joint`` (if named: the rope length the next move plans with).
-- ``~/joint_trajectory`` (JointTrajectory, joint ``joint``): a goal, the
-  joint_trajectory_controller convention: the last point is the target, ``time_from_start`` of
-  the last point the duration; several points are a path, interpolated and shaped.  Planned and
-  started atomically with the current method and limits; one during a move replaces it (after a
-  swing-free stop).
-- ``~/velocity_command`` (Float64MultiArray ``[v]``, m/s): an operator drives the link; shaped
-  online, limited, and brought to a swing-free stop when the commands stop.
-- ``~/start_move``, ``~/stop``, ``~/identify`` (std_srvs/Trigger): the move of the move
-  parameters, a swing-free stop, an identification of the swing; each answers when its plan is
-  ready (planning runs in worker processes, never in the stream).
-- ``~/plan`` and ``~/move`` (transient-local): each trajectory sampled at the servo period, and
-  its JSON description; ``~/state`` (DiagnosticStatus, 10 Hz) for clients; ``/diagnostics``.
+parameters and requests into its calls, servo.shaper_status words its reports, and
+ros.nodes.outputs sends the controller what ``output`` says: the ``setpoint`` stream, forward
+``commands`` at the servo rate, or each trajectory once on ``shaped_trajectory`` (the core
+then ticked on each measurement, with no servo timer).  It starts once the first
+``joint_states`` (joints ``joint``, ``swing_joint``, ``hoist_joint``) has arrived.  Goals
+come on ``~/joint_trajectory``, operator commands on ``~/velocity_command``, requests on
+``~/start_move``, ``~/stop`` and ``~/identify`` (answered when planned: planning runs in
+worker processes); each trajectory is published on ``~/plan`` and ``~/move``, the state on
+``~/state`` and ``/diagnostics``.  Names are relative (foundation.graph): a rig runs under
+any namespace.
 """
 import functools
 import json
@@ -57,7 +47,8 @@ from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parame
 from swingfree_ros.ros.nodes.diagnostics import Diagnostics, make_status, OK, Rejections, WARN
 from swingfree_ros.ros.nodes.inbox import Inbox, LaterAnswers
 from swingfree_ros.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
-from swingfree_ros.ros.nodes.wire import plan_message, setpoint_template, stamped
+from swingfree_ros.ros.nodes.outputs import OUTPUTS
+from swingfree_ros.ros.nodes.wire import plan_message, stamped
 from swingfree_ros.servo.control import JumpFilter
 from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
 from swingfree_ros.servo.shaper_core import Events, ShaperCore
@@ -66,14 +57,14 @@ from swingfree_ros.servo.shaper_requests import limit_change_problem, NO_SWING_S
 from swingfree_ros.servo.shaper_status import diagnostics_report, state_report
 from swingfree_ros.servo.worker_pool import WorkerPool
 
-#: the shaper's requests are taken (and answered) every this many servo ticks.
+#: the shaper's requests are taken (and answered) every this many ticks.
 REQUEST_POLL_TICKS = 5
 STATE_RATE_HZ = 10.0
 HARDWARE_ID = 'swingfree shaper'
 
 
 class ShaperNode(Node, Events):
-    """The setpoint stream, goals, operator commands and services of the shaper."""
+    """The output, goals, operator commands and services of the shaper."""
 
     def __init__(self):
         super().__init__(graph.SHAPER_NODE)
@@ -104,18 +95,21 @@ class ShaperNode(Node, Events):
             swing_sensor=bool(self.joints.swing))
         self.requests = ShaperRequests(self.core, self._hard, self._parameter, self.joints)
 
-        self._setpoint = setpoint_template(self.joints.link)
         self._clock = self.get_clock()
-        self.setpoint_pub = self.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
-                                                  STREAM_QOS)
+        self.output = OUTPUTS[p('output').value](self, self.joints.link, self.core)
         self.plan_pub = self.create_publisher(JointTrajectory, graph.TOPIC_PLAN, LATCHED_QOS)
         self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, LATCHED_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
                                                STREAM_QOS)
-        # The measurements are taken at each tick (one wake-up per servo period, not two).
+        # Streaming, the measurements are taken at each tick (one wake-up per servo period,
+        # not two); sending trajectories, each measurement is a tick.
         self.inbox = Inbox(self)
-        self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
-                                                    STREAM_QOS)
+        if self.output.streams:
+            self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
+                                                        STREAM_QOS)
+        else:
+            self.create_subscription(JointState, graph.TOPIC_JOINT_STATES,
+                                     self._on_joint_states, STREAM_QOS)
         self.create_subscription(JointTrajectory, graph.TOPIC_GOAL, self._on_goal, STREAM_QOS)
         self.create_subscription(Float64MultiArray, graph.TOPIC_VELOCITY_COMMAND,
                                  self._on_velocity_command, STREAM_QOS)
@@ -126,11 +120,13 @@ class ShaperNode(Node, Events):
             self.answers.add(Trigger, name, self._served(request))
         self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
                                        self.rejections)
-        self._ticks = 0
-        self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
+        self._ticks, self._stepped = 0, monotonic()
+        if self.output.streams:
+            self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self.create_timer(1.0 / STATE_RATE_HZ, self._publish_state)
         self.get_logger().info(
-            f'setpoint stream at {self.rate_hz:g} Hz once joint_states arrive; hard limits '
+            f'{self.output.description} once joint_states arrive (servo rate '
+            f'{self.rate_hz:g} Hz); hard limits '
             f'[{self._hard.min_position:g}, {self._hard.max_position:g}] m, '
             f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2; joints '
             f'{self.joints.named}' + ('' if self.joints.swing else f'; {NO_SWING_SENSOR}'))
@@ -211,20 +207,31 @@ class ShaperNode(Node, Events):
 
     # -- the stream and its reports -------------------------------------------------------
     def _tick(self):
-        self.stats.tick(monotonic())
+        """The servo timer of a streaming output: the measurements waiting, then a step."""
         now_ns = self._clock.now().nanoseconds
-        now = now_ns * 1e-9
         for message, _ in self.measurements_in.take_all():
-            self._take_measurement(message, now)
-        setpoint = self.core.tick(now)
-        if setpoint is not None:
-            self.setpoint_pub.publish(self._setpoint.bytes_for(now_ns, setpoint))
+            self._take_measurement(message, now_ns * 1e-9)
+        self._step(now_ns)
+
+    def _on_joint_states(self, message):
+        """Sending trajectories, each measurement is a step."""
+        now_ns = self._clock.now().nanoseconds
+        self._take_measurement(message, now_ns * 1e-9)
+        self._step(now_ns)
+
+    def _step(self, now_ns):
+        """The core's tick and what the output sends after it; requests answered."""
+        self._stepped = monotonic()
+        self.stats.tick(self._stepped)
+        self.output.publish(now_ns, self.core.tick(now_ns * 1e-9))
         self._ticks += 1
         if self._ticks % REQUEST_POLL_TICKS == 0:
             self.answers.take()
         self.stats.done(monotonic())
 
     def _publish_state(self):
+        if not self.output.streams and monotonic() - self._stepped > 1.0 / STATE_RATE_HZ:
+            self._step(self._clock.now().nanoseconds)   # no measurements: the timeouts run
         level, message, values = self._status(state_report)
         self.state_pub.publish(make_status(self.get_fully_qualified_name(), level, message,
                                            HARDWARE_ID, values))

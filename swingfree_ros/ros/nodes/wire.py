@@ -28,6 +28,7 @@ import math
 import struct
 
 import numpy as np
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from swingfree_ros.foundation.graph import DEFAULT_JOINT
@@ -172,6 +173,15 @@ def plan_message(prepared, joint=DEFAULT_JOINT):
                             [sampled.accelerations[i] for i in index])
 
 
+def dense_message(joint, dense) -> bytes:
+    """A servo.trajectory_output Dense as serialized JointTrajectory bytes of ``joint``,
+    stamped with its start."""
+    seconds = math.floor(dense.stamp)
+    return stamped(trajectory_bytes(joint, dense.times, dense.positions, dense.velocities,
+                                    dense.accelerations),
+                   seconds * 1_000_000_000 + round((dense.stamp - seconds) * 1e9))
+
+
 def stamped(message, stamp_ns) -> bytes:
     """Serialized ``message`` bytes (a stamped message) with the header stamp ``stamp_ns``."""
     buffer = bytearray(message)
@@ -230,3 +240,9 @@ def setpoint_template(joint=DEFAULT_JOINT) -> Template:
                                      accelerations=[markers[2]])
         return JointTrajectory(joint_names=[joint], points=[point])
     return Template(build, 3)
+
+
+def command_template() -> Template:
+    """The forward command of a position controller: ``Float64MultiArray`` ``[position]``
+    (the ros2_controllers forward_command_controller's message; no stamp)."""
+    return Template(lambda markers: Float64MultiArray(data=[markers[0]]), 1, stamped=False)
