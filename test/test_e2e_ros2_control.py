@@ -141,6 +141,10 @@ def check_goal(client, joint_states, move, cycloid_swing):
     state = client.status.shaper_state()
     assert state['state'] == 'idle' and state['moves'] == move['move_id'], state
     assert state['measured_residual'] < 0.01, state
+    print(f'{move["method"]} goal: {1e3 * abs(link[-1] - START - DISTANCE):.2f} mm from the '
+          f'target, {np.degrees(share * cycloid_swing):.4f} deg of free swing, {100 * share:.3f} '
+          f'% of the cycloid\'s {np.degrees(cycloid_swing):.2f} deg; the shaper measured '
+          f'{100 * state["measured_residual"]:.3f} % of a step')
     return share
 
 

@@ -228,7 +228,7 @@ def test_a_move_abandoned_on_a_tracking_fault_is_replaced_by_a_hold_where_the_li
     loop.until_idle()
     (_, move), (held_at, hold) = loop.sent
     assert loop.core.faults == 1 and 'from the setpoint' in loop.core.last_fault
-    assert hold.kind == 'hold' and hold.stamp == held_at < move.end
+    assert hold.kind == 'hold' and hold.stamp == 0.0 and held_at < move.end   # on arrival
     assert list(hold.positions) == [START] and list(hold.velocities) == [0.0]
     loop.run(3.0)
     assert len(loop.sent) == 2                      # once

@@ -57,8 +57,9 @@ _SAME_POSITION_M = 1e-9
 @dataclass(frozen=True)
 class Dense:
     """One trajectory message: ``kind`` ('trajectory', 'horizon' or 'hold'), the ``stamp``
-    (node-clock s) its points' ``times`` (s, from 0, increasing) count from, and per point
-    the position (m), velocity (m/s) and acceleration (m/s^2); numpy arrays."""
+    (node-clock s; 0: from its arrival) its points' ``times`` (s, from 0, increasing) count
+    from, and per point the position (m), velocity (m/s) and acceleration (m/s^2); numpy
+    arrays."""
 
     kind: str
     stamp: float
@@ -69,7 +70,7 @@ class Dense:
 
     @property
     def end(self):
-        """The node time of the last point."""
+        """The node time of the last point (of a message with a stamp)."""
         return self.stamp + float(self.times[-1])
 
 
@@ -112,9 +113,11 @@ def horizon(forecast, rate_hz, spacing=SPACING_S):
                  accelerations[index])
 
 
-def hold(stamp, position):
-    """Hold ``position`` (m) from ``stamp``: one point, at rest."""
-    return Dense('hold', float(stamp), np.zeros(1), np.array([float(position)]), np.zeros(1),
+def hold(position):
+    """Hold ``position`` (m) from the message's arrival (stamp 0, as a trajectory controller
+    takes it: a point stamped now would have ended by the time it arrives): one point, at
+    rest."""
+    return Dense('hold', 0.0, np.zeros(1), np.array([float(position)]), np.zeros(1),
                  np.zeros(1))
 
 
@@ -155,7 +158,7 @@ class TrajectoryOutput:
                                          self.spacing))
         self._command = None
         if core.hold is not None and not self._rests_at(now, core.hold):
-            return self._sending(hold(now, core.hold))
+            return self._sending(hold(core.hold))
         return None
 
     def _rests_at(self, now, position):
