@@ -32,10 +32,11 @@ loop of ``AXIS_HZ``) that carries a compound pendulum of period ``PERIOD_S``, in
 with fixed RK4 steps up to every event; each publishes ``joint_states`` (reliable) with the
 link's and the swing's positions and velocities at the given rate, stamped with the ROS
 clock.  Run as ``python ros2_control_standins.py forward|trajectory NAME LINK SWING START_M
-RATE_HZ``.
+RATE_HZ [RT_PRIORITY]`` (SCHED_FIFO at that priority, as a controller manager's loop runs).
 """
 import bisect
 import math
+import os
 import sys
 
 G = 9.80665
@@ -147,7 +148,9 @@ def refusal(message, joint, now):
     return None
 
 
-def main(mode, name, link, swing, start, rate_hz):
+def main(mode, name, link, swing, start, rate_hz, rt_priority=0):
+    if rt_priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -214,5 +217,4 @@ def main(mode, name, link, swing, start, rate_hz):
 
 
 if __name__ == '__main__':
-    main(sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], float(sys.argv[5]),
-         float(sys.argv[6]))
+    main(*sys.argv[1:5], float(sys.argv[5]), float(sys.argv[6]), *map(int, sys.argv[7:8]))

@@ -38,7 +38,9 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation.graph import GRAPH_NODES, Joints
+from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted
 from swingfree_ros.ros.live.client import ShaperClient
+from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
 import ros2_control_standins as standins
 
@@ -89,12 +91,22 @@ def cycloid_swing():
     return swing
 
 
+@pytest.fixture
+def rt_group(ros_environment, tmp_path):
+    """A process group whose nodes run under SCHED_FIFO where permitted, as a controller
+    manager's loop and the servo nodes of the other end-to-end tests do."""
+    with ProcessGroup(ros_environment, tmp_path / 'logs',
+                      rt_priority_if_permitted(DEMO_RT_PRIORITY)) as group:
+        yield group
+
+
 def start_rig(process_group, output):
     """The stand-in of ``output``'s controller and the shaper remapped onto it; the
     controller's input topic."""
     mode, controller, topic, controller_input = CONTROLLERS[output]
     process_group.start('standin', [sys.executable, str(STANDINS), mode, controller,
-                                    JOINTS.link, JOINTS.swing, str(START), str(RATE)])
+                                    JOINTS.link, JOINTS.swing, str(START), str(RATE),
+                                    str(process_group.rt_priority)])
     shaper = {spec.name: spec for spec in GRAPH_NODES}['shaper_node']
     target = f'/{controller}/{controller_input}'
     process_group.start_node(shaper, default_params_file(), {
@@ -153,8 +165,8 @@ def wait_for_shaper(client, probe):
                             60.0), client.status.shaper_state()
 
 
-def test_forward_commands_drive_a_position_controller(process_group, probe, cycloid_swing):
-    commands_topic = start_rig(process_group, 'forward_command')
+def test_forward_commands_drive_a_position_controller(rt_group, probe, cycloid_swing):
+    commands_topic = start_rig(rt_group, 'forward_command')
     joint_states = probe.collect(JointState, 'joint_states')
     commands = []
     probe.node.create_subscription(Float64MultiArray, commands_topic,
@@ -167,11 +179,11 @@ def test_forward_commands_drive_a_position_controller(process_group, probe, cycl
         seconds = (commands[-1] - commands[0]).nanoseconds * 1e-9
         assert len(commands) / seconds == pytest.approx(RATE, rel=0.1)
     print(f'forward_command: {100 * share:.3f} % of the cycloid\'s swing')
-    assert 'rejected' not in process_group.log_text('standin')
+    assert 'rejected' not in rt_group.log_text('standin')
 
 
-def test_trajectories_drive_a_trajectory_controller(process_group, probe, cycloid_swing):
-    trajectory_topic = start_rig(process_group, 'joint_trajectory')
+def test_trajectories_drive_a_trajectory_controller(rt_group, probe, cycloid_swing):
+    trajectory_topic = start_rig(rt_group, 'joint_trajectory')
     joint_states = probe.collect(JointState, 'joint_states')
     received = probe.collect(JointTrajectory, trajectory_topic)
     with ShaperClient('e2e_trajectory', joints=JOINTS) as client:
@@ -208,4 +220,4 @@ def test_trajectories_drive_a_trajectory_controller(process_group, probe, cycloi
     assert operator_share < 0.02, operator_share
     print(f'joint_trajectory: goal {100 * share:.3f} %, operator {100 * operator_share:.3f} % '
           f'of the cycloid\'s swing; {len(driving)} horizons in 1 s of commands')
-    assert 'rejected' not in process_group.log_text('standin')
+    assert 'rejected' not in rt_group.log_text('standin')

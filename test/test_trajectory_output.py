@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from swingfree_ros.servo.shaper_core import Goal, prepare, ShaperCore
-from swingfree_ros.servo.trajectory_output import dense_trajectory, SPACING_S, \
-    TrajectoryOutput
+from swingfree_ros.servo.trajectory_output import dense_trajectory, HORIZON_RATE_HZ, \
+    SPACING_S, TrajectoryOutput
 from swingfree_ros.servo.worker_pool import InlineRunner
 from swingfree_ros.shaping import Limits
 
@@ -299,9 +299,9 @@ def test_each_operator_horizon_is_what_the_core_streams_until_the_next_command()
         _, horizon = horizons[i]
         assert compared_points[i] == len(horizon.times) > 50
         assert horizon.positions[-1] == loop.core.hold
-    # at least HORIZON_RATE_HZ while commands come, and at once when one changes
+    # HORIZON_RATE_HZ while commands come, and at once when one changes
     stamps = np.array([m.stamp for _, m in horizons])
-    assert np.diff(stamps[stamps < arrivals[-1]]).max() <= 1 / 25 + 1.5 / RATE
+    assert np.diff(stamps[stamps < arrivals[-1]]).max() <= 1 / HORIZON_RATE_HZ + 1.5 / RATE
     changed = t0 + 1.0 + OFF_GRID_S
     assert min(s for s in stamps if s >= changed) - changed < 1.01 / RATE
 

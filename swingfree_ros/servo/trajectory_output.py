@@ -47,8 +47,9 @@ from swingfree_ros.shaping.online import DRIVING
 
 #: the most time between two points of a trajectory sent (s).
 SPACING_S = 0.01
-#: operator horizons are sent at least this often while commands drive (Hz).
-HORIZON_RATE_HZ = 25.0
+#: operator horizons are sent at least this often while commands drive (Hz; checked at the
+#: core's ticks, so a little later now and then).
+HORIZON_RATE_HZ = 30.0
 #: times closer than this are the same instant (s), positions the same place (m).
 _SAME_TIME_S = 1e-6
 _SAME_POSITION_M = 1e-9

@@ -38,11 +38,11 @@ class SetpointStream:
 
     streams = True
 
-    def __init__(self, node, joint, core):
+    def __init__(self, node, joint, core, rate_hz):
         self._publisher = node.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
                                                 STREAM_QOS)
         self._template = setpoint_template(joint)
-        self.description = f'setpoint stream on {self._publisher.topic_name}'
+        self.description = f'setpoint stream at {rate_hz:g} Hz on {self._publisher.topic_name}'
 
     def publish(self, now_ns, setpoint):
         if setpoint is not None:
@@ -54,11 +54,12 @@ class ForwardCommandStream:
 
     streams = True
 
-    def __init__(self, node, joint, core):
+    def __init__(self, node, joint, core, rate_hz):
         self._publisher = node.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
                                                 STREAM_QOS)
         self._template = command_template()
-        self.description = f'forward position commands on {self._publisher.topic_name}'
+        self.description = (f'forward position commands at {rate_hz:g} Hz on '
+                            f'{self._publisher.topic_name}')
 
     def publish(self, now_ns, setpoint):
         if setpoint is not None:
@@ -70,12 +71,13 @@ class TrajectorySender:
 
     streams = False
 
-    def __init__(self, node, joint, core):
+    def __init__(self, node, joint, core, rate_hz):
         self._publisher = node.create_publisher(JointTrajectory, graph.TOPIC_SHAPED_TRAJECTORY,
                                                 STREAM_QOS)
         self._joint = joint
         self._output = TrajectoryOutput(core)
-        self.description = f'one trajectory per move on {self._publisher.topic_name}'
+        self.description = (f'one trajectory per move on {self._publisher.topic_name} (plans '
+                            f'sampled at {rate_hz:g} Hz), ticked on each joint_states')
 
     def publish(self, now_ns, setpoint):
         message = self._output.check(now_ns * 1e-9)

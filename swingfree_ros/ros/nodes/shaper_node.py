@@ -96,7 +96,8 @@ class ShaperNode(Node, Events):
         self.requests = ShaperRequests(self.core, self._hard, self._parameter, self.joints)
 
         self._clock = self.get_clock()
-        self.output = OUTPUTS[p('output').value](self, self.joints.link, self.core)
+        self.output = OUTPUTS[p('output').value](self, self.joints.link, self.core,
+                                                 self.rate_hz)
         self.plan_pub = self.create_publisher(JointTrajectory, graph.TOPIC_PLAN, LATCHED_QOS)
         self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, LATCHED_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
@@ -125,8 +126,7 @@ class ShaperNode(Node, Events):
             self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self.create_timer(1.0 / STATE_RATE_HZ, self._publish_state)
         self.get_logger().info(
-            f'{self.output.description} once joint_states arrive (servo rate '
-            f'{self.rate_hz:g} Hz); hard limits '
+            f'{self.output.description} once joint_states arrive; hard limits '
             f'[{self._hard.min_position:g}, {self._hard.max_position:g}] m, '
             f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2; joints '
             f'{self.joints.named}' + ('' if self.joints.swing else f'; {NO_SWING_SENSOR}'))
