@@ -21,14 +21,13 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 demo: venv
 	$(BIN)/swingfree demo
 
-# The whole suite in three runs that always all run (the target fails if one does): what
-# needs no DDS graph on two workers; the graph tests, a module per worker (at most two graphs
-# at a time); then the `solo` graph tests one after another with nothing beside them.
+# The whole suite in two runs that both always run (the target fails if either does): what
+# needs no DDS graph on two workers, then the graph tests one after another (each runs servo
+# loops at 500 Hz in real time, and its bounds are set for a graph that has the CPU to itself).
 test: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds' test; quick=$$?; \
-	$(BIN)/python -m pytest -q -n 2 --dist loadscope -m 'dds and not solo' test; graph=$$?; \
-	$(BIN)/python -m pytest -q -m 'dds and solo' test; solo=$$?; \
-	test $$quick -eq 0 && test $$graph -eq 0 && test $$solo -eq 0
+	$(BIN)/python -m pytest -q -m dds test; graph=$$?; \
+	test $$quick -eq 0 && test $$graph -eq 0
 
 check: venv
 	$(BIN)/python -m pytest -q -n 2 -m 'not dds and not linter' test

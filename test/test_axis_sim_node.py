@@ -31,9 +31,6 @@ from swingfree_ros.ros.nodes.qos import STREAM_QOS
 from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
-#: solo: the model must keep real time.
-pytestmark = pytest.mark.solo
-
 SIM = [n for n in GRAPH_NODES if n.name == 'axis_sim_node'][0]
 RATE = 200.0  # keeps the test light while other tests share the CPUs
 TRUE_STATE = graph.resolve(graph.TOPIC_TRUE_STATE, '/', graph.AXIS_SIM_NODE)

@@ -34,8 +34,7 @@ from swingfree_ros.foundation.graph import GRAPH_NODES, AXIS_SIM_NODE, resolve, 
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
 from swingfree_ros.ros.nodes.qos import STREAM_QOS
 
-#: solo: the checker judges the rate and jitter it receives.
-pytestmark = [pytest.mark.dds, pytest.mark.solo]
+pytestmark = pytest.mark.dds
 
 STANDIN = Path(__file__).with_name('driver_standin.py')
 LINE = re.compile(r'^(PASS|FAIL|SKIP)  (.{24}) (.*)$')

@@ -44,9 +44,7 @@ from swingfree_ros.ros.live.demo import DEMO_RT_PRIORITY
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
 import ros2_control_standins as standins
 
-#: solo: a forward stream that stalls steps the position command, and the horizons' cadence
-#: is timed.
-pytestmark = [pytest.mark.dds, pytest.mark.solo]
+pytestmark = pytest.mark.dds
 
 STANDINS = Path(__file__).resolve().parent / 'ros2_control_standins.py'
 RATE = 250.0

@@ -47,8 +47,7 @@ from swingfree_ros.foundation.graph import GRAPH_NODES
 from swingfree_ros.ros.launcher import node_command, ProcessGroup, write_overrides
 from swingfree_ros.ros.nodes.parameter_file import check_params_file, default_params_file
 
-#: solo: the LAN move's residual and the link's rest are judged against a quiet CPU.
-pytestmark = [pytest.mark.dds, pytest.mark.solo]
+pytestmark = pytest.mark.dds
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SUBNET = '10.231.0.0/24'

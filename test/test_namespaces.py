@@ -43,8 +43,7 @@ from swingfree_ros.ros.nodes.parameter_file import default_params_file
 from swingfree_ros.rig import RigParams
 from swingfree_ros.servo.control import gains_for_rig
 
-#: solo: two rigs run at once here already.
-pytestmark = [pytest.mark.dds, pytest.mark.solo]
+pytestmark = pytest.mark.dds
 
 NODES = {spec.name: spec for spec in GRAPH_NODES}
 SERVO_NODES = (graph.AXIS_SIM_NODE, graph.CONTROLLER_NODE, graph.SHAPER_NODE)

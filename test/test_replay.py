@@ -33,9 +33,6 @@ from swingfree_ros.foundation.graph import NodeSpec, recorded_topics, TOPIC_DIAG
 from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
 
-#: solo: the replayed response is compared within the timing a quiet CPU gives.
-pytestmark = pytest.mark.solo
-
 TOPICS = recorded_topics('/')
 TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (
     TOPICS[role][0] for role in ('setpoint', 'joint_states', 'valve_command', 'true_state'))

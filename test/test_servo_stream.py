@@ -30,9 +30,6 @@ from swingfree_ros.ros.live.demo import CONTROL_NODES, DEMO_RT_PRIORITY
 from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted, start_graph
 from swingfree_ros.rig import RigParams
 
-#: solo: it measures the stream's rate and gaps.
-pytestmark = pytest.mark.solo
-
 RIG_OMEGA = RigParams.default().pendulum.omega_n
 
 
