@@ -82,14 +82,13 @@ def test_without_an_unshaped_move_the_reference_comes_from_analysis(tmp_path):
     """A copy of the bag cut before the cycloid move (also a writer round trip)."""
     with open_bag(BAG) as bag:
         cut = next(m for m in bag.moves() if m.info['method'] == 'cycloid').start_time
-        reader = bag.reader
         copy = tmp_path / 'shaped_only'
         with SplitWriter(copy) as writer:
-            for conn in reader.connections:
-                writer.add_topic(conn.topic, conn.msgtype, conn.ext.offered_qos_profiles)
-            for conn, timestamp, raw in reader.messages():
+            for spec in bag.topic_specs():
+                writer.add_topic(spec.name, spec.msgtype, spec.qos)
+            for topic, timestamp, raw in bag.raw_messages():
                 if timestamp * 1e-9 < cut:
-                    writer.write(conn.topic, timestamp, raw)
+                    writer.write(topic, timestamp, raw)
     rows = compare_bags([copy])
     assert [r['method'] for r in rows] == ['ramp_cycloid', 'zv']
     predicted = analysis.residual(plan_move(MoveSpec('cycloid', 1.8, distance=0.3,

@@ -32,8 +32,10 @@ from rosbags.typesys import Stores, get_typestore
 
 from swingfree_ros.bags.formats import COMPRESSIONS, STORAGES
 
-# libyaml when present: metadata.yaml is rewritten after every split.
+# libyaml when present: metadata.yaml is rewritten after every split and read by every
+# command (the pure-Python parser takes 0.1 s for a bag of 17 splits).
 _DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 METADATA_VERSION = 9
 
 
@@ -43,6 +45,19 @@ class BagError(ValueError):
 
 class BagIntegrityError(BagError):
     """A bag whose stored checksums disagree with its bytes: a corrupted chunk or index."""
+
+
+def read_failure(paths, error):
+    """The BagError for a failure of the bag libraries' parsers on ``paths``.
+
+    They raise what their parsers happen to hit on a damaged file (TypeError,
+    struct.error, KeyError, ...); for a user-given file that means the file is damaged or
+    is not a bag, and it is reported as such, naming the file(s).
+    """
+    text = ' '.join(line.strip() for line in str(error).splitlines() if line.strip())
+    names = ', '.join(str(p) for p in paths)
+    return BagError(f'{names}: cannot read the bag (damaged or not a bag): '
+                    f'{type(error).__name__}: {text or "no detail"}')
 
 
 @lru_cache(maxsize=1)
@@ -110,7 +125,8 @@ def bag_files(path):
     if path.is_file():
         return [path]
     try:
-        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        info = yaml.load((path / 'metadata.yaml').read_text(),
+                         Loader=_LOADER)['rosbag2_bagfile_information']
         names = [PurePath(str(name)).name for name in info['relative_file_paths']]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
         raise BagError(f'metadata.yaml does not parse ({type(error).__name__}: {error})') \

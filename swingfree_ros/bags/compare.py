@@ -22,15 +22,26 @@ alignment on the potentiometer time base have one definition.
 (cycloid, or 3-4-5 polynomial for poly345 bases): its measured residual if one of the
 bags holds such a move, otherwise its residual from
 :func:`swingfree_ros.estimation.analysis.residual`.
+
+A bag is read once, front to back (:func:`swingfree_ros.bags.windows.cut_windows`): each
+move's window is cut out of the streams as they go by and its row is computed as soon as
+the window is complete, so memory holds a few windows, never the recording.  A bag whose
+stamps lie (:mod:`swingfree_ros.bags.stamps`) says so under the table, and a move whose
+window the stamps do not place says so in its row.  Many bags are compared side by side
+by :func:`compare_fleet` (in worker processes or on a Dask cluster:
+:mod:`swingfree_ros.bags.fleet`), each bag exactly as on its own.
 """
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from swingfree_ros.bags.common import BagError, read_failure
+from swingfree_ros.bags.fleet import run_each
+from swingfree_ros.bags.reader import MoveLog, open_bag
+from swingfree_ros.bags.windows import cut_windows, Span, Stream
 from swingfree_ros.estimation import analysis, metrics
-from swingfree_ros.bags.common import BagError
-from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
@@ -53,45 +64,97 @@ COLUMNS = [
 ]
 
 
-def _link_swing(series):
-    """(link, swing) columns of a JointState series by joint name."""
-    index = {name: i for i, name in enumerate(series.names)}
+def _link_swing(columns, names):
+    """(link, swing) columns of a JointState stream by joint name."""
+    index = {name: i for i, name in enumerate(names or ())}
     if 'link' not in index or 'swing' not in index:
-        raise BagError(f'joint states name {series.names}, expected link and swing')
-    return series.position[:, index['link']], series.position[:, index['swing']]
+        raise BagError(f'joint states name {list(names or ())}, expected link and swing')
+    return {'link': columns['position'][:, index['link']],
+            'swing': columns['position'][:, index['swing']]}
 
 
-def bag_recording(bag):
-    """The bag's series as {role: {'t', field: array}} (seconds, m, rad), time-sorted."""
-    topics = bag.topics
-    if not (bag.has('joint_states') and bag.has('setpoint')):
-        raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
-                       f'{topics["setpoint"]}')
-    bag.load([topics[role] for role in ('joint_states', 'setpoint', 'true_state',
-                                        'valve_command')])
-    js = bag.series(topics['joint_states'])
-    link, swing = _link_swing(js)
-    out = {'joint_states': _sorted({'t': js.stamp, 'link': link, 'swing': swing})}
-    sp = bag.series(topics['setpoint'])
-    out['setpoint'] = _sorted({'t': sp.stamp, 'position': sp.position})
-    if bag.has('true_state'):
-        true = bag.series(topics['true_state'])
-        link, swing = _link_swing(true)
-        out['true_state'] = _sorted({'t': true.stamp, 'link': link, 'swing': swing})
-    if bag.has('valve_command'):
-        cmd = bag.series(topics['valve_command'])
-        out['valve_command'] = _sorted({'t': cmd.t, 'u': cmd.data[:, 0]})
-    return out
+#: what a comparison reads: role -> how its window is cut (the commands carry no stamp).
+STREAMS = {
+    'joint_states': Stream(False, _link_swing),
+    'setpoint': Stream(False, lambda columns, names: {'position': columns['position']}),
+    'true_state': Stream(False, _link_swing),
+    'valve_command': Stream(True, lambda columns, names: {'u': columns['data'][:, 0]}),
+}
 
 
-def _sorted(columns):
-    order = np.argsort(columns['t'], kind='stable')
-    return {k: np.asarray(v)[order] for k, v in columns.items()}
+class _MoveWindows:
+    """Anchors a window at every move description as the bag is read."""
+
+    def __init__(self, bag):
+        self.move_topic = bag.topics['move']
+        self.topics = (self.move_topic,)
+        self.log = MoveLog(bag.path, bag.end_ns * 1e-9)
+
+    def __call__(self, batch, collector):
+        columns = batch.columns.get(self.move_topic)
+        if columns is None:
+            return
+        found = self.log.take(columns)
+        for key, move in enumerate(found, len(self.log.moves) - len(found)):
+            if key:
+                collector.shrink(key - 1, self.log.moves[key - 1].end_time)
+            end = move.start_time + float(move.info['duration'])
+            collector.add(Span(key, move.position, move.start_time - LEAD_S,
+                               min(move.end_time, end + SETTLE_S), move.receipt_offset))
 
 
-def _window(recording, t0, t1):
-    return {topic: {k: v[(cols['t'] >= t0) & (cols['t'] <= t1)] for k, v in cols.items()}
-            for topic, cols in recording.items()}
+@dataclass
+class BagComparison:
+    """The rows of one bag (before the unshaped reference, which may come from another)."""
+
+    path: str
+    rows: list = field(default_factory=list)
+    infos: dict = field(default_factory=dict)     # row label -> move description
+
+
+def compare_bag(path, progress=None, keep_series=False):
+    """The rows of every move in one bag, in the order recorded (series for plots with
+    ``keep_series``)."""
+    with open_bag(path, progress=progress) as bag:
+        topics = bag.topics
+        if not bag.has('move'):
+            raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
+                           'the shaper)')
+        if not (bag.has('joint_states') and bag.has('setpoint')):
+            raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
+                           f'{topics["setpoint"]}')
+        streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
+        anchor, clocks = _MoveWindows(bag), {}
+        rows = {}
+        for span, window in cut_windows(bag, streams, anchor, clocks):
+            move = anchor.log.moves[span.key]
+            row = move_row(f'{Path(path).name}#{move.move_id}', move, window, clocks)
+            if not keep_series:
+                row.pop('_series', None)
+            rows[span.key] = row
+        stamps = '; '.join(c.describe() for c in clocks.values() if not c.clean)
+        result = BagComparison(str(path))
+        for key, move in enumerate(anchor.log.moves):
+            row = rows[key]
+            row['integrity'] = bag.integrity.status
+            if bag.integrity.status != 'verified':
+                row['integrity_detail'] = bag.integrity.describe()
+            if stamps:
+                row['stamps_detail'] = stamps
+            result.rows.append(row)
+            result.infos[row['move']] = move.info
+        return result
+
+
+def compare_outcome(path, progress=None, keep_series=False):
+    """compare_bag as (BagComparison, None), or (None, the one-line reason) when the bag
+    cannot be compared: what a worker hands back, so one bad bag fails alone."""
+    try:
+        return compare_bag(path, progress, keep_series), None
+    except (ValueError, OSError) as error:
+        return None, str(error) or type(error).__name__
+    except Exception as error:  # a parser's failure on a damaged file, as the CLI words it
+        return None, str(read_failure([path], error))
 
 
 def unshaped_method(info):
@@ -112,17 +175,20 @@ def _parameters(info):
     return text
 
 
-def move_row(label, move, recording):
-    """One table row (dict) for a move; series for the plots go in row['_series']."""
+def move_row(label, move, window, clocks=None):
+    """One table row (dict) for a move from its window ({role: {'t', column: array}});
+    series for the plots go in row['_series'].  ``clocks``: the streams' clock checks (a
+    window the stamps did not place says so)."""
     info = move.info
     row = {'move': label, 'method': info.get('method', '?'), 'move_id': move.move_id,
            'parameters': _parameters(info), 'duration_s': float(info['duration']),
            'distance_m': float(info['distance']), 'omega_n': float(info['omega_n']),
            'start_time': move.start_time}
-    end = move.start_time + float(info['duration'])
-    window = _window(recording, move.start_time - LEAD_S, min(move.end_time, end + SETTLE_S))
     if window['joint_states']['t'].size < 10 or window['setpoint']['t'].size < 2:
-        row['error'] = 'too few samples recorded for this move'
+        lying = [c.topic for c in (clocks or {}).values() if not c.clean]
+        row['error'] = ('its window cannot be placed: too few samples at its times where '
+                        f'it was recorded (the stamps of {", ".join(lying)} lie)' if lying
+                        else 'too few samples recorded for this move')
         return row
     row['_series'] = metrics.align_recording(window)
     try:
@@ -165,28 +231,62 @@ def _add_unshaped(rows, moves):
         row['vs_unshaped'] = row['residual_relative'] / denominator if denominator else math.nan
 
 
-def compare_bags(paths, progress=None):
-    """Rows (dicts) for every move in the bags, in bag order then start order."""
-    if not paths:
+def bags_in(paths):
+    """The bags named: a directory that is no bag itself but holds bag directories stands
+    for them (in name order); anything else is passed on as it is."""
+    found = []
+    for path in map(Path, paths):
+        inner = sorted(p for p in path.iterdir() if (p / 'metadata.yaml').is_file()) \
+            if path.is_dir() and not (path / 'metadata.yaml').exists() else []
+        found += inner or [path]
+    return found
+
+
+@dataclass
+class Fleet:
+    """The rows of every bag that compared, and (bag, reason) for each that did not."""
+
+    rows: list
+    failures: list
+
+    def error(self):
+        """The one-line error for the bags that failed (None: none did)."""
+        if not self.failures:
+            return None
+        if len(self.failures) == 1 and not self.rows:
+            return self.failures[0][1]
+        return (f'{len(self.failures)} bag(s) could not be compared: '
+                + '; '.join(reason for _, reason in self.failures))
+
+
+def compare_fleet(paths, progress=None, keep_series=False, jobs=1, scheduler=None):
+    """Compare every bag of ``paths`` (directories of bags expanded), each as on its own,
+    in bag order then recording order; ``jobs`` worker processes or the Dask cluster at
+    ``scheduler`` share the bags.  A bag that fails is reported, the others compare."""
+    bags = bags_in(paths)
+    if not bags:
         raise BagError('no bag given')
-    rows, moves = [], {}
-    for path in paths:
-        with open_bag(path, progress=progress) as bag:
-            found = bag.moves()
-            if not found:
-                raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
-                               'the shaper)')
-            recording = bag_recording(bag)
-            for move in found:
-                label = f'{Path(path).name}#{move.move_id}'
-                moves[label] = move.info
-                row = move_row(label, move, recording)
-                row['integrity'] = bag.integrity.status
-                if bag.integrity.status != 'verified':
-                    row['integrity_detail'] = bag.integrity.describe()
-                rows.append(row)
-    _add_unshaped(rows, moves)
-    return rows
+    alone = jobs == 1 and scheduler is None      # a progress bar only from this process
+    outcomes = run_each(compare_outcome, bags, jobs=jobs, scheduler=scheduler,
+                        progress=progress if alone else False, keep_series=keep_series)
+    rows, infos, failures = [], {}, []
+    for path, (result, reason) in zip(bags, outcomes):
+        if result is None:
+            failures.append((str(path), reason))
+            continue
+        rows += result.rows
+        infos.update(result.infos)
+    _add_unshaped(rows, infos)
+    return Fleet(rows, failures)
+
+
+def compare_bags(paths, progress=None, keep_series=False, jobs=1, scheduler=None):
+    """Rows (dicts) for every move in the bags, in bag order then the order recorded;
+    raises BagError when a bag cannot be compared."""
+    fleet = compare_fleet(paths, progress, keep_series, jobs, scheduler)
+    if fleet.failures:
+        raise BagError(fleet.error() if len(fleet.failures) > 1 else fleet.failures[0][1])
+    return fleet.rows
 
 
 def public(row):
@@ -213,10 +313,10 @@ def format_table(rows):
         lines.append('  '.join(c.ljust(w) for c, w in zip(cells, widths)))
         if 'error' in row:
             lines.append(f'    {row["move"]}: {row["error"]}')
-    unverified = {row['move'].rsplit('#', 1)[0]: row['integrity_detail'] for row in rows
-                  if 'integrity_detail' in row}
-    for bag, detail in unverified.items():
-        lines.append(f'{bag}: {detail}')
+    for key, prefix in (('integrity_detail', ''), ('stamps_detail', 'stamps: ')):
+        details = {row['move'].rsplit('#', 1)[0]: row[key] for row in rows if key in row}
+        for bag, detail in details.items():
+            lines.append(f'{bag}: {prefix}{detail}')
     return '\n'.join(lines)
 
 

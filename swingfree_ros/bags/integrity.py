@@ -16,7 +16,11 @@
 
 An MCAP file is *verified* when every chunk carries a CRC-32 of its records that
 matches, its summary CRC (chunk index, statistics, definitions) matches and, when the
-file stores one, so does the data-section CRC.  It is *unverified* when some of these
+file stores one, so does the data-section CRC.  A file with a data-section CRC is first
+checked at the speed of zlib (:func:`swingfree_ros.bags.mcap_index.quick_verdict`: that CRC
+covers every stored byte of its chunks, so nothing is decompressed; each chunk's own CRC is
+checked whenever the chunk is read); only a file that does not pass that way is scanned
+record by record, which finds and names the damage.  It is *unverified* when some of these
 checks are missing (rosbags' writer, older recordings): what it holds reads as it is,
 and a damaged byte inside a chunk could read as data.  It is *corrupted* when a stored
 CRC disagrees, a chunk does not decompress, or the file is cut off:
@@ -31,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from swingfree_ros.bags.common import BagError, BagIntegrityError
+from swingfree_ros.bags.mcap_index import quick_verdict, read_index
 from swingfree_ros.bags.mcap_storage import scan_mcap
 
 
@@ -87,6 +92,12 @@ def check_file(path):
         raise BagError(f'{path}: the storage file is missing')
     if path.suffix == '.db3':
         return _check_db3(path)
+    with path.open('rb') as handle:
+        index = read_index(path, handle)
+        if index is not None and quick_verdict(index, handle):
+            return FileIntegrity(path.name, True, len(index.chunks),
+                                 f'{len(index.chunks)} chunk(s) with CRCs; data-section CRC '
+                                 '(every stored byte of the chunks) and summary CRC match')
     return mcap_integrity(scan_mcap(path))
 
 

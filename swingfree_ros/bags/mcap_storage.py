@@ -40,13 +40,13 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 from zstandard import ZstdError
 
 from swingfree_ros.bags.common import jazzy_typestore, qos_text
+from swingfree_ros.bags.mcap_index import FOOTER_CRC_OFFSET
 
 LIBRARY = f'swingfree_ros; {LIBRARY_IDENTIFIER}'
 COMPRESSION_TYPES = {'none': CompressionType.NONE, '': CompressionType.NONE,
                      'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4}
 CHUNK_BYTES = 1 << 20            # records per chunk before it is compressed and written
 MAX_CHUNK_BYTES = 1 << 30        # a larger uncompressed size is a damaged chunk header
-FOOTER_CRC_OFFSET = 1 + 8 + 8 + 8  # the summary CRC covers the footer up to its own field
 _IDL_PREFIX = '=' * 80 + '\nIDL: '
 # What damaged chunk bytes raise while being decompressed or split into records.
 _CHUNK_DAMAGE = (McapError, ZstdError, RuntimeError, ValueError, OverflowError, struct.error,

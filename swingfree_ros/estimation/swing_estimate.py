@@ -318,7 +318,11 @@ def _verdict(policy, omega_n, zeta, omega_std, zeta_std, amplitude, cycles, r2, 
     return reasons
 
 
-def free_swing_start(t, link, tolerance=1e-3, settle=0.05):
+#: the link is at rest within this of its final position (m): where a free swing starts.
+FREE_SWING_TOLERANCE_M = 1e-3
+
+
+def free_swing_start(t, link, tolerance=FREE_SWING_TOLERANCE_M, settle=0.05):
     """Time after which the link stays within ``tolerance`` (m) of its final position.
 
     The swing after that is a free oscillation; ``settle`` (s) skips the last

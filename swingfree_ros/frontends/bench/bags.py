@@ -183,10 +183,10 @@ def _bag_figures(bag_dir, sent):
         zstd_dir = bag_dir.with_name('bag_zstd')
         with SplitWriter(zstd_dir, compression='zstd', split_period=1e3,
                          split_messages=10**6) as copy:
-            for conn in bag.reader.connections:
-                copy.add_topic(conn.topic, conn.msgtype, conn.ext.offered_qos_profiles)
-            for conn, timestamp, raw in bag.reader.messages():
-                copy.write(conn.topic, timestamp, raw)
+            for spec in bag.topic_specs():
+                copy.add_topic(spec.name, spec.msgtype, spec.qos)
+            for topic, timestamp, raw in bag.raw_messages():
+                copy.write(topic, timestamp, raw)
     minutes = duration / 60.0
     t0 = time.perf_counter()
     rows = compare_bags([bag_dir])

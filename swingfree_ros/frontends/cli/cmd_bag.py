@@ -20,6 +20,7 @@ from pathlib import Path
 
 from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.bags.repair import add_crcs, repair
+from swingfree_ros.bags.windows import check_stamps
 from swingfree_ros.frontends.cli.common import reading_bags
 
 
@@ -38,6 +39,9 @@ def register(subparsers):
                     'an error (exit 2).')
     info.add_argument('bag', type=Path, help='bag directory (or a single .mcap/.db3 split)')
     info.add_argument('--json', action='store_true', help='print JSON instead of text')
+    info.add_argument('--stamps', action='store_true',
+                      help='also read the stamped streams and report stamps that repeat, go '
+                           'back or jump (how many, where)')
     info.set_defaults(func=_info)
     fix = commands.add_parser(
         'repair', help='make an interrupted or damaged recording readable',
@@ -66,20 +70,25 @@ def register(subparsers):
     record.set_defaults(func=_record)
 
 
-def bag_summary(path):
-    """JSON-ready description of a bag (also used by tests)."""
+def bag_summary(path, stamps=False):
+    """JSON-ready description of a bag (also used by tests): counts from the files'
+    summaries, moves from the move descriptions and plans, with ``stamps`` the clock
+    check of the stamped streams."""
     with open_bag(path) as bag:
         moves = [{'move_id': m.move_id, 'method': m.info.get('method'),
                   'start_time': m.start_time, 'duration': m.info.get('duration'),
                   'start': m.info.get('start'), 'target': m.info.get('target'),
-                  'has_plan': m.plan is not None}
-                 for m in bag.moves()]
-        return {'path': str(bag.path), 'storage': bag.storage, 'files': bag.files,
-                'size_bytes': _size(bag.path), 'start_time': bag.start_ns * 1e-9,
-                'duration_s': bag.duration_s, 'message_count': bag.message_count,
-                'topics': [{'name': name, 'type': bag.types[name], 'count': count}
-                           for name, count in sorted(bag.counts.items())],
-                'moves': moves, 'integrity': bag.integrity.as_dict()}
+                  'has_plan': m.has_plan}
+                 for m in bag.moves(plans=True)]
+        summary = {'path': str(bag.path), 'storage': bag.storage, 'files': bag.files,
+                   'size_bytes': _size(bag.path), 'start_time': bag.start_ns * 1e-9,
+                   'duration_s': bag.duration_s, 'message_count': bag.message_count,
+                   'topics': [{'name': name, 'type': bag.types[name], 'count': count}
+                              for name, count in sorted(bag.counts.items())],
+                   'moves': moves, 'integrity': bag.integrity.as_dict()}
+        if stamps:
+            summary['stamps'] = [clock.as_dict() for clock in check_stamps(bag)]
+        return summary
 
 
 def _size(path):
@@ -90,7 +99,7 @@ def _size(path):
 
 def _info(args):
     with reading_bags([args.bag]):
-        summary = bag_summary(args.bag)
+        summary = bag_summary(args.bag, stamps=args.stamps)
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -109,6 +118,13 @@ def _info(args):
         print(f'  #{move["move_id"]}  {move["method"]:<14} at +{rel:8.3f} s  '
               f'{move["start"]:.4f} -> {move["target"]:.4f} m in {move["duration"]:.3f} s'
               + ('' if move['has_plan'] else '  (no plan message)'))
+    for clock in summary.get('stamps', ()):
+        counts = ', '.join(f'{n} {kind}' for kind, n in clock['counts'].items() if n)
+        print(f'stamps:    {clock["topic"]}: {counts or "in order"}')
+        for kind, events in clock['examples'].items():
+            for event in events:
+                print(f'  {kind:<9} at +{event["at_s"]:.3f} s in {event["file"]}: '
+                      f'{event["before"]:.6f} -> {event["after"]:.6f}')
     return 0
 
 

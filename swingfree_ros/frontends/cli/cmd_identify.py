@@ -17,22 +17,26 @@
 The estimator is :func:`swingfree_ros.estimation.swing_estimate.estimate_swing` (the same one the
 shaper node's identify service uses); this command only picks the free-swing
 window: after a move of the bag (the shaper's ``~/move``) until the next move starts, or after
-the link stops when the bag has no move descriptions.
+the link stops when the bag has no move descriptions, at most BAG_RECORD_MAX_S long unless
+``--record`` says otherwise.  Only that window of the joint states is read into memory
+(swingfree_ros.bags.windows), whatever the length of the recording.
 """
 import json
 import math
 
-import numpy as np
-
 from swingfree_ros.bags.reader import open_bag
+from swingfree_ros.bags.windows import after_last_motion, cut_windows, FixedSpans, Span, Stream
 from swingfree_ros.frontends.cli.common import reading_bags
 from swingfree_ros.servo.control import ControllerGains
 from swingfree_ros.estimation.identification import IDENT_AMPLITUDE_DEG, plan_identification_move
-from swingfree_ros.estimation.swing_estimate import estimate_swing, free_swing_start
+from swingfree_ros.estimation.swing_estimate import estimate_swing, free_swing_start, \
+    FREE_SWING_TOLERANCE_M
 from swingfree_ros.rig import axis_limits, RigParams
 from swingfree_ros.servo.simulation import simulate_closed_loop
 
 SETTLE_S = 0.3     # after a move ends, the position loop's last transient
+#: the free swing taken from a bag by default, at most (s): tens of swing periods.
+BAG_RECORD_MAX_S = 60.0
 
 
 def register(subparsers):
@@ -51,7 +55,7 @@ def register(subparsers):
                         help=f'skip this long after the move ends (s), default {SETTLE_S}')
     parser.add_argument('--record', type=float, metavar='S',
                         help='use at most this much free swing (s); default: until the next '
-                             'move (bag) or 3 s (simulation)')
+                             f'move, at most {BAG_RECORD_MAX_S:g} s (bag) or 3 s (simulation)')
     parser.add_argument('--quantum-deg', type=float, metavar='DEG',
                         help='swing potentiometer count size (deg); default: from the signal')
     sim = parser.add_argument_group('simulation (--simulate)')
@@ -96,43 +100,64 @@ def _run(args):
 
 
 def _from_bag(args, quantum):
+    record = BAG_RECORD_MAX_S if args.record is None else args.record
     with reading_bags([args.bag]), open_bag(args.bag) as bag:
         topic = bag.topics['joint_states']
-        states = bag.series(topic)
+        if not bag.has('joint_states'):
+            raise ValueError(f'{args.bag}: no {topic} messages: nothing to identify')
         moves = bag.moves()
-        integrity = bag.integrity.describe()
-    names = list(states.names)
-    if 'swing' not in names or 'link' not in names:
-        raise ValueError(f'{args.bag}: {topic} has joints {names}, '
-                         "needs 'link' and 'swing'")
-    t = states.stamp if np.all(np.diff(states.stamp) > 0) else states.t
-    swing = states.position[:, names.index('swing')]
-    link = states.position[:, names.index('link')]
-    info = {'bag': str(args.bag), 'integrity': integrity}
-    if moves:
-        if args.move is None:
-            move = moves[-1]
+        info = {'bag': str(args.bag), 'integrity': bag.integrity.describe()}
+        stream = {'joint_states': Stream(False, _link_swing(args.bag, topic))}
+        if moves:
+            move = _chosen(args, moves)
+            t_from = move.start_time + float(move.info.get('duration', 0.0)) + args.settle
+            t_to = min(move.end_time, t_from + record)
+            info.update(move_id=move.move_id, method=move.info.get('method'),
+                        planned_omega_n=move.info.get('omega_n'))
+            clocks = {}
+            window = next(w for _, w in cut_windows(
+                bag, stream, FixedSpans([Span(0, move.position, t_from, t_to)]), clocks))
+            states = window['joint_states']
+            lying = [c.describe() for c in clocks.values() if not c.clean]
+            if lying:
+                info['stamps'] = '; '.join(lying)
         else:
-            chosen = [m for m in moves if m.move_id == args.move]
-            if not chosen:
-                raise ValueError(f'{args.bag}: no move {args.move}; moves: '
-                                 f'{", ".join(str(m.move_id) for m in moves)}')
-            move = chosen[0]
-        t_from = move.start_time + float(move.info.get('duration', 0.0)) + args.settle
-        t_to = move.end_time
-        info.update(move_id=move.move_id, method=move.info.get('method'),
-                    planned_omega_n=move.info.get('omega_n'))
-    else:
-        if args.move is not None:
-            raise ValueError(f'{args.bag}: no move descriptions of the shaper, cannot pick move '
-                             f'{args.move}')
-        t_from = free_swing_start(t, link, settle=args.settle)
-        t_to = t[-1]
-        info['window'] = 'after the link stopped (no move descriptions in the bag)'
-    if args.record is not None:
-        t_to = min(t_to, t_from + args.record)
-    info['estimate'] = estimate_swing(t, swing, t_from, t_to, quantum=quantum)
+            if args.move is not None:
+                raise ValueError(f'{args.bag}: no move descriptions of the shaper, cannot '
+                                 f'pick move {args.move}')
+            states = after_last_motion(bag, stream, FREE_SWING_TOLERANCE_M,
+                                       args.settle + record)
+            if states['t'].size < 2:
+                raise ValueError(f'{args.bag}: too few {topic} samples to identify from')
+            t_from = free_swing_start(states['t'], states['link'],
+                                      tolerance=FREE_SWING_TOLERANCE_M, settle=args.settle)
+            t_to = min(states['t'][-1], t_from + record)
+            info['window'] = 'after the link stopped (no move descriptions in the bag)'
+    info['estimate'] = estimate_swing(states['t'], states['swing'], t_from, t_to,
+                                      quantum=quantum)
     return info
+
+
+def _chosen(args, moves):
+    """The move whose free swing is used: --move, or the last one."""
+    if args.move is None:
+        return moves[-1]
+    chosen = [m for m in moves if m.move_id == args.move]
+    if not chosen:
+        raise ValueError(f'{args.bag}: no move {args.move}; moves: '
+                         f'{", ".join(str(m.move_id) for m in moves)}')
+    return chosen[0]
+
+
+def _link_swing(bag, topic):
+    def take(columns, names):
+        names = list(names or ())
+        if 'swing' not in names or 'link' not in names:
+            raise ValueError(f'{bag}: {topic} has joints {names}, needs \'link\' and '
+                             "'swing'")
+        return {'link': columns['position'][:, names.index('link')],
+                'swing': columns['position'][:, names.index('swing')]}
+    return take
 
 
 def _simulate(args, quantum):

@@ -44,6 +44,5 @@ def reading_bags(paths):
     except (ValueError, OSError, CliError):
         raise
     except Exception as error:      # the parsers' failures cannot be enumerated
-        names = ', '.join(str(p) for p in paths)
-        raise CliError(f'{names}: cannot read the bag (damaged or not a bag): '
-                       f'{type(error).__name__}: {one_line(error) or "no detail"}') from None
+        from swingfree_ros.bags.common import read_failure  # only where bags are read
+        raise CliError(str(read_failure(paths, error))) from None
