@@ -104,7 +104,7 @@ def _summary_start(path):
 
 def _chunk_messages(path):
     """Messages per chunk of an intact MCAP file."""
-    return [c.message_count for c in scan_mcap(path, keep=True).chunks]
+    return [c.message_count for c in scan_mcap(path, split=True).chunks]
 
 
 def _zstd_chunk(tmp_path, sources):

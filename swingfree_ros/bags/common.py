@@ -145,14 +145,53 @@ def metadata_text(storage, compression, topics, files, custom_data=None):
     return yaml.dump(info, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
 
 
-def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None):
-    """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename)."""
-    metadata = {'rosbag2_bagfile_information': bag_information(
-        storage, compression, topics, files, custom_data)}
+def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None,
+                   listing=None):
+    """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename).
+
+    ``listing`` (a FileListing kept by a writer across its splits) renders each file's
+    lines once: the text is the same, but a bag of thousands of splits is not dumped
+    whole again after each one.
+    """
+    info = bag_information(storage, compression, topics, files, custom_data)
     tmp = Path(bag_dir) / 'metadata.yaml.tmp'
-    tmp.write_text(yaml.dump(metadata, Dumper=_DUMPER, default_flow_style=False,
-                             sort_keys=False))
+    tmp.write_text((listing or FileListing()).document(info))
     tmp.replace(Path(bag_dir) / 'metadata.yaml')
+
+
+def _dump(value):
+    return yaml.dump(value, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
+
+
+class FileListing:
+    """The YAML lines of each file of a bag's metadata, made once per file.
+
+    In block style a list item's lines do not depend on the items around it, so the
+    document is the dump of everything else with the two per-file lists put in from
+    the lines made before: the same text as dumping the whole mapping.
+    """
+
+    LISTS = ('relative_file_paths', 'files')
+
+    def __init__(self):
+        self._lines = {}
+
+    def document(self, info):
+        if not info['files']:
+            return _dump({'rosbag2_bagfile_information': info})
+        rest = dict(info, **{key: f'@{key}@' for key in self.LISTS})
+        text = _dump({'rosbag2_bagfile_information': rest})
+        for key in self.LISTS:
+            items = ''.join(self._item(key, item) for item in info[key])
+            text = text.replace(f'  {key}: \'@{key}@\'\n', f'  {key}:\n{items}', 1)
+        return text
+
+    def _item(self, key, item):
+        cache_key = (key, repr(item))
+        if cache_key not in self._lines:
+            lines = _dump({'rosbag2_bagfile_information': {key: [item]}}).split('\n', 2)[2]
+            self._lines[cache_key] = lines
+        return self._lines[cache_key]
 
 
 def bag_information(storage, compression, topics, files, custom_data=None):

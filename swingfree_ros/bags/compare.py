@@ -32,6 +32,8 @@ by :func:`compare_fleet` (in worker processes or on a Dask cluster:
 :mod:`swingfree_ros.bags.fleet`), each bag exactly as on its own.
 """
 import math
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,6 +52,8 @@ LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
 #: move's residual does not depend on how long the rig then stood still.
 SETTLE_S = 3.0
 MATCH_TOL = 1e-3    # same distance (m) / duration (s) for the unshaped reference
+PENDING_WINDOWS = 8   # complete windows waiting for their fit while the bag is read
+TOO_FEW = 'too few samples recorded for this move'
 COLUMNS = [
     ('move', 'move', '{}'), ('method', 'method', '{}'), ('parameters', 'parameters', '{}'),
     ('duration_s', 'T s', '{:.3f}'), ('peak_swing_deg', 'peak deg', '{:.2f}'),
@@ -125,17 +129,28 @@ def compare_bag(path, progress=None, keep_series=False):
                            f'{topics["setpoint"]}')
         streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
         anchor, clocks = _MoveWindows(bag), {}
-        rows = {}
-        for span, window in cut_windows(bag, streams, anchor, clocks):
-            move = anchor.log.moves[span.key]
-            row = move_row(f'{Path(path).name}#{move.move_id}', move, window, clocks)
-            if not keep_series:
-                row.pop('_series', None)
-            rows[span.key] = row
-        stamps = '; '.join(c.describe() for c in clocks.values() if not c.clean)
+        rows, pending = {}, deque()
+        # the fits of complete windows run beside the reading (numpy and the decompressor
+        # release the GIL); at most PENDING_WINDOWS wait, so memory stays bounded
+        with ThreadPoolExecutor(max_workers=1) as fits:
+            for span, window in cut_windows(bag, streams, anchor, clocks):
+                move = anchor.log.moves[span.key]
+                pending.append((span.key, fits.submit(
+                    _row, f'{Path(path).name}#{move.move_id}', move, window, keep_series)))
+                while len(pending) > PENDING_WINDOWS:
+                    key, future = pending.popleft()
+                    rows[key] = future.result()
+            for key, future in pending:
+                rows[key] = future.result()
+        lying = [c for c in clocks.values() if not c.clean]
+        stamps = '; '.join(c.describe() for c in lying)
         result = BagComparison(str(path))
         for key, move in enumerate(anchor.log.moves):
             row = rows[key]
+            if lying and row.get('error') == TOO_FEW:
+                row['error'] = ('its window cannot be placed: too few samples at its times '
+                                'where it was recorded (the stamps of '
+                                f'{", ".join(c.topic for c in lying)} lie)')
             row['integrity'] = bag.integrity.status
             if bag.integrity.status != 'verified':
                 row['integrity_detail'] = bag.integrity.describe()
@@ -144,6 +159,13 @@ def compare_bag(path, progress=None, keep_series=False):
             result.rows.append(row)
             result.infos[row['move']] = move.info
         return result
+
+
+def _row(label, move, window, keep_series):
+    row = move_row(label, move, window)
+    if not keep_series:
+        row.pop('_series', None)
+    return row
 
 
 def compare_outcome(path, progress=None, keep_series=False):
@@ -175,20 +197,16 @@ def _parameters(info):
     return text
 
 
-def move_row(label, move, window, clocks=None):
+def move_row(label, move, window):
     """One table row (dict) for a move from its window ({role: {'t', column: array}});
-    series for the plots go in row['_series'].  ``clocks``: the streams' clock checks (a
-    window the stamps did not place says so)."""
+    series for the plots go in row['_series']."""
     info = move.info
     row = {'move': label, 'method': info.get('method', '?'), 'move_id': move.move_id,
            'parameters': _parameters(info), 'duration_s': float(info['duration']),
            'distance_m': float(info['distance']), 'omega_n': float(info['omega_n']),
            'start_time': move.start_time}
     if window['joint_states']['t'].size < 10 or window['setpoint']['t'].size < 2:
-        lying = [c.topic for c in (clocks or {}).values() if not c.clean]
-        row['error'] = ('its window cannot be placed: too few samples at its times where '
-                        f'it was recorded (the stamps of {", ".join(lying)} lie)' if lying
-                        else 'too few samples recorded for this move')
+        row['error'] = TOO_FEW
         return row
     row['_series'] = metrics.align_recording(window)
     try:

@@ -40,9 +40,11 @@ field, so its stamp lies at the same bytes whatever the rest of the message hold
 """
 import copy
 import dataclasses
+import struct
 
 import numpy as np
 from rosbags.interfaces import Nodetype
+from rosbags.serde import SerdeError
 
 #: CDR primitive types read as numbers, and their numpy types (little-endian CDR).
 NUMERIC = {'float64': '<f8', 'float32': '<f4', 'int8': 'i1', 'uint8': 'u1', 'int16': '<i2',
@@ -51,8 +53,8 @@ STAMP_SEC, STAMP_NANOSEC = ('header', 'stamp', 'sec'), ('header', 'stamp', 'nano
 #: a message with more numbers than this is no servo-rate message: decoded one by one.
 MAX_NUMBERS = 64
 #: what damaged or foreign message bytes raise in rosbags' deserializer.
-DECODE_ERRORS = (KeyError, ValueError, IndexError, TypeError, OverflowError, EOFError,
-                 UnicodeDecodeError)
+DECODE_ERRORS = (SerdeError, KeyError, ValueError, IndexError, TypeError, OverflowError,
+                 EOFError, UnicodeDecodeError, struct.error)
 
 
 @dataclasses.dataclass

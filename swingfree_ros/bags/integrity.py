@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from swingfree_ros.bags.common import BagError, BagIntegrityError
-from swingfree_ros.bags.mcap_index import quick_verdict, read_index
+from swingfree_ros.bags.mcap_index import read_index
 from swingfree_ros.bags.mcap_storage import scan_mcap
 
 
@@ -47,6 +47,7 @@ class FileIntegrity:
     verified: bool
     chunks: int
     detail: str
+    index: object = field(default=None, repr=False)   # the McapIndex read on the way
 
     def as_dict(self):
         return {'file': self.name, 'verified': self.verified, 'chunks': self.chunks,
@@ -92,13 +93,14 @@ def check_file(path):
         raise BagError(f'{path}: the storage file is missing')
     if path.suffix == '.db3':
         return _check_db3(path)
-    with path.open('rb') as handle:
-        index = read_index(path, handle)
-        if index is not None and quick_verdict(index, handle):
-            return FileIntegrity(path.name, True, len(index.chunks),
-                                 f'{len(index.chunks)} chunk(s) with CRCs; data-section CRC '
-                                 '(every stored byte of the chunks) and summary CRC match')
-    return mcap_integrity(scan_mcap(path))
+    index = read_index(path, verify=True)
+    if index is not None and index.verified:
+        return FileIntegrity(path.name, True, len(index.chunks),
+                             f'{len(index.chunks)} chunk(s) with CRCs; data-section CRC '
+                             '(every stored byte of the chunks) and summary CRC match', index)
+    verdict = mcap_integrity(scan_mcap(path))
+    verdict.index = index
+    return verdict
 
 
 def mcap_integrity(scan):

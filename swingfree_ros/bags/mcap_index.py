@@ -38,14 +38,13 @@ import io
 import struct
 import zlib
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import lz4.frame
 import numpy as np
 import zstandard
-from mcap.exceptions import McapError
-from mcap.records import Channel, ChunkIndex, Schema, Statistics
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Schema
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 
@@ -61,9 +60,9 @@ _CHUNK_HEAD = struct.Struct('<QQQII')           # times, uncompressed size, CRC,
 MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8
 #: the summary CRC covers the footer up to its own field.
 FOOTER_CRC_OFFSET = 1 + 8 + 8 + 8
-BLOCK_BYTES = 8 << 20            # read size of the CRC pass (the only memory it takes)
+BLOCK_BYTES = 8 << 20            # read size of the CRC pass of a large file
+WHOLE_FILE_BYTES = 16 << 20      # a file up to this size is read at once (one system call)
 _INDEX_ENTRY = np.dtype([('log_time', '<u8'), ('offset', '<u8')])
-_CRC_DAMAGE = (McapError, ValueError, OverflowError, struct.error, EOFError)
 
 
 @dataclass(frozen=True)
@@ -102,6 +101,7 @@ class McapIndex:
     summary_crc: int      # stored (0: none)
     data_end: int         # offset of the data end record (0: none found)
     data_crc: int         # stored data-section CRC (0: none)
+    verified: bool = None  # the quick verdict, when asked for (read_index(verify=True))
 
     @property
     def message_count(self):
@@ -137,70 +137,183 @@ def _digest(msgtype, msgdef):
         return None
 
 
-def read_index(path, handle):
-    """The summary of the MCAP file open as ``handle``; None when it has no usable one
-    (no footer, no summary, no statistics or chunk index: read it record by record)."""
-    size = handle.seek(0, io.SEEK_END)
-    footer_offset = size - len(MAGIC) - _FOOTER.size
+class _Bytes:
+    """The bytes of one file: held whole when it is small (one read), else read in place."""
+
+    def __init__(self, handle):
+        self.handle = handle
+        self.size = handle.seek(0, io.SEEK_END)
+        handle.seek(0)
+        self.whole = handle.read() if self.size <= WHOLE_FILE_BYTES else None
+
+    def read(self, offset, count):
+        if self.whole is not None:
+            return self.whole[offset:offset + count]
+        self.handle.seek(offset)
+        return self.handle.read(count)
+
+    def crc(self, start, stop):
+        """CRC-32 of bytes [start, stop), in blocks when the file is not held whole."""
+        if self.whole is not None:
+            return zlib.crc32(memoryview(self.whole)[start:stop])
+        self.handle.seek(start)
+        block = bytearray(min(BLOCK_BYTES, max(0, stop - start)))
+        view = memoryview(block)
+        crc, left = 0, stop - start
+        while left > 0:
+            got = self.handle.readinto(view[:min(left, len(block))])
+            if not got:
+                break
+            crc = zlib.crc32(view[:got], crc)
+            left -= got
+        return crc
+
+
+def read_index(path, verify=False):
+    """The summary of MCAP file ``path``; None when it has no usable one (no footer, no
+    summary, no statistics or chunk index: then it is read record by record).  With
+    ``verify``, ``index.verified`` is the quick verdict (:func:`quick_verdict`)."""
+    with open(path, 'rb') as handle:
+        data = _Bytes(handle)
+        index = _index(Path(path), data)
+        if index is not None and verify:
+            index.verified = quick_verdict(index, data)
+    return index
+
+
+def _index(path, data):
+    footer_offset = data.size - len(MAGIC) - _FOOTER.size
     if footer_offset < len(MAGIC):
         return None
-    handle.seek(footer_offset)
-    tail = handle.read(_FOOTER.size + len(MAGIC))
+    tail = data.read(footer_offset, _FOOTER.size + len(MAGIC))
     if tail[-len(MAGIC):] != MAGIC:
         return None
     opcode, length, summary_start, _, summary_crc = _FOOTER.unpack_from(tail)
     if opcode != 0x02 or length != 20 or not len(MAGIC) < summary_start <= footer_offset:
         return None
-    handle.seek(summary_start)
-    summary = handle.read(size - summary_start)     # through the footer, where it stops
     try:
-        records = list(StreamReader(io.BytesIO(summary), skip_magic=True,
-                                    record_size_limit=len(summary) + 1).records)
-    except _CRC_DAMAGE:
+        records = _summary_records(data.read(summary_start, footer_offset - summary_start))
+    except (struct.error, UnicodeDecodeError, IndexError, ValueError):
         return None
-    statistics = next((r for r in records if isinstance(r, Statistics)), None)
-    indexes = sorted((r for r in records if isinstance(r, ChunkIndex)),
-                     key=lambda r: r.chunk_start_offset)
-    if statistics is None or (statistics.message_count and not indexes):
+    statistics = records['statistics']
+    indexes = sorted(records['chunks'], key=lambda c: c[2])
+    if statistics is None or (statistics[0] and not indexes):
         return None
-    data_end, data_crc = _data_end(handle, summary_start)
+    data_end, data_crc = _data_end(data, summary_start)
     return McapIndex(
-        Path(path), size, {r.id: r for r in records if isinstance(r, Schema)},
-        {r.id: r for r in records if isinstance(r, Channel)},
-        dict(statistics.channel_message_counts), statistics.message_start_time,
-        statistics.message_end_time,
-        [ChunkRef(i + 1, c.chunk_start_offset, c.chunk_length, c.message_index_length,
-                  dict(c.message_index_offsets), c.message_start_time, c.message_end_time,
-                  c.compression, c.uncompressed_size) for i, c in enumerate(indexes)],
+        path, data.size, records['schemas'], records['channels'], statistics[3],
+        statistics[1], statistics[2],
+        [ChunkRef(i + 1, offset, length, index_length, offsets, start, end, compression,
+                  size)
+         for i, (start, end, offset, length, offsets, index_length, compression, size)
+         in enumerate(indexes)],
         footer_offset, summary_start, summary_crc, data_end, data_crc)
 
 
-def _data_end(handle, summary_start):
+def _summary_records(summary):
+    """The schemas, channels, statistics and chunk indexes of a summary section, parsed
+    with struct (the mcap library's record objects cost a millisecond per file, and an
+    hour of one-second splits has 3600 files)."""
+    found = {'schemas': {}, 'channels': {}, 'statistics': None, 'chunks': []}
+    position = 0
+    while position < len(summary):
+        opcode, length = _RECORD.unpack_from(summary, position)
+        record = summary[position:position + _RECORD.size + length]
+        body = _Fields(summary, position + _RECORD.size)
+        position += _RECORD.size + length
+        if position > len(summary):
+            raise ValueError('a summary record runs past the footer')
+        if opcode == 0x03:
+            schema = _definition(bytes(record))
+            found['schemas'][schema.id] = schema
+        elif opcode == 0x04:
+            channel = _definition(bytes(record))
+            found['channels'][channel.id] = channel
+        elif opcode == 0x0B:
+            count = body.u64()
+            body.skip(2 + 4 * 4)        # schema, channel, attachment, metadata, chunk counts
+            start, end = body.u64(), body.u64()
+            found['statistics'] = (count, start, end, body.u16_u64_map())
+        elif opcode == 0x08:
+            start, end, offset, chunk_length = body.u64(), body.u64(), body.u64(), body.u64()
+            offsets = body.u16_u64_map()
+            index_length, compression = body.u64(), body.text()
+            body.skip(8)
+            found['chunks'].append((start, end, offset, chunk_length, offsets, index_length,
+                                    compression, body.u64()))
+    return found
+
+
+@lru_cache(maxsize=1024)
+def _definition(record):
+    """The Schema or Channel of a summary record: the same in every split of a bag, so
+    each is parsed once."""
+    body = _Fields(record, _RECORD.size)
+    if record[0] == 0x03:
+        schema_id, name, encoding = body.u16(), body.text(), body.text()
+        return Schema(id=schema_id, name=name, encoding=encoding, data=body.blob())
+    channel_id, schema_id = body.u16(), body.u16()
+    topic, encoding = body.text(), body.text()
+    return Channel(id=channel_id, topic=topic, message_encoding=encoding,
+                   metadata=body.text_map(), schema_id=schema_id)
+
+
+class _Fields:
+    """Little-endian MCAP fields read one after the other from ``data`` at ``at``."""
+
+    def __init__(self, data, at):
+        self.data, self.at = data, at
+
+    def _take(self, form):
+        value = struct.unpack_from(form, self.data, self.at)[0]
+        self.at += struct.calcsize(form)
+        return value
+
+    def u16(self):
+        return self._take('<H')
+
+    def u64(self):
+        return self._take('<Q')
+
+    def skip(self, count):
+        self.at += count
+
+    def blob(self):
+        length = self._take('<I')
+        value = bytes(self.data[self.at:self.at + length])
+        if len(value) != length:
+            raise ValueError('a field runs past its record')
+        self.at += length
+        return value
+
+    def text(self):
+        return self.blob().decode()
+
+    def text_map(self):
+        end = self.at + 4 + self._take('<I')
+        found = {}
+        while self.at < end:
+            key = self.text()
+            found[key] = self.text()
+        return found
+
+    def u16_u64_map(self):
+        length = self._take('<I')
+        pairs = struct.unpack_from('<' + 'HQ' * (length // 10), self.data, self.at)
+        self.at += length
+        return dict(zip(pairs[::2], pairs[1::2]))
+
+
+def _data_end(data, summary_start):
     """(offset, stored CRC) of the data end record just before the summary, or (0, 0)."""
     offset = summary_start - _DATA_END.size
     if offset < len(MAGIC):
         return 0, 0
-    handle.seek(offset)
-    opcode, length, crc = _DATA_END.unpack(handle.read(_DATA_END.size))
+    opcode, length, crc = _DATA_END.unpack(data.read(offset, _DATA_END.size))
     return (offset, crc) if opcode == OP_DATA_END and length == 4 else (0, 0)
 
 
-def crc_of_range(handle, start, stop):
-    """CRC-32 of bytes [start, stop) of the file, read in blocks (memory: one block)."""
-    handle.seek(start)
-    block = bytearray(min(BLOCK_BYTES, max(0, stop - start)))
-    view = memoryview(block)
-    crc, left = 0, stop - start
-    while left > 0:
-        got = handle.readinto(view[:min(left, len(block))])
-        if not got:
-            break
-        crc = zlib.crc32(view[:got], crc)
-        left -= got
-    return crc
-
-
-def quick_verdict(index, handle):
+def quick_verdict(index, data):
     """True when the stored CRCs show the file intact as written, without decompressing.
 
     None when that cannot be decided this way: a CRC is missing or does not match, or a
@@ -209,21 +322,19 @@ def quick_verdict(index, handle):
     """
     if not (index.summary_crc and index.data_crc and index.data_end):
         return None
-    summary_crc = crc_of_range(handle, index.summary_start,
-                               index.footer_offset + FOOTER_CRC_OFFSET)
-    if summary_crc != index.summary_crc or not _chunks_carry_crcs(index, handle):
+    summary_crc = data.crc(index.summary_start, index.footer_offset + FOOTER_CRC_OFFSET)
+    if summary_crc != index.summary_crc or not _chunks_carry_crcs(index, data):
         return None
-    if not _layout_accounted_for(index, handle):
+    if not _layout_accounted_for(index, data):
         return None
-    if crc_of_range(handle, 0, index.data_end) != index.data_crc:
+    if data.crc(0, index.data_end) != index.data_crc:
         return None
     return True
 
 
-def _chunks_carry_crcs(index, handle):
+def _chunks_carry_crcs(index, data):
     for chunk in index.chunks:
-        handle.seek(chunk.offset)
-        head = handle.read(_RECORD.size + _CHUNK_HEAD.size)
+        head = data.read(chunk.offset, _RECORD.size + _CHUNK_HEAD.size)
         if len(head) < _RECORD.size + _CHUNK_HEAD.size:
             return False
         opcode, length = _RECORD.unpack_from(head)
@@ -233,22 +344,21 @@ def _chunks_carry_crcs(index, handle):
     return True
 
 
-def _layout_accounted_for(index, handle):
+def _layout_accounted_for(index, data):
     """Every record outside the indexed chunks is walked: no message may lie there (the
     reader only looks inside chunks), and every chunk must be one the index lists."""
     position = len(MAGIC)
     for chunk in index.chunks:
-        if not _no_loose_records(handle, position, chunk.offset):
+        if not _no_loose_records(data, position, chunk.offset):
             return False
         position = chunk.offset + chunk.length
-    return _no_loose_records(handle, position, index.data_end)
+    return _no_loose_records(data, position, index.data_end)
 
 
-def _no_loose_records(handle, start, stop):
+def _no_loose_records(data, start, stop):
     position = start
     while position < stop:
-        handle.seek(position)
-        head = handle.read(_RECORD.size)
+        head = data.read(position, _RECORD.size)
         if len(head) < _RECORD.size:
             return False
         opcode, length = _RECORD.unpack(head)

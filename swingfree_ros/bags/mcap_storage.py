@@ -24,16 +24,20 @@ section and of the summary: the checks mcap readers (``validate_crcs``) and
 :func:`scan_mcap` walks a file record by record with ``mcap.stream_reader``, checks each
 chunk on its own (CRC, decompression, record framing) and then the data-section and
 summary CRCs, and stops at the first record that is cut off or cannot be framed.  The
-integrity check of the bag readers and the salvage of ``swingfree bag repair`` both
-rest on it; :func:`copy_scan` writes what a scan kept into a new file.
+integrity check of the bag readers (for a file the quick check of
+:mod:`swingfree_ros.bags.mcap_index` does not pass) and the salvage of ``swingfree bag
+repair`` both rest on it; :func:`copy_scan` writes the intact chunks a scan found into a
+new file, reading them again one at a time, so neither holds more than a chunk.
 """
 import struct
 import zlib
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 
 from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
+from mcap.data_stream import ReadDataStream
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk, \
     get_chunk_data_stream
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
@@ -131,8 +135,7 @@ class ChunkScan:
     crc: int            # stored CRC-32 of the uncompressed records (0: none)
     compression: str
     error: str = None   # why the chunk is not intact
-    message_count: int = 0
-    records: list = None  # schema, channel and message records (scan_mcap(keep=True))
+    message_count: int = 0    # counted when the chunk was split (scan_mcap(split=True))
 
     @property
     def label(self):
@@ -164,12 +167,20 @@ class McapScan:
         return [c for c in self.chunks if c.error]
 
     def messages(self):
-        """Kept message records in file order: good chunks and records outside chunks."""
-        out = [r for r in self.loose_records if isinstance(r, Message)]
-        for chunk in self.chunks:
-            if not chunk.error:
-                out += [r for r in chunk.records if isinstance(r, Message)]
-        return out
+        """The message records of the intact chunks and those outside chunks, in file
+        order, each chunk read again from the file when its turn comes."""
+        yield from (r for r in self.loose_records if isinstance(r, Message))
+        with self.path.open('rb') as handle:
+            for chunk in self.chunks:
+                if not chunk.error:
+                    yield from (r for r in _chunk_records(handle, chunk)
+                                if isinstance(r, Message))
+
+
+def _chunk_records(handle, chunk):
+    """The records of an intact chunk of a scanned file, read again from its offset."""
+    handle.seek(chunk.offset + 1 + 8)
+    return breakup_chunk(Chunk.read(ReadDataStream(handle)), validate_crc=True)
 
 
 class _Cut(Exception):
@@ -202,12 +213,13 @@ class _Source:
         return value
 
 
-def scan_mcap(path, keep=False):
+def scan_mcap(path, split=False):
     """Walk an MCAP file and check every chunk; never raises for damaged content.
 
-    With ``keep`` the records of the intact chunks (and those outside chunks) are kept
-    for a copy.  A chunk with a CRC is intact when its CRC matches; one without a CRC
-    when it decompresses and splits into records (no better check exists for it).
+    With ``split`` every intact chunk is also split into records, for the definitions
+    it holds and its message count (a copy needs both); the records themselves are not
+    kept.  A chunk with a CRC is intact when its CRC matches; one without a CRC when it
+    decompresses and splits into records (no better check exists for it).
     """
     path = Path(path)
     scan = McapScan(path, path.stat().st_size)
@@ -219,7 +231,7 @@ def scan_mcap(path, keep=False):
         while True:
             try:
                 for record in reader.records:
-                    _take(scan, record, start, source, keep)
+                    _take(scan, record, start, source, split)
                     start = scan.intact_end = source.position
                 return scan
             except CRCValidationError:  # the data end record's CRC
@@ -241,12 +253,13 @@ def scan_mcap(path, keep=False):
             return scan
 
 
-def _take(scan, record, start, source, keep):
+def _take(scan, record, start, source, split):
     in_data = scan.data_crc == 'absent'  # before the data end record: not the summary
     if isinstance(record, Chunk):
-        chunk = _check_chunk(record, len(scan.chunks) + 1, start, source.position - start, keep)
+        chunk, records = _check_chunk(record, len(scan.chunks) + 1, start,
+                                      source.position - start, split)
         scan.chunks.append(chunk)
-        for inner in chunk.records or ():
+        for inner in records:
             _take_definition(scan, inner)
     elif isinstance(record, Header):
         scan.profile, scan.library = record.profile, record.library
@@ -257,8 +270,7 @@ def _take(scan, record, start, source, keep):
             scan.summary_definitions.append(record)
     elif isinstance(record, Message):
         scan.loose_messages += 1
-        if keep:
-            scan.loose_records.append(record)
+        scan.loose_records.append(record)
     elif isinstance(record, Metadata) and in_data:
         scan.metadata.append(record)
     elif isinstance(record, DataEnd) and in_data:
@@ -274,28 +286,27 @@ def _take_definition(scan, record):
         scan.channels.setdefault(record.id, record)
 
 
-def _check_chunk(chunk, index, offset, length, keep):
+def _check_chunk(chunk, index, offset, length, split):
+    """(ChunkScan, the chunk's records when it was split, else [])."""
     result = ChunkScan(index, offset, length, chunk.uncompressed_crc, chunk.compression)
     if chunk.uncompressed_size > MAX_CHUNK_BYTES:
         result.error = f'implausible uncompressed size {chunk.uncompressed_size} bytes'
-        return result
+        return result, []
     try:
-        if keep or not chunk.uncompressed_crc:
+        if split or not chunk.uncompressed_crc:
             records = breakup_chunk(chunk, validate_crc=True)
         else:  # the CRC proves the records are the ones written
             get_chunk_data_stream(chunk, validate_crc=True)
-            records = None
+            return result, []
     except CRCValidationError as error:
         result.error = (f'CRC mismatch (stored {error.expected:08x}, '
                         f'computed {error.actual:08x})')
-        return result
+        return result, []
     except _CHUNK_DAMAGE as error:
         result.error = f'does not decompress or split into records ({error})'
-        return result
-    if records is not None:
-        result.message_count = sum(isinstance(r, Message) for r in records)
-        result.records = records if keep else None
-    return result
+        return result, []
+    result.message_count = sum(isinstance(r, Message) for r in records)
+    return result, records
 
 
 def _summary_crc(footer, footer_offset, source):
@@ -309,7 +320,8 @@ def _summary_crc(footer, footer_offset, source):
 
 
 def copy_scan(scan, target, metadata, crcs):
-    """Write the intact chunks of a ``scan_mcap(keep=True)`` into a new file ``target``.
+    """Write the intact chunks of a ``scan_mcap(split=True)`` into a new file ``target``,
+    reading them again from the scanned file one at a time.
 
     Every message record is copied byte for byte (channel, sequence, log and publish
     time, data) and each source chunk becomes one chunk; schemas and channels keep
@@ -323,13 +335,15 @@ def copy_scan(scan, target, metadata, crcs):
                    for sid, s in sorted(known_schemas.items())}
         channels = {cid: writer.add_channel(c.topic, schemas.get(c.schema_id, 0), c.metadata)
                     for cid, c in sorted(known_channels.items())}
-        groups = [scan.loose_records] + [c.records for c in scan.chunks if not c.error]
-        for records in groups:
-            for message in records:
-                if isinstance(message, Message) and message.channel_id in channels:
-                    writer.write(channels[message.channel_id], message.log_time, message.data,
-                                 message.publish_time, message.sequence)
-            writer.end_chunk()
+        with scan.path.open('rb') as handle:
+            groups = chain([scan.loose_records], (_chunk_records(handle, c)
+                                                  for c in scan.chunks if not c.error))
+            for records in groups:
+                for message in records:
+                    if isinstance(message, Message) and message.channel_id in channels:
+                        writer.write(channels[message.channel_id], message.log_time,
+                                     message.data, message.publish_time, message.sequence)
+                writer.end_chunk()
         writer.close(metadata)
     except BaseException:
         writer.abort()

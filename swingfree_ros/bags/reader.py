@@ -50,7 +50,7 @@ from swingfree_ros.bags.common import BagError, BagIntegrityError, TopicSpec, ba
 from swingfree_ros.bags.decoding import DECODE_ERRORS, KINDS, TopicDecoder
 from swingfree_ros.bags.formats import SUFFIXES
 from swingfree_ros.bags.integrity import BagIntegrity, check_files
-from swingfree_ros.bags.mcap_index import read_chunk, read_index
+from swingfree_ros.bags.mcap_index import read_chunk
 from swingfree_ros.foundation.graph import recorded_topics, TOPIC_JOINT_STATES
 
 PROGRESS_MIN_MESSAGES = 50_000
@@ -377,8 +377,9 @@ def open_bag(path, progress=None):
     except BagError as error:
         raise BagError(f'{path}: cannot read the bag: {error}{hint}') from None
     try:
-        bag = _from_indexes(path, files, progress) if all(
-            f.suffix == '.mcap' for f in files) else None
+        indexes = [(f, checked.index) for f, checked in zip(files, integrity.files)]
+        bag = _from_indexes(path, indexes, progress) if all(
+            index is not None for _, index in indexes) else None
         if bag is None:
             bag = _from_rosbags(path, files, progress)
     except _OPEN_ERRORS as error:
@@ -390,15 +391,8 @@ def open_bag(path, progress=None):
     return bag
 
 
-def _from_indexes(path, files, progress):
-    """The Bag of MCAP files with usable summaries, or None (some file has none)."""
-    indexes = []
-    for file in files:
-        with open(file, 'rb') as handle:
-            index = read_index(file, handle)
-        if index is None:
-            return None
-        indexes.append((file, index))
+def _from_indexes(path, indexes, progress):
+    """The Bag of MCAP files read through their summaries [(path, McapIndex)]."""
     counts, types, specs, schemas = {}, {}, {}, {}
     for _, index in indexes:
         for channel_id, channel in index.channels.items():
@@ -416,7 +410,7 @@ def _from_indexes(path, files, progress):
     start = min((s for s, _ in spans), default=0)
     end = max((e for _, e in spans), default=0)
     _check_hashes(path, typestore, specs)
-    return _described(Bag(path, counts, types, start, end, 'mcap', len(files), specs,
+    return _described(Bag(path, counts, types, start, end, 'mcap', len(indexes), specs,
                           typestore, progress, _indexes=indexes))
 
 

@@ -29,6 +29,7 @@ repaired the same way.
 :func:`add_crcs` gives the MCAP files of an older recording (no CRCs) the checks new
 recordings carry, every message byte-identical.
 """
+import hashlib
 import re
 import sqlite3
 import struct
@@ -38,15 +39,13 @@ from pathlib import Path
 import yaml
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import ReaderError
-from rosbags.rosbag2.metadata import parse_qos
-from rosbags.rosbag2.storage_mcap import McapReader
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
-from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 
 from swingfree_ros.bags.common import BagError, BagIntegrityError, FileInfo, TopicSpec, \
     bag_files, metadata_text, write_metadata
 from swingfree_ros.bags.formats import STORAGES, SUFFIXES
-from swingfree_ros.bags.integrity import check_file, mcap_integrity
+from swingfree_ros.bags.integrity import check_file
+from swingfree_ros.bags.mcap_index import topic_spec
 from swingfree_ros.bags.mcap_storage import copy_scan, definitions, scan_mcap
 
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
@@ -90,7 +89,7 @@ def repair(path):
     for candidate in _candidates(bag, suffix):
         target = bag / candidate.name
         try:
-            info, specs, zstd_messages = _inspect(candidate, storage)
+            info, specs, zstd_messages = _inspect(candidate, storage, topics)
             status = 'kept'
         except (ReaderError, OSError, ValueError, struct.error, sqlite3.Error) as error:
             if storage != 'mcap':
@@ -170,30 +169,40 @@ def _candidates(bag, suffix):
     return sorted(files, key=order)
 
 
-def _inspect(path, storage):
-    """Check and open a storage file; returns (FileInfo, [TopicSpec], zstd per message).
+def _inspect(path, storage, known):
+    """Check and open a storage file; returns (FileInfo, [TopicSpec] of the topics not in
+    ``known``, zstd per message).
 
-    Raises when the file is cut off, does not open, or fails its integrity check.
+    Raises when the file is cut off, does not open, or fails its integrity check.  An
+    MCAP file is described by its summary (its messages are not read).
     """
-    if storage == 'sqlite3':
-        with sqlite3.connect(path) as conn:  # a normal open rolls back a hot journal
-            conn.execute('SELECT count(*) FROM sqlite_master').fetchone()
-        check_file(path)
-        reader, hashes = Sqlite3Reader(path), {}
-    else:
-        scan = scan_mcap(path)
-        mcap_integrity(scan)
-        reader, hashes = McapReader(path), _type_hashes(scan)
+    if storage == 'mcap':
+        index = check_file(path).index
+        if index is None:
+            raise BagError(f'{path}: no summary to describe the file by')
+        counts, specs = {}, []
+        for channel_id, channel in index.channels.items():
+            counts[channel.topic] = counts.get(channel.topic, 0) + index.counts.get(
+                channel_id, 0)
+            if channel.topic not in known and channel.topic not in {s.name for s in specs}:
+                specs.append(index.topic_spec(channel_id))
+        if index.message_count:
+            return FileInfo(path.name, index.start_ns, index.end_ns, counts), specs, False
+        return FileInfo(path.name, 0, 0, counts), specs, False
+    with sqlite3.connect(path) as conn:  # a normal open rolls back a hot journal
+        conn.execute('SELECT count(*) FROM sqlite_master').fetchone()
+    check_file(path)
+    reader = Sqlite3Reader(path)
     reader.open()
     try:
         counts = {c.topic: c.msgcount for c in reader.connections}
         specs = [TopicSpec(c.topic, c.msgtype, list(c.ext.offered_qos_profiles),
                            c.msgdef.data if c.msgdef.format == MessageDefinitionFormat.MSG
-                           else None, c.digest or hashes.get(c.topic))
-                 for c in reader.connections]
+                           else None, c.digest)
+                 for c in reader.connections if c.topic not in known]
         meta = reader.metadata
         zstd_messages = False
-        if storage == 'sqlite3' and sum(counts.values()):
+        if sum(counts.values()):
             _, _, first = next(iter(reader.messages(reader.connections)))
             zstd_messages = bytes(first[:4]) == ZSTD_MAGIC
         if sum(counts.values()):
@@ -203,12 +212,6 @@ def _inspect(path, storage):
     finally:
         reader.close()
     return info, specs, zstd_messages
-
-
-def _type_hashes(scan):
-    """{topic: RIHS01 hash} from the channels' ``topic_type_hash`` metadata (rosbag2 Jazzy)."""
-    return {c.topic: c.metadata['topic_type_hash'] for c in definitions(scan)[1].values()
-            if c.metadata.get('topic_type_hash')}
 
 
 def _remove_split_dir(split_dir):
@@ -224,25 +227,27 @@ def _salvage_mcap(source, target, old, why):
     stores CRCs only if every chunk it keeps had one that matched: copying must not
     make unchecked bytes look verified.
     """
-    scan = scan_mcap(source, keep=True)
+    scan = scan_mcap(source, split=True)
     schemas, channels = definitions(scan)
-    kept = [m for m in scan.messages() if m.channel_id in channels]
     dropped = scan.bad_chunks
     discarded = sum(c.length for c in dropped) + (scan.size - scan.intact_end)
     outcome = {'bytes_discarded': discarded, 'reason': _damage(scan) or why,
                'dropped_chunks': [{'chunk': c.index, 'offset': c.offset, 'reason': c.error}
                                   for c in dropped]}
-    if not kept:
+    specs = {cid: topic_spec(channel, schemas.get(channel.schema_id))
+             for cid, channel in channels.items()}
+    counts = {spec.name: 0 for spec in specs.values()}
+    first, last = None, None
+    for message in scan.messages():     # one chunk in memory at a time
+        if message.channel_id in specs:
+            counts[specs[message.channel_id].name] += 1
+            first = message.log_time if first is None else min(first, message.log_time)
+            last = message.log_time if last is None else max(last, message.log_time)
+    if first is None:
         outcome['reason'] = (f'no complete chunk verifies ({len(dropped)} dropped)'
                              if dropped else f'no complete chunk ({discarded} bytes)')
         return None, [], outcome
-    specs = {cid: _topic_spec(channel, schemas.get(channel.schema_id))
-             for cid, channel in channels.items()}
-    counts = {spec.name: 0 for spec in specs.values()}
-    for message in kept:
-        counts[specs[message.channel_id].name] += 1
-    times = [m.log_time for m in kept]
-    info = FileInfo(target.name, min(times), max(times), counts)
+    info = FileInfo(target.name, first, last, counts)
     topics = list({s.name: s for s in specs.values()}.values())
     record = metadata_text('mcap', 'none', topics, [info], (old or {}).get('custom_data'))
     crcs = not scan.loose_messages and all(c.crc for c in scan.chunks if not c.error)
@@ -270,25 +275,6 @@ def _damage(scan):
     return None
 
 
-def _topic_spec(channel, schema):
-    """The TopicSpec of an MCAP channel: QoS and type hash from its metadata."""
-    name = schema.name if schema else ''
-    text = schema.data.decode() if schema and schema.encoding == 'ros2msg' else None
-    digest = channel.metadata.get('topic_type_hash') or (
-        _digest(name, text) if text else None)
-    return TopicSpec(channel.topic, name,
-                     parse_qos(channel.metadata.get('offered_qos_profiles', '')), text, digest)
-
-
-def _digest(msgtype, msgdef):
-    store = get_typestore(Stores.EMPTY)
-    try:
-        store.register(get_types_from_msg(msgdef, msgtype))
-        return store.hash_rihs01(msgtype)
-    except (TypesysError, ValueError, KeyError):
-        return None
-
-
 def add_crcs(path):
     """Rewrite the MCAP files of bag ``path`` that carry no CRCs so that they do.
 
@@ -311,12 +297,12 @@ def add_crcs(path):
         if before.verified:
             done.append((file.name, 'already verified'))
             continue
-        scan = scan_mcap(file, keep=True)
+        scan = scan_mcap(file, split=True)
         tmp = file.with_name(file.name + '.crc')
         tmp.unlink(missing_ok=True)
         copy_scan(scan, tmp, [(m.name, m.metadata) for m in scan.metadata], crcs=True)
-        copied = scan_mcap(tmp, keep=True)
-        if _message_keys(copied) != _message_keys(scan):
+        copied = scan_mcap(tmp, split=True)
+        if _message_digest(copied) != _message_digest(scan):
             tmp.unlink()
             raise BagIntegrityError(f'{file}: the copy with CRCs does not hold the same '
                                     'messages; the file is left as it was')
@@ -326,8 +312,14 @@ def add_crcs(path):
     return done
 
 
-def _message_keys(scan):
-    """Every message of a scan as (topic, sequence, log time, publish time, data)."""
+def _message_digest(scan):
+    """(count, SHA-256) of every message of a scan in file order (topic, sequence, log
+    and publish time, data): two files with the same digest hold the same messages."""
     topics = {cid: c.topic for cid, c in definitions(scan)[1].items()}
-    return [(topics.get(m.channel_id), m.sequence, m.log_time, m.publish_time, m.data)
-            for m in scan.messages()]
+    digest, count = hashlib.sha256(), 0
+    for m in scan.messages():
+        digest.update(repr((topics.get(m.channel_id), m.sequence, m.log_time,
+                            m.publish_time, len(m.data))).encode())
+        digest.update(m.data)
+        count += 1
+    return count, digest.hexdigest()

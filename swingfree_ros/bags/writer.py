@@ -34,8 +34,8 @@ from pathlib import Path
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, \
     WriterError
 
-from swingfree_ros.bags.common import BagError, FileInfo, TopicSpec, check_storage, \
-    jazzy_typestore, make_qos, metadata_text, write_metadata
+from swingfree_ros.bags.common import BagError, FileInfo, FileListing, TopicSpec, \
+    check_storage, jazzy_typestore, make_qos, metadata_text, write_metadata
 from swingfree_ros.bags.formats import DEFAULT_SPLIT_MESSAGES, DEFAULT_SPLIT_PERIOD, SUFFIXES
 from swingfree_ros.bags.mcap_storage import McapSplitWriter
 
@@ -71,6 +71,7 @@ class SplitWriter:
         self._connections = {}
         self._split = None
         self._opened_at = 0.0
+        self._listing = FileListing()   # each closed split's metadata lines, made once
         self.path.mkdir(parents=True)
         self._write_metadata()
 
@@ -160,7 +161,7 @@ class SplitWriter:
 
     def _write_metadata(self):
         write_metadata(self.path, self.storage, self.compression, list(self.topics.values()),
-                       self.files, self.custom_data)
+                       self.files, self.custom_data, self._listing)
 
 
 class _Sqlite3Split:
