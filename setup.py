@@ -35,6 +35,8 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.py')),
     ],
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml'],
+    # `swingfree compare --jobs N / --scheduler ADDRESS` share bags among Dask workers.
+    extras_require={'fleet': ['dask[distributed]']},
     zip_safe=True,
     maintainer='swingfree_ros developers',
     maintainer_email='swingfree-ros@users.noreply.github.com',

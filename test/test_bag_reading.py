@@ -147,7 +147,7 @@ def _clock_events(times, chunk):
     kept, segments = [], []
     for i in range(0, len(times), chunk):
         part = np.asarray(times[i:i + chunk], dtype=float)
-        k, s = clock.check(part, part, 'f')
+        k, s = clock.check(part, part, lambda i: 'f')
         kept.append(k)
         segments.append(s)
     return np.concatenate(kept), np.concatenate(segments), clock

@@ -236,9 +236,9 @@ def test_sigkill_mid_move_keeps_the_move_up_to_the_last_split(process_group, tmp
     report = repair(bag_dir)
     assert report.kept  # the closed splits open as they are
     with open_bag(bag_dir) as bag:
-        moves = bag.moves()
+        moves = bag.moves(plans=True)
         states = bag.series('/joint_states')
     assert [m.info['move_id'] for m in moves] == [move['move_id']]
-    assert moves[0].plan is not None and moves[0].info['method'] == 'zv'
+    assert moves[0].has_plan and moves[0].info['method'] == 'zv'
     assert killed_at - states.t[-1] <= SPLIT_PERIOD_S + KILL_SLACK_S
     assert states.stamp[-1] > move['start_time']  # part of the move itself is in the bag

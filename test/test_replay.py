@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swingfree_ros.bags.compare import bag_recording, compare_bags, move_row
+from swingfree_ros.bags.compare import compare_bags, LEAD_S, move_row, SETTLE_S, STREAMS
 from swingfree_ros.bags.reader import Move, open_bag
+from swingfree_ros.bags.windows import cut_windows, FixedSpans, Span, Stream
 from swingfree_ros.foundation.graph import NodeSpec, recorded_topics, TOPIC_DIAGNOSTICS
 from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
@@ -68,8 +69,7 @@ def _recorded(topics, t_from=None, t_to=None):
     with open_bag(BAG) as bag:
         for topic in topics:
             stamps = bag.series(topic).stamp
-            connections = [c for c in bag.reader.connections if c.topic == topic]
-            raws = [bytes(raw) for _, _, raw in bag.reader.messages(connections)]
+            raws = [raw for _, _, raw in bag.raw_messages([topic])]
             assert len(raws) == len(stamps)
             out += [(s, topic, r) for s, r in zip(stamps, raws)
                     if (t_from is None or s >= t_from) and (t_to is None or s <= t_to)]
@@ -188,15 +188,13 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
 
     with open_bag(BAG) as old_bag, open_bag(new_dir) as new_bag:
         offset = _offset(new_bag, messages)
-        recording = bag_recording(new_bag)
-        sp = new_bag.series(TOPIC_SETPOINT)  # replayed stamps are old: use receipt times
-        recording['setpoint'] = {'t': sp.t, 'position': sp.position}
         old_true = old_bag.series(TOPIC_TRUE_STATE)
         new_true = new_bag.series(TOPIC_TRUE_STATE)
-        for old_move, row in zip(old_bag.moves(), recorded_rows):
-            move = Move(old_move.info, old_move.start_time + offset,
-                        end_time=old_move.end_time + offset)
-            new = move_row(row['move'], move, recording)
+        moves = [Move(m.info, m.start_time + offset, end_time=m.end_time + offset)
+                 for m in old_bag.moves()]
+        windows = dict(_windows(new_bag, moves))
+        for i, (move, row) in enumerate(zip(moves, recorded_rows)):
+            new = move_row(row['move'], move, windows[i])
             assert 'error' not in new, new
             for key in ('residual_swing_deg', 'residual_swing_true_deg'):
                 tol = RESIDUAL_TOL_DEG + RESIDUAL_TOL_REL * row[key]
@@ -214,6 +212,18 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
         inside = (t_old > old_true.stamp[0]) & (t_old < old_true.stamp[-1])
         link_old = np.interp(t_old[inside], old_true.stamp, old_true.position[:, 0])
         assert np.max(np.abs(new_true.position[inside, 0] - link_old)) < LINK_TOL_M
+
+
+def _windows(bag, moves):
+    """(index, window) of each move, cut from the new bag as compare cuts them; the
+    replayed setpoints carry the old stamps, so they are placed by their receipt times."""
+    streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
+    streams['setpoint'] = Stream(True, STREAMS['setpoint'].take)
+    spans = [Span(i, 0, m.start_time - LEAD_S,
+                  min(m.end_time, m.start_time + m.info['duration'] + SETTLE_S))
+             for i, m in enumerate(moves)]
+    cut = cut_windows(bag, streams, FixedSpans(spans))
+    return [(span.key, window) for span, window in cut]
 
 
 def test_replayed_measurements_make_the_controller_repeat_its_commands(

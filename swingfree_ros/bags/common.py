@@ -19,6 +19,7 @@ A recording is one rosbag2 directory holding several storage files ("splits",
 layout ``ros2 bag record --max-bag-duration`` produces.  The writer and the
 repair tool both write that file through :func:`write_metadata`.
 """
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path, PurePath
@@ -125,13 +126,42 @@ def bag_files(path):
     if path.is_file():
         return [path]
     try:
-        info = yaml.load((path / 'metadata.yaml').read_text(),
-                         Loader=_LOADER)['rosbag2_bagfile_information']
-        names = [PurePath(str(name)).name for name in info['relative_file_paths']]
+        text = (path / 'metadata.yaml').read_text()
+        listed = _file_list(text)
+        if listed is None:
+            listed = yaml.load(text, Loader=_LOADER)['rosbag2_bagfile_information'][
+                'relative_file_paths']
+        names = [PurePath(str(name)).name for name in listed]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
         raise BagError(f'metadata.yaml does not parse ({type(error).__name__}: {error})') \
             from None
     return [path / name for name in names]
+
+
+_FILE_LIST = re.compile(r'^( *)relative_file_paths:.*$', re.MULTILINE)
+
+
+def _file_list(text):
+    """The ``relative_file_paths`` of a metadata.yaml in block style, parsed alone (the
+    whole document of an hour of one-second splits has 50 000 YAML nodes, 5 s to build
+    in Python); None when the text is not laid out so (then it is parsed whole)."""
+    if not text.startswith('rosbag2_bagfile_information:'):
+        return None
+    match = _FILE_LIST.search(text)
+    if match is None:
+        return None
+    indent = len(match.group(1))
+    lines = [match.group(0)[indent:]]
+    for line in text[match.end() + 1:].splitlines():
+        if line.startswith(' ' * indent + '- ') or line.startswith(' ' * (indent + 1)):
+            lines.append(line[indent:])
+        else:
+            break
+    listed = yaml.load('\n'.join(lines), Loader=_LOADER)
+    if not isinstance(listed, dict) or not isinstance(listed.get('relative_file_paths'),
+                                                      list):
+        return None
+    return listed['relative_file_paths']
 
 
 def qos_text(qos):

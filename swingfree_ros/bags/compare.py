@@ -33,7 +33,7 @@ by :func:`compare_fleet` (in worker processes or on a Dask cluster:
 """
 import math
 from collections import deque
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,9 +116,11 @@ class BagComparison:
     infos: dict = field(default_factory=dict)     # row label -> move description
 
 
-def compare_bag(path, progress=None, keep_series=False):
+def compare_bag(path, progress=None, keep_series=False, fits_beside=True):
     """The rows of every move in one bag, in the order recorded (series for plots with
-    ``keep_series``)."""
+    ``keep_series``).  With ``fits_beside`` the fits of complete windows run in a second
+    thread beside the reading (for a bag compared alone; a worker of a fleet keeps to one
+    core, so that N workers use N)."""
     with open_bag(path, progress=progress) as bag:
         topics = bag.topics
         if not bag.has('move'):
@@ -130,9 +132,9 @@ def compare_bag(path, progress=None, keep_series=False):
         streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
         anchor, clocks = _MoveWindows(bag), {}
         rows, pending = {}, deque()
-        # the fits of complete windows run beside the reading (numpy and the decompressor
-        # release the GIL); at most PENDING_WINDOWS wait, so memory stays bounded
-        with ThreadPoolExecutor(max_workers=1) as fits:
+        # numpy and the decompressor release the GIL, so a second thread overlaps the fits
+        # with the reading; at most PENDING_WINDOWS wait, so memory stays bounded
+        with ThreadPoolExecutor(max_workers=1) if fits_beside else _Here() as fits:
             for span, window in cut_windows(bag, streams, anchor, clocks):
                 move = anchor.log.moves[span.key]
                 pending.append((span.key, fits.submit(
@@ -161,6 +163,21 @@ def compare_bag(path, progress=None, keep_series=False):
         return result
 
 
+class _Here:
+    """An executor that runs what it is given at once, in this thread."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, function, *args):
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
 def _row(label, move, window, keep_series):
     row = move_row(label, move, window)
     if not keep_series:
@@ -168,11 +185,11 @@ def _row(label, move, window, keep_series):
     return row
 
 
-def compare_outcome(path, progress=None, keep_series=False):
+def compare_outcome(path, progress=None, keep_series=False, fits_beside=True):
     """compare_bag as (BagComparison, None), or (None, the one-line reason) when the bag
     cannot be compared: what a worker hands back, so one bad bag fails alone."""
     try:
-        return compare_bag(path, progress, keep_series), None
+        return compare_bag(path, progress, keep_series, fits_beside), None
     except (ValueError, OSError) as error:
         return None, str(error) or type(error).__name__
     except Exception as error:  # a parser's failure on a damaged file, as the CLI words it
@@ -286,7 +303,8 @@ def compare_fleet(paths, progress=None, keep_series=False, jobs=1, scheduler=Non
         raise BagError('no bag given')
     alone = jobs == 1 and scheduler is None      # a progress bar only from this process
     outcomes = run_each(compare_outcome, bags, jobs=jobs, scheduler=scheduler,
-                        progress=progress if alone else False, keep_series=keep_series)
+                        progress=progress if alone else False, keep_series=keep_series,
+                        fits_beside=alone)
     rows, infos, failures = [], {}, []
     for path, (result, reason) in zip(bags, outcomes):
         if result is None:

@@ -46,6 +46,8 @@ import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.serde import SerdeError
 
+from swingfree_ros.bags.mcap_index import rows_at
+
 #: CDR primitive types read as numbers, and their numpy types (little-endian CDR).
 NUMERIC = {'float64': '<f8', 'float32': '<f4', 'int8': 'i1', 'uint8': 'u1', 'int16': '<i2',
            'uint16': '<u2', 'int32': '<i4', 'uint32': '<u4', 'int64': '<i8', 'uint64': '<u8'}
@@ -326,13 +328,13 @@ class TopicDecoder:
                         for path, (offset, dtype) in layout.fields.items()
                         if path in (STAMP_SEC, STAMP_NANOSEC))
             fits = lengths >= width
-            rows = buffer[starts[fits][:, None] + np.arange(width)]
+            rows = rows_at(buffer, starts[fits], width)
             same = np.all(rows[:, :4] == layout.template[:4], axis=1)
             index = np.flatnonzero(fits)[same]
             out['stamp'][index] = _stamps(layout, rows[same])
         else:
             fits = lengths == layout.size
-            rows = buffer[starts[fits][:, None] + np.arange(layout.size)]
+            rows = rows_at(buffer, starts[fits], layout.size)
             same = layout.matches(rows)
             index = np.flatnonzero(fits)[same]
             self.kind.from_layout(layout, rows[same], out, index)

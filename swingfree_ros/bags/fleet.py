@@ -52,10 +52,18 @@ def run_each(function, items, jobs=1, scheduler=None, **kwargs):
 
 def local_cluster(workers):
     """A Dask cluster of ``workers`` single-threaded processes on this machine (loopback);
-    the caller closes it."""
+    the caller closes it.
+
+    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_`` set, which turns off
+    glibc's adaptive thresholds: the fits' temporary arrays are then mapped and unmapped
+    on every call, and a bag takes twice as long (measured: 3.96 s -> 8.78 s for ten
+    minutes of recording).  These workers start without it.
+    """
+    import dask
     from distributed import LocalCluster
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        dashboard_address=None, silence_logs=logging.ERROR)
+    with dask.config.set({'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
 
 
 def _on_dask(function, items, kwargs, address=None, workers=None):

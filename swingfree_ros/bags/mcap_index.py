@@ -258,6 +258,10 @@ def _definition(record):
                    metadata=body.text_map(), schema_id=schema_id)
 
 
+_U16, _U32, _U64 = struct.Struct('<H'), struct.Struct('<I'), struct.Struct('<Q')
+_ID_VALUE = np.dtype([('id', '<u2'), ('value', '<u8')])
+
+
 class _Fields:
     """Little-endian MCAP fields read one after the other from ``data`` at ``at``."""
 
@@ -265,21 +269,21 @@ class _Fields:
         self.data, self.at = data, at
 
     def _take(self, form):
-        value = struct.unpack_from(form, self.data, self.at)[0]
-        self.at += struct.calcsize(form)
+        (value,) = form.unpack_from(self.data, self.at)
+        self.at += form.size
         return value
 
     def u16(self):
-        return self._take('<H')
+        return self._take(_U16)
 
     def u64(self):
-        return self._take('<Q')
+        return self._take(_U64)
 
     def skip(self, count):
         self.at += count
 
     def blob(self):
-        length = self._take('<I')
+        length = self._take(_U32)
         value = bytes(self.data[self.at:self.at + length])
         if len(value) != length:
             raise ValueError('a field runs past its record')
@@ -290,7 +294,7 @@ class _Fields:
         return self.blob().decode()
 
     def text_map(self):
-        end = self.at + 4 + self._take('<I')
+        end = self.at + 4 + self._take(_U32)
         found = {}
         while self.at < end:
             key = self.text()
@@ -298,10 +302,11 @@ class _Fields:
         return found
 
     def u16_u64_map(self):
-        length = self._take('<I')
-        pairs = struct.unpack_from('<' + 'HQ' * (length // 10), self.data, self.at)
+        length = self._take(_U32)
+        pairs = np.frombuffer(self.data, dtype=_ID_VALUE, count=length // _ID_VALUE.itemsize,
+                              offset=self.at)
         self.at += length
-        return dict(zip(pairs[::2], pairs[1::2]))
+        return dict(zip(pairs['id'].tolist(), pairs['value'].tolist()))
 
 
 def _data_end(data, summary_start):
@@ -374,20 +379,30 @@ class ChunkMessages:
 
     records: np.ndarray   # the chunk's records (uint8)
     channels: dict        # channel id -> (offsets, log times) int64 arrays in record order
+    lengths: dict         # channel id -> record lengths (int64)
 
     def data(self, channel_id):
         """(start, length) arrays of the message payloads (CDR bytes) of a channel."""
         offsets, _ = self.channels[channel_id]
-        lengths = _gather(self.records, offsets + 1, '<u8').astype(np.int64) - (
-            MESSAGE_HEAD - _RECORD.size)
-        return offsets + MESSAGE_HEAD, lengths
+        return offsets + MESSAGE_HEAD, self.lengths[channel_id] - (MESSAGE_HEAD - _RECORD.size)
 
 
-def read_chunk(index, handle, chunk, channel_ids):
+def rows_at(buffer, starts, width):
+    """The ``width`` bytes at each of ``starts`` of ``buffer``, as an (N, width) array:
+    one row copied per start (a window view indexed by row, no N × width index)."""
+    if buffer.size < width:
+        return np.zeros((0, width), dtype=np.uint8)
+    windows = np.ndarray((buffer.size - width + 1, width), dtype=np.uint8, buffer=buffer,
+                         strides=(1, 1))
+    return windows[starts]
+
+
+def read_chunk(index, handle, chunk, channel_ids, check_crc=True):
     """Decompress ``chunk`` and locate the messages of ``channel_ids`` in it.
 
-    Raises BagIntegrityError when the chunk's CRC does not match, BagError when the chunk
-    cannot be framed or decompressed.
+    Raises BagIntegrityError when the chunk's CRC does not match (``check_crc``: not
+    needed for a file whose data-section CRC was verified, which covers the chunk's stored
+    bytes), BagError when the chunk cannot be framed or decompressed.
     """
     handle.seek(chunk.offset)
     raw = handle.read(chunk.length)
@@ -404,7 +419,7 @@ def read_chunk(index, handle, chunk, channel_ids):
     (data_length,) = struct.unpack_from('<Q', raw, at)
     records = _decompress(where, compression, memoryview(raw)[at + 8:at + 8 + data_length],
                           size)
-    if crc and zlib.crc32(records) != crc:
+    if check_crc and crc and zlib.crc32(records) != crc:
         raise BagIntegrityError(f'{where} is corrupted: CRC mismatch (stored {crc:08x}, '
                                 f'computed {zlib.crc32(records):08x})')
     buffer = np.frombuffer(records, dtype=np.uint8)
@@ -412,7 +427,8 @@ def read_chunk(index, handle, chunk, channel_ids):
     located = _from_indexes(handle, chunk, buffer, wanted) if chunk.index_offsets else None
     if located is None:
         located = _walk(buffer, set(channel_ids))
-    return ChunkMessages(buffer, located)
+    return ChunkMessages(buffer, {c: found[:2] for c, found in located.items()},
+                         {c: found[2] for c, found in located.items()})
 
 
 def _decompress(where, compression, data, size):
@@ -435,8 +451,8 @@ def _decompress(where, compression, data, size):
 
 
 def _from_indexes(handle, chunk, buffer, channel_ids):
-    """{channel: (offsets, log times)} from the message indexes, or None if they do not
-    point at that channel's message records with those log times."""
+    """{channel: (offsets, log times, record lengths)} from the message indexes, or None if
+    they do not point at that channel's message records with those log times."""
     start = chunk.offset + chunk.length
     handle.seek(start)
     region = handle.read(chunk.index_length)
@@ -453,29 +469,35 @@ def _from_indexes(handle, chunk, buffer, channel_ids):
         order = np.argsort(pairs['offset'], kind='stable')
         offsets = pairs['offset'][order].astype(np.int64)
         log_times = pairs['log_time'][order].astype(np.int64)
-        if not _messages_at(buffer, offsets, channel_id, log_times):
+        lengths = _message_lengths(buffer, offsets, channel_id, log_times)
+        if lengths is None:
             return None
-        found[channel_id] = (offsets, log_times)
+        found[channel_id] = (offsets, log_times, lengths)
     return found
 
 
-def _messages_at(buffer, offsets, channel_id, log_times):
+def _message_lengths(buffer, offsets, channel_id, log_times):
+    """The record lengths at ``offsets`` if they are message records of ``channel_id`` with
+    these log times, that end inside the chunk; else None."""
     if not offsets.size:
-        return True
+        return np.zeros(0, dtype=np.int64)
     if offsets[0] < 0 or offsets[-1] + MESSAGE_HEAD > buffer.size:
-        return False
-    lengths = _gather(buffer, offsets + 1, '<u8')
-    return bool(np.all(buffer[offsets] == OP_MESSAGE)
-                and np.all(lengths >= MESSAGE_HEAD - _RECORD.size)
-                and np.all(offsets + _RECORD.size + lengths.astype(np.int64) <= buffer.size)
-                and np.all(_gather(buffer, offsets + 9, '<u2') == channel_id)
-                and np.all(_gather(buffer, offsets + 15, '<u8').astype(np.int64) == log_times))
+        return None
+    heads = rows_at(buffer, offsets, MESSAGE_HEAD)
+    lengths = heads[:, 1:9].copy().view('<u8')[:, 0].astype(np.int64)
+    good = (np.all(heads[:, 0] == OP_MESSAGE)
+            and np.all(lengths >= MESSAGE_HEAD - _RECORD.size)
+            and np.all(offsets + _RECORD.size + lengths <= buffer.size)
+            and np.all(heads[:, 9:11].copy().view('<u2')[:, 0] == channel_id)
+            and np.all(heads[:, 15:23].copy().view('<u8')[:, 0].astype(np.int64) == log_times))
+    return lengths if good else None
 
 
 def _walk(buffer, channel_ids):
-    """{channel: (offsets, log times)} by walking the chunk's records one by one."""
+    """{channel: (offsets, log times, record lengths)} by walking the chunk's records one
+    by one."""
     data = buffer.tobytes()
-    found = {c: ([], []) for c in channel_ids}
+    found = {c: ([], [], []) for c in channel_ids}
     position, end = 0, len(data)
     while position + _RECORD.size <= end:
         opcode, length = _RECORD.unpack_from(data, position)
@@ -484,15 +506,8 @@ def _walk(buffer, channel_ids):
         if opcode == OP_MESSAGE and length >= MESSAGE_HEAD - _RECORD.size:
             channel, _, log_time = struct.unpack_from('<HIQ', data, position + 9)
             if channel in found:
-                found[channel][0].append(position)
-                found[channel][1].append(log_time)
+                for column, value in zip(found[channel], (position, log_time, length)):
+                    column.append(value)
         position += _RECORD.size + length
-    return {c: (np.asarray(o, np.int64), np.asarray(t, np.int64))
-            for c, (o, t) in found.items()}
-
-
-def _gather(buffer, offsets, dtype):
-    """Values of ``dtype`` at the byte ``offsets`` of ``buffer`` (any alignment)."""
-    width = np.dtype(dtype).itemsize
-    picked = buffer[np.asarray(offsets)[:, None] + np.arange(width)]
-    return np.ascontiguousarray(picked).view(dtype)[:, 0]
+    return {c: tuple(np.asarray(column, np.int64) for column in columns)
+            for c, columns in found.items()}

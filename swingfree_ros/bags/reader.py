@@ -55,6 +55,7 @@ from swingfree_ros.foundation.graph import recorded_topics, TOPIC_JOINT_STATES
 
 PROGRESS_MIN_MESSAGES = 50_000
 BATCH_MESSAGES = 8192         # messages per batch on the general (rosbags) path
+BATCH_BYTES = 4 << 20         # decompressed chunk bytes decoded at once
 #: receipt and shaper clocks closer than this are one clock (latency, publication delay).
 CLOCK_SLACK_S = 1.0
 PLAN_MATCH_S = 1e-3           # a plan's stamp is its move's start time
@@ -125,12 +126,18 @@ class MoveLog:
 
 @dataclass
 class Batch:
-    """The messages of one chunk (or one batch of the general path), decoded per topic:
-    ``position`` (order in the recording), ``receipt`` (s) and the decoder's columns."""
+    """The messages of a few chunks (or one batch of the general path), decoded per topic:
+    ``order`` (in the recording), ``receipt`` (s), ``file`` (index into ``files``) and the
+    decoder's columns."""
 
-    file: str
+    files: list
     columns: dict
     names: dict = field(default_factory=dict)   # JointState topic -> joint names
+
+    def where(self, topic):
+        """The file of each message of ``topic``, as StreamClock asks for it."""
+        index = self.columns[topic]['file']
+        return lambda i: self.files[index[i]]
 
 
 @dataclass
@@ -182,11 +189,12 @@ class Bag:
         done = 0
         source = self._mcap_batches if self._indexes is not None else self._general_batches
         try:
-            for file, raw in source(wanted):
-                batch = Batch(file, {})
-                for topic, (buffer, starts, lengths, receipts, positions) in raw.items():
+            for files, raw in source(wanted):
+                batch = Batch(files, {})
+                for topic, (buffer, starts, lengths, receipts, positions, file_index) \
+                        in raw.items():
                     columns = decoders[topic].decode(buffer, starts, lengths)
-                    columns.update(receipt=receipts * 1e-9, order=positions)
+                    columns.update(receipt=receipts * 1e-9, order=positions, file=file_index)
                     batch.columns[topic] = columns
                     if hasattr(decoders[topic].kind, 'names'):
                         batch.names[topic] = decoders[topic].kind.names
@@ -204,24 +212,34 @@ class Bag:
                 bar.close(done)
 
     def _mcap_batches(self, topics):
-        serial = 0
-        for path, index in self._indexes:
+        """([file names], {topic: (buffer, starts, lengths, receipts, orders, file index)})
+        of chunks read until BATCH_BYTES of them (one chunk of a 1 s split holds a second:
+        decoding a few at once saves the per-call work of each)."""
+        serial, chunks, size, names = 0, [], 0, []
+        for number, (path, index) in enumerate(self._indexes):
             channels = [c for c, ch in index.channels.items() if ch.topic in topics]
             with open(path, 'rb') as handle:
                 for chunk in index.chunks:
                     position = (serial + chunk.number) << 32
                     if chunk.index_offsets and not set(channels) & set(chunk.index_offsets):
                         continue
-                    messages = read_chunk(index, handle, chunk, channels)
-                    raw = {}
-                    for channel, (offsets, receipts) in messages.channels.items():
-                        if offsets.size:
-                            starts, lengths = messages.data(channel)
-                            raw[index.channels[channel].topic] = (
-                                messages.records, starts, lengths, receipts, position + offsets)
-                    if raw:
-                        yield path.name, raw
+                    messages = read_chunk(index, handle, chunk, channels,
+                                          check_crc=not index.verified)
+                    found = {index.channels[c].topic: (*messages.data(c), receipts,
+                                                       position + offsets)
+                             for c, (offsets, receipts) in messages.channels.items()
+                             if offsets.size}
+                    if found:
+                        if not names or names[-1] != path.name:
+                            names.append(path.name)
+                        chunks.append((messages.records, found, len(names) - 1))
+                        size += messages.records.size
+                    if size >= BATCH_BYTES:
+                        yield names, _joined(chunks)
+                        chunks, size, names = [], 0, []
             serial += len(index.chunks)
+        if chunks:
+            yield names, _joined(chunks)
 
     def _general_batches(self, topics):
         connections = [c for c in self._reader.connections if c.topic in topics]
@@ -232,10 +250,10 @@ class Bag:
                 self._reader.messages(connections=connections)):
             pending.setdefault(connection.topic, []).append((bytes(data), timestamp, count))
             if (count + 1) % BATCH_MESSAGES == 0:
-                yield self.path.name, _packed(pending)
+                yield [self.path.name], _packed(pending)
                 pending = {}
         if pending:
-            yield self.path.name, _packed(pending)
+            yield [self.path.name], _packed(pending)
 
     def raw_messages(self, topics=None):
         """(topic, receipt ns, CDR bytes) of every message of ``topics`` (default: all), in
@@ -323,8 +341,24 @@ class Bag:
         return False
 
 
+def _joined(chunks):
+    """The messages of several decompressed chunks, per topic, in one buffer."""
+    buffer = np.concatenate([records for records, _, _ in chunks]) if len(chunks) > 1 \
+        else chunks[0][0]
+    bases = np.cumsum([0] + [records.size for records, _, _ in chunks[:-1]])
+    parts = {}
+    for base, (_, found, file_index) in zip(bases, chunks):
+        for topic, (starts, lengths, receipts, orders) in found.items():
+            parts.setdefault(topic, []).append(
+                (starts + base, lengths, receipts, orders,
+                 np.full(starts.size, file_index, dtype=np.int64)))
+    return {topic: (buffer, *(np.concatenate(column) for column in zip(*pieces)))
+            for topic, pieces in parts.items()}
+
+
 def _packed(pending):
-    """{topic: (buffer, starts, lengths, receipts ns, positions)} of queued raw messages."""
+    """{topic: (buffer, starts, lengths, receipts ns, positions, file index)} of queued raw
+    messages."""
     out = {}
     for topic, items in pending.items():
         lengths = np.array([len(data) for data, _, _ in items], dtype=np.int64)
@@ -332,7 +366,8 @@ def _packed(pending):
         buffer = np.frombuffer(b''.join(data for data, _, _ in items), dtype=np.uint8)
         out[topic] = (buffer, starts, lengths,
                       np.array([t for _, t, _ in items], dtype=np.int64),
-                      np.array([i for _, _, i in items], dtype=np.int64))
+                      np.array([i for _, _, i in items], dtype=np.int64),
+                      np.zeros(len(items), dtype=np.int64))
     return out
 
 

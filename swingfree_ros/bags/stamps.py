@@ -74,59 +74,60 @@ class StreamClock:
     segment: int = 0
     latest: float = -np.inf
 
-    def check(self, times, receipts, file):
+    def check(self, times, receipts, where):
         """(kept mask, segment of each sample) for the next samples of the stream, in
-        recording order (``times`` s, ``receipts`` receipt times s)."""
+        recording order (``times`` s, ``receipts`` receipt times s); ``where(i)`` names
+        the file of sample i."""
         times = np.asarray(times, dtype=float)
         keep = np.zeros(times.size, dtype=bool)
         segments = np.empty(times.size, dtype=np.int64)
         start, splits = 0, 0
         while start < times.size:
             if splits > MAX_SPLITS:
-                self._one_by_one(times, receipts, file, start, keep, segments)
+                self._one_by_one(times, receipts, where, start, keep, segments)
                 break
             part = times[start:]
             before = np.maximum.accumulate(np.concatenate(([self.latest], part[:-1])))
             restart = np.flatnonzero(part < before - RESTART_S)
             stop = int(restart[0]) if restart.size else part.size
             if stop == 0:
-                self._note('restart', receipts[start], file, self.latest, part[0])
+                self._note('restart', receipts[start], where(start), self.latest, part[0])
                 self.segment += 1
                 self.latest = -np.inf
                 splits += 1
                 continue
-            self._take(part[:stop], before[:stop], receipts[start:start + stop], file,
-                       keep[start:start + stop])
+            self._take(part[:stop], before[:stop], receipts[start:start + stop],
+                       lambda i, at=start: where(at + i), keep[start:start + stop])
             segments[start:start + stop] = self.segment
             start += stop
         return keep, segments
 
-    def _take(self, times, before, receipts, file, keep):
+    def _take(self, times, before, receipts, where, keep):
         keep[:] = times >= before if self.ties_kept else times > before
         for kind, hit in (('repeated', (times == before) & ~keep),
                           ('backwards', times < before),
                           ('jump', keep & np.isfinite(before) & (times - before > JUMP_S))):
-            where = np.flatnonzero(hit)
-            self.counts[kind] += where.size
-            for i in where[:max(0, EXAMPLES - len(self.examples[kind]))]:
-                self._example(kind, receipts[i], file, before[i], times[i])
+            found = np.flatnonzero(hit)
+            self.counts[kind] += found.size
+            for i in found[:max(0, EXAMPLES - len(self.examples[kind]))]:
+                self._example(kind, receipts[i], where(i), before[i], times[i])
         self.latest = max(self.latest, float(times.max()))
 
-    def _one_by_one(self, times, receipts, file, start, keep, segments):
+    def _one_by_one(self, times, receipts, where, start, keep, segments):
         for i in range(start, times.size):
             t = times[i]
             if t < self.latest - RESTART_S:
-                self._note('restart', receipts[i], file, self.latest, t)
+                self._note('restart', receipts[i], where(i), self.latest, t)
                 self.segment += 1
                 self.latest = -np.inf
             if t > self.latest or (self.ties_kept and t == self.latest):
                 if np.isfinite(self.latest) and t - self.latest > JUMP_S:
-                    self._note('jump', receipts[i], file, self.latest, t)
+                    self._note('jump', receipts[i], where(i), self.latest, t)
                 keep[i] = True
                 self.latest = t
             else:
                 self._note('repeated' if t == self.latest else 'backwards', receipts[i],
-                           file, self.latest, t)
+                           where(i), self.latest, t)
             segments[i] = self.segment
 
     def _note(self, kind, receipt, file, before, after):

@@ -86,7 +86,8 @@ def cut_windows(bag, streams, anchor, clocks=None):
             if columns is None:
                 continue
             time = columns['receipt'] if stream.receipt_clock else columns['stamp']
-            keep, segments = clocks[role].check(time, columns['receipt'], batch.file)
+            keep, segments = clocks[role].check(time, columns['receipt'],
+                                                batch.where(topics[role]))
             taken = stream.take(columns, batch.names.get(topics[role]))
             collector.feed(role, columns['order'][keep], time[keep], segments[keep],
                            {k: v[keep] for k, v in taken.items()})
@@ -239,7 +240,7 @@ def check_stamps(bag, roles=STAMPED_ROLES):
         for role, topic in topics.items():
             columns = batch.columns.get(topic)
             if columns is not None:
-                clocks[role].check(columns['stamp'], columns['receipt'], batch.file)
+                clocks[role].check(columns['stamp'], columns['receipt'], batch.where(topic))
     return list(clocks.values())
 
 
@@ -259,7 +260,7 @@ def after_last_motion(bag, stream, tolerance, keep_s):
     held, held_segment = [], None
     for batch in bag.batches([topic]):
         columns = batch.columns[topic]
-        keep, segments = clock.check(columns['stamp'], columns['receipt'], batch.file)
+        keep, segments = clock.check(columns['stamp'], columns['receipt'], batch.where(topic))
         last = keep & (segments == clock.segment)
         taken = {k: v[last] for k, v in how.take(columns, batch.names.get(topic)).items()}
         taken['t'] = columns['stamp'][last]

@@ -368,7 +368,7 @@ def fleet(source, bags, minutes, work):
         paths.append(work / 'fleet' / f'bag_{i:02d}')
         shutil.copytree(one, paths[-1], copy_function=os.link)
     start = time.perf_counter()
-    serial = [compare_outcome(path) for path in paths]
+    serial = [compare_outcome(path, fits_beside=False) for path in paths]
     out = {'bags': bags, 'minutes': minutes, 'size_mb': bags * _size(one) / 1e6,
            'serial_s': time.perf_counter() - start, 'workers': {},
            'load_average_1min': os.getloadavg()[0], 'cpus': os.cpu_count()}
@@ -378,7 +378,7 @@ def fleet(source, bags, minutes, work):
             client.run(_warm)
             ready = time.perf_counter() - start
             start = time.perf_counter()
-            outcomes = run_on(client, compare_outcome, paths)
+            outcomes = run_on(client, compare_outcome, paths, fits_beside=False)
             seconds = time.perf_counter() - start
         out['workers'][workers] = {'seconds': seconds, 'start_s': ready,
                                    'same_rows': outcomes == serial}
