@@ -36,8 +36,10 @@ def imported_modules(source):
 
 
 def python_requirements():
-    """Name the distributions requirements.txt installs that are not ROS packages."""
-    lines = (ROOT / 'requirements.txt').read_text().splitlines()
+    """Name the distributions requirements.txt and requirements-test.txt install that are
+    not ROS packages (the second has the optional ones the tests run, such as Dask)."""
+    lines = [line for name in ('requirements.txt', 'requirements-test.txt')
+             for line in (ROOT / name).read_text().splitlines()]
     names = (re.match(r'[A-Za-z0-9_.-]+', line.strip()) for line in lines)
     return {name.group().lower() for name in names
             if name and not name.group().startswith('ros-')}

@@ -22,10 +22,10 @@ fails raises :class:`BagIntegrityError` naming the file and the chunk, and
 
 What a bag holds (topics, types, message counts, time range) comes from the summaries of
 its MCAP files (:mod:`swingfree_ros.bags.mcap_index`), not from its messages.  Messages are
-read with :meth:`Bag.batches`: one chunk at a time, only the chunks holding the topics
-asked for, decoded a chunk at a time (:mod:`swingfree_ros.bags.decoding`) with the
-definitions the bag carries (ROS 2 Jazzy's for a bag without any).  Nothing keeps more
-than one chunk, so what reading costs in memory does not depend on the recording's
+read with :meth:`Bag.batches`: a few chunks at a time (BATCH_BYTES), only the chunks
+holding the topics asked for, decoded together (:mod:`swingfree_ros.bags.decoding`) with
+the definitions the bag carries (ROS 2 Jazzy's for a bag without any).  Nothing keeps more
+than one batch, so what reading costs in memory does not depend on the recording's
 length.  sqlite3 bags, and MCAP files without a usable summary, are read through rosbags'
 reader in batches of BATCH_MESSAGES, decoded the same way.
 
