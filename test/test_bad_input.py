@@ -133,6 +133,9 @@ FILES = {
     'rig_nan.yaml': _rig_with('stroke_m: 0.60', 'stroke_m: .nan'),
     'rig_huge_length.yaml': _rig_with('cg_distance_m: 0.40', 'cg_distance_m: 1.0e+308'),
     'rig_unknown_key.yaml': _rig_with('pendulum:\n', 'pendulum:\n  colour: red\n'),
+    'rig_limits_only.yaml': lambda path: path.write_text(yaml.safe_dump({'limits': {
+        'min_position_m': 0.0, 'max_position_m': 0.8, 'max_velocity_m_s': 0.3,
+        'max_acceleration_m_s2': 2.0, 'valve_lag_s': 0.02}})),
     'params_unparsable.yaml': lambda path: path.write_text(': : [ not yaml\n'),
     'params_empty.yaml': lambda path: path.write_text(''),
     'params_list.yaml': lambda path: path.write_text('- axis_sim_node\n'),
@@ -297,6 +300,23 @@ CLI_CASES = [
     *cases(('bringup',), '--params', PARAMS, says='--params'),
     Case(('bringup', '--nodes', 'nope'), says='unknown node'),
     Case(('bringup', '--nodes', ','), says='none given'),
+    *cases(('bringup',), '--rig', RIGS, says='--rig'),
+    Case(('bringup', '--bag-dir', 'TMP'), says='exists'),
+    Case(('bringup', '--rig', 'FILE:rig_limits_only.yaml'), says='give --no-sim'),
+    Case(('bringup', '--no-record', '--bag-dir', 'TMP/new_bag'), says='no recorder'),
+    Case(('bringup', '--no-sim', '--nodes', 'axis_sim_node'), says='no node left'),
+    Case(('bringup', '--no-sim', '--no-loopback', '--domain-id', '233')),
+    *cases(('check-driver',), '--rate', BAD + ('0', '5'), says='--rate'),
+    *cases(('check-driver',), '--duration', BAD + ('0', '-1', '61'), says='--duration'),
+    *cases(('check-driver',), '--timeout', BAD + ('0', '-1', '61'), says='--timeout'),
+    *cases(('check-driver', '--probe'), '--probe-amplitude', BAD + ('0', '-0.05', '0.5'),
+           says='amplitude'),
+    *cases(('check-driver', '--probe'), '--probe-duration', BAD + ('0', '-1', '2'),
+           says='duration'),
+    *cases(('check-driver',), '--rig', RIGS, says='--rig'),
+    Case(('check-driver', '--namespace', '1x'), says='--namespace'),
+    Case(('check-driver', '--joint', ''), says='--joint'),
+    Case(('check-driver', '--joint', 'swing'), says='--joint'),
     *cases(('demo',), '--rate', BAD + ('0', '5')),
     *cases(('demo',), '--settle', ('abc', 'nan', 'inf', '1e308', '0', '61'), says='settle'),
     *cases(('demo',), '--rt-priority', ('abc', '-1', '100')),
@@ -402,10 +422,10 @@ ROS_INTERFACE_CASES = [
     *(RosCase(f'joint_states {label}', 'joint_states', build, node, reason)
       for label, build, node, reason in (
         ('no link', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'controller_node',
-         'no joint link'),
+         "lack 'link'"),
         ('no link (shaper)', lambda: _joint_state(['arm', 'swing'], [0.2, 0.0]), 'shaper_node',
-         'lack link and swing'),
-        ('no swing', lambda: _joint_state(['link'], [0.2]), 'shaper_node', 'lack link'),
+         "lack 'link'"),
+        ('no swing', lambda: _joint_state(['link'], [0.2]), 'shaper_node', "lack 'swing'"),
         ('a glitch', lambda: _joint_state(['link', 'swing'], [0.25, 0.0]), 'controller_node',
          'jumped farther than the rig moves'),
         ('nan link', lambda: _joint_state(['link', 'swing'], [NAN, 0.0]), 'controller_node',
@@ -551,6 +571,13 @@ STOPPED_WITHIN_S = 15.0      # from the signal to the last node gone (SIGINT, SI
 SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 
 
+def _each_signal_at_a_phase(delays):
+    """(signal, delay) pairs: every stop signal once and every phase once.  The signals share
+    one handler (foundation.signals), so the phases, not the products, are what differ."""
+    return [pytest.param(signum, delay, id=f'{signum.name}-after-{delay:g}s')
+            for signum, delay in zip(SIGNALS, delays)]
+
+
 def _stop_and_check(process, pids, signum):
     """Send ``signum``; every pid must be gone within STOPPED_WITHIN_S, the command must
     end without a traceback.  Returns (exit status, stdout rest, stderr)."""
@@ -574,42 +601,41 @@ def _stop_and_check(process, pids, signum):
 
 
 @pytest.mark.dds
-@pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
-def test_bringup_stops_every_node_on_a_stop_signal(signum, tmp_path):
-    for attempt in range(3):
-        log_dir = tmp_path / f'run{attempt}'
-        process = subprocess.Popen(
-            _swingfree('bringup', '--json', '--nodes', 'axis_sim_node,controller_node',
-                       '--rate', '200', '--log-dir', str(log_dir)),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        started = json.loads(process.stdout.readline())
-        pids = [node['pid'] for node in started['nodes'].values()]
-        assert len(pids) == 2 and all(alive(pid) for pid in pids)
-        time.sleep(0.5 * attempt)       # at once, while the nodes start, once they run
-        status, out, err = _stop_and_check(process, pids, signum)
-        stopped = json.loads(out.splitlines()[-1])
-        assert stopped['reason'] == f'{signum.name} received', (out, err)
-        # a requested stop is bringup's normal end: 0 unless a node did not exit cleanly
-        # (one stopped while it was still starting may not)
-        clean = all(code == 0 for code in stopped['exit_codes'].values())
-        assert status == (0 if clean else 1), (out, err)
+@pytest.mark.parametrize('signum,delay', _each_signal_at_a_phase((0.0, 0.5, 1.0)))
+def test_bringup_stops_every_node_on_a_stop_signal(signum, delay, tmp_path):
+    # at once, while the nodes start, once they run
+    process = subprocess.Popen(
+        _swingfree('bringup', '--json', '--nodes', 'axis_sim_node,controller_node',
+                   '--rate', '200', '--log-dir', str(tmp_path)),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    started = json.loads(process.stdout.readline())
+    pids = [node['pid'] for node in started['nodes'].values()]
+    assert len(pids) == 2 and all(alive(pid) for pid in pids)
+    time.sleep(delay)
+    status, out, err = _stop_and_check(process, pids, signum)
+    stopped = json.loads(out.splitlines()[-1])
+    assert stopped['reason'] == f'{signum.name} received', (out, err)
+    # a requested stop is bringup's normal end: 0 unless a node did not exit cleanly
+    # (one stopped while it was still starting may not)
+    clean = all(code == 0 for code in stopped['exit_codes'].values())
+    assert status == (0 if clean else 1), (out, err)
 
 
 @pytest.mark.dds
-@pytest.mark.parametrize('signum', SIGNALS, ids=lambda s: s.name)
-def test_demo_stops_every_node_on_a_stop_signal(signum, tmp_path):
-    for attempt, delay in enumerate((0.0, 2.0, 6.0)):   # start-up, graph wait, first move
-        process = subprocess.Popen(
-            _swingfree('demo', '--methods', 'zv', '--no-identify', '--no-record',
-                       '--rt-priority', '0', '--log-dir', str(tmp_path / f'run{attempt}')),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = process.stdout.readline()
-        pids = [int(pid) for pid in re.findall(r'\(pid (\d+)\)', line)]
-        assert len(pids) == 3, line
-        time.sleep(delay)
-        status, out, err = _stop_and_check(process, pids, signum)
-        assert status == 128 + signum, (status, out, err)
-        assert err.strip() == f'swingfree demo: stopped by {signum.name}', err
+@pytest.mark.parametrize('signum,delay', _each_signal_at_a_phase((0.0, 2.0, 6.0)))
+def test_demo_stops_every_node_on_a_stop_signal(signum, delay, tmp_path):
+    # start-up, the wait for the graph, the first move
+    process = subprocess.Popen(
+        _swingfree('demo', '--methods', 'zv', '--no-identify', '--no-record',
+                   '--rt-priority', '0', '--log-dir', str(tmp_path)),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = process.stdout.readline()
+    pids = [int(pid) for pid in re.findall(r'\(pid (\d+)\)', line)]
+    assert len(pids) == 3, line
+    time.sleep(delay)
+    status, out, err = _stop_and_check(process, pids, signum)
+    assert status == 128 + signum, (status, out, err)
+    assert err.strip() == f'swingfree demo: stopped by {signum.name}', err
 
 
 # --- the ROS runner -------------------------------------------------------------------------

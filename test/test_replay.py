@@ -27,12 +27,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swingfree_ros.bags.compare import compare_bags, LEAD_S, move_row, SETTLE_S, STREAMS
+from swingfree_ros.bags.compare import compare_bags, LEAD_S, move_row, recorded_joints, \
+    SETTLE_S, streams
 from swingfree_ros.bags.reader import Move, open_bag
 from swingfree_ros.bags.windows import cut_windows, FixedSpans, Span, Stream
 from swingfree_ros.foundation.graph import NodeSpec, recorded_topics, TOPIC_DIAGNOSTICS
 from swingfree_ros.ros.launcher import ProcessGroup, rt_priority_if_permitted
 from swingfree_ros.ros.nodes.parameter_file import default_params_file
+
+#: solo: the replayed response is compared within the timing a quiet CPU gives.
+pytestmark = pytest.mark.solo
 
 TOPICS = recorded_topics('/')
 TOPIC_SETPOINT, TOPIC_JOINT_STATES, TOPIC_VALVE_COMMAND, TOPIC_TRUE_STATE = (
@@ -217,13 +221,16 @@ def test_replayed_setpoints_reproduce_the_closed_loop_response(
 def _windows(bag, moves):
     """(index, window) of each move, cut from the new bag as compare cuts them; the
     replayed setpoints carry the old stamps, so they are placed by their receipt times."""
-    streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
-    streams['setpoint'] = Stream(True, STREAMS['setpoint'].take)
+    read = {role: stream for role, stream in streams().items() if bag.has(role)}
+    read['setpoint'] = Stream(True, read['setpoint'].take)
+    measurements = read['joint_states'].take
     spans = [Span(i, 0, m.start_time - LEAD_S,
                   min(m.end_time, m.start_time + m.info['duration'] + SETTLE_S))
              for i, m in enumerate(moves)]
-    cut = cut_windows(bag, streams, FixedSpans(spans))
-    return [(span.key, window) for span, window in cut]
+    for span, window in cut_windows(bag, read, FixedSpans(spans)):
+        window['joint_states'] = measurements.link_swing(window['joint_states'],
+                                                         recorded_joints(moves))
+        yield span.key, window
 
 
 def test_replayed_measurements_make_the_controller_repeat_its_commands(

@@ -44,6 +44,7 @@ from swingfree_ros.bags.fleet import run_each
 from swingfree_ros.bags.reader import MoveLog, open_bag
 from swingfree_ros.bags.windows import cut_windows, Span, Stream
 from swingfree_ros.estimation import analysis, metrics
+from swingfree_ros.foundation.graph import DEFAULT_JOINT, DEFAULT_SWING_JOINT
 from swingfree_ros.shaping import MoveSpec, plan_move
 
 LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
@@ -68,22 +69,58 @@ COLUMNS = [
 ]
 
 
-def _link_swing(columns, names):
+def recorded_joints(moves):
+    """(link, swing) joint names of the shaper that planned ``moves`` (their parameters
+    ``joint`` and ``swing_joint``; ``link`` and ``swing`` in bags whose moves name none)."""
+    for move in moves:
+        parameters = move.info.get('parameters') or {}
+        if 'joint' in parameters:
+            if not parameters.get('swing_joint'):
+                raise BagError('the shaper had no swing sensor (swing_joint empty): no swing '
+                               'was recorded to compare')
+            return parameters['joint'], parameters['swing_joint']
+    return DEFAULT_JOINT, DEFAULT_SWING_JOINT
+
+
+def _link_swing(columns, names, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
     """(link, swing) columns of a JointState stream by joint name."""
     index = {name: i for i, name in enumerate(names or ())}
-    if 'link' not in index or 'swing' not in index:
-        raise BagError(f'joint states name {list(names or ())}, expected link and swing')
-    return {'link': columns['position'][:, index['link']],
-            'swing': columns['position'][:, index['swing']]}
+    link, swing = joints
+    if link not in index or swing not in index:
+        raise BagError(f'joint states name {list(names or ())}, expected {link} and {swing}')
+    return {'link': columns['position'][:, index[link]],
+            'swing': columns['position'][:, index[swing]]}
 
 
-#: what a comparison reads: role -> how its window is cut (the commands carry no stamp).
-STREAMS = {
-    'joint_states': Stream(False, _link_swing),
-    'setpoint': Stream(False, lambda columns, names: {'position': columns['position']}),
-    'true_state': Stream(False, _link_swing),
-    'valve_command': Stream(True, lambda columns, names: {'u': columns['data'][:, 0]}),
-}
+class _Measurements:
+    """The measurements' columns, every joint: which are the link and the swing is known
+    from the moves (recorded_joints), which may come later in the bag than the first
+    measurements."""
+
+    def __init__(self):
+        self.names = []
+
+    def __call__(self, columns, names):
+        self.names = list(names or ())
+        return {'positions': columns['position']}
+
+    def link_swing(self, window, joints):
+        """The window of the measurements as (t, link, swing), by the joints' names."""
+        picked = _link_swing({'position': window.get('positions', np.zeros((0, 0)))},
+                             self.names, joints) if window['t'].size else \
+            {'link': window['t'], 'swing': window['t']}
+        return {'t': window['t'], **picked}
+
+
+def streams():
+    """What a comparison reads: role -> how its window is cut (the commands carry no
+    stamp; the simulated axis's truth keeps the model's own joint names)."""
+    return {
+        'joint_states': Stream(False, _Measurements()),
+        'setpoint': Stream(False, lambda columns, names: {'position': columns['position']}),
+        'true_state': Stream(False, _link_swing),
+        'valve_command': Stream(True, lambda columns, names: {'u': columns['data'][:, 0]}),
+    }
 
 
 class _MoveWindows:
@@ -129,14 +166,17 @@ def compare_bag(path, progress=None, keep_series=False, fits_beside=True):
         if not (bag.has('joint_states') and bag.has('setpoint')):
             raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
                            f'{topics["setpoint"]}')
-        streams = {role: stream for role, stream in STREAMS.items() if bag.has(role)}
+        read = {role: stream for role, stream in streams().items() if bag.has(role)}
+        measurements = read['joint_states'].take
         anchor, clocks = _MoveWindows(bag), {}
         rows, pending = {}, deque()
         # numpy and the decompressor release the GIL, so a second thread overlaps the fits
         # with the reading; at most PENDING_WINDOWS wait, so memory stays bounded
         with ThreadPoolExecutor(max_workers=1) if fits_beside else _Here() as fits:
-            for span, window in cut_windows(bag, streams, anchor, clocks):
+            for span, window in cut_windows(bag, read, anchor, clocks):
                 move = anchor.log.moves[span.key]
+                window['joint_states'] = measurements.link_swing(
+                    window['joint_states'], recorded_joints(anchor.log.moves))
                 pending.append((span.key, fits.submit(
                     _row, f'{Path(path).name}#{move.move_id}', move, window, keep_series)))
                 while len(pending) > PENDING_WINDOWS:

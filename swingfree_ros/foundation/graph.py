@@ -50,12 +50,21 @@ GRAPH_NODES = (
 )
 #: One process running the servo nodes (COMPOSED_NODES, ros/nodes/servo_container.py).
 SERVO_CONTAINER = NodeSpec('servo_container', 'swingfree_ros.ros.nodes.servo_container')
+#: the nodes the servo container can run, in its creation order (those of the graph chosen)
 COMPOSED_NODES = (AXIS_SIM_NODE, CONTROLLER_NODE, SHAPER_NODE)
+
 
 # Shared between nodes: resolved in the nodes' namespace.
 TOPIC_SETPOINT = 'setpoint'
 TOPIC_JOINT_STATES = 'joint_states'
 TOPIC_VALVE_COMMAND = 'valve_command'
+# What the shaper sends, by its parameter ``output``: the setpoint stream (the package's
+# controller), or, remapped onto a ros2_control controller's input, a forward position
+# command stream or one dense trajectory per move.
+TOPIC_COMMANDS = 'commands'
+TOPIC_SHAPED_TRAJECTORY = 'shaped_trajectory'
+OUTPUT_TOPICS = {'setpoint': TOPIC_SETPOINT, 'forward_command': TOPIC_COMMANDS,
+                 'joint_trajectory': TOPIC_SHAPED_TRAJECTORY}
 # The shaper's own interface.
 TOPIC_GOAL = '~/joint_trajectory'
 TOPIC_VELOCITY_COMMAND = '~/velocity_command'
@@ -74,8 +83,38 @@ SERVICE_RESET = '~/reset'
 # Global.
 TOPIC_DIAGNOSTICS = '/diagnostics'
 
-JOINT_NAMES = ['link', 'swing']
-SETPOINT_JOINT = 'link'
+#: The joints' names unless a node is told others (parameters joint, swing_joint).
+DEFAULT_JOINT = 'link'
+DEFAULT_SWING_JOINT = 'swing'
+
+
+@dataclass(frozen=True)
+class Joints:
+    """The names of the joints a node reads in ``joint_states`` (and writes).
+
+    ``link``: the position of the driven link (m), also the joint of ``setpoint`` and of
+    a goal; ``swing``: the swing angle (rad), '' for a rig without a swing sensor;
+    ``hoist``: the rope length (m, hook to the load's centre), '' for none.  A reading
+    must carry every joint that is named.
+    """
+
+    link: str = DEFAULT_JOINT
+    swing: str = DEFAULT_SWING_JOINT
+    hoist: str = ''
+
+    def __post_init__(self):
+        if not self.link:
+            raise ValueError('joint must name the link joint, got an empty name')
+        named = [name for name in (self.link, self.swing, self.hoist) if name]
+        if len(set(named)) != len(named):
+            raise ValueError(f'joint, swing_joint and hoist_joint must differ, got '
+                             f'{self.link!r}, {self.swing!r}, {self.hoist!r}')
+
+    @property
+    def named(self):
+        """The named joints in the order link, swing, hoist (what a reading must carry)."""
+        return [name for name in (self.link, self.swing, self.hoist) if name]
+
 
 #: The recorded topics: (name as a node declares it, the node whose private names it
 #: uses, message type).  What the recorder records by default and the bag reader reads.
@@ -144,3 +183,20 @@ def recorded_topics(namespace='/'):
     """{role: (fully qualified topic, message type)} of one rig in ``namespace``."""
     return {role: (resolve(name, namespace, node), msgtype)
             for role, (name, node, msgtype) in RECORDED.items()}
+
+
+def graph_nodes(sim=True, controller=True, record=True):
+    """The nodes of a rig's graph, in start order: GRAPH_NODES, less the simulated axis
+    (a real rig's driver publishes joint_states instead), the controller (a driver or
+    controller of the rig's own takes the setpoint) or the recorder, as asked.
+
+    What `swingfree bringup` and the launch file start, so both leave out the same."""
+    left_out = {AXIS_SIM_NODE: not sim, CONTROLLER_NODE: not controller,
+                RECORDER_NODE: not record}
+    return tuple(spec for spec in GRAPH_NODES if not left_out.get(spec.name, False))
+
+
+def composed_names(nodes):
+    """The names of ``nodes`` (NodeSpecs) the servo container runs, in its order."""
+    chosen = {spec.name for spec in nodes}
+    return tuple(name for name in COMPOSED_NODES if name in chosen)

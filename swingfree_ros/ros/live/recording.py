@@ -26,6 +26,7 @@ Every callback checks what it is given: a malformed message is counted in ``reje
 and never stops the client's spin thread.
 """
 import collections
+import math
 import threading
 
 import numpy as np
@@ -51,35 +52,39 @@ def header_stamp(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def joint_values(msg, with_velocity, extra=()):
-    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState,
-    or None if it lacks them."""
+def joint_values(msg, with_velocity, extra=(), joints=graph.Joints()):
+    """(link, swing[, their velocities], positions of the ``extra`` joints) of a JointState
+    whose link and swing are called as ``joints`` says, or None if it lacks them.  On a rig
+    without a swing sensor (``joints.swing`` empty) the swing is NaN: not measured."""
     names = list(msg.name)
-    if not {'link', 'swing', *extra} <= set(names) or len(msg.position) != len(names):
+    wanted = [name for name in (joints.link, joints.swing) if name]
+    if not {*wanted, *extra} <= set(names) or len(msg.position) != len(names):
         return None
-    link, swing = names.index('link'), names.index('swing')
-    values = [msg.position[link], msg.position[swing]]
+    if with_velocity and len(msg.velocity) != len(names):
+        return None
+    link = names.index(joints.link)
+    swing = names.index(joints.swing) if joints.swing else None
+    values = [msg.position[link], math.nan if swing is None else msg.position[swing]]
     if with_velocity:
-        if len(msg.velocity) != len(names):
-            return None
-        values += [msg.velocity[link], msg.velocity[swing]]
+        values += [msg.velocity[link], math.nan if swing is None else msg.velocity[swing]]
     return values + [msg.position[names.index(joint)] for joint in extra]
 
 
-def _joint_states(msg, now):
-    return header_stamp(msg), joint_values(msg, False)
+def _joint_states(msg, now, joints):
+    return header_stamp(msg), joint_values(msg, False, joints=joints)
 
 
-def _true_state(msg, now):
+def _true_state(msg, now, joints):
+    """The simulated axis's truth: under the model's own names, whatever the sensors'."""
     return header_stamp(msg), joint_values(msg, True, ('spool',))
 
 
-def _valve_command(msg, now):
+def _valve_command(msg, now, joints):
     """Stamped on receipt: the command carries no header."""
     return now(), tuple(msg.data[:1]) if len(msg.data) == 1 else None
 
 
-#: Topic -> (message type, (msg, now) -> (t, values or None)) of the streams a Recorder
+#: Topic -> (message type, (msg, now, joints) -> (t, values or None)) of the streams a Recorder
 #: subscribes to itself.
 _SUBSCRIBED = {
     'joint_states': (JointState, _joint_states),
@@ -88,9 +93,11 @@ _SUBSCRIBED = {
 }
 
 
-def valid_sample(t, values) -> bool:
-    """A sample with every value (and its time) present and finite."""
-    return values is not None and np.isfinite(t) and bool(np.all(np.isfinite(values)))
+def valid_sample(t, values, not_measured=()) -> bool:
+    """A sample with every value (and its time) present and finite, but for the values at
+    the indices ``not_measured`` (NaN there: a swing that no sensor measures)."""
+    return values is not None and bool(np.isfinite(t)) and all(
+        np.isfinite(value) for index, value in enumerate(values) if index not in not_measured)
 
 
 class Recorder:
@@ -112,14 +119,15 @@ class Recorder:
             message_type, sample = _SUBSCRIBED[topic]
             client.node.create_subscription(
                 message_type, names[topic][0],
-                lambda msg, topic=topic, sample=sample: self._store(topic,
-                                                                    *sample(msg, client.now)),
+                lambda msg, topic=topic, sample=sample: self._store(
+                    topic, *sample(msg, client.now, client.joints)),
                 STREAM_QOS)
         if 'setpoint' in self.topics:
             client.add_setpoint_listener(lambda t, values: self._keep('setpoint', t, values))
 
     def _store(self, topic, t, values):
-        if not valid_sample(t, values):
+        no_swing_sensor = topic == 'joint_states' and not self.client.joints.swing
+        if not valid_sample(t, values, (1,) if no_swing_sensor else ()):
             self.rejected[topic] += 1
             return
         self._keep(topic, t, values)

@@ -12,28 +12,21 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""shaper_node: streams the preshaped link setpoint at the servo rate (docs/ros.md).
+"""shaper_node: preshaped link motion for the controller (docs/ros.md).
 
 A thin wrapper: servo.shaper_core.ShaperCore decides (see there), servo.shaper_requests turns
-parameters and requests into its calls, servo.shaper_status words its reports.  Names are
-relative (swingfree_ros.foundation.graph), so a rig runs under any namespace.
-
-- ``setpoint`` (JointTrajectory, joint ``link``, one point: position, velocity, acceleration,
-  stamped): every servo period once the first ``joint_states`` measurement has arrived (the
-  stream starts by holding the measured position).
-- ``~/joint_trajectory`` (JointTrajectory, joint ``link``): a goal, the
-  joint_trajectory_controller convention: the last point is the target, ``time_from_start`` of
-  the last point the duration; several points are a path, interpolated and shaped.  Planned and
-  started atomically with the current method and limits; one during a move replaces it (after a
-  swing-free stop).
-- ``~/velocity_command`` (Float64MultiArray ``[v]``, m/s): an operator drives the link; shaped
-  online, limited, and brought to a swing-free stop when the commands stop.
-- ``~/start_move``, ``~/stop``, ``~/identify`` (std_srvs/Trigger): the move of the move
-  parameters, a swing-free stop, an identification of the swing; each answers when its plan is
-  ready (planning runs in worker processes, never in the stream).
-- ``~/plan`` and ``~/move`` (transient-local): each trajectory sampled at the servo period, and
-  its JSON description; ``~/state`` (DiagnosticStatus, 10 Hz) for clients; ``/diagnostics``.
+parameters and requests into its calls, servo.shaper_status words its reports, and
+ros.nodes.outputs sends the controller what ``output`` says: the ``setpoint`` stream, forward
+``commands`` at the servo rate, or each trajectory once on ``shaped_trajectory`` (the core
+then ticked on each measurement, with no servo timer).  It starts once the first
+``joint_states`` (joints ``joint``, ``swing_joint``, ``hoist_joint``) has arrived.  Goals
+come on ``~/joint_trajectory``, operator commands on ``~/velocity_command``, requests on
+``~/start_move``, ``~/stop`` and ``~/identify`` (answered when planned: planning runs in
+worker processes); each trajectory is published on ``~/plan`` and ``~/move``, the state on
+``~/state`` and ``/diagnostics``.  Names are relative (foundation.graph): a rig runs under
+any namespace.
 """
+import functools
 import json
 import sys
 
@@ -46,30 +39,32 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from swingfree_ros.foundation import graph
-from swingfree_ros.rig import RigParams
-from swingfree_ros.rig.limits import hard_limits
+from swingfree_ros.foundation.graph import Joints
+from swingfree_ros.rig import hard_limits, load_rig
 from swingfree_ros.ros.nodes import parameters, runtime
 from swingfree_ros.ros.nodes.clocks import loop_stats, monotonic, stamp_seconds
 from swingfree_ros.ros.nodes.descriptors import check_parameters, declare_parameters
 from swingfree_ros.ros.nodes.diagnostics import Diagnostics, make_status, OK, Rejections, WARN
 from swingfree_ros.ros.nodes.inbox import Inbox, LaterAnswers
 from swingfree_ros.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
-from swingfree_ros.ros.nodes.wire import plan_message, setpoint_template, stamped
+from swingfree_ros.ros.nodes.outputs import OUTPUTS
+from swingfree_ros.ros.nodes.wire import plan_message, stamped
 from swingfree_ros.servo.control import JumpFilter
 from swingfree_ros.servo.measurement import BadMeasurement, read_joint_states
 from swingfree_ros.servo.shaper_core import Events, ShaperCore
-from swingfree_ros.servo.shaper_requests import limit_change_problem, ShaperRequests
+from swingfree_ros.servo.shaper_requests import limit_change_problem, NO_SWING_SENSOR, \
+    ShaperRequests
 from swingfree_ros.servo.shaper_status import diagnostics_report, state_report
 from swingfree_ros.servo.worker_pool import WorkerPool
 
-#: the shaper's requests are taken (and answered) every this many servo ticks.
+#: the shaper's requests are taken (and answered) every this many ticks.
 REQUEST_POLL_TICKS = 5
 STATE_RATE_HZ = 10.0
 HARDWARE_ID = 'swingfree shaper'
 
 
 class ShaperNode(Node, Events):
-    """The setpoint stream, goals, operator commands and services of the shaper."""
+    """The output, goals, operator commands and services of the shaper."""
 
     def __init__(self):
         super().__init__(graph.SHAPER_NODE)
@@ -80,9 +75,9 @@ class ShaperNode(Node, Events):
         self.add_on_set_parameters_callback(self._validate)
         declare_parameters(self, table, only=['rig_file'])
         rig_file = p('rig_file').value
-        self._hard = hard_limits(RigParams.from_yaml(rig_file) if rig_file
-                                 else RigParams.default())
+        self._hard = hard_limits(load_rig(rig_file))
         declare_parameters(self, table, only=[n for n in table.names if n != 'rig_file'])
+        self.joints = Joints(p('joint').value, p('swing_joint').value, p('hoist_joint').value)
         self.rate_hz = p('servo_rate_hz').value
         self.stats = loop_stats(self.rate_hz)
         self.rejections = Rejections(self.get_logger())
@@ -92,24 +87,30 @@ class ShaperNode(Node, Events):
                                         'swingfree_ros.shaping.time_optimal'))
         self.pool.warm_up()
         self.core = ShaperCore(
-            self.rate_hz, self.pool, events=self, message_builder=plan_message,
+            self.rate_hz, self.pool, events=self,
+            message_builder=functools.partial(plan_message, joint=self.joints.link),
             measurement_timeout_s=p('measurement_timeout_s').value,
             tracking_fault_m=p('tracking_fault_m').value,
-            tracking_fault_s=p('tracking_fault_s').value)
-        self.requests = ShaperRequests(self.core, self._hard, self._parameter)
+            tracking_fault_s=p('tracking_fault_s').value,
+            swing_sensor=bool(self.joints.swing))
+        self.requests = ShaperRequests(self.core, self._hard, self._parameter, self.joints)
 
-        self._setpoint = setpoint_template()
         self._clock = self.get_clock()
-        self.setpoint_pub = self.create_publisher(JointTrajectory, graph.TOPIC_SETPOINT,
-                                                  STREAM_QOS)
+        self.output = OUTPUTS[p('output').value](self, self.joints.link, self.core,
+                                                 self.rate_hz)
         self.plan_pub = self.create_publisher(JointTrajectory, graph.TOPIC_PLAN, LATCHED_QOS)
         self.move_pub = self.create_publisher(String, graph.TOPIC_MOVE, LATCHED_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, graph.TOPIC_STATE,
                                                STREAM_QOS)
-        # The measurements are taken at each tick (one wake-up per servo period, not two).
+        # Streaming, the measurements are taken at each tick (one wake-up per servo period,
+        # not two); sending trajectories, each measurement is a tick.
         self.inbox = Inbox(self)
-        self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
-                                                    STREAM_QOS)
+        if self.output.streams:
+            self.measurements_in = self.inbox.subscribe(JointState, graph.TOPIC_JOINT_STATES,
+                                                        STREAM_QOS)
+        else:
+            self.create_subscription(JointState, graph.TOPIC_JOINT_STATES,
+                                     self._on_joint_states, STREAM_QOS)
         self.create_subscription(JointTrajectory, graph.TOPIC_GOAL, self._on_goal, STREAM_QOS)
         self.create_subscription(Float64MultiArray, graph.TOPIC_VELOCITY_COMMAND,
                                  self._on_velocity_command, STREAM_QOS)
@@ -120,13 +121,15 @@ class ShaperNode(Node, Events):
             self.answers.add(Trigger, name, self._served(request))
         self.diagnostics = Diagnostics(self, self.stats, self._status, HARDWARE_ID,
                                        self.rejections)
-        self._ticks = 0
-        self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
+        self._ticks, self._stepped = 0, monotonic()
+        if self.output.streams:
+            self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self.create_timer(1.0 / STATE_RATE_HZ, self._publish_state)
         self.get_logger().info(
-            f'setpoint stream at {self.rate_hz:g} Hz once joint_states arrive; hard limits '
+            f'{self.output.description} once joint_states arrive; hard limits '
             f'[{self._hard.min_position:g}, {self._hard.max_position:g}] m, '
-            f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2')
+            f'{self._hard.max_velocity:.3g} m/s, {self._hard.max_acceleration:.3g} m/s^2; joints '
+            f'{self.joints.named}' + ('' if self.joints.swing else f'; {NO_SWING_SENSOR}'))
 
     def destroy_node(self):
         self.pool.close()
@@ -156,16 +159,18 @@ class ShaperNode(Node, Events):
             self.measurements.reset()       # waiting: the first reading is the truth
         stamp = stamp_seconds(msg.header.stamp)
         try:
-            link, swing, _ = read_joint_states(msg.name, msg.position, self._hard,
-                                               self.measurements, now, stamp, with_swing=True)
+            reading = read_joint_states(msg.name, msg.position, self._hard, self.measurements,
+                                        now, stamp, self.joints)
         except BadMeasurement as bad:
             return self.rejections.reject('joint_states', str(bad))
-        self.core.on_measurement(stamp, link, swing, now)
+        if reading.hoist is not None:
+            self.requests.hoisted(reading.hoist)
+        self.core.on_measurement(stamp, reading.link, reading.swing, now)
 
     def _on_goal(self, msg):
         points = [(stamp_seconds(point.time_from_start), point.positions, point.velocities,
                    point.accelerations) for point in msg.points]
-        problem = self.requests.request_goal(graph.SETPOINT_JOINT, msg.joint_names, points,
+        problem = self.requests.request_goal(self.joints.link, msg.joint_names, points,
                                              self._now())
         if problem:
             self.rejections.reject('joint_trajectory', problem)
@@ -202,20 +207,31 @@ class ShaperNode(Node, Events):
 
     # -- the stream and its reports -------------------------------------------------------
     def _tick(self):
-        self.stats.tick(monotonic())
+        """The servo timer of a streaming output: the measurements waiting, then a step."""
         now_ns = self._clock.now().nanoseconds
-        now = now_ns * 1e-9
         for message, _ in self.measurements_in.take_all():
-            self._take_measurement(message, now)
-        setpoint = self.core.tick(now)
-        if setpoint is not None:
-            self.setpoint_pub.publish(self._setpoint.bytes_for(now_ns, setpoint))
+            self._take_measurement(message, now_ns * 1e-9)
+        self._step(now_ns)
+
+    def _on_joint_states(self, message):
+        """Sending trajectories, each measurement is a step."""
+        now_ns = self._clock.now().nanoseconds
+        self._take_measurement(message, now_ns * 1e-9)
+        self._step(now_ns)
+
+    def _step(self, now_ns):
+        """The core's tick and what the output sends after it; requests answered."""
+        self._stepped = monotonic()
+        self.stats.tick(self._stepped)
+        self.output.publish(now_ns, self.core.tick(now_ns * 1e-9))
         self._ticks += 1
         if self._ticks % REQUEST_POLL_TICKS == 0:
             self.answers.take()
         self.stats.done(monotonic())
 
     def _publish_state(self):
+        if not self.output.streams and monotonic() - self._stepped > 1.0 / STATE_RATE_HZ:
+            self._step(self._clock.now().nanoseconds)   # no measurements: the timeouts run
         level, message, values = self._status(state_report)
         self.state_pub.publish(make_status(self.get_fully_qualified_name(), level, message,
                                            HARDWARE_ID, values))

@@ -28,9 +28,10 @@ import math
 import struct
 
 import numpy as np
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from swingfree_ros.foundation.graph import SETPOINT_JOINT
+from swingfree_ros.foundation.graph import DEFAULT_JOINT
 
 #: the whole-plan message is decimated to at most this many points.
 MAX_PLAN_POINTS = 20000
@@ -158,18 +159,27 @@ def trajectory_bytes(joint, times, positions, velocities, accelerations) -> byte
     return buffer.tobytes()
 
 
-def plan_message(prepared):
+def plan_message(prepared, joint=DEFAULT_JOINT):
     """The whole trajectory (decimated to MAX_PLAN_POINTS) as serialized JointTrajectory
-    bytes, stamp 0 (set at publication); runs in the planning worker."""
+    bytes of ``joint``, stamp 0 (set at publication); runs in the planning worker."""
     sampled = prepared.sampled
     count = len(sampled.positions)
     stride = max(1, math.ceil(count / MAX_PLAN_POINTS))
     index = list(range(0, count, stride)) + ([count - 1] if (count - 1) % stride else [])
-    return trajectory_bytes(SETPOINT_JOINT,
+    return trajectory_bytes(joint,
                             [min(i / sampled.rate_hz, sampled.duration) for i in index],
                             [sampled.positions[i] for i in index],
                             [sampled.velocities[i] for i in index],
                             [sampled.accelerations[i] for i in index])
+
+
+def dense_message(joint, dense) -> bytes:
+    """A servo.trajectory_output Dense as serialized JointTrajectory bytes of ``joint``,
+    stamped with its start."""
+    seconds = math.floor(dense.stamp)
+    return stamped(trajectory_bytes(joint, dense.times, dense.positions, dense.velocities,
+                                    dense.accelerations),
+                   seconds * 1_000_000_000 + round((dense.stamp - seconds) * 1e9))
 
 
 def stamped(message, stamp_ns) -> bytes:
@@ -222,11 +232,17 @@ class Template:
         return bytes(buffer)
 
 
-def setpoint_template() -> Template:
-    """The setpoint stream's message: one point of the link (position, velocity,
+def setpoint_template(joint=DEFAULT_JOINT) -> Template:
+    """The setpoint stream's message: one point of the link ``joint`` (position, velocity,
     acceleration), stamped."""
     def build(markers):
         point = JointTrajectoryPoint(positions=[markers[0]], velocities=[markers[1]],
                                      accelerations=[markers[2]])
-        return JointTrajectory(joint_names=[SETPOINT_JOINT], points=[point])
+        return JointTrajectory(joint_names=[joint], points=[point])
     return Template(build, 3)
+
+
+def command_template() -> Template:
+    """The forward command of a position controller: ``Float64MultiArray`` ``[position]``
+    (the ros2_controllers forward_command_controller's message; no stamp)."""
+    return Template(lambda markers: Float64MultiArray(data=[markers[0]]), 1, stamped=False)
