@@ -378,3 +378,31 @@ def test_a_scheduler_that_does_not_answer_is_one_error(monkeypatch, capsys):
     assert main(['compare', str(BAG), '--scheduler', 'tcp://127.0.0.1:9']) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'cannot reach the Dask scheduler at tcp://127.0.0.1:9' in err
+
+
+def test_the_moves_name_the_joints_the_measurements_are_read_by(tmp_path, shipped_rows):
+    """A rig whose shaper measures other joints: the moves' parameters name them, and the
+    windows (cut before any move was read) are taken by those names."""
+    store = jazzy_typestore()
+    copy = tmp_path / 'renamed'
+    with open_bag(BAG) as bag, SplitWriter(copy, split_period=3600.0) as writer:
+        for spec in bag.topic_specs():
+            writer.add_topic(spec.name, spec.msgtype, spec.qos)
+        for topic, timestamp, raw in bag.raw_messages():
+            if topic == '/joint_states':
+                message = store.deserialize_cdr(raw, 'sensor_msgs/msg/JointState')
+                message.name = ['boom_swing', 'boom_slide']
+                message.position = message.position[::-1].copy()
+                raw = bytes(store.serialize_cdr(message, 'sensor_msgs/msg/JointState'))
+            elif topic == '/shaper_node/move':
+                message = store.deserialize_cdr(raw, 'std_msgs/msg/String')
+                info = json.loads(message.data)
+                info['parameters'] = {**(info.get('parameters') or {}), 'joint': 'boom_slide',
+                                      'swing_joint': 'boom_swing'}
+                raw = bytes(store.serialize_cdr(store.types['std_msgs/msg/String'](
+                    data=json.dumps(info)), 'std_msgs/msg/String'))
+            writer.write(topic, timestamp, raw)
+    rows = compare_bags([copy])
+    for row, source in zip(rows, shipped_rows):
+        assert {k: row[k] for k in FIGURES if k != 'parameters'} == \
+            {k: source[k] for k in FIGURES if k != 'parameters'}
