@@ -130,12 +130,20 @@ class _MoveWindows:
         self.move_topic = bag.topics['move']
         self.topics = (self.move_topic,)
         self.log = MoveLog(bag.path, bag.end_ns * 1e-9)
+        self.joints = None      # (link, swing) once a move names them (recorded_joints)
+
+    def joints_so_far(self):
+        """recorded_joints of the moves read so far, without going over them each time."""
+        return self.joints or recorded_joints(())
 
     def __call__(self, batch, collector):
         columns = batch.columns.get(self.move_topic)
         if columns is None:
             return
         found = self.log.take(columns)
+        if self.joints is None and any('joint' in (m.info.get('parameters') or {})
+                                       for m in found):
+            self.joints = recorded_joints(found)
         for key, move in enumerate(found, len(self.log.moves) - len(found)):
             if key:
                 collector.shrink(key - 1, self.log.moves[key - 1].end_time)
@@ -176,7 +184,7 @@ def compare_bag(path, progress=None, keep_series=False, fits_beside=True):
             for span, window in cut_windows(bag, read, anchor, clocks):
                 move = anchor.log.moves[span.key]
                 window['joint_states'] = measurements.link_swing(
-                    window['joint_states'], recorded_joints(anchor.log.moves))
+                    window['joint_states'], anchor.joints_so_far())
                 pending.append((span.key, fits.submit(
                     _row, f'{Path(path).name}#{move.move_id}', move, window, keep_series)))
                 while len(pending) > PENDING_WINDOWS:
