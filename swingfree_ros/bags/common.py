@@ -19,6 +19,7 @@ A recording is one rosbag2 directory holding several storage files ("splits",
 layout ``ros2 bag record --max-bag-duration`` produces.  The writer and the
 repair tool both write that file through :func:`write_metadata`.
 """
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path, PurePath
@@ -32,8 +33,10 @@ from rosbags.typesys import Stores, get_typestore
 
 from swingfree_ros.bags.formats import COMPRESSIONS, STORAGES
 
-# libyaml when present: metadata.yaml is rewritten after every split.
+# libyaml when present: metadata.yaml is rewritten after every split and read by every
+# command (the pure-Python parser takes 0.1 s for a bag of 17 splits).
 _DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 METADATA_VERSION = 9
 
 
@@ -43,6 +46,19 @@ class BagError(ValueError):
 
 class BagIntegrityError(BagError):
     """A bag whose stored checksums disagree with its bytes: a corrupted chunk or index."""
+
+
+def read_failure(paths, error):
+    """The BagError for a failure of the bag libraries' parsers on ``paths``.
+
+    They raise what their parsers happen to hit on a damaged file (TypeError,
+    struct.error, KeyError, ...); for a user-given file that means the file is damaged or
+    is not a bag, and it is reported as such, naming the file(s).
+    """
+    text = ' '.join(line.strip() for line in str(error).splitlines() if line.strip())
+    names = ', '.join(str(p) for p in paths)
+    return BagError(f'{names}: cannot read the bag (damaged or not a bag): '
+                    f'{type(error).__name__}: {text or "no detail"}')
 
 
 @lru_cache(maxsize=1)
@@ -110,12 +126,42 @@ def bag_files(path):
     if path.is_file():
         return [path]
     try:
-        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-        names = [PurePath(str(name)).name for name in info['relative_file_paths']]
+        text = (path / 'metadata.yaml').read_text()
+        listed = _file_list(text)
+        if listed is None:
+            listed = yaml.load(text, Loader=_LOADER)['rosbag2_bagfile_information'][
+                'relative_file_paths']
+        names = [PurePath(str(name)).name for name in listed]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
         raise BagError(f'metadata.yaml does not parse ({type(error).__name__}: {error})') \
             from None
     return [path / name for name in names]
+
+
+_FILE_LIST = re.compile(r'^( *)relative_file_paths:.*$', re.MULTILINE)
+
+
+def _file_list(text):
+    """The ``relative_file_paths`` of a metadata.yaml in block style, parsed alone (the
+    whole document of an hour of one-second splits has 50 000 YAML nodes, 5 s to build
+    in Python); None when the text is not laid out so (then it is parsed whole)."""
+    if not text.startswith('rosbag2_bagfile_information:'):
+        return None
+    match = _FILE_LIST.search(text)
+    if match is None:
+        return None
+    indent = len(match.group(1))
+    lines = [match.group(0)[indent:]]
+    for line in text[match.end() + 1:].splitlines():
+        if line.startswith(' ' * indent + '- ') or line.startswith(' ' * (indent + 1)):
+            lines.append(line[indent:])
+        else:
+            break
+    listed = yaml.load('\n'.join(lines), Loader=_LOADER)
+    if not isinstance(listed, dict) or not isinstance(listed.get('relative_file_paths'),
+                                                      list):
+        return None
+    return listed['relative_file_paths']
 
 
 def qos_text(qos):
@@ -129,14 +175,53 @@ def metadata_text(storage, compression, topics, files, custom_data=None):
     return yaml.dump(info, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
 
 
-def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None):
-    """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename)."""
-    metadata = {'rosbag2_bagfile_information': bag_information(
-        storage, compression, topics, files, custom_data)}
+def write_metadata(bag_dir, storage, compression, topics, files, custom_data=None,
+                   listing=None):
+    """Write ``metadata.yaml`` (version 9) for ``files`` atomically (tmp file + rename).
+
+    ``listing`` (a FileListing kept by a writer across its splits) renders each file's
+    lines once: the text is the same, but a bag of thousands of splits is not dumped
+    whole again after each one.
+    """
+    info = bag_information(storage, compression, topics, files, custom_data)
     tmp = Path(bag_dir) / 'metadata.yaml.tmp'
-    tmp.write_text(yaml.dump(metadata, Dumper=_DUMPER, default_flow_style=False,
-                             sort_keys=False))
+    tmp.write_text((listing or FileListing()).document(info))
     tmp.replace(Path(bag_dir) / 'metadata.yaml')
+
+
+def _dump(value):
+    return yaml.dump(value, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
+
+
+class FileListing:
+    """The YAML lines of each file of a bag's metadata, made once per file.
+
+    In block style a list item's lines do not depend on the items around it, so the
+    document is the dump of everything else with the two per-file lists put in from
+    the lines made before: the same text as dumping the whole mapping.
+    """
+
+    LISTS = ('relative_file_paths', 'files')
+
+    def __init__(self):
+        self._lines = {}
+
+    def document(self, info):
+        if not info['files']:
+            return _dump({'rosbag2_bagfile_information': info})
+        rest = dict(info, **{key: f'@{key}@' for key in self.LISTS})
+        text = _dump({'rosbag2_bagfile_information': rest})
+        for key in self.LISTS:
+            items = ''.join(self._item(key, item) for item in info[key])
+            text = text.replace(f'  {key}: \'@{key}@\'\n', f'  {key}:\n{items}', 1)
+        return text
+
+    def _item(self, key, item):
+        cache_key = (key, repr(item))
+        if cache_key not in self._lines:
+            lines = _dump({'rosbag2_bagfile_information': {key: [item]}}).split('\n', 2)[2]
+            self._lines[cache_key] = lines
+        return self._lines[cache_key]
 
 
 def bag_information(storage, compression, topics, files, custom_data=None):

@@ -22,15 +22,28 @@ alignment on the potentiometer time base have one definition.
 (cycloid, or 3-4-5 polynomial for poly345 bases): its measured residual if one of the
 bags holds such a move, otherwise its residual from
 :func:`swingfree_ros.estimation.analysis.residual`.
+
+A bag is read once, front to back (:func:`swingfree_ros.bags.windows.cut_windows`): each
+move's window is cut out of the streams as they go by and its row is computed as soon as
+the window is complete, so memory holds a few windows, never the recording.  A bag whose
+stamps lie (:mod:`swingfree_ros.bags.stamps`) says so under the table, and a move whose
+window the stamps do not place says so in its row.  Many bags are compared side by side
+by :func:`compare_fleet` (in worker processes or on a Dask cluster:
+:mod:`swingfree_ros.bags.fleet`), each bag exactly as on its own.
 """
 import math
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from swingfree_ros.bags.common import BagError, read_failure
+from swingfree_ros.bags.fleet import run_each
+from swingfree_ros.bags.reader import MoveLog, open_bag
+from swingfree_ros.bags.windows import cut_windows, Span, Stream
 from swingfree_ros.estimation import analysis, metrics
-from swingfree_ros.bags.common import BagError
-from swingfree_ros.bags.reader import open_bag
 from swingfree_ros.foundation.graph import DEFAULT_JOINT, DEFAULT_SWING_JOINT
 from swingfree_ros.shaping import MoveSpec, plan_move
 
@@ -40,6 +53,8 @@ LEAD_S = 0.5        # data kept before a move starts (plots, swing offset)
 #: move's residual does not depend on how long the rig then stood still.
 SETTLE_S = 3.0
 MATCH_TOL = 1e-3    # same distance (m) / duration (s) for the unshaped reference
+PENDING_WINDOWS = 8   # complete windows waiting for their fit while the bag is read
+TOO_FEW = 'too few samples recorded for this move'
 COLUMNS = [
     ('move', 'move', '{}'), ('method', 'method', '{}'), ('parameters', 'parameters', '{}'),
     ('duration_s', 'T s', '{:.3f}'), ('peak_swing_deg', 'peak deg', '{:.2f}'),
@@ -67,48 +82,166 @@ def recorded_joints(moves):
     return DEFAULT_JOINT, DEFAULT_SWING_JOINT
 
 
-def _link_swing(series, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
-    """(link, swing) columns of a JointState series by joint name."""
-    index = {name: i for i, name in enumerate(series.names)}
+def _link_swing(columns, names, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
+    """(link, swing) columns of a JointState stream by joint name."""
+    index = {name: i for i, name in enumerate(names or ())}
     link, swing = joints
     if link not in index or swing not in index:
-        raise BagError(f'joint states name {series.names}, expected {link} and {swing}')
-    return series.position[:, index[link]], series.position[:, index[swing]]
+        raise BagError(f'joint states name {list(names or ())}, expected {link} and {swing}')
+    return {'link': columns['position'][:, index[link]],
+            'swing': columns['position'][:, index[swing]]}
 
 
-def bag_recording(bag, joints=(DEFAULT_JOINT, DEFAULT_SWING_JOINT)):
-    """The bag's series as {role: {'t', field: array}} (seconds, m, rad), time-sorted;
-    ``joints``: the (link, swing) names of joint_states (the simulated axis's truth keeps
-    the model's own)."""
-    topics = bag.topics
-    if not (bag.has('joint_states') and bag.has('setpoint')):
-        raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
-                       f'{topics["setpoint"]}')
-    bag.load([topics[role] for role in ('joint_states', 'setpoint', 'true_state',
-                                        'valve_command')])
-    js = bag.series(topics['joint_states'])
-    link, swing = _link_swing(js, joints)
-    out = {'joint_states': _sorted({'t': js.stamp, 'link': link, 'swing': swing})}
-    sp = bag.series(topics['setpoint'])
-    out['setpoint'] = _sorted({'t': sp.stamp, 'position': sp.position})
-    if bag.has('true_state'):
-        true = bag.series(topics['true_state'])
-        link, swing = _link_swing(true)
-        out['true_state'] = _sorted({'t': true.stamp, 'link': link, 'swing': swing})
-    if bag.has('valve_command'):
-        cmd = bag.series(topics['valve_command'])
-        out['valve_command'] = _sorted({'t': cmd.t, 'u': cmd.data[:, 0]})
-    return out
+class _Measurements:
+    """The measurements' columns, every joint: which are the link and the swing is known
+    from the moves (recorded_joints), which may come later in the bag than the first
+    measurements."""
+
+    def __init__(self):
+        self.names = []
+
+    def __call__(self, columns, names):
+        self.names = list(names or ())
+        return {'positions': columns['position']}
+
+    def link_swing(self, window, joints):
+        """The window of the measurements as (t, link, swing), by the joints' names."""
+        picked = _link_swing({'position': window.get('positions', np.zeros((0, 0)))},
+                             self.names, joints) if window['t'].size else \
+            {'link': window['t'], 'swing': window['t']}
+        return {'t': window['t'], **picked}
 
 
-def _sorted(columns):
-    order = np.argsort(columns['t'], kind='stable')
-    return {k: np.asarray(v)[order] for k, v in columns.items()}
+def streams():
+    """What a comparison reads: role -> how its window is cut (the commands carry no
+    stamp; the simulated axis's truth keeps the model's own joint names)."""
+    return {
+        'joint_states': Stream(False, _Measurements()),
+        'setpoint': Stream(False, lambda columns, names: {'position': columns['position']}),
+        'true_state': Stream(False, _link_swing),
+        'valve_command': Stream(True, lambda columns, names: {'u': columns['data'][:, 0]}),
+    }
 
 
-def _window(recording, t0, t1):
-    return {topic: {k: v[(cols['t'] >= t0) & (cols['t'] <= t1)] for k, v in cols.items()}
-            for topic, cols in recording.items()}
+class _MoveWindows:
+    """Anchors a window at every move description as the bag is read."""
+
+    def __init__(self, bag):
+        self.move_topic = bag.topics['move']
+        self.topics = (self.move_topic,)
+        self.log = MoveLog(bag.path, bag.end_ns * 1e-9)
+        self.joints = None      # (link, swing) once a move names them (recorded_joints)
+
+    def joints_so_far(self):
+        """recorded_joints of the moves read so far, without going over them each time."""
+        return self.joints or recorded_joints(())
+
+    def __call__(self, batch, collector):
+        columns = batch.columns.get(self.move_topic)
+        if columns is None:
+            return
+        found = self.log.take(columns)
+        if self.joints is None and any('joint' in (m.info.get('parameters') or {})
+                                       for m in found):
+            self.joints = recorded_joints(found)
+        for key, move in enumerate(found, len(self.log.moves) - len(found)):
+            if key:
+                collector.shrink(key - 1, self.log.moves[key - 1].end_time)
+            end = move.start_time + float(move.info['duration'])
+            collector.add(Span(key, move.position, move.start_time - LEAD_S,
+                               min(move.end_time, end + SETTLE_S), move.receipt_offset))
+
+
+@dataclass
+class BagComparison:
+    """The rows of one bag (before the unshaped reference, which may come from another)."""
+
+    path: str
+    rows: list = field(default_factory=list)
+    infos: dict = field(default_factory=dict)     # row label -> move description
+
+
+def compare_bag(path, progress=None, keep_series=False, fits_beside=True):
+    """The rows of every move in one bag, in the order recorded (series for plots with
+    ``keep_series``).  With ``fits_beside`` the fits of complete windows run in a second
+    thread beside the reading (for a bag compared alone; a worker of a fleet keeps to one
+    core, so that N workers use N)."""
+    with open_bag(path, progress=progress) as bag:
+        topics = bag.topics
+        if not bag.has('move'):
+            raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
+                           'the shaper)')
+        if not (bag.has('joint_states') and bag.has('setpoint')):
+            raise BagError(f'{bag.path}: compare needs {topics["joint_states"]} and '
+                           f'{topics["setpoint"]}')
+        read = {role: stream for role, stream in streams().items() if bag.has(role)}
+        measurements = read['joint_states'].take
+        anchor, clocks = _MoveWindows(bag), {}
+        rows, pending = {}, deque()
+        # numpy and the decompressor release the GIL, so a second thread overlaps the fits
+        # with the reading; at most PENDING_WINDOWS wait, so memory stays bounded
+        with ThreadPoolExecutor(max_workers=1) if fits_beside else _Here() as fits:
+            for span, window in cut_windows(bag, read, anchor, clocks):
+                move = anchor.log.moves[span.key]
+                window['joint_states'] = measurements.link_swing(
+                    window['joint_states'], anchor.joints_so_far())
+                pending.append((span.key, fits.submit(
+                    _row, f'{Path(path).name}#{move.move_id}', move, window, keep_series)))
+                while len(pending) > PENDING_WINDOWS:
+                    key, future = pending.popleft()
+                    rows[key] = future.result()
+            for key, future in pending:
+                rows[key] = future.result()
+        lying = [c for c in clocks.values() if not c.clean]
+        stamps = '; '.join(c.describe() for c in lying)
+        result = BagComparison(str(path))
+        for key, move in enumerate(anchor.log.moves):
+            row = rows[key]
+            if lying and row.get('error') == TOO_FEW:
+                row['error'] = ('its window cannot be placed: too few samples at its times '
+                                'where it was recorded (the stamps of '
+                                f'{", ".join(c.topic for c in lying)} lie)')
+            row['integrity'] = bag.integrity.status
+            if bag.integrity.status != 'verified':
+                row['integrity_detail'] = bag.integrity.describe()
+            if stamps:
+                row['stamps_detail'] = stamps
+            result.rows.append(row)
+            result.infos[row['move']] = move.info
+        return result
+
+
+class _Here:
+    """An executor that runs what it is given at once, in this thread."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, function, *args):
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
+def _row(label, move, window, keep_series):
+    row = move_row(label, move, window)
+    if not keep_series:
+        row.pop('_series', None)
+    return row
+
+
+def compare_outcome(path, progress=None, keep_series=False, fits_beside=True):
+    """compare_bag as (BagComparison, None), or (None, the one-line reason) when the bag
+    cannot be compared: what a worker hands back, so one bad bag fails alone."""
+    try:
+        return compare_bag(path, progress, keep_series, fits_beside), None
+    except (ValueError, OSError) as error:
+        return None, str(error) or type(error).__name__
+    except Exception as error:  # a parser's failure on a damaged file, as the CLI words it
+        return None, str(read_failure([path], error))
 
 
 def unshaped_method(info):
@@ -129,17 +262,16 @@ def _parameters(info):
     return text
 
 
-def move_row(label, move, recording):
-    """One table row (dict) for a move; series for the plots go in row['_series']."""
+def move_row(label, move, window):
+    """One table row (dict) for a move from its window ({role: {'t', column: array}});
+    series for the plots go in row['_series']."""
     info = move.info
     row = {'move': label, 'method': info.get('method', '?'), 'move_id': move.move_id,
            'parameters': _parameters(info), 'duration_s': float(info['duration']),
            'distance_m': float(info['distance']), 'omega_n': float(info['omega_n']),
            'start_time': move.start_time}
-    end = move.start_time + float(info['duration'])
-    window = _window(recording, move.start_time - LEAD_S, min(move.end_time, end + SETTLE_S))
     if window['joint_states']['t'].size < 10 or window['setpoint']['t'].size < 2:
-        row['error'] = 'too few samples recorded for this move'
+        row['error'] = TOO_FEW
         return row
     row['_series'] = metrics.align_recording(window)
     try:
@@ -182,28 +314,63 @@ def _add_unshaped(rows, moves):
         row['vs_unshaped'] = row['residual_relative'] / denominator if denominator else math.nan
 
 
-def compare_bags(paths, progress=None):
-    """Rows (dicts) for every move in the bags, in bag order then start order."""
-    if not paths:
+def bags_in(paths):
+    """The bags named: a directory that is no bag itself but holds bag directories stands
+    for them (in name order); anything else is passed on as it is."""
+    found = []
+    for path in map(Path, paths):
+        inner = sorted(p for p in path.iterdir() if (p / 'metadata.yaml').is_file()) \
+            if path.is_dir() and not (path / 'metadata.yaml').exists() else []
+        found += inner or [path]
+    return found
+
+
+@dataclass
+class Fleet:
+    """The rows of every bag that compared, and (bag, reason) for each that did not."""
+
+    rows: list
+    failures: list
+
+    def error(self):
+        """The one-line error for the bags that failed (None: none did)."""
+        if not self.failures:
+            return None
+        if len(self.failures) == 1 and not self.rows:
+            return self.failures[0][1]
+        return (f'{len(self.failures)} bag(s) could not be compared: '
+                + '; '.join(reason for _, reason in self.failures))
+
+
+def compare_fleet(paths, progress=None, keep_series=False, jobs=1, scheduler=None):
+    """Compare every bag of ``paths`` (directories of bags expanded), each as on its own,
+    in bag order then recording order; ``jobs`` worker processes or the Dask cluster at
+    ``scheduler`` share the bags.  A bag that fails is reported, the others compare."""
+    bags = bags_in(paths)
+    if not bags:
         raise BagError('no bag given')
-    rows, moves = [], {}
-    for path in paths:
-        with open_bag(path, progress=progress) as bag:
-            found = bag.moves()
-            if not found:
-                raise BagError(f'{bag.path}: no moves in the bag (no move descriptions of '
-                               'the shaper)')
-            recording = bag_recording(bag, recorded_joints(found))
-            for move in found:
-                label = f'{Path(path).name}#{move.move_id}'
-                moves[label] = move.info
-                row = move_row(label, move, recording)
-                row['integrity'] = bag.integrity.status
-                if bag.integrity.status != 'verified':
-                    row['integrity_detail'] = bag.integrity.describe()
-                rows.append(row)
-    _add_unshaped(rows, moves)
-    return rows
+    alone = jobs == 1 and scheduler is None      # a progress bar only from this process
+    outcomes = run_each(compare_outcome, bags, jobs=jobs, scheduler=scheduler,
+                        progress=progress if alone else False, keep_series=keep_series,
+                        fits_beside=alone)
+    rows, infos, failures = [], {}, []
+    for path, (result, reason) in zip(bags, outcomes):
+        if result is None:
+            failures.append((str(path), reason))
+            continue
+        rows += result.rows
+        infos.update(result.infos)
+    _add_unshaped(rows, infos)
+    return Fleet(rows, failures)
+
+
+def compare_bags(paths, progress=None, keep_series=False, jobs=1, scheduler=None):
+    """Rows (dicts) for every move in the bags, in bag order then the order recorded;
+    raises BagError when a bag cannot be compared."""
+    fleet = compare_fleet(paths, progress, keep_series, jobs, scheduler)
+    if fleet.failures:
+        raise BagError(fleet.error() if len(fleet.failures) > 1 else fleet.failures[0][1])
+    return fleet.rows
 
 
 def public(row):
@@ -230,10 +397,10 @@ def format_table(rows):
         lines.append('  '.join(c.ljust(w) for c, w in zip(cells, widths)))
         if 'error' in row:
             lines.append(f'    {row["move"]}: {row["error"]}')
-    unverified = {row['move'].rsplit('#', 1)[0]: row['integrity_detail'] for row in rows
-                  if 'integrity_detail' in row}
-    for bag, detail in unverified.items():
-        lines.append(f'{bag}: {detail}')
+    for key, prefix in (('integrity_detail', ''), ('stamps_detail', 'stamps: ')):
+        details = {row['move'].rsplit('#', 1)[0]: row[key] for row in rows if key in row}
+        for bag, detail in details.items():
+            lines.append(f'{bag}: {prefix}{detail}')
     return '\n'.join(lines)
 
 
