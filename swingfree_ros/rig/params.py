@@ -246,14 +246,7 @@ class RigParams:
     @classmethod
     def from_yaml(cls, path):
         """Load a rig file; unknown or missing keys are errors naming the key."""
-        path = Path(path)
-        try:
-            data = load_yaml(path)
-        except ValueError as error:
-            raise RigParameterError(str(error)) from None
-        if not isinstance(data, dict):
-            raise RigParameterError(f'{path}: expected a mapping of rig sections')
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(_rig_sections(path), source=str(path))
 
     @classmethod
     def from_dict(cls, data, source='rig'):
@@ -398,18 +391,23 @@ class RigLimits:
                    raw['max_acceleration_m_s2'], raw.get('valve_lag_s'), pendulum)
 
 
+def _rig_sections(path):
+    """The sections of the rig file at ``path`` (a mapping), or RigParameterError."""
+    try:
+        data = load_yaml(Path(path))
+    except ValueError as error:
+        raise RigParameterError(str(error)) from None
+    if not isinstance(data, dict):
+        raise RigParameterError(f'{path}: expected a mapping of rig sections')
+    return data
+
+
 def load_rig(path=None):
     """The rig file at ``path`` (empty or None: the package's default rig): a
     :class:`RigParams` for a full file, a :class:`RigLimits` for a limits-only one."""
     if not path:
         return RigParams.default()
-    path = Path(path)
-    try:
-        data = load_yaml(path)
-    except ValueError as error:
-        raise RigParameterError(str(error)) from None
-    if not isinstance(data, dict):
-        raise RigParameterError(f'{path}: expected a mapping of rig sections')
+    data = _rig_sections(path)
     if 'limits' in data:
         return RigLimits.from_dict(data, source=str(path))
     return RigParams.from_dict(data, source=str(path))
