@@ -429,3 +429,43 @@ def test_without_shared_memory_keeps_the_loopback_udp_transport_alone():
     used = [t.text for t in root.find('p:participant/p:rtps/p:userTransports', ns)]
     assert used == ['swingfree_udp_loopback']
     assert [a.text for a in root.iter(f'{{{ns["p"]}}}address')] == ['127.0.0.1', '127.0.0.1']
+
+
+_BLOCKED_TEARDOWN = textwrap.dedent('''
+    import sys, threading, rclpy
+    from rclpy.node import Node
+    from swingfree_ros.ros.nodes import runtime
+    class Stuck(Node):
+        """A node whose destruction blocks, as DDS can when a peer left the network."""
+        def __init__(self):
+            super().__init__('stuck')
+            self.create_timer(0.5, lambda: print('spinning', flush=True))
+        def destroy_node(self):
+            print('tearing down', flush=True)
+            threading.Event().wait()
+    sys.exit(runtime.run_node(Stuck))
+''')
+
+
+@pytest.mark.dds
+def test_a_teardown_blocked_in_the_middleware_ends_the_node_after_its_limit(
+        ros_environment, tmp_path):
+    from swingfree_ros.ros.nodes.runtime import TEARDOWN_LIMIT_S
+    script = tmp_path / 'stuck.py'
+    script.write_text(_BLOCKED_TEARDOWN)
+    process = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)     # the test's domain
+    try:
+        assert process.stdout.readline().strip() == 'spinning'
+        process.send_signal(signal.SIGINT)
+        assert process.stdout.readline().strip() == 'tearing down'
+        signalled = time.monotonic()
+        status = process.wait(timeout=TEARDOWN_LIMIT_S + 5.0)
+        waited = time.monotonic() - signalled
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert status == 0                   # a requested stop, the middleware's teardown cut
+    assert TEARDOWN_LIMIT_S - 0.5 < waited < TEARDOWN_LIMIT_S + 5.0, waited
+    assert f'the teardown was still blocked after {TEARDOWN_LIMIT_S:g} s' in process.stderr.read()
