@@ -199,9 +199,6 @@ class RecorderNode(Node):
             return WARN, f'waiting for publishers of {", ".join(missing)}', values
         return OK, 'recording', values
 
-    #: the bag is closed however long the middleware takes (ros.nodes.runtime)
-    teardown_limit_s = None
-
     def destroy_node(self):
         """Drain the queue and close the open split so everything received is in the bag."""
         self._drain()

@@ -14,10 +14,8 @@
 
 """Running nodes: the EventsExecutor spin loop, its stop signals and a clean shutdown."""
 import faulthandler
-import os
 import signal
 import sys
-import threading
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -33,12 +31,6 @@ from swingfree_ros.ros.nodes.priority import schedule_process
 _SPIN_SLICE_S = 3600.0
 #: the longest a stop signal waits for its handler to run (see run_node).
 _SIGNAL_CHECK_S = 0.1
-#: the longest the teardown after a stop may take (s) before the process exits without it.
-#: With a DDS peer gone from the network (a LAN link down) destroying a node can block in
-#: the middleware for good; the node then ends itself, well before its launcher's SIGKILL
-#: (15 s), instead of hanging.  A node whose teardown must finish, whatever it takes (a
-#: recorder closing its bag), sets ``teardown_limit_s = None``.
-TEARDOWN_LIMIT_S = 8.0
 
 
 def _no_op():
@@ -97,31 +89,11 @@ def run_nodes(node_factories, args=None) -> int:
         print(f'{label}: error: {error}', file=sys.stderr)
         status = 2
     finally:
-        torn_down = _bound_teardown(nodes, label, status)
         if executor is not None:
             executor.shutdown(timeout_sec=5.0)
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
-        torn_down.set()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
     return status
-
-
-def _bound_teardown(nodes, label, status):
-    """An Event to set once the teardown is done; until then a watchdog thread ends the
-    process with ``status`` after TEARDOWN_LIMIT_S (unless a node asks for no limit)."""
-    done = threading.Event()
-    limits = [getattr(node, 'teardown_limit_s', TEARDOWN_LIMIT_S) for node in nodes]
-    if None in limits:
-        return done
-
-    def watchdog():
-        if not done.wait(TEARDOWN_LIMIT_S):
-            print(f'{label}: the teardown was still blocked after {TEARDOWN_LIMIT_S:g} s '
-                  '(in the middleware: a DDS peer unreachable?); exiting without it',
-                  file=sys.stderr, flush=True)
-            os._exit(status)
-    threading.Thread(target=watchdog, name='teardown watchdog', daemon=True).start()
-    return done
